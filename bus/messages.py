@@ -1,0 +1,135 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Typed, versioned message schemas carried in an :class:`~coloco.bus.envelope.Envelope` body.
+
+A message type is a frozen dataclass deriving from :class:`Message` with a ``TYPE`` name and a
+``VERSION``. Its fields are ``int``, ``float``, ``str``, ``bool`` or numpy arrays declared with
+:func:`array_field` (shape with ``-1`` for free dimensions, an element cap). Decoding checks
+every field: wrong types, wrong shapes, oversized arrays and non-finite numbers are rejected
+with a :class:`~coloco.bus.envelope.DecodeError` whose ``reason`` is one of ``type``,
+``version``, ``schema``, ``nonfinite`` — so a bad message is counted, never crashes a role.
+
+Register a new type with the :func:`message` decorator; docs/PROTOCOL.md lists them all.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, ClassVar, TypeVar, get_type_hints
+
+import numpy as np
+from coloco.bus.envelope import DecodeError, Envelope
+
+#: Registered message types by ``TYPE`` name.
+REGISTRY: dict[str, type[Message]] = {}
+
+M = TypeVar("M", bound="Message")
+
+#: Largest array accepted by default (elements).
+DEFAULT_MAX_ELEMENTS = 4096
+
+
+def array_field(shape: tuple[int, ...], max_elements: int = DEFAULT_MAX_ELEMENTS, unit: str = "") -> Any:
+    """Declare a float array field of ``shape`` (``-1`` = any length) with an element cap."""
+    return dataclasses.field(metadata={"shape": shape, "max_elements": max_elements, "unit": unit})
+
+
+def message(cls: type[M]) -> type[M]:
+    """Class decorator: make ``cls`` a frozen dataclass and register it by ``TYPE``."""
+    cls = dataclasses.dataclass(frozen=True, eq=False)(cls)
+    if cls.TYPE in REGISTRY:
+        raise ValueError(f"message type {cls.TYPE!r} registered twice")
+    REGISTRY[cls.TYPE] = cls
+    return cls
+
+
+class Message:
+    """Base of all message types."""
+
+    TYPE: ClassVar[str] = ""
+    VERSION: ClassVar[int] = 1
+
+    def to_body(self) -> dict[str, Any]:
+        """The msgpack-native body (arrays become nested lists)."""
+        body: dict[str, Any] = {}
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            body[f.name] = np.asarray(value, float).tolist() if "shape" in f.metadata else value
+        return body
+
+    @classmethod
+    def from_body(cls: type[M], body: dict[str, Any]) -> M:
+        """Validate a body and build the message; raise :class:`DecodeError` if it does not fit."""
+        hints = get_type_hints(cls)
+        fields = dataclasses.fields(cls)  # type: ignore[arg-type]
+        names = {f.name for f in fields}
+        extra = set(body) - names
+        if extra:
+            raise DecodeError("schema", f"{cls.TYPE}: unknown field {sorted(extra)[0]!r}")
+        values: dict[str, Any] = {}
+        for f in fields:
+            if f.name not in body:
+                raise DecodeError("schema", f"{cls.TYPE}: missing field {f.name!r}")
+            values[f.name] = _check_field(cls.TYPE, f, hints[f.name], body[f.name])
+        return cls(**values)
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self.to_body() == other.to_body()  # type: ignore[union-attr]
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _check_field(type_name: str, f: dataclasses.Field, hint: Any, value: Any) -> Any:
+    where = f"{type_name}.{f.name}"
+    if "shape" in f.metadata:
+        return _check_array(where, value, f.metadata["shape"], f.metadata["max_elements"])
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise DecodeError("schema", f"{where}: expected bool")
+        return value
+    if hint is int:
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise DecodeError("schema", f"{where}: expected int")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise DecodeError("schema", f"{where}: expected float")
+        if not math.isfinite(value):
+            raise DecodeError("nonfinite", f"{where}: {value}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str) or len(value) > 256:
+            raise DecodeError("schema", f"{where}: expected a string of at most 256 characters")
+        return value
+    raise TypeError(f"{where}: unsupported field type {hint!r}")  # a programming error
+
+
+def _check_array(where: str, value: Any, shape: tuple[int, ...], max_elements: int) -> np.ndarray:
+    if not isinstance(value, list):
+        raise DecodeError("schema", f"{where}: expected a list")
+    # Cheap size bound before numpy touches it (nested lists of lists).
+    if len(value) > max_elements:
+        raise DecodeError("schema", f"{where}: more than {max_elements} elements")
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise DecodeError("schema", f"{where}: not a numeric array") from None
+    if arr.size > max_elements:
+        raise DecodeError("schema", f"{where}: more than {max_elements} elements")
+    if arr.ndim != len(shape) or any(s not in (-1, a) for s, a in zip(shape, arr.shape, strict=True)):
+        raise DecodeError("schema", f"{where}: shape {arr.shape} does not fit {shape}")
+    if not np.all(np.isfinite(arr)):
+        raise DecodeError("nonfinite", f"{where}: NaN or Inf")
+    return arr
+
+
+def decode_message(env: Envelope) -> Message:
+    """The typed message inside ``env``; raise :class:`DecodeError` if unknown or invalid."""
+    cls = REGISTRY.get(env.type)
+    if cls is None:
+        raise DecodeError("type", f"unknown message type {env.type!r}")
+    if env.version != cls.VERSION:
+        raise DecodeError("version", f"{env.type} version {env.version} (expected {cls.VERSION})")
+    return cls.from_body(env.body)

@@ -1,0 +1,109 @@
+# SPDX-License-Identifier: Apache-2.0
+"""What a role is, as every transport sees it (in-memory and Zenoh alike).
+
+Lockstep semantics, identical on every transport:
+
+- Simulated time advances in ticks of 1 ms, ``tick = 0, 1, 2, …``. At every tick each role's
+  :meth:`Role.on_tick` is called exactly once, with the messages delivered to it at that tick.
+- A message published while processing tick ``t`` is delivered to each receiver at the tick
+  the link model gives (``t + max(1, delay)``), or not at all (dropped); a message can also be
+  delivered more than once (duplication). Nothing published at tick ``t`` is visible at tick
+  ``t``, so roles of one tick may run in parallel in separate processes.
+- The receivers of a key are the roles, other than the sender, whose subscriptions match it
+  (Zenoh key-expression rules: ``*`` one chunk, ``**`` any number of chunks).
+- The inbox of a tick is ordered by ``(sent tick, sender, key, seq, copy)``: deterministic,
+  independent of wall-clock arrival order.
+- The run ends after the first tick at which any role reports :attr:`Role.finished`, or at the
+  tick limit.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from coloco.bus.envelope import Envelope
+from coloco.bus.messages import Message
+
+
+@dataclass(frozen=True)
+class Publish:
+    """A message a role wants sent on relative ``key``."""
+
+    key: str
+    message: Message
+
+
+@dataclass(frozen=True)
+class Delivery:
+    """A message delivered to a role: its envelope, the decoded message, the delivery tick."""
+
+    envelope: Envelope
+    message: Message
+    tick: int
+    copy: int = 0  # 0 for the original, 1, 2, … for emulated duplicates
+
+
+class Role(ABC):
+    """A participant of the co-simulation: plain logic, no transport code."""
+
+    #: Role name, e.g. ``simhost``, ``supervisor``, ``agent/1``; unique in a run.
+    name: str
+
+    @abstractmethod
+    def subscriptions(self) -> Sequence[str]:
+        """Relative key expressions this role receives (e.g. ``state/agent/1``, ``plan/**``)."""
+
+    @abstractmethod
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        """Process one tick with its deliveries; return what to publish at this tick."""
+
+    @property
+    def finished(self) -> bool:
+        """True once this role wants the run to end (normally only the world does)."""
+        return False
+
+    def summary(self) -> dict[str, Any]:
+        """Figures for the run summary (JSON-serialisable)."""
+        return {}
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Release resources; called once when the run ends, also on failure."""
+
+
+class LinkModel(Protocol):
+    """Decides each message's fate on each link: a pure, seeded function."""
+
+    def deliveries(self, sender: str, receiver: str, key: str, seq: int, sent_tick: int) -> list[int]:
+        """Delivery ticks of one message on one link: ``[]`` = dropped, two entries = duplicated.
+
+        Must be a pure function of its arguments and the model's profile and seed, and every
+        tick must be ``>= sent_tick + 1``.
+        """
+        ...
+
+
+class IdealLinks:
+    """Every message delivered once, one tick after it was sent."""
+
+    def deliveries(self, sender: str, receiver: str, key: str, seq: int, sent_tick: int) -> list[int]:
+        return [sent_tick + 1]
+
+
+class Recorder(Protocol):
+    """Receives every message a transport sends, with its fate on every link (the run log)."""
+
+    def record_sent(self, envelope: Envelope, raw: bytes, deliveries: dict[str, list[int]]) -> None:
+        """One published message: its envelope, its exact wire bytes, and per receiver role the
+        delivery ticks (``[]`` = dropped on that link)."""
+        ...
+
+    def record_rejected(self, receiver: str, tick: int, full_key: str, raw: bytes, reason: str, detail: str) -> None:
+        """A payload a role's transport rejected (malformed, foreign run, wrong version, …)."""
+        ...
+
+    def close(self) -> None:
+        """Flush and finish the log."""
+        ...
