@@ -18,6 +18,7 @@ import math
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
 import numpy as np
+
 from coloco.bus.envelope import DecodeError, Envelope
 
 #: Registered message types by ``TYPE`` name.

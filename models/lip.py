@@ -32,9 +32,12 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 Method = Literal["euler", "rk4"]
+Linearization = Literal["euler", "rk4", "zoh"]
 
-#: Discretisations offered by :meth:`LIPNetwork.step` and :meth:`LIPNetwork.linearize`.
+#: Discretisations offered by :meth:`LIPNetwork.step` (and linearised by :meth:`LIPNetwork.linearize`).
 METHODS: tuple[str, ...] = ("euler", "rk4")
+#: Affine models offered by :meth:`LIPNetwork.linearize`: those of :data:`METHODS`, plus ``zoh``.
+LINEARIZATIONS: tuple[str, ...] = ("euler", "rk4", "zoh")
 
 
 class CoincidentNeighboursError(ValueError):
@@ -48,6 +51,29 @@ class Derivatives:
     f: Array
     f_x: Array
     f_u: Array
+
+
+def expm_taylor(M: Array, tol: float = 1e-15) -> Array:
+    """Matrix exponential by scaling and squaring of a truncated Taylor series.
+
+    Scales ``M`` by 2⁻ˢ until its 1-norm is ≤ 0.5, sums the series until a term falls below
+    ``tol`` relative to the sum, then squares s times. For the small, well-scaled matrices of a
+    LIP network (‖M T_s‖₁ ≈ 1.5) this is accurate to ~1e-14 and much cheaper than a general
+    Padé implementation (tests compare it with scipy.linalg.expm).
+    """
+    norm = float(np.abs(M).sum(axis=0).max())
+    s = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
+    A = M / (2.0**s)
+    E = np.eye(M.shape[0]) + A
+    term = A
+    for k in range(2, 30):
+        term = term @ A / k
+        E += term
+        if np.abs(term).max() <= tol * np.abs(E).max():
+            break
+    for _ in range(s):
+        E = E @ E
+    return E
 
 
 class LIPNetwork:
@@ -144,13 +170,19 @@ class LIPNetwork:
         return x
 
     def linearize(
-        self, x: Array, u: Array, Ts: float, method: Method = "euler", substeps: int = 1
+        self, x: Array, u: Array, Ts: float, method: Linearization = "euler", substeps: int = 1
     ) -> tuple[Array, Array, Array]:
-        """Affine model ``x⁺ ≈ A x + B u + d`` of :meth:`step` at ``(x, u)`` (paper Eq. 10).
+        """Affine model ``x⁺ ≈ A x + B u + d`` at ``(x, u)`` over ``Ts`` seconds (paper Eq. 10).
 
-        Returns ``A = ∂F/∂x`` (4N, 4N), ``B = ∂F/∂u`` (4N, 2N) and ``d = F(x, u) − A x − B u``
-        for the discrete map ``F`` chosen by ``method`` (the exact Jacobian of that map).
+        For ``euler`` and ``rk4``: ``A = ∂F/∂x`` (4N, 4N), ``B = ∂F/∂u`` (4N, 2N) and
+        ``d = F(x, u) − A x − B u``, the exact Jacobians of the discrete map ``F`` of
+        :meth:`step` with that method. For ``zoh``: the exact zero-order-hold discretisation of
+        the continuous-time linearisation ``ẋ ≈ f + f_x (x − x₀) + f_u (u − u₀)``, one matrix
+        exponential; it matches the Jacobian of the exact flow to O(Ts²) and costs one Jacobian
+        evaluation instead of RK4's four (docs/EQUATIONS.md compares their prediction errors).
         """
+        if method == "zoh":
+            return self._linearize_zoh(np.asarray(x, float), np.asarray(u, float).ravel(), Ts)
         self._check_method(method, substeps)
         h = Ts / substeps
         x0 = np.asarray(x, float)
@@ -181,6 +213,16 @@ class LIPNetwork:
                 xk = xk + (h / 6.0) * (d1.f + 2.0 * d2.f + 2.0 * d3.f + d4.f)
             A, B = As @ A, As @ B + Bs
         return A, B, xk - A @ x0 - B @ u
+
+    def _linearize_zoh(self, x: Array, u: Array, Ts: float) -> tuple[Array, Array, Array]:
+        nx, nu = self.n_state, self.n_input
+        der = self.derivatives(x, u)
+        M = np.zeros((nx + nu + 1, nx + nu + 1))
+        M[:nx, :nx] = der.f_x
+        M[:nx, nx : nx + nu] = der.f_u
+        M[:nx, -1] = der.f - der.f_x @ x - der.f_u @ u
+        E = expm_taylor(M * Ts)
+        return E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1].copy()
 
     # -- helpers ------------------------------------------------------------------------------
     def _flat(self, r: Array, rdot: Array, u: Array) -> tuple[Array, Array, Array]:
@@ -228,6 +270,12 @@ class InterconnectedLIP(LIPNetwork):
         D[np.arange(n - 1), np.arange(n - 1)] = 1.0
         D[np.arange(n - 1), np.arange(1, n)] = -1.0
         self._E = np.kron(D, np.eye(2))
+        # Placement tensor: _placement[k, c, 2k + c] = 1, _placement[k, c, 2k + 2 + c] = −1.
+        self._placement = self._E.reshape(n - 1, 2, 2 * n)
+        m = n - 1
+        self._diag = np.arange(m) * (m + 1)
+        self._upper = np.arange(m - 1) * (m + 1) + 1
+        self._lower = np.arange(1, m) * (m + 1) - 1
 
     # -- the paper's objects ------------------------------------------------------------------
     def edges(self, r: Array) -> Array:
@@ -264,7 +312,8 @@ class InterconnectedLIP(LIPNetwork):
     def multipliers(self, r: Array, rdot: Array, u: Array) -> Array:
         """Lagrange multipliers λ (N−1,) in N/m, ``λ_k = λ_{k,k+1}`` (Eq. 5, Theorem 1)."""
         rf, rdf, uf = self._flat(r, rdot, u)
-        return self._solve_lambda(rf, rdf, uf)[0]
+        self._check_edges(np.einsum("ij,ij->i", self.edges(rf), self.edges(rf)))
+        return np.linalg.solve(self.Lambda(rf), self.b(rf, rdf, uf))
 
     def laplacian(self, lam: Array) -> Array:
         """Weighted Laplacian L(λ) (2N, 2N) of Eq. (6); ``L(λ) r`` are the interaction forces (N)."""
@@ -279,52 +328,51 @@ class InterconnectedLIP(LIPNetwork):
 
     # -- internals ----------------------------------------------------------------------------
     def _edge_rows(self, v: Array) -> Array:
-        """(N−1, 2N) matrix with ``v_kᵀ`` at agent k and ``−v_kᵀ`` at agent k+1 in row k."""
-        n = self.n_agents
-        M = np.zeros((n - 1, 2 * n))
-        rows = np.arange(n - 1)
-        for c in range(2):
-            M[rows, 2 * rows + c] = v[:, c]
-            M[rows, 2 * rows + 2 + c] = -v[:, c]
-        return M
+        """Rows ``v_kᵀ`` at agent k and ``−v_kᵀ`` at agent k+1: (N−1, 2) → (N−1, 2N), batched."""
+        return np.einsum("...kc,kcj->...kj", v, self._placement)
 
-    def _solve_lambda(self, r: Array, rdot: Array, u: Array) -> tuple[Array, Array]:
-        Lam = self.Lambda(r)
-        lengths = np.sqrt(np.diag(Lam) / 2.0)
-        if np.any(lengths < self.min_edge_length) or not np.all(np.isfinite(lengths)):
-            k = int(np.argmin(lengths))
+    def _check_edges(self, ee: Array) -> None:
+        bad = ~(ee >= self.min_edge_length**2)
+        if np.any(bad):
+            k = int(np.argmax(bad))
             raise CoincidentNeighboursError(
                 f"agents {k + 1} and {k + 2} are coincident (|r_{k + 1} - r_{k + 2}| = "
-                f"{lengths[k]:.3g} m): Λ_N is singular and λ is undefined (Theorem 1)"
+                f"{np.sqrt(ee[k]) if ee[k] >= 0 else ee[k]:.3g} m): Λ_N is singular and λ is undefined (Theorem 1)"
             )
-        chol = np.linalg.cholesky(Lam)
-        lam = np.linalg.solve(chol.T, np.linalg.solve(chol, self.b(r, rdot, u)))
-        return lam, chol
 
     def _accel_jac(self, r, rdot, u, jac):
-        lam, chol = self._solve_lambda(r, rdot, u)
-        J = self.constraint_jacobian(r)
+        n = self.n_agents
+        R, Rd, U = r.reshape(n, 2), rdot.reshape(n, 2), u.reshape(n, 2)
+        e, ed, du = R[:-1] - R[1:], Rd[:-1] - Rd[1:], U[:-1] - U[1:]
+        ee = np.einsum("ij,ij->i", e, e)
+        self._check_edges(ee)
+        mg_l = self.mass * self.omega2
+        b = mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
+        Lam = np.zeros((n - 1, n - 1))
+        Lam.flat[self._diag] = 2.0 * ee
+        off = -np.einsum("ij,ij->i", e[:-1], e[1:])
+        Lam.flat[self._upper] = off
+        Lam.flat[self._lower] = off
+        if not jac:
+            lam = np.linalg.solve(Lam, b)
+            J = self._edge_rows(e)
+            return self.omega2 * (r - u) + (J.T @ lam) / self.mass, None, None, None
+        J = self._edge_rows(e)
+        Lam_inv = np.linalg.inv(Lam)
+        lam = Lam_inv @ b
         phi = J.T @ lam  # interaction forces (2N,), N
         a = self.omega2 * (r - u) + phi / self.mass
-        if not jac:
-            return a, None, None, None
-
-        def solve(M: Array) -> Array:
-            return np.linalg.solve(chol.T, np.linalg.solve(chol, M))
-
-        e = self.edges(r)
-        mg_l = self.mass * self.omega2
-        Lap = self.laplacian(lam)
-        dphi = phi.reshape(-1, 2)
-        # ∂(Λ λ)/∂r at fixed λ = Φ + J L(λ), Φ row k = (φ_k − φ_{k+1})ᵀ at agent k, minus at k+1.
-        dLam_lam = self._edge_rows(dphi[:-1] - dphi[1:]) + J @ Lap
-        db_r = mg_l * self._edge_rows(self.edges(u) - 2.0 * e)
-        db_rd = -2.0 * self.mass * self._edge_rows(self.edges(rdot))
-        db_u = mg_l * J
-        dlam = solve(np.hstack([db_r - dLam_lam, db_rd, db_u]))
-        n2 = r.size
+        Lap = (self._E.T * np.repeat(lam, 2)) @ self._E  # L(λ)
+        dphi = phi.reshape(n, 2)
+        # ∂(Λλ)/∂r at fixed λ = Φ + J L(λ) with Φ row k = (φ_k − φ_{k+1})ᵀ at agent k, minus at k+1;
+        # ∂b/∂r = (mg/ℓ) rows(Δu − 2e), ∂b/∂ṙ = −2m rows(ė), ∂b/∂u = (mg/ℓ) J.
+        rows = self._edge_rows(np.stack([mg_l * (du - 2.0 * e) - (dphi[:-1] - dphi[1:]), -2.0 * self.mass * ed]))
+        rhs = np.concatenate([rows[0] - J @ Lap, rows[1], mg_l * J], axis=1)
+        dlam = Lam_inv @ rhs
+        n2 = 2 * n
         JT_m = J.T / self.mass
-        a_r = self.omega2 * np.eye(n2) + Lap / self.mass + JT_m @ dlam[:, :n2]
-        a_rd = JT_m @ dlam[:, n2 : 2 * n2]
-        a_u = -self.omega2 * np.eye(n2) + JT_m @ dlam[:, 2 * n2 :]
-        return a, a_r, a_rd, a_u
+        jac_all = JT_m @ dlam  # (2N, 6N)
+        jac_all[:, :n2] += Lap / self.mass
+        jac_all[:, :n2].flat[:: n2 + 1] += self.omega2
+        jac_all[:, 2 * n2 :].flat[:: n2 + 1] -= self.omega2
+        return a, jac_all[:, :n2], jac_all[:, n2 : 2 * n2], jac_all[:, 2 * n2 :]

@@ -1,0 +1,323 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The event-based supervisory MPC of paper Sec. 3, Eqs. (10)–(12), as a sparse QP for PIQP.
+
+At an event sample k (the start of a domain) the LIP network is linearised once at
+``(x[k], u[k−1])`` into ``x⁺ = A x + B u + d`` (Eq. 10) and the QP (12) is solved over
+``N_h = n_h n_g`` samples. The COP of agent i at stage j is ``u = c + T w`` with box-bounded
+parameters ``w`` (:mod:`coloco.models.cop`), which is exactly the support-polygon constraint
+(8): the rectangle in start/stop domains, the stance diagonal's segment in trot domains.
+Decision variables per stage j = 0 … N_h − 1, in this order:
+
+- ``w_j`` (2N): COP parameters of every agent;
+- ``x_{j+1}`` (4N): the predicted network state.
+
+Constraints: the dynamics ``x_{j+1} − A x_j − B T_j w_j = d + B c_j`` (4N equality rows per
+stage), the bounds on ``w`` and the friction condition (11) as the inscribed pyramid
+``|r_i − u_i|_{x,y} ≤ μ ℓ / √2`` (2N rows per stage): for the LIP the horizontal ground force
+is (m g/ℓ)(r_i − u_i) with vertical m g (FIELD-NOTES), so (11) is linear in (x, w). The paper's
+formulation keeps u and convex weights as variables (8N–10N per stage); this one has 6N and
+the same feasible set and optimum. Its sparsity pattern never changes, so PIQP is set up once
+and updated in place.
+
+Cost (12): ``Σ_{j=1}^{N_h−1} ‖x_j − x_j^des‖²_Q + ‖x_{N_h} − x^des‖²_P + Σ_j ‖u_j‖²_R`` with
+scalar-times-identity weights (the j = 0 state term is constant and dropped).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import piqp
+from numpy.typing import NDArray
+
+from coloco.models.cop import parametrize_support
+from coloco.models.gait import TeamGait
+from coloco.models.lip import LINEARIZATIONS, LIPNetwork
+from coloco.supervisor.sparse_pattern import FixedPattern
+
+Array = NDArray[np.float64]
+Discretization = Literal["euler", "rk4", "zoh"]
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Tuning of the supervisory MPC (paper values except where docs/SUPERVISOR.md says why).
+
+    Attributes:
+        horizon_domains: n_h, domains in the horizon (N_h = n_h n_g). The paper uses 1; with a
+            diagonal-segment trot support the COM offset across the diagonal is uncontrollable
+            within one domain and a one-domain horizon diverges for elongated feet, so the
+            default is 2.
+        state_weight: Q = q I (stage cost on x − x_des).
+        terminal_weight: P = p I (terminal cost).
+        input_weight: R = r I (stage cost on u).
+        friction: μ, ground friction coefficient.
+        discretization: affine prediction model (:meth:`LIPNetwork.linearize`): ``euler`` (the
+            paper's Eq. 7; it only predicts an Euler plant and diverges against continuous
+            dynamics), ``rk4`` (Jacobian of the RK4 map) or ``zoh`` (default: exact
+            discretisation of the continuous linearisation, as accurate in closed loop as
+            ``rk4`` at a fraction of the cost; docs/SUPERVISOR.md has the measurements).
+        substeps: integration substeps of the ``euler``/``rk4`` prediction map per sample.
+    """
+
+    horizon_domains: int = 2
+    state_weight: float = 1.0
+    terminal_weight: float = 1e3
+    input_weight: float = 1e-10
+    friction: float = 0.6
+    discretization: Discretization = "zoh"
+    substeps: int = 1
+
+    def __post_init__(self) -> None:
+        if self.horizon_domains < 1:
+            raise ValueError("horizon_domains must be ≥ 1")
+        for name in ("state_weight", "terminal_weight", "input_weight", "friction"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive")
+        if self.discretization not in LINEARIZATIONS:
+            raise ValueError(f"discretization must be one of {LINEARIZATIONS}")
+        if self.substeps < 1:
+            raise ValueError("substeps must be ≥ 1")
+
+
+class PlanningError(RuntimeError):
+    """The QP was not solved; ``status`` is PIQP's status name. The plan must not be used."""
+
+    def __init__(self, status: str, sample: int):
+        super().__init__(f"supervisory MPC at sample {sample}: QP not solved ({status})")
+        self.status = status
+        self.sample = sample
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Optimal network trajectory from event sample ``sample``.
+
+    Attributes:
+        sample: event sample index k (time k T_s).
+        sample_time: T_s (s).
+        states: predicted states x_{k+j|k}, j = 0 … N_h, shape (N_h + 1, 4N).
+        cops: optimal COPs u_{k+j|k}, j = 0 … N_h − 1, shape (N_h, 2N), world frame, m.
+        cost: optimal QP objective (without constant terms).
+        iterations: PIQP iterations.
+        solve_ms: time of the solver call (ms).
+        event_ms: time of the whole event step: linearise + build + solve (ms).
+    """
+
+    sample: int
+    sample_time: float
+    states: Array
+    cops: Array
+    cost: float
+    iterations: int
+    solve_ms: float
+    event_ms: float
+
+    @property
+    def horizon(self) -> int:
+        return self.cops.shape[0]
+
+
+class SupervisoryMPC:
+    """The event-based MPC over a LIP network model (interconnected or independent)."""
+
+    def __init__(self, model: LIPNetwork, team: TeamGait, settings: MPCSettings | None = None):
+        settings = settings or MPCSettings()
+        if model.n_agents != team.n_agents:
+            raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
+        self.model = model
+        self.team = team
+        self.settings = settings
+        sched = team.schedule
+        self.sample_time = sched.sample_time
+        self.horizon = settings.horizon_domains * sched.samples_per_domain
+        self._n = n = model.n_agents
+        self._nx, self._nw = 4 * n, 2 * n
+        self._ns = self._nw + self._nx
+        self._friction_bound = settings.friction * model.height / math.sqrt(2.0)
+        self._tabulate_team()
+        self._build_pattern()
+        self._solver: piqp.SparseSolver | None = None
+
+    @property
+    def n_variables(self) -> int:
+        """Decision variables of the QP (6 N N_h)."""
+        return self.horizon * self._ns
+
+    # -- per-domain data, tabulated once ---------------------------------------------------------
+    def _tabulate_team(self) -> None:
+        sched = self.team.schedule
+        m = sched.n_domains
+        n = self._n
+        self._centers = np.empty((m + 1, n, 2))
+        self._axes = np.empty((m + 1, n, 2, 2))
+        self._lower = np.empty((m + 1, n, 2))
+        self._upper = np.empty((m + 1, n, 2))
+        for d in range(1, m + 1):
+            for i, agent in enumerate(self.team.agents):
+                par = parametrize_support(*agent.support(d))
+                self._centers[d, i], self._axes[d, i] = par.center, par.axes
+                self._lower[d, i], self._upper[d, i] = par.lower, par.upper
+        lines = [a.reference_line() for a in self.team.agents]
+        self._ref_p0 = np.array([ln[0] for ln in lines])
+        self._ref_p1 = np.array([ln[1] for ln in lines])
+        self._ref_t = np.array([[ln[2], ln[3]] for ln in lines])
+
+    def reference(self, times: Array) -> tuple[Array, Array]:
+        """Desired COM positions and velocities (len(times), N, 2) of every agent."""
+        t = np.asarray(times, float)[:, None]
+        t1, t2 = self._ref_t[:, 0], self._ref_t[:, 1]
+        span = np.maximum(t2 - t1, 1e-12)
+        s = np.clip((t - t1) / span, 0.0, 1.0)  # (len, N)
+        moving = ((t > t1) & (t < t2))[..., None]
+        delta = self._ref_p1 - self._ref_p0
+        return self._ref_p0 + s[..., None] * delta, np.where(moving, delta / span[:, None], 0.0)
+
+    # -- layout -------------------------------------------------------------------------------
+    def _w(self, j: int) -> int:
+        return j * self._ns
+
+    def _x(self, j: int) -> int:
+        """Column of x_j (j ≥ 1)."""
+        return (j - 1) * self._ns + self._nw
+
+    def _build_pattern(self) -> None:
+        n, nx, nw, Nh = self._n, self._nx, self._nw, self.horizon
+        nz = Nh * self._ns
+
+        def block(r0: int, c0: int, nr: int, nc: int) -> tuple[Array, Array]:
+            r, c = np.meshgrid(np.arange(nr) + r0, np.arange(nc) + c0, indexing="ij")
+            return r.ravel(), c.ravel()
+
+        def agent_blocks(r0: int, c0: int, entries: list[tuple[int, int]]) -> tuple[Array, Array]:
+            rows = [r0 + 2 * i + a for i in range(n) for a, _ in entries]
+            cols = [c0 + 2 * i + b for i in range(n) for _, b in entries]
+            return np.array(rows), np.array(cols)
+
+        def stack(blocks: list[tuple[Array, Array]]) -> tuple[Array, Array, Array]:
+            rows, cols = np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
+            return rows, cols, np.zeros(len(rows))
+
+        full_2x2 = [(0, 0), (0, 1), (1, 0), (1, 1)]
+        eq = FixedPattern(Nh * nx, nz)
+        for j in range(Nh):
+            eq.add_block(j * nx, self._x(j + 1), np.eye(nx))
+        self._slot_A = None
+        if Nh > 1:
+            self._slot_A = eq.add_entries(*stack([block(j * nx, self._x(j), nx, nx) for j in range(1, Nh)]))
+        self._slot_BT = eq.add_entries(*stack([block(j * nx, self._w(j), nx, nw) for j in range(Nh)]))
+        self._eq = eq
+        self._Aeq = eq.freeze()
+
+        ineq = FixedPattern(Nh * nw, nz)
+        for j in range(1, Nh):
+            ineq.add_block(j * nw, self._x(j), np.hstack([np.eye(nw), np.zeros((nw, nw))]))
+        self._slot_T = ineq.add_entries(*stack([agent_blocks(j * nw, self._w(j), full_2x2) for j in range(Nh)]))
+        self._ineq = ineq
+        self._G = ineq.freeze()
+
+        s = self.settings
+        cost = FixedPattern(nz, nz)
+        diag = np.zeros(nz)
+        for j in range(Nh):
+            w = s.terminal_weight if j == Nh - 1 else s.state_weight
+            diag[self._x(j + 1) : self._x(j + 1) + nx] = 2.0 * w
+        xcols = np.flatnonzero(diag)
+        cost.add_entries(xcols, xcols, diag[xcols])
+        upper_2x2 = [(0, 0), (0, 1), (1, 1)]
+        self._slot_Pw = cost.add_entries(*stack([agent_blocks(self._w(j), self._w(j), upper_2x2) for j in range(Nh)]))
+        self._cost = cost
+        self._P = cost.freeze()
+        self._x_weights = diag
+        self._beq = np.zeros(Nh * nx)
+        self._c = np.zeros(nz)
+        self._h_l = np.zeros(Nh * nw)
+        self._h_u = np.zeros(Nh * nw)
+        self._x_l = np.full(nz, -np.inf)
+        self._x_u = np.full(nz, np.inf)
+        self._wcols = np.concatenate([np.arange(self._w(j), self._w(j) + nw) for j in range(Nh)])
+        self._xcols = np.concatenate([np.arange(self._x(j + 1), self._x(j + 1) + nx) for j in range(Nh)])
+
+    # -- one event ----------------------------------------------------------------------------
+    def solve(self, sample: int, x: Array, u_prev: Array) -> Plan:
+        """Plan from event sample ``sample`` with measured state ``x`` (4N,) and last COPs ``u_prev`` (2N,).
+
+        Raises :class:`PlanningError` if PIQP does not return a solution.
+        """
+        t0 = time.perf_counter()
+        s = self.settings
+        x = np.asarray(x, float)
+        A, B, d = self.model.linearize(x, u_prev, self.sample_time, s.discretization, s.substeps)
+        centers, axes = self._fill(sample, x, A, B, d)
+        t1 = time.perf_counter()
+        solver = self._solver
+        if solver is None:
+            solver = piqp.SparseSolver()
+            solver.settings.kkt_solver = piqp.KKTSolver.sparse_multistage
+            solver.settings.verbose = False
+            solver.setup(self._P, self._c, self._Aeq, self._beq, self._G, self._h_l, self._h_u, self._x_l, self._x_u)
+            self._solver = solver
+        else:
+            solver.update(
+                P=self._P, c=self._c, A=self._Aeq, b=self._beq, G=self._G,
+                h_l=self._h_l, h_u=self._h_u, x_l=self._x_l, x_u=self._x_u,
+            )
+        status = solver.solve()
+        t2 = time.perf_counter()
+        if status != piqp.PIQP_SOLVED:
+            raise PlanningError(getattr(status, "name", str(status)), sample)
+        z = np.asarray(solver.result.x)
+        Nh, n = self.horizon, self._n
+        states = np.empty((Nh + 1, self._nx))
+        states[0] = x
+        states[1:] = z[self._xcols].reshape(Nh, self._nx)
+        w = z[self._wcols].reshape(Nh, n, 2)
+        cops = (centers + np.einsum("jiab,jib->jia", axes, w)).reshape(Nh, 2 * n)
+        t3 = time.perf_counter()
+        return Plan(
+            sample=sample,
+            sample_time=self.sample_time,
+            states=states,
+            cops=cops,
+            cost=float(solver.result.info.primal_obj),
+            iterations=int(solver.result.info.iter),
+            solve_ms=(t2 - t1) * 1e3,
+            event_ms=(t3 - t0) * 1e3,
+        )
+
+    def _fill(self, sample: int, x0: Array, A: Array, B: Array, d: Array) -> tuple[Array, Array]:
+        """Write the event's values into the fixed-pattern matrices and vectors."""
+        Nh, nx, nw, n = self.horizon, self._nx, self._nw, self._n
+        sched = self.team.schedule
+        doms = np.minimum(np.arange(sample, sample + Nh) // sched.samples_per_domain + 1, sched.n_domains)
+        centers, axes = self._centers[doms], self._axes[doms]  # (Nh, N, 2), (Nh, N, 2, 2)
+        if self._slot_A is not None:
+            self._eq.set(self._slot_A, np.broadcast_to(-A, (Nh - 1, nx, nx)))
+        BT = np.einsum("rib,jibc->jric", B.reshape(nx, n, 2), axes).reshape(Nh, nx, nw)
+        self._eq.set(self._slot_BT, -BT)
+        self._eq.commit()
+        beq = d + centers.reshape(Nh, nw) @ B.T  # (Nh, nx)
+        beq[0] += A @ x0
+        self._beq[:] = beq.ravel()
+        self._ineq.set(self._slot_T, -axes)
+        self._ineq.commit()
+        bound = self._friction_bound
+        shift = centers.reshape(Nh, nw).copy()
+        shift[0] -= x0[:nw]
+        self._h_l[:] = (shift - bound).ravel()
+        self._h_u[:] = (shift + bound).ravel()
+        self._x_l[self._wcols] = self._lower[doms].ravel()
+        self._x_u[self._wcols] = self._upper[doms].ravel()
+        # Cost: x terms −2 W x_des; COP terms R‖c + T w‖² = R(wᵀTᵀT w + 2 cᵀT w) + const.
+        pos, vel = self.reference((sample + 1 + np.arange(Nh)) * self.sample_time)
+        xdes = np.concatenate([pos.reshape(Nh, nw), vel.reshape(Nh, nw)], axis=1).ravel()
+        self._c[self._xcols] = -self._x_weights[self._xcols] * xdes
+        r = self.settings.input_weight
+        TtT = np.einsum("jiab,jiac->jibc", axes, axes)
+        self._cost.set(self._slot_Pw, 2.0 * r * TtT.reshape(Nh, n, 4)[..., [0, 1, 3]])
+        self._cost.commit()
+        self._c[self._wcols] = (2.0 * r * np.einsum("jiab,jia->jib", axes, centers)).ravel()
+        return centers, axes
