@@ -2,7 +2,7 @@
 """Network profiles: which emulated delay, loss, duplication and reordering applies to which link.
 
 The data model, with the closed-form expectations of each distribution and loss model. A link
-is (sender role, receiver role, relative key); the first rule whose three globs match it applies,
+is (sender role, receiver role, relative key); the first rule whose three patterns match it applies,
 a link no rule matches is ideal. Times are in ms of simulated time (1 tick = 1 ms). Profiles are
 read and validated by :mod:`coloco.bus.profile_loader`; the format is in docs/NETWORK.md.
 """
@@ -10,10 +10,11 @@ read and validated by :mod:`coloco.bus.profile_loader`; the format is in docs/NE
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, replace
 from statistics import NormalDist
 from typing import Any
+
+from coloco.bus.keyexpr import matches
 
 #: Delay distributions, see :class:`Delay`.
 DISTRIBUTIONS = ("constant", "uniform", "normal", "exponential", "pareto")
@@ -144,7 +145,12 @@ Loss = BernoulliLoss | GilbertElliottLoss
 
 @dataclass(frozen=True)
 class LinkRule:
-    """Link model for the links (sender, receiver, key) its three globs match."""
+    """Link model for the links (sender, receiver, key) its three patterns match.
+
+    The patterns are key expressions (:mod:`coloco.bus.keyexpr`): ``/``-separated chunks, a ``*``
+    chunk matches exactly one chunk (``agent/*`` matches ``agent/1``), a ``**`` chunk any number,
+    zero included (``plan/**`` matches ``plan`` and ``plan/a/b``).
+    """
 
     sender: str
     receiver: str
@@ -155,7 +161,7 @@ class LinkRule:
     reorder: float = 0.0
 
     def matches(self, sender: str, receiver: str, key: str) -> bool:
-        return all(glob_matches(p, n) for p, n in ((self.sender, sender), (self.receiver, receiver), (self.key, key)))
+        return matches(self.sender, sender) and matches(self.receiver, receiver) and matches(self.key, key)
 
     @property
     def loss_rate(self) -> float:
@@ -200,21 +206,3 @@ class NetworkProfile:
         """Plain-data form that :func:`parse_profile` reads back to an equal profile."""
         links = [rule.to_dict() for rule in self.links]
         return {"name": self.name, "description": self.description, "seed": self.seed, "links": links}
-
-
-def glob_matches(pattern: str, name: str) -> bool:
-    """Zenoh-like glob over ``/``-separated chunks: ``*`` matches within one chunk (``agent/*``
-    matches ``agent/1``, ``agent*`` matches ``agent1``), a ``**`` chunk matches zero or more chunks."""
-    return _match_chunks(tuple(pattern.split("/")), tuple(name.split("/")))
-
-
-def _match_chunks(pattern: tuple[str, ...], chunks: tuple[str, ...]) -> bool:
-    if not pattern:
-        return not chunks
-    head, rest = pattern[0], pattern[1:]
-    if head == "**":
-        return any(_match_chunks(rest, chunks[i:]) for i in range(len(chunks) + 1))
-    if not chunks:
-        return False
-    regex = "[^/]*".join(re.escape(part) for part in head.split("*"))
-    return re.fullmatch(regex, chunks[0]) is not None and _match_chunks(rest, chunks[1:])

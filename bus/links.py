@@ -31,7 +31,6 @@ from coloco.bus.link_profile import (
     LinkRule,
     Loss,
     NetworkProfile,
-    glob_matches,
 )
 from coloco.bus.profile_loader import load_profile, parse_profile
 
@@ -45,7 +44,6 @@ __all__ = [
     "Loss",
     "NetworkProfile",
     "ProfileLinks",
-    "glob_matches",
     "load_profile",
     "parse_profile",
 ]

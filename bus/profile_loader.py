@@ -17,12 +17,12 @@ Any unknown key, wrong type, value out of range, duplicate YAML key or unreadabl
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from coloco.bus.keyexpr import KeyExprError, check_expr
 from coloco.bus.link_profile import (
     DISTRIBUTIONS,
     BernoulliLoss,
@@ -33,9 +33,6 @@ from coloco.bus.link_profile import (
     NetworkProfile,
 )
 from coloco.errors import ConfigError
-
-_FORBIDDEN_IN_GLOB = re.compile(r"[\s?#$\[\]{}]")
-
 
 
 def load_profile(path: str | Path) -> NetworkProfile:
@@ -84,9 +81,9 @@ def _rule(src: str, path: str, value: Any) -> LinkRule:
     if reorder > 0.0 and delay is None:
         raise ConfigError(src, f"{path}.reorder", "needs a delay (reordered messages skip the delay)")
     return LinkRule(
-        sender=_glob(src, f"{path}.from", m["from"]),
-        receiver=_glob(src, f"{path}.to", m["to"]),
-        key=_glob(src, f"{path}.key", m.get("key", "**")),
+        sender=_pattern(src, f"{path}.from", m["from"]),
+        receiver=_pattern(src, f"{path}.to", m["to"]),
+        key=_pattern(src, f"{path}.key", m.get("key", "**")),
         delay=delay,
         loss=_loss(src, f"{path}.loss", m["loss"]) if "loss" in m else None,
         duplicate=_probability(src, f"{path}.duplicate", m.get("duplicate", 0.0)),
@@ -177,18 +174,11 @@ def _string(src: str, path: str, value: Any) -> str:
     return value
 
 
-def _glob(src: str, path: str, value: Any) -> str:
-    pattern = _string(src, path, value)
-    if not pattern:
-        raise ConfigError(src, path, "must not be empty")
-    if _FORBIDDEN_IN_GLOB.search(pattern):
-        raise ConfigError(src, path, f"{pattern!r}: only letters, digits, '/', '*' and punctuation like '-_.' allowed")
-    for chunk in pattern.split("/"):
-        if not chunk:
-            raise ConfigError(src, path, f"{pattern!r} has an empty chunk (leading, trailing or double '/')")
-        if "**" in chunk and chunk != "**":
-            raise ConfigError(src, path, f"{pattern!r}: '**' must be a whole chunk")
-    return pattern
+def _pattern(src: str, path: str, value: Any) -> str:
+    try:
+        return check_expr(_string(src, path, value))
+    except KeyExprError as exc:
+        raise ConfigError(src, path, str(exc)) from None
 
 
 def _join(path: str, key: str) -> str:

@@ -26,7 +26,6 @@ from coloco.bus.links import (
     GilbertElliottLoss,
     NetworkProfile,
     ProfileLinks,
-    glob_matches,
     load_profile,
     parse_profile,
 )
@@ -304,15 +303,17 @@ def test_seeds_links_and_keys_get_independent_streams() -> None:
         ("plan/**", "plan", True),
         ("state/*", "state/agent/1", False),
         ("state/**/1", "state/agent/1", True),
-        ("agent*", "agent12", True),
-        ("agent*", "agent/1", False),
         ("a/*/c", "a/b/c", True),
         ("supervisor", "supervisor2", False),
         ("a.b", "axb", False),  # '.' is literal
     ],
 )
-def test_glob_matches(pattern: str, name: str, expected: bool) -> None:
-    assert glob_matches(pattern, name) is expected
+def test_patterns_match_like_key_expressions(pattern: str, name: str, expected: bool) -> None:
+    for field, link in (("from", (name, "x", "k")), ("to", ("x", name, "k")), ("key", ("x", "y", name))):
+        rule = {"from": "**", "to": "**", field: pattern, "delay": {"base_ms": 9}}
+        links = ProfileLinks(parse_profile({"links": [rule]}))
+        assert (links.describe(*link)["rule"] == 0) is expected
+        assert links.deliveries(*link, 0, 0) == ([9] if expected else [1])
 
 
 def test_first_matching_rule_wins() -> None:
@@ -367,7 +368,7 @@ _loss = st.one_of(
     st.builds(lambda p, r, h, k: {"gilbert_elliott": {"p": p, "r": r, "loss_bad": h, "loss_good": k}},
               st.floats(0.001, 1), _probability, _probability, _probability),
 )
-_glob = st.sampled_from(["agent/*", "supervisor", "**", "agent/**", "state/*", "plan/**", "sim*"])
+_glob = st.sampled_from(["agent/*", "supervisor", "**", "agent/**", "state/*", "plan/**", "simhost"])
 _rule = st.fixed_dictionaries(
     {"from": _glob, "to": _glob},
     optional={"key": _glob, "delay": _delay, "loss": _loss, "duplicate": _probability},
@@ -448,6 +449,7 @@ _BAD_PROFILES = [
     ({"links": [{"from": "agent//1", "to": "supervisor"}]}, "links[0].from"),
     ({"links": [{"from": "agent/*", "to": "super**"}]}, "links[0].to"),
     (_rule_with(key="state/#"), "links[0].key"),
+    (_rule_with(key="state/agent*"), "links[0].key"),
     (_rule_with(key=""), "links[0].key"),
 ]
 
