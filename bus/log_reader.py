@@ -189,7 +189,7 @@ class LogReader:
                 return
             opcode, length = _RECORD_HEAD.unpack(head)
             if length > os.fstat(f.fileno()).st_size - st.offset - len(head):
-                st.stop_reason = f"file ends inside a record (opcode {opcode:#04x}, {length} bytes)"
+                st.stop_reason = f"file ends inside a {_opcode_name(opcode)} record of {length} bytes"
                 return
             body = f.read(length)
             if len(body) < length:
@@ -264,6 +264,13 @@ class LogReader:
                 yield from self._message(_RECORD_HEAD.pack(opcode, len(body)) + body, 0, _RECORD_HEAD.size + len(body))
         except Exception:  # a malformed record: skip it
             self.status.bad_records += 1
+
+
+def _opcode_name(opcode: int) -> str:
+    try:
+        return Opcode(opcode).name.lower().replace("_", " ")
+    except ValueError:
+        return f"unknown (opcode {opcode:#04x})"
 
 
 def _chunk_data(chunk: Chunk) -> bytes:
