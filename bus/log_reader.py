@@ -29,14 +29,15 @@ from typing import Any, NamedTuple
 
 import msgpack
 import zstandard
-from coloco.bus import log_layout as layout
-from coloco.bus.envelope import DecodeError, Envelope
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Header, Metadata, Schema
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from coloco import __version__
+from coloco.bus import log_layout as layout
+from coloco.bus.envelope import DecodeError, Envelope
+from coloco.bus.keyexpr import KeyMatcher
 from coloco.errors import ConfigError
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -132,8 +133,8 @@ class LogReader:
 
     def sent(self, keys: Iterable[str] | None = None) -> Iterator[SentMessage]:
         """Logged messages with their fates, in log order; ``keys`` = key expressions to keep
-        (``*`` one chunk, ``**`` any number), default all."""
-        patterns = None if keys is None else [k.split("/") for k in keys]
+        (``*`` one chunk, ``**`` any number; :mod:`coloco.bus.keyexpr`), default all."""
+        wanted = None if keys is None else KeyMatcher(keys)
         pending: tuple[Envelope, bytes] | None = None
         for msg in self.messages():
             if msg.topic == layout.DELIVERIES_TOPIC:
@@ -153,7 +154,7 @@ class LogReader:
                     self.status.missing_fates += 1
                     yield SentMessage(pending[0], pending[1], {})
                     pending = None
-                if patterns is not None and not any(_key_matches(p, msg.topic.split("/")) for p in patterns):
+                if wanted is not None and not wanted(msg.topic):
                     continue
                 try:
                     pending = (Envelope.decode(msg.data), msg.data)
@@ -301,15 +302,6 @@ def _unpack(data: bytes, default: Any = None) -> Any:
         return msgpack.unpackb(data, raw=False, strict_map_key=False)
     except Exception:  # msgpack raises several unrelated types
         return default
-
-
-def _key_matches(pattern: list[str], key: list[str]) -> bool:
-    """Zenoh-style match of key chunks: ``*`` = one chunk, ``**`` = any number of chunks."""
-    if not pattern:
-        return not key
-    if pattern[0] == "**":
-        return any(_key_matches(pattern[1:], key[i:]) for i in range(len(key) + 1))
-    return bool(key) and pattern[0] in ("*", key[0]) and _key_matches(pattern[1:], key[1:])
 
 
 def iter_sent(path: str | Path, keys: Iterable[str] | None = None) -> Iterator[SentMessage]:

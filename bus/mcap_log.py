@@ -29,11 +29,11 @@ from types import TracebackType
 from typing import Any
 
 import msgpack
-from coloco.bus import log_layout as layout
-from coloco.bus.envelope import Envelope
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from coloco import __version__
+from coloco.bus import log_layout as layout
+from coloco.bus.envelope import Envelope
 
 #: Default uncompressed size at which a chunk is closed, bytes.
 DEFAULT_CHUNK_BYTES = 128 * 1024
