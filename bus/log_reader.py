@@ -170,9 +170,9 @@ class LogReader:
             if msg.topic == layout.EVENTS_TOPIC:
                 ev = _unpack(msg.data)
                 if isinstance(ev, dict):
-                    detail = ev.get("detail")
-                    yield LogEvent(int(ev.get("tick", 0)), str(ev.get("kind", "")), int(ev.get("wall", 0)),
-                                   detail if isinstance(detail, dict) else {})
+                    tick, wall, detail = ev.get("tick"), ev.get("wall"), ev.get("detail")
+                    yield LogEvent(tick if isinstance(tick, int) else -1, str(ev.get("kind", "")),
+                                   wall if isinstance(wall, int) else 0, detail if isinstance(detail, dict) else {})
 
     def _records(self, f: Any) -> Iterator[Schema | Channel | Metadata | LogMessage]:
         st = self.status
@@ -243,28 +243,29 @@ class LogReader:
                          data[start + _MESSAGE_HEAD_SIZE: end], channel_id)
 
     def _parse(self, opcode: int, body: bytes) -> Iterator[Schema | Channel | Metadata | LogMessage]:
-        stream = ReadDataStream(BytesIO(body))
+        if opcode == Opcode.MESSAGE:  # a message outside any chunk (other writers)
+            yield from self._message(_RECORD_HEAD.pack(opcode, len(body)) + body, 0, _RECORD_HEAD.size + len(body))
+            return
+        reader = {Opcode.SCHEMA: Schema.read, Opcode.CHANNEL: Channel.read, Opcode.METADATA: Metadata.read,
+                  Opcode.HEADER: Header.read}[opcode]
         try:
-            if opcode == Opcode.SCHEMA:
-                schema = Schema.read(stream)
-                if schema.id not in self.schemas:  # the summary section repeats schemas
-                    self.schemas[schema.id] = schema
-                    yield schema
-            elif opcode == Opcode.CHANNEL:
-                channel = Channel.read(stream)
-                if channel.id not in self.channels:
-                    self.channels[channel.id] = channel
-                    yield channel
-            elif opcode == Opcode.METADATA:
-                meta = Metadata.read(stream)
-                self.metadata[meta.name] = meta.metadata
-                yield meta
-            elif opcode == Opcode.HEADER:
-                self.header = Header.read(stream)
-            else:
-                yield from self._message(_RECORD_HEAD.pack(opcode, len(body)) + body, 0, _RECORD_HEAD.size + len(body))
+            record = reader(ReadDataStream(BytesIO(body)))
         except Exception:  # a malformed record: skip it
             self.status.bad_records += 1
+            return
+        if isinstance(record, Schema):
+            if record.id not in self.schemas:  # the summary section repeats schemas and channels
+                self.schemas[record.id] = record
+                yield record
+        elif isinstance(record, Channel):
+            if record.id not in self.channels:
+                self.channels[record.id] = record
+                yield record
+        elif isinstance(record, Metadata):
+            self.metadata[record.name] = record.metadata
+            yield record
+        else:
+            self.header = record
 
 
 def _opcode_name(opcode: int) -> str:

@@ -101,7 +101,8 @@ class RunLog:
     def record_sent(self, envelope: Envelope, raw: bytes, deliveries: dict[str, list[int]]) -> None:
         """Log one sent message (its exact wire bytes) and its fate on every link.
 
-        Raises ValueError, before writing anything, for a negative tick or sequence number.
+        Raises ValueError, before writing anything, for a negative tick or sequence number or a
+        key under the reserved ``_coloco/`` prefix.
         """
         if self._closed:
             self.late_records += 1
