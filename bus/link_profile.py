@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 from statistics import NormalDist
 from typing import Any
 
-from coloco.bus.keyexpr import matches
+from coloco.bus.keyexpr import matches as key_matches
 
 #: Delay distributions, see :class:`Delay`.
 DISTRIBUTIONS = ("constant", "uniform", "normal", "exponential", "pareto")
@@ -161,7 +161,7 @@ class LinkRule:
     reorder: float = 0.0
 
     def matches(self, sender: str, receiver: str, key: str) -> bool:
-        return matches(self.sender, sender) and matches(self.receiver, receiver) and matches(self.key, key)
+        return key_matches(self.sender, sender) and key_matches(self.receiver, receiver) and key_matches(self.key, key)
 
     @property
     def loss_rate(self) -> float:

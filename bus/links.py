@@ -63,12 +63,17 @@ class _Stream:
         for part in (sender, receiver, key):
             raw = part.encode()
             self._base.update(len(raw).to_bytes(4, "little") + raw)
+        self._last: tuple[int, tuple[float, ...]] = (-1, ())  # the Gilbert–Elliott chain asks for the same seq
 
     def uniforms(self, seq: int) -> tuple[float, ...]:
+        if self._last[0] == seq:
+            return self._last[1]
         digest = self._base.copy()
         digest.update(seq.to_bytes(8, "little"))
         # 52 bits per uniform: (k + 0.5)·2⁻⁵² is exact, so u is never 0 or 1.
-        return tuple(((word >> 12) + 0.5) * 2.0**-52 for word in struct.unpack("<8Q", digest.digest()))
+        values = tuple(((word >> 12) + 0.5) * 2.0**-52 for word in struct.unpack("<8Q", digest.digest()))
+        self._last = (seq, values)
+        return values
 
 
 class _GilbertElliottChain:
