@@ -1,0 +1,87 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The reduced-order closed loop in one process: supervisory MPC against the nonlinear LIP network.
+
+At every event sample (domain start) the planner — the supervisory MPC, or the individual
+baseline — plans from the measured network state; its optimal COPs are applied sample by sample
+(zero-order hold) to :class:`~coloco.simhost.lip_world.LIPWorld`, which integrates the nonlinear
+interconnected dynamics at 1 ms with RK4. This is the paper's idealised loop (no
+communication delay); ``coloco launch`` runs the same scenario over a bus with emulated links.
+
+Deployments (Remark 4): ``leader`` — one planner solves for all; ``homogeneous`` — every agent
+runs its own planner on the same inputs and applies its own part of its own plan.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from coloco.deploy.scenario import Scenario
+from coloco.deploy.trajectory import PlanEvent, ReducedRecord
+from coloco.models.lip import CoincidentNeighboursError
+from coloco.simhost.lip_world import LIPWorld
+from coloco.supervisor.mpc import Plan, PlanningError
+
+#: Any |r| beyond this (m) counts as divergence.
+DIVERGENCE_M = 100.0
+
+
+def run_reduced(
+    scenario: Scenario, dt: float = 1e-3, progress: Callable[[int, int], None] | None = None
+) -> ReducedRecord:
+    """Simulate ``scenario`` (domains + settle domains); ``progress(done, total)`` per domain."""
+    n = scenario.n_agents
+    model = scenario.network_model()
+    planners = [scenario.planner() for _ in range(n if scenario.deployment == "homogeneous" else 1)]
+    world = LIPWorld(model, scenario.initial_state(), dt)
+    record = ReducedRecord(dt=dt, states=[world.x.copy()])
+    n_g = scenario.gait.samples_per_domain
+    ticks_per_sample = round(scenario.gait.sample_time / dt)
+    n_domains = scenario.domains + scenario.settle_domains
+    u_prev = world.x[: 2 * n].copy()  # COP under the COM: no horizontal force
+    plans: list[Plan | None] = [None] * len(planners)
+    for k in range(n_domains * n_g):
+        if k % n_g == 0:
+            for p_idx, planner in enumerate(planners):
+                try:
+                    plan = planner.solve(k, world.x, u_prev)
+                except PlanningError as exc:
+                    record.events.append(PlanEvent(k, world.tick, exc.status, float("nan"), float("nan")))
+                    continue  # keep executing the previous plan (it spans n_h domains)
+                plans[p_idx] = plan
+                record.events.append(
+                    PlanEvent(k, world.tick, "solved", plan.event_ms, plan.solve_ms, plan.cost, plan.iterations)
+                )
+            if progress is not None:
+                progress(k // n_g + 1, n_domains)
+        u = _cops(plans, k, u_prev)
+        try:
+            for _ in range(ticks_per_sample):
+                lam = world.multipliers(u)
+                x = world.step(u).copy()
+                record.cops.append(u)
+                record.multipliers.append(lam)
+                record.states.append(x)
+        except CoincidentNeighboursError as exc:
+            record.outcome = f"coincident neighbours at t = {world.time:.3f} s: {exc}"
+            return record
+        if not np.all(np.isfinite(world.x)) or np.max(np.abs(world.x[: 2 * n])) > DIVERGENCE_M:
+            record.outcome = f"diverged at t = {world.time:.3f} s"
+            return record
+        u_prev = u
+    return record
+
+
+def _cops(plans: list[Plan | None], k: int, u_prev: np.ndarray) -> np.ndarray:
+    """COPs for sample k: a leader's plan for everyone, or each homogeneous agent's own part.
+
+    A sample no plan covers (only possible after failed events) holds the last COPs.
+    """
+    u = u_prev.copy()
+    for p_idx, plan in enumerate(plans):
+        if plan is None or not 0 <= k - plan.sample < plan.horizon:
+            continue
+        own = slice(None) if len(plans) == 1 else slice(2 * p_idx, 2 * p_idx + 2)
+        u[own] = plan.cops[k - plan.sample][own]
+    return u

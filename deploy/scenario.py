@@ -1,0 +1,194 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Scenario files: what a run simulates, as validated frozen dataclasses.
+
+A scenario names the agents (start COM positions, optional per-agent step, gait phase and
+yaw), the step per trot step, the number of domains and, optionally, every model and planner
+parameter; everything not given takes the paper's value (or the documented coloco default
+where the paper's diverges, docs/SUPERVISOR.md). docs/SCENARIOS.md lists every key.
+
+Example (the paper's N = 3 reduced-order scenario)::
+
+    name: paper-n3
+    agents:
+      - {start: [0.2, 1.0]}
+      - {start: [0.0, 0.0]}
+      - {start: [-0.5, -1.0]}
+    step: [0.03, 0.0]     # step length per trot step, m
+    domains: 20           # m_d
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from coloco.deploy.schema import build, load_yaml, require
+from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
+from coloco.models.lip import InterconnectedLIP
+from coloco.supervisor.individual import IndividualMPC
+from coloco.supervisor.mpc import MPCSettings, SupervisoryMPC
+
+Vec2 = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent: start COM (x, y) in m (world), optional own step (m), phase (0 / 1), yaw (rad)."""
+
+    start: Vec2
+    step: Vec2 | None = None
+    phase: int = 0
+    yaw: float = 0.0
+    payload_kg: float = 0.0
+
+    def validate(self, file: str, path: str) -> None:
+        require(self.phase in (0, 1), file, f"{path}.phase", f"must be 0 or 1, got {self.phase}")
+        require(self.payload_kg >= 0, file, f"{path}.payload_kg", f"must be ≥ 0, got {self.payload_kg}")
+
+
+@dataclass(frozen=True)
+class LipSpec:
+    """Reduced-order model: agent mass (kg), COM height ℓ (m), gravity (m/s²)."""
+
+    mass: float = 35.0
+    height: float = 0.5
+    g: float = 9.81
+
+    def validate(self, file: str, path: str) -> None:
+        for name in ("mass", "height", "g"):
+            v = getattr(self, name)
+            require(v > 0, file, f"{path}.{name}" if path else name, f"must be positive, got {v}")
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    """Timing: sample time T_s (s) and samples per domain n_g."""
+
+    sample_time: float = 0.08
+    samples_per_domain: int = 4
+
+    def validate(self, file: str, path: str) -> None:
+        require(self.sample_time > 0, file, f"{path}.sample_time", f"must be positive, got {self.sample_time}")
+        require(self.samples_per_domain >= 1, file, f"{path}.samples_per_domain",
+                f"must be ≥ 1, got {self.samples_per_domain}")  # fmt: skip
+        ticks = self.sample_time * 1000.0
+        require(abs(ticks - round(ticks)) < 1e-9, file, f"{path}.sample_time",
+                f"must be a whole number of 1 ms ticks, got {self.sample_time}")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FeetSpec:
+    """Nominal foot layout around the COM: half length and half width (m), heading frame."""
+
+    half_length: float = 0.30
+    half_width: float = 0.15
+
+    def validate(self, file: str, path: str) -> None:
+        for name in ("half_length", "half_width"):
+            v = getattr(self, name)
+            require(0 < v <= 1.0, file, f"{path}.{name}", f"must be in (0, 1] m, got {v}")
+
+
+@dataclass(frozen=True)
+class MPCSpec:
+    """Supervisory MPC settings (see :class:`coloco.supervisor.mpc.MPCSettings`)."""
+
+    horizon_domains: int = 2
+    state_weight: float = 1.0
+    terminal_weight: float = 1e3
+    input_weight: float = 1e-10
+    friction: float = 0.6
+    discretization: Literal["euler", "rk4", "zoh"] = "zoh"
+    substeps: int = 1
+
+    def validate(self, file: str, path: str) -> None:
+        require(self.horizon_domains >= 1, file, f"{path}.horizon_domains", f"must be ≥ 1, got {self.horizon_domains}")
+        require(self.substeps >= 1, file, f"{path}.substeps", f"must be ≥ 1, got {self.substeps}")
+        for name in ("state_weight", "terminal_weight", "input_weight", "friction"):
+            v = getattr(self, name)
+            require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
+
+    def settings(self) -> MPCSettings:
+        return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario file (docs/SCENARIOS.md)."""
+
+    name: str
+    agents: tuple[AgentSpec, ...]
+    step: Vec2
+    domains: int
+    description: str = ""
+    world: Literal["lip", "pybullet"] = "lip"
+    controller: Literal["supervisory", "individual"] = "supervisory"
+    deployment: Literal["leader", "homogeneous"] = "leader"
+    seed: int = 0
+    tolerance_m: float = 0.01
+    settle_domains: int = 0
+    lip: LipSpec = field(default_factory=LipSpec)
+    gait: GaitSpec = field(default_factory=GaitSpec)
+    feet: FeetSpec = field(default_factory=FeetSpec)
+    mpc: MPCSpec = field(default_factory=MPCSpec)
+    network: str | None = None
+
+    def validate(self, file: str, path: str) -> None:
+        require(bool(self.name.strip()), file, "name", "must not be empty")
+        require(len(self.agents) >= 2, file, "agents", f"needs at least 2 agents, got {len(self.agents)}")
+        require(self.domains >= 3, file, "domains", f"needs at least 3 (start, trot, stop), got {self.domains}")
+        require(self.tolerance_m > 0, file, "tolerance_m", f"must be positive, got {self.tolerance_m}")
+        require(self.settle_domains >= 0, file, "settle_domains", f"must be ≥ 0, got {self.settle_domains}")
+        for i in range(len(self.agents) - 1):
+            gap = math.dist(self.agents[i].start, self.agents[i + 1].start)
+            require(gap > 1e-6, file, f"agents[{i + 1}].start",
+                    f"coincides with agents[{i}].start: adjacent agents must not share a COM (Theorem 1)")  # fmt: skip
+
+    # -- what the scenario builds ---------------------------------------------------------------
+    @property
+    def n_agents(self) -> int:
+        return len(self.agents)
+
+    def team(self) -> TeamGait:
+        """The agents' walks."""
+        layout = FootLayout(self.feet.half_length, self.feet.half_width)
+        return TeamGait(tuple(
+            AgentGait(
+                start=a.start,
+                step=a.step if a.step is not None else self.step,
+                schedule=GaitSchedule(self.domains, self.gait.samples_per_domain, self.gait.sample_time, a.phase),
+                layout=layout,
+                yaw=a.yaw,
+            )
+            for a in self.agents
+        ))  # fmt: skip
+
+    def network_model(self) -> InterconnectedLIP:
+        """The interconnected LIP network of the team (the plant of reduced-order runs)."""
+        return InterconnectedLIP(self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
+
+    def planner(self) -> SupervisoryMPC | IndividualMPC:
+        """A fresh planner of the scenario's controller kind."""
+        team, settings = self.team(), self.mpc.settings()
+        if self.controller == "individual":
+            return IndividualMPC(team, settings, self.lip.mass, self.lip.height, self.lip.g)
+        return SupervisoryMPC(self.network_model(), team, settings)
+
+    def initial_state(self) -> np.ndarray:
+        """Network state at rest at the start positions (4N,)."""
+        starts = np.array([a.start for a in self.agents], float)
+        return np.concatenate([starts.ravel(), np.zeros(2 * self.n_agents)])
+
+
+def parse_scenario(data: dict[str, Any], file: str = "<scenario>") -> Scenario:
+    """Validate a parsed scenario mapping."""
+    return build(Scenario, data, file)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file; every problem is a one-line ConfigError."""
+    return parse_scenario(load_yaml(path), str(path))
