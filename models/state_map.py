@@ -18,6 +18,7 @@ index map between PyBullet's and Pinocchio's joint orders by name, never by posi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -40,14 +41,24 @@ class BulletBaseState:
 
 def quat_to_matrix(quat_xyzw: ArrayLike) -> Array:
     """Rotation matrix (3, 3) of a quaternion ``(x, y, z, w)``; it is normalised first."""
-    x, y, z, w = np.asarray(quat_xyzw, float) / np.linalg.norm(quat_xyzw)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    x, y, z, w = (float(c) for c in quat_xyzw)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _cross(a: Array, b: Array) -> Array:
+    """Cross product of two 3-vectors (np.cross is slow for one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _unit_quat(quat: ArrayLike) -> Array:
+    q = np.asarray(quat, float)
+    return q / math.sqrt(float(q @ q))
 
 
 def bullet_to_pinocchio(
@@ -57,15 +68,14 @@ def bullet_to_pinocchio(
 
     ``base_com`` is ``c``, the base COM in the base link frame (m).
     """
-    quat = np.asarray(base.orientation, float)
-    quat = quat / np.linalg.norm(quat)
+    quat = _unit_quat(base.orientation)
     R = quat_to_matrix(quat)
     rc = R @ np.asarray(base_com, float)
     omega = np.asarray(base.angular_velocity, float)
     p = np.asarray(base.position, float) - rc
-    v_lin = R.T @ (np.asarray(base.linear_velocity, float) - np.cross(omega, rc))
+    v_lin = (np.asarray(base.linear_velocity, float) - _cross(omega, rc)) @ R
     q = np.concatenate([p, quat, np.asarray(joint_positions, float)])
-    v = np.concatenate([v_lin, R.T @ omega, np.asarray(joint_velocities, float)])
+    v = np.concatenate([v_lin, omega @ R, np.asarray(joint_velocities, float)])
     return q, v
 
 
@@ -75,12 +85,12 @@ def pinocchio_to_bullet(q: ArrayLike, v: ArrayLike, base_com: ArrayLike) -> tupl
     v = np.asarray(v, float)
     if q.shape[0] != v.shape[0] + 1 or q.shape[0] < 7:
         raise ValueError(f"free-flyer q and v need len(q) = len(v) + 1 ≥ 7, got {q.shape[0]} and {v.shape[0]}")
-    quat = q[3:7] / np.linalg.norm(q[3:7])
+    quat = _unit_quat(q[3:7])
     R = quat_to_matrix(quat)
     rc = R @ np.asarray(base_com, float)
     omega = R @ v[3:6]
     base = BulletBaseState(
-        position=q[:3] + rc, orientation=quat, linear_velocity=R @ v[:3] + np.cross(omega, rc), angular_velocity=omega
+        position=q[:3] + rc, orientation=quat, linear_velocity=R @ v[:3] + _cross(omega, rc), angular_velocity=omega
     )
     return base, q[7:].copy(), v[6:].copy()
 
