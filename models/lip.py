@@ -53,24 +53,21 @@ class Derivatives:
     f_u: Array
 
 
-def expm_taylor(M: Array, tol: float = 1e-15) -> Array:
-    """Matrix exponential by scaling and squaring of a truncated Taylor series.
+def expm_taylor(M: Array) -> Array:
+    """Matrix exponential by scaling and squaring of a degree-12 Taylor polynomial (Horner form).
 
-    Scales ``M`` by 2⁻ˢ until its 1-norm is ≤ 0.5, sums the series until a term falls below
-    ``tol`` relative to the sum, then squares s times. For the small, well-scaled matrices of a
-    LIP network (‖M T_s‖₁ ≈ 1.5) this is accurate to ~1e-14 and much cheaper than a general
-    Padé implementation (tests compare it with scipy.linalg.expm).
+    ``M`` is scaled by 2⁻ˢ until its 1-norm is ≤ 1/4; the truncation error of the degree-12
+    polynomial is then below (1/4)¹³/13! ≈ 2e-18 relative, before squaring. For the small,
+    well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5) this is as accurate as a general
+    Padé implementation and several times cheaper (tests compare it with scipy.linalg.expm).
     """
     norm = float(np.abs(M).sum(axis=0).max())
-    s = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
-    A = M / (2.0**s)
-    E = np.eye(M.shape[0]) + A
-    term = A
-    for k in range(2, 30):
-        term = term @ A / k
-        E += term
-        if np.abs(term).max() <= tol * np.abs(E).max():
-            break
+    s = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
+    A = M * (0.5**s)
+    eye = np.eye(M.shape[0])
+    E = eye + A / 12.0
+    for k in range(11, 0, -1):
+        E = eye + (A @ E) / k
     for _ in range(s):
         E = E @ E
     return E

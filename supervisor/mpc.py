@@ -141,6 +141,8 @@ class SupervisoryMPC:
         self._tabulate_team()
         self._build_pattern()
         self._solver: piqp.SparseSolver | None = None
+        self._last_axes: Array | None = None
+        self._shapes_changed = True
 
     @property
     def n_variables(self) -> int:
@@ -261,9 +263,11 @@ class SupervisoryMPC:
             solver.setup(self._P, self._c, self._Aeq, self._beq, self._G, self._h_l, self._h_u, self._x_l, self._x_u)
             self._solver = solver
         else:
+            # P and G depend only on the support shapes in the horizon; pass them when they change.
+            changed = {"P": self._P, "G": self._G} if self._shapes_changed else {}
             solver.update(
-                P=self._P, c=self._c, A=self._Aeq, b=self._beq, G=self._G,
-                h_l=self._h_l, h_u=self._h_u, x_l=self._x_l, x_u=self._x_u,
+                c=self._c, A=self._Aeq, b=self._beq, h_l=self._h_l, h_u=self._h_u, x_l=self._x_l, x_u=self._x_u,
+                **changed,
             )
         status = solver.solve()
         t2 = time.perf_counter()
@@ -302,8 +306,11 @@ class SupervisoryMPC:
         beq = d + centers.reshape(Nh, nw) @ B.T  # (Nh, nx)
         beq[0] += A @ x0
         self._beq[:] = beq.ravel()
-        self._ineq.set(self._slot_T, -axes)
-        self._ineq.commit()
+        self._shapes_changed = self._last_axes is None or not np.array_equal(axes, self._last_axes)
+        self._last_axes = axes
+        if self._shapes_changed:
+            self._ineq.set(self._slot_T, -axes)
+            self._ineq.commit()
         bound = self._friction_bound
         shift = centers.reshape(Nh, nw).copy()
         shift[0] -= x0[:nw]
@@ -316,8 +323,9 @@ class SupervisoryMPC:
         xdes = np.concatenate([pos.reshape(Nh, nw), vel.reshape(Nh, nw)], axis=1).ravel()
         self._c[self._xcols] = -self._x_weights[self._xcols] * xdes
         r = self.settings.input_weight
-        TtT = np.einsum("jiab,jiac->jibc", axes, axes)
-        self._cost.set(self._slot_Pw, 2.0 * r * TtT.reshape(Nh, n, 4)[..., [0, 1, 3]])
-        self._cost.commit()
+        if self._shapes_changed:
+            TtT = np.einsum("jiab,jiac->jibc", axes, axes)
+            self._cost.set(self._slot_Pw, 2.0 * r * TtT.reshape(Nh, n, 4)[..., [0, 1, 3]])
+            self._cost.commit()
         self._c[self._wcols] = (2.0 * r * np.einsum("jiab,jia->jib", axes, centers)).ravel()
         return centers, axes
