@@ -14,6 +14,7 @@ Register a new type with the :func:`message` decorator; docs/PROTOCOL.md lists t
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
@@ -61,7 +62,7 @@ class Message:
     @classmethod
     def from_body(cls: type[M], body: dict[str, Any]) -> M:
         """Validate a body and build the message; raise :class:`DecodeError` if it does not fit."""
-        hints = get_type_hints(cls)
+        hints = _hints(cls)
         fields = dataclasses.fields(cls)  # type: ignore[arg-type]
         names = {f.name for f in fields}
         extra = set(body) - names
@@ -80,6 +81,12 @@ class Message:
         return self.to_body() == other.to_body()  # type: ignore[union-attr]
 
     __hash__ = None  # type: ignore[assignment]
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """Resolved field annotations of a message class (cached: resolving them costs ~50 µs)."""
+    return get_type_hints(cls)
 
 
 def _check_field(type_name: str, f: dataclasses.Field, hint: Any, value: Any) -> Any:

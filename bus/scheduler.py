@@ -28,6 +28,7 @@ import time
 import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from coloco.bus.envelope import KEY_ROOT, DecodeError, Envelope
 from coloco.bus.keyexpr import KeyExprError, KeyMatcher, check_key
@@ -196,14 +197,16 @@ class _Slots:
     def __init__(self) -> None:
         self.announced_upto = 0  # every seq below was announced
         self.awaited: dict[int, int] = {}  # announced seq -> CRC, not received yet
-        self.held: dict[int, list[tuple[int, bytes, Envelope]]] = {}  # unannounced seq -> (crc, raw, env)
+        self.held: dict[int, list[tuple[int, bytes, Envelope, Any]]] = {}  # seq -> (crc, raw, env, prepared)
 
 
 class Inbound:
     """A receiver's view of the wire: checks payloads, matches them against announcements.
 
-    ``on_resolved(envelope, raw)`` is called exactly once per announced message the receiver
-    subscribes to, when both its announcement and its bytes are in.
+    ``on_resolved(envelope, raw, prepared)`` is called exactly once per announced message the
+    receiver subscribes to, when both its announcement and its bytes are in; ``prepared`` is what
+    ``prepare(envelope)`` returned when the payload arrived (work done off the barrier's critical
+    path, e.g. decoding the body; None without ``prepare``).
     """
 
     def __init__(
@@ -211,8 +214,10 @@ class Inbound:
         run_id: str,
         name: str,
         subscriptions: Sequence[str],
-        on_resolved: Callable[[Envelope, bytes], None],
+        on_resolved: Callable[[Envelope, bytes, Any], None],
         report: RejectReport | None = None,
+        prepare: Callable[[Envelope], Any] | None = None,
+        max_held: int = MAX_HELD,
     ):
         self.run_id = run_id
         self.name = name
@@ -223,6 +228,8 @@ class Inbound:
         self.reported = 0
         self._on_resolved = on_resolved
         self._report = report
+        self._prepare = prepare
+        self._max_held = max_held
         self._slots: dict[tuple[str, str], _Slots] = {}
         self._awaited = 0
         self._held = 0
@@ -278,12 +285,12 @@ class Inbound:
             else:
                 del slots.awaited[env.seq]
                 self._awaited -= 1
-                self._on_resolved(env, raw)
+                self._on_resolved(env, raw, self._prepare(env) if self._prepare else None)
             return
-        if self._held >= MAX_HELD:
-            self.reject(key, raw, "overflow", f"more than {MAX_HELD} unannounced payloads held")
+        if self._held >= self._max_held:
+            self.reject(key, raw, "overflow", f"more than {self._max_held} unannounced payloads held")
             return
-        slots.held.setdefault(env.seq, []).append((crc, raw, env))
+        slots.held.setdefault(env.seq, []).append((crc, raw, env, self._prepare(env) if self._prepare else None))
         self._held += 1
 
     def announce(self, announcements: Iterable[Announcement]) -> None:
@@ -302,13 +309,13 @@ class Inbound:
             for i, crc in enumerate(a.crcs):
                 seq = a.first_seq + i
                 chosen = None
-                for held_crc, raw, env in slots.held.pop(seq, ()):
+                for held_crc, raw, env, prepared in slots.held.pop(seq, ()):
                     self._held -= 1
                     if chosen is None and held_crc == crc:
-                        chosen = (env, raw)
+                        chosen = (env, raw, prepared)
                     else:
                         reason = "stale" if held_crc == crc else "mismatch"
-                        self.reject(a.key, raw, reason, f"{a.sender} seq {seq}: not the announced message")
+                        self._reject_held(a.key, raw, prepared, reason, f"{a.sender} seq {seq}: not the announced one")
                 if chosen is None:
                     slots.awaited[seq] = crc
                     self._awaited += 1
@@ -316,14 +323,28 @@ class Inbound:
                     self._on_resolved(*chosen)
             slots.announced_upto = a.first_seq + len(a.crcs)
 
+    def _reject_held(self, key: str, raw: bytes, prepared: Any, reason: str, detail: str) -> None:
+        # A payload that was also malformed is counted under its own, more telling, reason.
+        if isinstance(prepared, DecodeError):
+            self.reject(key, raw, prepared.reason, prepared.detail)
+        else:
+            self.reject(key, raw, reason, detail)
+
     def finish(self) -> None:
         """End of run: every payload still held was never announced; reject it."""
         for (sender, key), slots in sorted(self._slots.items()):
             for seq, held in sorted(slots.held.items()):
-                for _crc, raw, _env in held:
-                    self.reject(key, raw, "unannounced", f"{sender} seq {seq} was never announced")
+                for _crc, raw, _env, prepared in held:
+                    self._reject_held(key, raw, prepared, "unannounced", f"{sender} seq {seq} was never announced")
             slots.held.clear()
         self._held = 0
+
+
+def _decode_body(env: Envelope) -> Message | DecodeError:
+    try:
+        return decode_message(env)
+    except DecodeError as exc:
+        return exc
 
 
 class RoleInbox:
@@ -339,12 +360,12 @@ class RoleInbox:
     ):
         self.name = name
         self.links = links
-        self.inbound = Inbound(run_id, name, subscriptions, self._resolved, report)
+        self.inbound = Inbound(run_id, name, subscriptions, self._resolved, report, _decode_body)
         self.counts: dict[str, LinkCounts] = {}
         self._pending: dict[int, list[tuple[tuple[int, str, str, int, int], Delivery]]] = {}
         self._next_tick = 0
 
-    def _resolved(self, env: Envelope, raw: bytes) -> None:
+    def _resolved(self, env: Envelope, raw: bytes, message: Message | DecodeError) -> None:
         counts = self.counts.get(env.sender)
         if counts is None:
             counts = self.counts[env.sender] = LinkCounts()
@@ -353,11 +374,9 @@ class RoleInbox:
         if not ticks:
             counts.dropped += 1
         counts.copies += len(ticks)
-        try:
-            message = decode_message(env)
-        except DecodeError as exc:
+        if isinstance(message, DecodeError):
             counts.rejected += 1
-            self.inbound.reject(env.key, raw, exc.reason, exc.detail)
+            self.inbound.reject(env.key, raw, message.reason, message.detail)
             return
         order = (env.tick, env.sender, env.key, env.seq)
         for copy, tick in enumerate(ticks):

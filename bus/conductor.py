@@ -1,0 +1,371 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The lockstep conductor: runs in the hub process, advances simulated time over Zenoh.
+
+It lives in the launcher's router-mode session rather than in the world role: every done marker
+reaches it and every go leaves it in one hop (a role in a client session would add a hop each
+way), and it is the process that must outlive the roles anyway to report their deaths. The
+world still owns time in the sense that matters: ticks advance only when every role (the world
+included) is done, and the run ends when the world says it is finished.
+
+Per tick ``t``: wait for ``_clock/done/<role>`` with tick ``t`` from every role and for the
+recorder's acknowledgement of go ``t + 1 - recorder_lag``; then publish ``_clock/go`` for ``t + 1``
+carrying every role's announcements of tick ``t`` (sorted by sender, key) — the watermark. After
+the tick at which a role reports finished, or the tick limit, the go says ``stop``. Failures —
+a ``_clock/fail``, a vanished liveliness token, a dead process, a barrier timeout, Ctrl-C — end
+the run with a :class:`~coloco.bus.result.RunFailure` naming the role and the tick.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import queue
+import signal
+import time
+from array import array
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import zenoh
+
+from coloco.bus import control
+from coloco.bus.envelope import DecodeError
+from coloco.bus.keyexpr import KeyExprError, check_expr
+from coloco.bus.result import LinkCounts, RunFailure, RunResult
+from coloco.bus.scheduler import Announcement, check_role_name
+from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts
+
+_SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR = range(5)
+
+#: How long a participant that seems gone (token vanished, process exited) may still have its
+#: fail or bye in flight before the conductor decides, s.
+_GRACE_S = 0.3
+
+
+class _RunFailedError(Exception):
+    def __init__(self, failure: RunFailure):
+        super().__init__(str(failure))
+        self.failure = failure
+
+
+@dataclass
+class _Member:
+    name: str
+    hello: control.Hello
+    bye: control.Bye | None = None
+    done: int = -1  # last tick done (recorder: last go acknowledged)
+    gone: bool = False  # token vanished or process exited
+
+
+def describe_exit(code: int | None) -> str:
+    if code is None:
+        return "exited"
+    if code < 0:
+        try:
+            return f"was killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"was killed by signal {-code}"
+    return f"exited with status {code}"
+
+
+class Conductor:
+    """Barrier and failure detector of one run; call :meth:`run` once.
+
+    Args:
+        session: the hub's (router-mode) session.
+        run_id: the run.
+        participants: how many participants must join (roles + the recorder, if any).
+        max_ticks: tick limit.
+        timeouts: wall-clock limits.
+        recorder_lag: ticks the recorder may lag (≥ 1).
+        describe: names launch index ``i`` before its participant has joined (e.g. its factory).
+    """
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        run_id: str,
+        participants: int,
+        max_ticks: int,
+        timeouts: Timeouts = DEFAULT_TIMEOUTS,
+        recorder_lag: int = 4,
+        describe: Callable[[int], str] = lambda i: f"process #{i}",
+    ):
+        if recorder_lag < 1:
+            raise ValueError("recorder_lag must be >= 1")
+        self.session = session
+        self.run_id = run_id
+        self.prefix = f"coloco/{run_id}/"
+        self.expected = participants
+        self.max_ticks = max_ticks
+        self.timeouts = timeouts
+        self.recorder_lag = recorder_lag
+        self.describe = describe
+        self.q: queue.SimpleQueue[tuple[int, Any, Any]] = queue.SimpleQueue()
+        self.members: dict[str, _Member] = {}
+        self.by_index: dict[int, str] = {}
+        self.errors: dict[int, str] = {}
+        self.rejections: dict[tuple[str, str], int] = {}
+        self.tick = 0
+        self._dones: dict[str, control.Done] = {}
+        self._suspects: dict[str, tuple[float, str]] = {}
+        self._ticking = False
+        #: perf_counter() at each go published (for benchmarks: the lockstep period per tick).
+        self.go_times = array("d")
+        self._entities: list[Any] = []
+        self._entities.append(session.declare_subscriber(self.prefix + control.CLOCK + "/**", self._on_sample))
+        self._entities.append(
+            session.liveliness().declare_subscriber(self.prefix + control.ALIVE + "**", self._on_alive, history=True)
+        )
+        self._entities.append(session.liveliness().declare_token(self.prefix + control.ALIVE + control.CONDUCTOR))
+        self._go = session.declare_publisher(
+            self.prefix + control.GO, congestion_control=zenoh.CongestionControl.BLOCK, express=True
+        )
+        self._finish = session.declare_publisher(
+            self.prefix + control.FINISH, congestion_control=zenoh.CongestionControl.BLOCK, express=True
+        )
+
+    # -- callbacks and events (any thread) -------------------------------------------------------
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        self.q.put((_SAMPLE, str(sample.key_expr), sample.payload.to_bytes()))
+
+    def _on_alive(self, sample: zenoh.Sample) -> None:
+        kind = _DEAD if sample.kind == zenoh.SampleKind.DELETE else _ALIVE
+        self.q.put((kind, str(sample.key_expr), None))
+
+    def post_exit(self, index: int, exitcode: int | None) -> None:
+        """The process of launch index ``index`` has exited (called by the process watcher)."""
+        self.q.put((_EXIT, index, exitcode))
+
+    def post_error(self, index: int, text: str) -> None:
+        """The process of launch index ``index`` could not start its participant."""
+        self.q.put((_ERROR, index, text))
+
+    # -- helpers -----------------------------------------------------------------------------------
+    @property
+    def roles(self) -> list[str]:
+        return sorted(n for n, m in self.members.items() if m.hello.kind == "role")
+
+    @property
+    def recorder(self) -> _Member | None:
+        return self.members.get(control.RECORDER)
+
+    def _reject(self, key: str, reason: str) -> None:
+        self.rejections[(key, reason)] = self.rejections.get((key, reason), 0) + 1
+
+    def _fail(self, role: str, reason: str, detail: str = "") -> _RunFailedError:
+        return _RunFailedError(RunFailure(role, self.tick, reason, detail))
+
+    def _pump(self, deadline: float) -> bool:
+        """Handle one event; False if the deadline passed first."""
+        while True:
+            now = time.monotonic()
+            self._expire_suspects(now)
+            if now >= deadline:
+                return False
+            wake = deadline
+            if self._suspects:
+                wake = min(wake, min(t for t, _ in self._suspects.values()) + _GRACE_S)
+            try:
+                kind, a, b = self.q.get(timeout=max(0.0, wake - now))
+            except queue.Empty:
+                continue
+            break
+        if kind == _SAMPLE:
+            self._on_control(a[len(self.prefix):], b)
+        elif kind == _DEAD:
+            name = a[len(self.prefix) + len(control.ALIVE):]
+            if name in self.members:
+                self._suspect(name, "its liveliness token vanished (process died or lost its session)")
+        elif kind == _EXIT:
+            self._on_exit(a, b)
+        elif kind == _ERROR:
+            self.errors[a] = b
+            raise self._fail(self.by_index.get(a, self.describe(a)), b)
+        return True
+
+    def _suspect(self, name: str, reason: str) -> None:
+        """``name`` seems gone; its fail or bye may still be in flight: decide after a grace period."""
+        self._suspects.setdefault(name, (time.monotonic(), reason))
+
+    def _expire_suspects(self, now: float) -> None:
+        for name, (since, reason) in list(self._suspects.items()):
+            member = self.members.get(name)
+            if member is not None and member.bye is not None and not self._ticking:
+                del self._suspects[name]  # left after its bye, during shut-down: clean
+                member.gone = True
+            elif now - since >= _GRACE_S:
+                del self._suspects[name]
+                if member is not None:
+                    member.gone = True
+                raise self._fail(name, reason)
+
+    def _on_exit(self, index: int, code: int | None) -> None:
+        name = self.by_index.get(index)
+        if name is not None and code == 0:
+            return  # a clean exit; its liveliness token vanishes after its bye, and that is what we go by
+        who = name or self.describe(index)
+        when = "" if name is not None else " before joining"
+        detail = self.errors.get(index, "")
+        self._suspect(who, f"its process {describe_exit(code)}{when}" + (f": {detail}" if detail else ""))
+
+    def _on_control(self, key: str, payload: bytes) -> None:
+        try:
+            if key.startswith(control.DONE):
+                self._on_done(key[len(control.DONE):], payload)
+            elif key.startswith(control.HELLO):
+                self._on_hello(key[len(control.HELLO):], control.decode_hello(payload))
+            elif key.startswith(control.BYE):
+                member = self.members.get(key[len(control.BYE):])
+                if member is not None:
+                    member.bye = control.decode_bye(payload)
+            elif key.startswith(control.FAIL):
+                name = key[len(control.FAIL):]
+                if name in self.members:
+                    fail = control.decode_fail(payload)
+                    raise _RunFailedError(RunFailure(name, fail.tick, fail.reason, fail.detail))
+                self._reject(key, "control")
+            # go, finish and rejected reports are ours or the recorder's: nothing to do
+        except DecodeError:
+            self._reject(key, "control")
+
+    def _on_hello(self, name: str, hello: control.Hello) -> None:
+        known = self.members.get(name)
+        if known is not None:
+            if known.hello.index != hello.index:
+                raise self._fail(name, f"role name used twice (launch #{known.hello.index} and #{hello.index})")
+            return  # a repeated hello
+        try:
+            if hello.kind == "recorder":
+                if name != control.RECORDER:
+                    raise ValueError(f"the recorder must be named {control.RECORDER!r}")
+            else:
+                check_role_name(name)
+            for expr in hello.subscriptions:
+                check_expr(expr)
+        except (ValueError, KeyExprError) as exc:
+            raise self._fail(name, str(exc)) from None
+        self.members[name] = _Member(name, hello)
+        self.by_index[hello.index] = name
+
+    def _on_done(self, name: str, payload: bytes) -> None:
+        member = self.members.get(name)
+        if member is None:
+            self._reject(control.DONE + name, "control")
+            return
+        done = control.decode_done(payload, name)
+        if member.hello.kind == "recorder":
+            member.done = max(member.done, done.tick)
+        elif done.tick == self.tick and name not in self._dones:
+            self._dones[name] = done
+            member.done = done.tick
+        else:
+            self._reject(control.DONE + name, "control")
+
+    def _publish_go(self, go: control.Go) -> None:
+        self._go.put(control.encode(go))
+        self.go_times.append(time.perf_counter())
+
+    # -- phases ------------------------------------------------------------------------------------
+    def run(self) -> RunResult:
+        """Join every participant, tick until the end, shut down; never raises on a failed run."""
+        result = RunResult(self.run_id)
+        start = time.perf_counter()
+        last: tuple[Announcement, ...] = ()
+        try:
+            self._join()
+            start = time.perf_counter()
+            self._ticking = True
+            last = self._tick_loop(result)
+            self._ticking = False
+            self._publish_go(control.Go(self.tick + 1, last, stop=True))
+        except _RunFailedError as exc:
+            result.failure = exc.failure
+        except KeyboardInterrupt:
+            result.failure = RunFailure("", self.tick, "interrupted by the user")
+        self._ticking = False
+        result.wall_s = time.perf_counter() - start
+        if result.failure is not None:
+            result.finished_by = ()
+            with contextlib.suppress(zenoh.ZError):
+                self._publish_go(control.Go(self.tick, (), stop=True, abort=result.failure.reason))
+        self._shutdown(result)
+        return result
+
+    def _join(self) -> None:
+        deadline = time.monotonic() + self.timeouts.startup_s
+        while len(self.members) < self.expected:
+            if not self._pump(deadline):
+                absent = [self.describe(i) for i in range(self.expected) if i not in self.by_index] or ["?"]
+                raise self._fail(absent[0], f"{len(absent)} of {self.expected} participants did not join within "
+                                            f"{self.timeouts.startup_s:g} s ({', '.join(absent)})")
+        if not self.roles:
+            raise self._fail("", "no role joined the run")
+
+    def _tick_loop(self, result: RunResult) -> tuple[Announcement, ...]:
+        roles = self.roles
+        roster = tuple((n, self.members[n].hello.subscriptions) for n in roles)
+        recorder = self.recorder
+        go = control.Go(0, (), roster)
+        while True:
+            self._dones.clear()
+            self.tick = go.tick
+            self._publish_go(go)
+            deadline = time.monotonic() + self.timeouts.tick_s
+            need_ack = go.tick + 1 - self.recorder_lag
+            while len(self._dones) < len(roles) or (recorder is not None and recorder.done < need_ack):
+                if not self._pump(deadline):
+                    late = [n for n in roles if n not in self._dones] or [control.RECORDER]
+                    raise self._fail(late[0], f"not done with tick {self.tick} within {self.timeouts.tick_s:g} s "
+                                              f"(waiting for {', '.join(late)})")
+            result.ticks = self.tick + 1
+            anns = tuple(a for n in roles for a in self._dones[n].announcements)
+            finished = tuple(n for n in roles if self._dones[n].finished)
+            if finished or result.ticks >= self.max_ticks:
+                result.finished_by = finished
+                return anns
+            go = control.Go(self.tick + 1, anns)
+
+    def _shutdown(self, result: RunResult) -> None:
+        """Collect every bye (roles first), then let the recorder finish and close its log."""
+        deadline = time.monotonic() + self.timeouts.shutdown_s
+        roles = [m for m in self.members.values() if m.hello.kind == "role"]
+        self._drain(deadline, lambda: all(m.bye is not None or m.gone for m in roles))
+        recorder = self.recorder
+        if recorder is not None and not recorder.gone:
+            reports = {m.name: m.bye.reports for m in roles if m.bye is not None}
+            with contextlib.suppress(zenoh.ZError):
+                self._finish.put(control.encode(control.Finish(reports)))
+            self._drain(time.monotonic() + self.timeouts.shutdown_s, lambda: recorder.bye is not None or recorder.gone)
+        for m in self.members.values():
+            if m.bye is None:
+                continue
+            if m.hello.kind == "role":
+                result.summaries[m.name] = m.bye.summary
+            result.rejections[m.name] = {(k, r): n for k, r, n in m.bye.rejections}
+            for sender, counts in m.bye.links:
+                result.links[(sender, m.name)] = LinkCounts.from_list(list(counts))
+        if self.rejections:
+            result.rejections[control.CONDUCTOR] = dict(self.rejections)
+        if result.failure is None:
+            unclean = sorted(m.name for m in self.members.values() if m.bye is None)
+            if unclean:
+                result.failure = RunFailure(unclean[0], self.tick, "did not close cleanly within "
+                                                                   f"{self.timeouts.shutdown_s:g} s")
+
+    def _drain(self, deadline: float, done: Callable[[], bool]) -> None:
+        """Handle events until ``done()`` or the deadline; later failures no longer change the result."""
+        while not done():
+            try:
+                if not self._pump(deadline):
+                    return
+            except _RunFailedError:
+                continue
+            except KeyboardInterrupt:
+                return
+
+    def close(self) -> None:
+        for entity in reversed(self._entities):
+            with contextlib.suppress(zenoh.ZError):
+                entity.undeclare()
+        self._entities.clear()

@@ -1,0 +1,229 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The lockstep barrier's control messages and their keys under ``coloco/<run_id>/``.
+
+Participant → conductor (``<name>`` is the role name, or ``_recorder``):
+
+- ``_clock/hello/<name>``  :class:`Hello` — joined, with its subscriptions (repeated until go 0).
+- ``_clock/done/<name>``   :class:`Done` — tick done, with the tick's :class:`Announcement` s.
+- ``_clock/fail/<name>``   :class:`Fail` — the role raised or gave up; the run ends.
+- ``_clock/bye/<name>``    :class:`Bye` — closed cleanly: summary and counts.
+- ``_clock/rejected/<name>`` :class:`Rejected` — one rejected payload, for the recorder's log.
+
+Conductor → participants:
+
+- ``_clock/go``     :class:`Go` — run tick ``tick`` once the announced messages are in (or stop).
+- ``_clock/finish`` :class:`Finish` — to the recorder: every role has said bye; close the log.
+
+Liveliness tokens: ``_alive/<name>`` per participant, ``_alive/_conductor`` for the hub.
+
+Every payload is one msgpack map; :func:`decode` checks it field by field and raises
+:class:`~coloco.bus.envelope.DecodeError` (reason ``control``), so garbage on these keys is
+counted and ignored, never fatal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import msgpack
+
+from coloco.bus.envelope import DecodeError
+from coloco.bus.scheduler import Announcement
+
+CLOCK = "_clock"
+HELLO = f"{CLOCK}/hello/"
+DONE = f"{CLOCK}/done/"
+FAIL = f"{CLOCK}/fail/"
+BYE = f"{CLOCK}/bye/"
+REJECTED = f"{CLOCK}/rejected/"
+GO = f"{CLOCK}/go"
+FINISH = f"{CLOCK}/finish"
+ALIVE = "_alive/"
+CONDUCTOR = "_conductor"
+RECORDER = "_recorder"
+
+#: Largest raw payload quoted in a :class:`Rejected` report (bytes); longer ones are cut.
+MAX_QUOTED = 4096
+
+
+@dataclass(frozen=True)
+class Hello:
+    index: int  # position of the participant's spec in the launch (-1 if not launched by one)
+    pid: int
+    kind: str  # "role" or "recorder"
+    subscriptions: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Go:
+    tick: int
+    announcements: tuple[Announcement, ...]  # messages published at tick - 1
+    roster: tuple[tuple[str, tuple[str, ...]], ...] = ()  # (role, subscriptions); only in go 0
+    stop: bool = False  # do not run ``tick``: resolve the announcements, then close
+    abort: str = ""  # why the run is stopping early ("" = normal end)
+
+
+@dataclass(frozen=True)
+class Done:
+    tick: int
+    announcements: tuple[Announcement, ...]  # this participant's messages of ``tick``
+    finished: bool = False
+
+
+@dataclass(frozen=True)
+class Fail:
+    tick: int
+    reason: str
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Bye:
+    ticks: int
+    summary: dict[str, Any]
+    rejections: tuple[tuple[str, str, int], ...]  # (key, reason, count)
+    links: tuple[tuple[str, tuple[int, ...]], ...]  # (sender, LinkCounts.as_list())
+    reports: int  # Rejected reports published
+
+
+@dataclass(frozen=True)
+class Rejected:
+    tick: int
+    full_key: str
+    raw: bytes
+    reason: str
+    detail: str
+
+
+@dataclass(frozen=True)
+class Finish:
+    reports: dict[str, int] = field(default_factory=dict)  # per role, Rejected reports sent
+
+
+def _pack(obj: Any) -> bytes:
+    return msgpack.packb(obj, use_bin_type=True)
+
+
+def _anns_out(anns: tuple[Announcement, ...], with_sender: bool) -> list[list[Any]]:
+    if with_sender:
+        return [[a.sender, a.key, a.first_seq, list(a.crcs)] for a in anns]
+    return [[a.key, a.first_seq, list(a.crcs)] for a in anns]
+
+
+def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
+    """Wire bytes of a control message."""
+    if isinstance(msg, Go):
+        return _pack({"tick": msg.tick, "ann": _anns_out(msg.announcements, True),
+                      "roster": [[n, list(s)] for n, s in msg.roster], "stop": msg.stop, "abort": msg.abort})
+    if isinstance(msg, Done):
+        return _pack({"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished})
+    if isinstance(msg, Hello):
+        return _pack({"index": msg.index, "pid": msg.pid, "kind": msg.kind, "subs": list(msg.subscriptions)})
+    if isinstance(msg, Fail):
+        return _pack({"tick": msg.tick, "reason": msg.reason, "detail": msg.detail})
+    if isinstance(msg, Bye):
+        return _pack({"ticks": msg.ticks, "summary": msg.summary, "rej": [list(r) for r in msg.rejections],
+                      "links": [[s, list(c)] for s, c in msg.links], "reports": msg.reports})
+    if isinstance(msg, Rejected):
+        return _pack({"tick": msg.tick, "key": msg.full_key, "raw": msg.raw[:MAX_QUOTED],
+                      "reason": msg.reason, "detail": msg.detail})
+    if isinstance(msg, Finish):
+        return _pack({"reports": msg.reports})
+    raise TypeError(f"not a control message: {msg!r}")
+
+
+def _bad(what: str) -> DecodeError:
+    return DecodeError("control", what)
+
+
+def _map(data: bytes, fields: dict[str, type | tuple[type, ...]]) -> dict[str, Any]:
+    try:
+        raw = msgpack.unpackb(data, raw=False, strict_map_key=True)
+    except Exception as exc:  # msgpack raises several unrelated types
+        raise _bad(f"not msgpack ({type(exc).__name__})") from None
+    if not isinstance(raw, dict):
+        raise _bad("not a map")
+    for name, kind in fields.items():
+        value = raw.get(name)
+        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+            raise _bad(f"field {name!r} missing or of the wrong type")
+    return raw
+
+
+def _int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def _str_list(v: Any) -> bool:
+    return isinstance(v, list) and all(isinstance(s, str) for s in v)
+
+
+def _anns_in(items: list[Any], sender: str | None) -> tuple[Announcement, ...]:
+    out = []
+    for item in items:
+        if not isinstance(item, list) or len(item) != (3 if sender is not None else 4):
+            raise _bad("bad announcement")
+        s, rest = (sender, item) if sender is not None else (item[0], item[1:])
+        key, first, crcs = rest
+        if not isinstance(s, str) or not isinstance(key, str) or not _int(first) or not isinstance(crcs, list):
+            raise _bad("bad announcement")
+        if not crcs or not all(_int(c) for c in crcs):
+            raise _bad("bad announcement CRCs")
+        out.append(Announcement(s, key, first, tuple(crcs)))
+    return tuple(out)
+
+
+def decode_go(data: bytes) -> Go:
+    raw = _map(data, {"tick": int, "ann": list, "roster": list, "stop": bool, "abort": str})
+    roster = []
+    for entry in raw["roster"]:
+        if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], str) and _str_list(entry[1])):
+            raise _bad("bad roster entry")
+        roster.append((entry[0], tuple(entry[1])))
+    return Go(raw["tick"], _anns_in(raw["ann"], None), tuple(roster), raw["stop"], raw["abort"])
+
+
+def decode_done(data: bytes, sender: str) -> Done:
+    raw = _map(data, {"tick": int, "ann": list, "fin": bool})
+    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"])
+
+
+def decode_hello(data: bytes) -> Hello:
+    raw = _map(data, {"index": int, "pid": int, "kind": str, "subs": list})
+    if raw["kind"] not in ("role", "recorder") or not _str_list(raw["subs"]):
+        raise _bad("bad hello")
+    return Hello(raw["index"], raw["pid"], raw["kind"], tuple(raw["subs"]))
+
+
+def decode_fail(data: bytes) -> Fail:
+    raw = _map(data, {"tick": int, "reason": str, "detail": str})
+    return Fail(raw["tick"], raw["reason"], raw["detail"])
+
+
+def decode_bye(data: bytes) -> Bye:
+    raw = _map(data, {"ticks": int, "summary": dict, "rej": list, "links": list, "reports": int})
+    rej = []
+    for r in raw["rej"]:
+        if not (isinstance(r, list) and len(r) == 3 and isinstance(r[0], str) and isinstance(r[1], str) and _int(r[2])):
+            raise _bad("bad rejection count")
+        rej.append((r[0], r[1], r[2]))
+    links = []
+    for entry in raw["links"]:
+        if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], str)
+                and isinstance(entry[1], list) and len(entry[1]) == 5 and all(_int(c) for c in entry[1])):
+            raise _bad("bad link counts")
+        links.append((entry[0], tuple(entry[1])))
+    return Bye(raw["ticks"], raw["summary"], tuple(rej), tuple(links), raw["reports"])
+
+
+def decode_rejected(data: bytes) -> Rejected:
+    raw = _map(data, {"tick": int, "key": str, "raw": bytes, "reason": str, "detail": str})
+    return Rejected(raw["tick"], raw["key"], raw["raw"], raw["reason"], raw["detail"])
+
+
+def decode_finish(data: bytes) -> Finish:
+    raw = _map(data, {"reports": dict})
+    if not all(isinstance(k, str) and _int(v) for k, v in raw["reports"].items()):
+        raise _bad("bad finish")
+    return Finish(dict(raw["reports"]))

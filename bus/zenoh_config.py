@@ -1,0 +1,141 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The one place that builds Zenoh configurations and opens sessions: closed by default.
+
+A run is a star: one *hub* session in router mode (in the launcher process, which also runs the
+lockstep conductor) listens on ``tcp/127.0.0.1:<port>``; every role process opens a *client*
+session connected to it and listens on nothing. Multicast and gossip scouting are off, so no
+session discovers or is discovered by anything it was not told about; shared memory is off, so
+no ``/dev/shm`` files are left behind. Multi-host use is a change of :class:`ZenohEndpoints`
+(listen on a routable address, connect to remote routers), not of code.
+
+Every key set here differs from Zenoh's default or pins one we rely on; each is explained where
+it is set (and in docs/PROTOCOL.md).
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import zenoh
+
+#: Loopback host every default endpoint binds to.
+LOOPBACK = "127.0.0.1"
+
+
+@dataclass(frozen=True)
+class ZenohEndpoints:
+    """Where the hub listens and what sessions connect to.
+
+    Attributes:
+        hub_listen: endpoints the hub (router) listens on, e.g. ``("tcp/127.0.0.1:7447",)``;
+            empty = pick a free loopback port when the hub opens.
+        hub_connect: endpoints the hub itself connects to (other routers, multi-host); default none.
+        overrides: extra config keys set last on every session, key path → JSON-serialisable
+            value, e.g. ``{"transport/link/tx/lease": 5000}``.
+    """
+
+    hub_listen: tuple[str, ...] = ()
+    hub_connect: tuple[str, ...] = ()
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+
+
+def free_tcp_port(host: str = LOOPBACK) -> int:
+    """A TCP port free on ``host`` right now (bound then released; the caller retries on a race)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def loopback_endpoint(port: int) -> str:
+    return f"tcp/{LOOPBACK}:{port}"
+
+
+def _insert(config: zenoh.Config, key: str, value: Any) -> None:
+    config.insert_json5(key, json.dumps(value))
+
+
+def _closed_base(mode: str) -> zenoh.Config:
+    config = zenoh.Config()
+    # Star topology: the hub routes, roles are clients (peers that do not listen get no routed traffic).
+    _insert(config, "mode", mode)
+    # Default true: UDP multicast discovery on 224.0.0.224:7446 would announce and find sessions
+    # on the LAN. Closed: a session talks only to the endpoints it is given.
+    _insert(config, "scouting/multicast/enabled", False)
+    # Default true: peers/routers forward each other's locators; off so nothing is discovered
+    # beyond the explicit endpoints (and it measurably lowers latency on loopback).
+    _insert(config, "scouting/gossip/enabled", False)
+    # Default true: shared-memory transport leaves a /dev/shm/*.zenoh file per process; our
+    # payloads are small (≤ a few kB), so it buys nothing.
+    _insert(config, "transport/shared_memory/enabled", False)
+    # Default 10 s: a session whose peer stops answering (not a clean TCP close, e.g. a frozen
+    # host) is declared dead after this lease, which also undeclares its liveliness tokens.
+    _insert(config, "transport/link/tx/lease", 3000)
+    return config
+
+
+def hub_config(
+    listen: tuple[str, ...], connect: tuple[str, ...] = (), overrides: Mapping[str, Any] | None = None
+) -> zenoh.Config:
+    """Router-mode config listening on ``listen`` (loopback by default), connecting to ``connect``."""
+    config = _closed_base("router")
+    # Default tcp/[::]:7447 (every interface): listen only where told.
+    _insert(config, "listen/endpoints", list(listen))
+    # Fail at open if the port is taken instead of retrying in the background.
+    _insert(config, "listen/exit_on_failure", True)
+    _insert(config, "connect/endpoints", list(connect))
+    for key, value in (overrides or {}).items():
+        _insert(config, key, value)
+    return config
+
+
+def client_config(connect: tuple[str, ...], overrides: Mapping[str, Any] | None = None) -> zenoh.Config:
+    """Client-mode config: connects to the hub endpoint(s), listens on nothing."""
+    if not connect:
+        raise ValueError("a client session needs at least one connect endpoint")
+    config = _closed_base("client")
+    _insert(config, "connect/endpoints", list(connect))
+    # A client listens on nothing (pinned: no port opened by a role process).
+    _insert(config, "listen/endpoints", [])
+    for key, value in (overrides or {}).items():
+        _insert(config, key, value)
+    return config
+
+
+def open_session(config: zenoh.Config) -> zenoh.Session:
+    """Open a session; the caller closes it (``session.close()``) before exiting."""
+    return zenoh.open(config)
+
+
+def open_hub(endpoints: ZenohEndpoints | None = None, attempts: int = 5) -> tuple[zenoh.Session, tuple[str, ...]]:
+    """Open the hub session; returns it and the endpoints it listens on (for the clients).
+
+    With no listen endpoint given, a free loopback port is picked (retried if another process
+    takes it between the pick and the bind).
+    """
+    endpoints = endpoints or ZenohEndpoints()
+    last: Exception | None = None
+    for _ in range(attempts if not endpoints.hub_listen else 1):
+        listen = endpoints.hub_listen or (loopback_endpoint(free_tcp_port()),)
+        try:
+            session = open_session(hub_config(listen, endpoints.hub_connect, endpoints.overrides))
+        except zenoh.ZError as exc:
+            last = exc
+            continue
+        return session, listen
+    raise OSError(f"could not open the Zenoh hub on {endpoints.hub_listen or 'a free loopback port'}: {last}")
+
+
+def client_endpoints(listen: tuple[str, ...]) -> tuple[str, ...]:
+    """Endpoints a client uses to reach a hub listening on ``listen`` (wildcard hosts → loopback)."""
+    out = []
+    for ep in listen:
+        proto, _, addr = ep.partition("/")
+        host, _, port = addr.rpartition(":")
+        if host in ("0.0.0.0", "[::]"):
+            host = LOOPBACK
+        out.append(f"{proto}/{host}:{port}")
+    return tuple(out)

@@ -1,0 +1,324 @@
+# SPDX-License-Identifier: Apache-2.0
+"""One process per role over Zenoh: spawn, watch, stop, reap.
+
+The launcher process opens the hub (router-mode session) and runs the lockstep conductor in it;
+each role and the recorder run in a child started with the multiprocessing **spawn** context (a
+Zenoh session does not survive ``fork``), built in the child from a picklable
+:class:`FactorySpec` (``"module:function"`` + keyword arguments). On any child death, Ctrl-C or
+timeout the run ends cleanly: the conductor stops the roles, then lets the recorder close its log;
+children still running are sent SIGTERM, then SIGKILL after a grace period, and every child is
+reaped. Children die with the launcher: ``PR_SET_PDEATHSIG`` (Linux), a parent-PID check in their
+loop, and the hub's liveliness token.
+
+Example::
+
+    result = run_processes(
+        "run-1",
+        [RoleSpec("coloco.simhost.world:make", {"scenario": "s.yaml"}), RoleSpec("coloco.agents.shell:make", {"i": 1})],
+        links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
+        recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": "runs/run-1/log.mcap"}),
+        max_ticks=10_000,
+    )
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import importlib
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import FrameType
+from typing import Any
+
+from coloco.bus.conductor import Conductor
+from coloco.bus.result import RunFailure, RunResult
+from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
+from coloco.bus.zenoh_config import ZenohEndpoints, client_config, client_endpoints, open_hub, open_session
+
+_SPAWN = multiprocessing.get_context("spawn")
+_PR_SET_PDEATHSIG = 1
+
+
+@dataclass(frozen=True)
+class FactorySpec:
+    """How a child builds an object: ``factory`` is ``"package.module:callable"``, called with ``kwargs``."""
+
+    factory: str
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def build(self) -> Any:
+        module_name, sep, attr = self.factory.partition(":")
+        if not sep or not module_name or not attr:
+            raise ValueError(f"factory {self.factory!r} is not of the form 'module:callable'")
+        target: Any = importlib.import_module(module_name)
+        for part in attr.split("."):
+            target = getattr(target, part)
+        return target(**dict(self.kwargs))
+
+
+class RoleSpec(FactorySpec):
+    """Builds a :class:`~coloco.bus.role.Role`."""
+
+
+class LinksSpec(FactorySpec):
+    """Builds a :class:`~coloco.bus.role.LinkModel` (built in every child: it is pure)."""
+
+
+class RecorderSpec(FactorySpec):
+    """Builds a :class:`~coloco.bus.role.Recorder` (in the recorder process)."""
+
+
+IDEAL_LINKS = LinksSpec("coloco.bus.role:IdealLinks")
+
+
+@dataclass(frozen=True)
+class _ChildArgs:
+    run_id: str
+    index: int
+    kind: str  # "role" | "recorder"
+    spec: FactorySpec
+    links: FactorySpec
+    connect: tuple[str, ...]
+    overrides: Mapping[str, Any]
+    timeouts: Timeouts
+    parent_pid: int
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Ask Linux to SIGTERM this process when its parent dies (no-op elsewhere)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection) -> None:
+    """Entry point of a spawned child: build the participant, serve it, close the session."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the launcher handles Ctrl-C and stops us cleanly
+    signal.signal(signal.SIGTERM, _terminate)  # unwind: the role and the session get closed
+    _die_with_parent(args.parent_pid)
+    try:
+        links = args.links.build()
+        built = args.spec.build()
+    except Exception as exc:  # report why, then exit: the launcher names this child in its report
+        errors.send(f"{args.spec.factory}: {type(exc).__name__}: {exc}")
+        errors.close()
+        sys.exit(3)
+    errors.close()
+    session = open_session(client_config(args.connect, args.overrides))
+    try:
+        serve = serve_recorder if args.kind == "recorder" else serve_role
+        code = serve(session, args.run_id, built, links, args.timeouts, args.index, args.parent_pid)
+    finally:
+        session.close()
+    sys.exit(code)
+
+
+class ProcessRun:
+    """One run over Zenoh processes: :meth:`start`, then :meth:`wait`; :meth:`close` always (or ``with``).
+
+    Args:
+        run_id: the run (its keys live under ``coloco/<run_id>/``).
+        roles: one spec per role process.
+        links: the link model spec (default: ideal links).
+        recorder: the recorder spec, or None for no log.
+        max_ticks: tick limit.
+        timeouts: wall-clock limits.
+        endpoints: hub endpoints (default: a free port on 127.0.0.1).
+        recorder_lag: ticks the recorder may lag behind the roles.
+    """
+
+    def __init__(
+        self,
+        run_id: str,
+        roles: Sequence[FactorySpec],
+        links: FactorySpec | None = None,
+        recorder: FactorySpec | None = None,
+        max_ticks: int = 1000,
+        timeouts: Timeouts = DEFAULT_TIMEOUTS,
+        endpoints: ZenohEndpoints | None = None,
+        recorder_lag: int = 4,
+    ):
+        self.run_id = run_id
+        self.role_specs = list(roles)
+        self.links = links or IDEAL_LINKS
+        self.recorder_spec = recorder
+        self.max_ticks = max_ticks
+        self.timeouts = timeouts
+        self.endpoints = endpoints or ZenohEndpoints()
+        self.recorder_lag = recorder_lag
+        self.processes: dict[int, multiprocessing.process.BaseProcess] = {}
+        self.hub_endpoints: tuple[str, ...] = ()
+        self.conductor: Conductor | None = None
+        self._session: Any = None
+        self._watcher: threading.Thread | None = None
+        self._stop_watch: multiprocessing.connection.Connection | None = None
+        self._closed = False
+        self._reap = threading.Lock()
+
+    @property
+    def specs(self) -> list[tuple[str, FactorySpec]]:
+        """(kind, spec) by launch index: roles first, the recorder last."""
+        out = [("role", s) for s in self.role_specs]
+        if self.recorder_spec is not None:
+            out.append(("recorder", self.recorder_spec))
+        return out
+
+    @property
+    def pids(self) -> dict[int, int]:
+        """PID per launch index of every started child."""
+        return {i: p.pid for i, p in self.processes.items() if p.pid is not None}
+
+    def _describe(self, index: int) -> str:
+        kind, spec = self.specs[index]
+        return f"{kind} process #{index} ({spec.factory})"
+
+    def start(self) -> None:
+        """Open the hub, start the conductor, spawn the children (the recorder first)."""
+        self._session, listen = open_hub(self.endpoints)
+        self.hub_endpoints = listen
+        specs = self.specs
+        self.conductor = Conductor(self._session, self.run_id, len(specs), self.max_ticks, self.timeouts,
+                                   self.recorder_lag, self._describe)
+        connect = client_endpoints(listen)
+        readers: dict[int, multiprocessing.connection.Connection] = {}
+        order = sorted(range(len(specs)), key=lambda i: specs[i][0] != "recorder")  # recorder first
+        for i in order:
+            kind, spec = specs[i]
+            reader, writer = _SPAWN.Pipe(duplex=False)
+            args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, dict(self.endpoints.overrides),
+                              self.timeouts, os.getpid())
+            proc = _SPAWN.Process(target=_child_main, args=(args, writer), name=f"coloco-{kind}-{i}", daemon=True)
+            proc.start()
+            writer.close()
+            self.processes[i] = proc
+            readers[i] = reader
+        stop_reader, self._stop_watch = _SPAWN.Pipe(duplex=False)
+        self._watcher = threading.Thread(target=self._watch, args=(readers, stop_reader), daemon=True,
+                                         name="coloco-watcher")
+        self._watcher.start()
+
+    def _watch(self, readers: dict[int, multiprocessing.connection.Connection],
+               stop: multiprocessing.connection.Connection) -> None:
+        """Post child exits and start-up errors to the conductor until every child exited."""
+        assert self.conductor is not None
+        sentinels = {p.sentinel: i for i, p in self.processes.items()}
+        pipes = {r: i for i, r in readers.items()}
+        while sentinels:
+            ready = multiprocessing.connection.wait([stop, *pipes, *sentinels])
+            if stop in ready:
+                break
+            for obj in ready:
+                if obj in pipes:
+                    index = pipes[obj]
+                    try:
+                        self.conductor.post_error(index, obj.recv())
+                    except (EOFError, OSError):
+                        del pipes[obj]
+                        obj.close()
+                elif obj in sentinels:
+                    index = sentinels.pop(obj)
+                    proc = self.processes[index]
+                    with self._reap:
+                        proc.join(0)
+                        code = proc.exitcode
+                    self.conductor.post_exit(index, code)
+        for r in pipes:
+            r.close()
+        stop.close()
+
+    def wait(self) -> RunResult:
+        """Run the conductor to the end, then stop and reap every child; the run's result."""
+        if self.conductor is None:
+            raise RuntimeError("start() first")
+        try:
+            result = self.conductor.run()
+        finally:
+            self.close()
+        return result
+
+    def _exited(self, proc: multiprocessing.process.BaseProcess) -> bool:
+        with self._reap:  # one reaper at a time: a lost waitpid race would make a reaped PID look alive
+            return proc.exitcode is not None
+
+    def _await_exit(self, timeout: float) -> None:
+        """Wait (without reaping) until every child has exited or ``timeout`` s passed."""
+        deadline = time.monotonic() + timeout
+        pending = [p.sentinel for p in self.processes.values()]
+        while pending:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return
+            ready = multiprocessing.connection.wait(pending, left)
+            pending = [s for s in pending if s not in ready]
+
+    def close(self) -> None:
+        """Stop every child still running (SIGTERM, then SIGKILL), reap all, close the hub. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        procs = [p for i, p in sorted(self.processes.items(), key=lambda kv: self.specs[kv[0]][0] == "recorder")]
+        self._await_exit(self.timeouts.shutdown_s)  # they exit by themselves after their bye
+        for p in procs:  # roles first, the recorder last: it closes its log on SIGTERM
+            if not self._exited(p):
+                p.terminate()
+        self._await_exit(self.timeouts.kill_grace_s)
+        with self._reap:
+            for p in procs:
+                if p.exitcode is None:
+                    p.kill()
+            for p in procs:
+                p.join()
+        if self._stop_watch is not None:
+            with contextlib.suppress(OSError):  # the watcher may have ended already
+                self._stop_watch.send(None)
+            self._stop_watch.close()
+        if self._watcher is not None:
+            self._watcher.join(5.0)
+        if self.conductor is not None:
+            self.conductor.close()
+        if self._session is not None:
+            self._session.close()
+            self._session = None
+
+    def __enter__(self) -> ProcessRun:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_processes(
+    run_id: str,
+    roles: Sequence[FactorySpec],
+    links: FactorySpec | None = None,
+    recorder: FactorySpec | None = None,
+    max_ticks: int = 1000,
+    timeouts: Timeouts = DEFAULT_TIMEOUTS,
+    endpoints: ZenohEndpoints | None = None,
+    recorder_lag: int = 4,
+) -> RunResult:
+    """Run the roles, one process each, in lockstep over Zenoh; the run's result (never raises on a failed run)."""
+    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag) as run:
+        try:
+            run.start()
+        except KeyboardInterrupt:
+            return RunResult(run_id, failure=RunFailure("", 0, "interrupted by the user"))
+        return run.wait()
