@@ -34,8 +34,11 @@ def check_expr(expr: str) -> str:
     """Return ``expr`` if it is a valid relative key expression, else raise :class:`KeyExprError`."""
     chunks = _check_chunks(expr, what="key expression", wildcards=True)
     for a, b in itertools.pairwise(chunks):
+        # Zenoh accepts only the canonical form of these (and so refuses to subscribe otherwise).
         if a == "**" and b == "**":
             raise KeyExprError(f"key expression {expr!r}: '**/**' is not canonical, write '**'")
+        if a == "**" and b == "*":
+            raise KeyExprError(f"key expression {expr!r}: '**/*' is not canonical, write '*/**'")
     return expr
 
 
