@@ -237,7 +237,7 @@ class ProcessRun:
                     index = sentinels.pop(obj)
                     proc = self.processes[index]
                     with self._reap:
-                        proc.join(0)
+                        proc.join()  # its sentinel is ready: it is exiting; a WNOHANG poll could still miss it
                         code = proc.exitcode
                     self.conductor.post_exit(index, code)
         for r in pipes:

@@ -263,3 +263,30 @@ def read_file_records(path: str) -> tuple[list[list[Any]], list[list[Any]], bool
             else:
                 closed = True
     return sent, rejected, closed
+
+
+class Gate(Role):
+    """Holds the whole run at tick ``at_tick`` until file ``path`` exists (or ``max_wait_s`` passed)."""
+
+    def __init__(self, path: str, at_tick: int = 5, max_wait_s: float = 20.0, name: str = "gate"):
+        self.name = name
+        self.path = path
+        self.at_tick = at_tick
+        self.max_wait_s = max_wait_s
+
+    def subscriptions(self) -> Sequence[str]:
+        return []
+
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        if tick == self.at_tick:
+            import os
+            import time
+
+            deadline = time.monotonic() + self.max_wait_s
+            while not os.path.exists(self.path) and time.monotonic() < deadline:
+                time.sleep(0.01)
+        return []
+
+
+def make_gate(path: str, at_tick: int = 5, max_wait_s: float = 20.0) -> Role:
+    return Gate(path, at_tick, max_wait_s)

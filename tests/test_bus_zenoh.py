@@ -1,0 +1,277 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The Zenoh transport, one process per role: same messages as the memory bus, closed network,
+bad payloads counted, dead processes reported and reaped."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import msgpack
+import pytest
+import toy_roles as toy
+import zenoh
+
+from coloco.bus.envelope import Envelope
+from coloco.bus.memory import MemoryBus
+from coloco.bus.result import RunResult
+from coloco.bus.zenoh_bus import Timeouts
+from coloco.bus.zenoh_config import client_config, client_endpoints, open_session
+from coloco.deploy.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec
+
+TIMEOUTS = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0)
+LINKS = LinksSpec("toy_roles:ToyLinks")
+_runs = itertools.count()
+
+
+def run_id() -> str:
+    return f"zt{os.getpid()}-{next(_runs)}"
+
+
+def toy_specs(n_agents: int = 2) -> list[RoleSpec]:
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 40}), RoleSpec("toy_roles:make_supervisor")]
+    return specs + [RoleSpec("toy_roles:make_agent", {"index": i}) for i in range(1, n_agents + 1)]
+
+
+def assert_reaped(pids: list[int]) -> None:
+    """Every child PID is gone (reaped: no /proc entry, or at least no longer our child)."""
+    for pid in pids:
+        stat = Path(f"/proc/{pid}/stat")
+        if stat.exists():
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            assert int(fields[1]) != os.getpid(), f"child {pid} still exists (state {fields[0]})"
+
+
+class LiveRun:
+    """A ProcessRun whose conductor runs in a thread, so the test can act while it is live."""
+
+    def __init__(self, run: ProcessRun):
+        self.run = run
+        self.result: RunResult | None = None
+        self.thread = threading.Thread(target=self._wait, daemon=True)
+
+    def _wait(self) -> None:
+        self.result = self.run.wait()
+
+    def start(self) -> LiveRun:
+        self.run.start()
+        self.thread.start()
+        return self
+
+    def wait_for(self, condition, timeout: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < deadline, "condition not reached in time"
+            assert self.thread.is_alive(), f"run ended early: {self.result and self.result.report()}"
+            time.sleep(0.01)
+
+    def join(self, timeout: float = 60.0) -> RunResult:
+        self.thread.join(timeout)
+        assert not self.thread.is_alive(), "run did not end in time"
+        assert self.result is not None
+        return self.result
+
+
+@pytest.fixture
+def live_run() -> Iterator:
+    started: list[LiveRun] = []
+
+    def make(*args, **kwargs) -> LiveRun:
+        live = LiveRun(ProcessRun(*args, **kwargs))
+        started.append(live)
+        return live.start()
+
+    yield make
+    for live in started:
+        pids = list(live.run.pids.values())
+        live.run.close()
+        live.thread.join(30)
+        assert_reaped(pids)
+
+
+@pytest.fixture(scope="module")
+def memory_reference() -> tuple[RunResult, list]:
+    recorder = toy.ListRecorder()
+    result = MemoryBus("ref", toy.make_roles(2, finish_at=40), links=toy.ToyLinks(), recorder=recorder).run(100)
+    return result, recorder.comparable()
+
+
+def without_run(rows: list) -> list:
+    return rows  # comparable rows carry no run id or wall time already
+
+
+@pytest.fixture(scope="module")
+def zenoh_reference(tmp_path_factory) -> tuple[RunResult, list, list]:
+    log = tmp_path_factory.mktemp("zref") / "log.rec"
+    with ProcessRun(run_id(), toy_specs(), LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
+                    max_ticks=100, timeouts=TIMEOUTS) as run:
+        run.start()
+        pids = list(run.pids.values())
+        result = run.wait()
+    assert_reaped(pids)
+    sent, rejected, closed = toy.read_file_records(str(log))
+    assert closed, "the recorder did not close its log"
+    return result, sent, rejected
+
+
+def test_processes_give_the_memory_bus_messages_and_delivery_ticks(memory_reference, zenoh_reference) -> None:
+    mem, mem_rows = memory_reference
+    zen, zen_rows, rejected = zenoh_reference
+    assert zen.ok, zen.report()
+    assert (zen.ticks, zen.finished_by) == (mem.ticks, mem.finished_by) == (41, ("simhost",))
+    assert len(zen_rows) == len(mem_rows) > 100
+    assert zen_rows == mem_rows  # key, sender, seq, tick, type, version, body, fates per receiver
+    assert zen.summaries == mem.summaries  # includes each role's full delivery trace (tick, order, copy)
+    assert zen.links == mem.links
+    assert rejected == [] and zen.rejection_total() == 0
+
+
+def test_two_process_runs_are_identical(zenoh_reference, tmp_path) -> None:
+    log = tmp_path / "log.rec"
+    with ProcessRun(run_id(), toy_specs(), LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
+                    max_ticks=100, timeouts=TIMEOUTS) as run:
+        run.start()
+        result = run.wait()
+    first, first_rows, _ = zenoh_reference
+    rows, _, closed = toy.read_file_records(str(log))
+    assert result.ok and closed
+    assert rows == first_rows
+    assert result.summaries == first.summaries
+
+
+def _socket_inodes(pid: int) -> set[str]:
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    return inodes
+
+
+def _inet_sockets() -> dict[str, tuple[str, str, str]]:
+    """inode → (table, local address, remote address) for every TCP/UDP socket of the machine."""
+    out = {}
+    for table in ("tcp", "tcp6", "udp", "udp6"):
+        lines = Path(f"/proc/net/{table}").read_text().splitlines()[1:]
+        for line in lines:
+            cols = line.split()
+            out[cols[9]] = (table, cols[1].split(":")[0], cols[2].split(":")[0])
+    return out
+
+
+_LOOPBACK = {"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
+_ANY = {"00000000", "00000000000000000000000000000000"}
+
+
+def _multicast_groups() -> set[str]:
+    groups = set()
+    for name in ("igmp", "igmp6"):
+        path = Path(f"/proc/net/{name}")
+        if path.exists():
+            groups.update(line.strip() for line in path.read_text().splitlines())
+    return groups
+
+
+def _forged_state(rid: str, **fields) -> bytes:
+    env = {"run_id": rid, "key": "state/world", "sender": "simhost", "seq": 30, "tick": 30, "wall_ns": 0,
+           "type": "toy/State", "version": 1, "body": {"tick": 30, "value": 1, "pos": [0.0, 0.0, 0.0]}}
+    env.update(fields)
+    return Envelope(**env).encode()
+
+
+def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_reference, tmp_path) -> None:
+    groups_before = _multicast_groups()
+    rid = run_id()
+    gate = tmp_path / "open"
+    log = tmp_path / "log.rec"
+    specs = [*toy_specs(), RoleSpec("toy_roles:make_gate", {"path": str(gate), "at_tick": 5})]
+    live = live_run(rid, specs, LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
+                    max_ticks=100, timeouts=TIMEOUTS)
+    conductor = live.run.conductor
+    live.wait_for(lambda: conductor.tick == 5)  # every process joined; the gate holds tick 5
+
+    # Every socket of the run is on loopback; none is UDP (no scouting); no multicast group joined.
+    sockets = _inet_sockets()
+    pids = [os.getpid(), *live.run.pids.values()]
+    seen = 0
+    for pid in pids:
+        for inode in _socket_inodes(pid):
+            if inode not in sockets:
+                continue  # a Unix or netlink socket
+            table, local, remote = sockets[inode]
+            seen += 1
+            assert table.startswith("tcp"), f"pid {pid} has a {table} socket"
+            assert local in _LOOPBACK, f"pid {pid} bound {local}"
+            assert remote in _LOOPBACK | _ANY, f"pid {pid} connected to {remote}"
+    assert seen >= 2 * len(live.run.pids)  # hub listener + each client's connection, both ends
+    assert _multicast_groups() == groups_before
+
+    # A foreign session publishes garbage and forgeries on a key two roles subscribe to.
+    bad = [b"\xc1garbage", msgpack.packb([1, 2]), _forged_state("other-run"), _forged_state(rid, version=9),
+           _forged_state(rid, body={"tick": 1}), _forged_state(rid, sender="intruder"), _forged_state(rid)]
+    foreign = open_session(client_config(client_endpoints(live.run.hub_endpoints)))
+    try:
+        for raw in bad:
+            foreign.put(f"coloco/{rid}/state/world", raw, congestion_control=zenoh.CongestionControl.BLOCK)
+        foreign.put(f"coloco/{rid}/_clock/done/simhost", b"\x00", congestion_control=zenoh.CongestionControl.BLOCK)
+        time.sleep(0.3)
+    finally:
+        foreign.close()
+    gate.touch()
+    result = live.join()
+    assert result.ok, result.report()
+    reference, ref_rows, _ = zenoh_reference
+    rows, rejected, closed = toy.read_file_records(str(log))
+    assert closed and rows == ref_rows
+    assert {k: v for k, v in result.summaries.items() if k != "gate"} == reference.summaries
+    expected = {("state/world", r): 1 for r in ("msgpack", "not-a-map", "run", "version", "schema", "sender")}
+    expected[("state/world", "mismatch")] = 1  # well-formed, but not what simhost announced for seq 30
+    for agent in ("agent/1", "agent/2"):
+        assert result.rejections[agent] == expected
+    assert sorted({r[0] for r in rejected}) == ["agent/1", "agent/2"] and len(rejected) == 14
+    assert result.rejections["_conductor"] == {("_clock/done/simhost", "control"): 1}
+
+
+def test_killed_role_is_reported_and_every_process_reaped(live_run) -> None:
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**6}), RoleSpec("toy_roles:make_agent", {"index": 1}),
+             RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.001})]
+    live = live_run(run_id(), specs, LINKS, None, max_ticks=10**6, timeouts=TIMEOUTS)
+    conductor = live.run.conductor
+    live.wait_for(lambda: conductor.tick > 20)
+    pids = dict(live.run.pids)
+    os.kill(pids[1], signal.SIGKILL)
+    result = live.join(timeout=30)
+    assert result.failure is not None
+    assert result.failure.role == "agent/1", result.report()
+    assert result.failure.tick > 20
+    assert "SIGKILL" in result.failure.reason or "liveliness" in result.failure.reason
+    assert set(result.summaries) == {"simhost", "sleeper"}  # the others closed cleanly
+    assert_reaped(list(pids.values()))
+
+
+def test_a_role_that_cannot_be_built_is_named(live_run) -> None:
+    specs = [RoleSpec("toy_roles:make_world"), RoleSpec("toy_roles:no_such_factory")]
+    result = live_run(run_id(), specs, LINKS, None, max_ticks=10, timeouts=TIMEOUTS).join(timeout=60)
+    assert result.failure is not None
+    assert "toy_roles:no_such_factory" in result.failure.role
+    assert "AttributeError" in result.failure.reason and result.ticks == 0
+
+
+def test_a_role_exception_is_reported_with_its_tick(live_run) -> None:
+    specs = [RoleSpec("toy_roles:make_world", {"fail_at": 7}), RoleSpec("toy_roles:make_agent", {"index": 1})]
+    result = live_run(run_id(), specs, LINKS, None, max_ticks=100, timeouts=TIMEOUTS).join(timeout=60)
+    assert result.failure is not None
+    assert (result.failure.role, result.failure.tick) == ("simhost", 7)
+    assert "toy world fails at tick 7" in result.failure.reason and "Traceback" in result.failure.detail
+    assert result.ticks == 7
