@@ -1,0 +1,311 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The distributed whole-body controller of paper Sec. 4: the QP (19) for one agent at 1 kHz.
+
+Outputs (paper Eq. 13), world frame, task rows of :mod:`coloco.agents.dynamics`:
+
+- COM position (3, m); torso orientation (3: the rotation vector ``log(R R_dᵀ)`` in the world
+  frame, rad — the roll/pitch/yaw error to first order; its rate is the torso's world angular
+  velocity ω, exact at zero error); end-effector position (3, m); wrist pitch joint (1, rad);
+  the swing feet's sphere centres (3 each, m).
+
+With the dynamics ``D q̈ + H = Y τ + J_cᵀ F`` (Eq. 14) the output and stance-foot accelerations are
+affine in ``x = (τ, F)``: ``ÿ = J_y q̈ + J̇_y q̇ − ḧ_d`` and ``p̈ = J_c q̈ + J̇_c q̇`` with
+``q̈ = D⁻¹(Y τ + J_cᵀ F − H)``. The QP (19) is
+
+    min ½‖τ‖² + ε/2 ‖F‖² + ω/2 ‖δ‖²
+    s.t. ÿ(x) + δ = −K_P y − K_D ẏ      (16)
+         p̈(x) = 0                      (18)
+         |F_x|, |F_y| ≤ (μ/√2) F_z,  F_min ≤ F_z ≤ F_max   (pyramid inscribed in the cone)
+         τ_min ≤ τ ≤ τ_max.
+
+**Elimination** (a design choice the paper leaves open): q̈ is eliminated through D⁻¹ (Pinocchio's
+``computeMinverse``, ≈ 4 µs), and so is δ, which is affine in x: ``δ = −(A_y x + b_y)``. The QP
+solved is therefore ``min ½ xᵀ(W + ω A_yᵀA_y)x + ω b_yᵀA_y x`` with only the contact rows (18)
+as equalities: 16 + 3 n_c variables (28 standing, 22 trotting), 3 n_c equalities, 4 n_c
+friction rows and box bounds. It is the same problem with the same minimiser as the paper's
+(τ, F, δ) form — δ is recovered exactly afterwards — at about a third of the variables, and it
+is dense and small, so PIQP's ``DenseSolver`` is used (one solver per contact count, set up once
+and updated in place: the sparsity-pattern trap of ``SparseSolver.update`` cannot occur).
+ε (default 1e-9) only makes F unique when ω A_yᵀA_y leaves a force direction unweighted.
+
+**Stance switches**: which feet are contact constraints and which are swing outputs comes from
+the reference's ``stance`` (the gait schedule; no contact sensing). Swing-foot forces are not
+variables (they are zero). Each distinct stance has its own row selection; switching costs
+nothing.
+
+**Failures**: any PIQP status other than solved, or a non-finite solution, triggers an explicit
+fallback — the last solved torque is applied again (zero before the first solve) — counted in
+:attr:`WholeBodyController.failures` and flagged in the tick's diagnostics.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+import piqp
+from numpy.typing import ArrayLike, NDArray
+
+from coloco.agents.dynamics import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_TORSO, ROW_WRIST, AgentDynamics, foot_rows
+from coloco.agents.references import DomainReference
+from coloco.models.robot import RobotDescription
+
+Array = NDArray[np.float64]
+Gain = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class WbcGains:
+    """(K_P in 1/s², K_D in 1/s) per output group; FIELD-NOTES' working values."""
+
+    com: Gain = (400.0, 40.0)
+    torso: Gain = (400.0, 40.0)
+    end_effector: Gain = (400.0, 40.0)
+    wrist: Gain = (400.0, 40.0)
+    swing_foot: Gain = (1500.0, 80.0)
+
+    def __post_init__(self) -> None:
+        for name in ("com", "torso", "end_effector", "wrist", "swing_foot"):
+            kp, kd = getattr(self, name)
+            if not (math.isfinite(kp) and math.isfinite(kd) and kp > 0 and kd > 0):
+                raise ValueError(f"WbcGains.{name} must be two positive numbers (K_P, K_D), got {(kp, kd)!r}")
+
+    def vectors(self) -> tuple[Array, Array]:
+        """K_P, K_D (22,) in task-row layout."""
+        kp, kd = np.zeros(N_TASK_ROWS), np.zeros(N_TASK_ROWS)
+        groups = ((ROW_COM, self.com), (ROW_TORSO, self.torso), (ROW_EE, self.end_effector),
+                  (slice(ROW_WRIST, ROW_WRIST + 1), self.wrist),
+                  *((foot_rows(k), self.swing_foot) for k in range(4)))  # fmt: skip
+        for rows, (p, d) in groups:
+            kp[rows], kd[rows] = p, d
+        return kp, kd
+
+
+@dataclass(frozen=True)
+class WbcSettings:
+    """QP parameters.
+
+    Attributes:
+        defect_weight: ω, the weight of the output defect δ (paper: 1e7).
+        force_weight: ε, a tiny weight on ‖F‖² (N⁻²) making the forces unique.
+        friction: μ; the pyramid's faces are at μ/√2 so it lies inside the cone.
+        min_normal_force, max_normal_force: bounds on each stance foot's F_z (N).
+        torque_scale: fraction of the URDF torque limits the QP may use (≤ 1).
+        max_iter: PIQP iteration cap per tick.
+    """
+
+    defect_weight: float = 1e7
+    force_weight: float = 1e-9
+    friction: float = 0.6
+    min_normal_force: float = 0.0
+    max_normal_force: float = 1000.0
+    torque_scale: float = 1.0
+    max_iter: int = 60
+
+    def __post_init__(self) -> None:
+        checks = {
+            "defect_weight": self.defect_weight > 0,
+            "force_weight": self.force_weight >= 0,
+            "friction": self.friction > 0,
+            "min_normal_force": self.min_normal_force >= 0,
+            "max_normal_force": self.max_normal_force > self.min_normal_force,
+            "torque_scale": 0 < self.torque_scale <= 1,
+            "max_iter": self.max_iter >= 1,
+        }
+        for name, ok in checks.items():
+            value = getattr(self, name)
+            if not ok or not math.isfinite(value):
+                raise ValueError(f"WbcSettings.{name} is out of range: {value!r}")
+
+
+@dataclass
+class TickDiagnostics:
+    """One control tick. Task-row layout (22,) for ``y``/``ydot`` (rows that are not outputs this
+    tick — stance feet — are zero, see ``outputs``); SI units, world frame."""
+
+    t: float
+    tau: Array  # (16,) N·m, canonical joint order
+    forces: Array  # (4, 3) N, world frame, what the ground exerts on each foot (zero in swing)
+    y: Array  # (22,) output errors h_0(q) − h_d(t)
+    ydot: Array  # (22,)
+    outputs: NDArray[np.bool_]  # (22,) which rows are outputs this tick
+    delta: Array  # (n_outputs,) the defect δ (output-acceleration units)
+    delta_norm: float
+    contact_residual: float  # ‖p̈_stance‖ of the applied solution (m/s²)
+    status: str  # PIQP status name
+    iterations: int
+    solve_ms: float  # PIQP setup/update + solve
+    tick_ms: float  # whole controller tick (Pinocchio + build + solve)
+    fallback: bool  # True if tau is the fallback, not this tick's QP solution
+    stance: tuple[bool, ...] = field(default=(True, True, True, True))
+
+
+class _Workspace:
+    """Preallocated QP arrays and the PIQP solver for one contact count n_c."""
+
+    def __init__(self, n_tau: int, n_c: int, settings: WbcSettings, tau_limit: Array):
+        self.n = n = n_tau + 3 * n_c
+        self.n_tau, self.n_c = n_tau, n_c
+        self.P = np.zeros((n, n), order="F")
+        self.c = np.zeros(n)
+        self.A = np.zeros((3 * n_c, n), order="F")
+        self.b = np.zeros(3 * n_c)
+        mu = settings.friction / math.sqrt(2.0)
+        G = np.zeros((4 * n_c, n), order="F")
+        for k in range(n_c):
+            fx, fy, fz = n_tau + 3 * k, n_tau + 3 * k + 1, n_tau + 3 * k + 2
+            for r, (col, sign) in enumerate(((fx, 1.0), (fx, -1.0), (fy, 1.0), (fy, -1.0))):
+                G[4 * k + r, col] = sign
+                G[4 * k + r, fz] = -mu
+        self.G = G
+        self.h_u = np.zeros(4 * n_c)
+        self.h_l = np.full(4 * n_c, -np.inf)
+        self.x_l = np.full(n, -np.inf)
+        self.x_u = np.full(n, np.inf)
+        self.x_l[:n_tau], self.x_u[:n_tau] = -tau_limit, tau_limit
+        self.x_l[n_tau + 2 :: 3] = settings.min_normal_force
+        self.x_u[n_tau + 2 :: 3] = settings.max_normal_force
+        self.weights = np.r_[np.ones(n_tau), np.full(3 * n_c, settings.force_weight)]
+        self.solver = piqp.DenseSolver()
+        self.solver.settings.verbose = False
+        self.solver.settings.max_iter = settings.max_iter
+        # PIQP's Ruiz preconditioner hurts here: with ω = 1e7 it took 26 (up to 119) iterations and
+        # missed the KKT solution by N·m; without it 5–7 iterations land on it (docs/CONTROLLER.md).
+        self.solver.settings.preconditioner_iter = 0
+        self.ready = False
+
+    def solve(self) -> piqp.Status:
+        s = self.solver
+        if not self.ready:
+            if self.n_c:
+                s.setup(self.P, self.c, self.A, self.b, self.G, self.h_l, self.h_u, self.x_l, self.x_u)
+            else:
+                s.setup(self.P, self.c, None, None, None, None, None, self.x_l, self.x_u)
+            self.ready = True
+        elif self.n_c:
+            s.update(P=self.P, c=self.c, A=self.A, b=self.b)
+        else:
+            s.update(P=self.P, c=self.c)
+        return s.solve()
+
+
+class _StanceLayout:
+    """Row selections for one stance: output rows and contact rows of the task arrays."""
+
+    def __init__(self, stance: tuple[bool, ...]):
+        self.stance = stance
+        self.feet = [k for k in range(4) if stance[k]]
+        swing = [k for k in range(4) if not stance[k]]
+        base = [*range(ROW_COM.start, ROW_EE.stop), ROW_WRIST]
+        self.output_rows = np.array(base + [r for k in swing for r in range(foot_rows(k).start, foot_rows(k).stop)])
+        self.contact_rows = np.array([r for k in self.feet for r in range(foot_rows(k).start, foot_rows(k).stop)],
+                                     dtype=np.int64)  # fmt: skip
+        self.output_mask = np.zeros(N_TASK_ROWS, dtype=bool)
+        self.output_mask[self.output_rows] = True
+
+
+class WholeBodyController:
+    """One agent's QP controller (19): ``step(q, v, t, reference)`` → torques and diagnostics.
+
+    A plain class: no globals, no I/O. ``description`` fixes the model (the controller knows
+    neither payloads nor bars). Torques are in canonical joint order (N·m).
+    """
+
+    def __init__(self, description: RobotDescription | None = None, gains: WbcGains | None = None,
+                 settings: WbcSettings | None = None, dynamics: AgentDynamics | None = None):  # fmt: skip
+        self.dynamics = dynamics or AgentDynamics(description)
+        self.description = self.dynamics.description
+        self.gains = gains or WbcGains()
+        self.settings = settings or WbcSettings()
+        self.kp, self.kd = self.gains.vectors()
+        self.n_tau = self.description.n_actuated
+        self.tau_limit = self.description.torque_limits * self.settings.torque_scale
+        self._workspaces: dict[int, _Workspace] = {}
+        self._layouts: dict[tuple[bool, ...], _StanceLayout] = {}
+        self._y = np.zeros(N_TASK_ROWS)
+        self._yd = np.zeros(N_TASK_ROWS)
+        self._K = np.zeros((N_TASK_ROWS, self.dynamics.nv))
+        self._free = np.zeros(N_TASK_ROWS)
+        self.last_tau = np.zeros(self.n_tau)
+        self.failures = 0
+        self.ticks = 0
+
+    def _workspace(self, n_c: int) -> _Workspace:
+        ws = self._workspaces.get(n_c)
+        if ws is None:
+            ws = self._workspaces[n_c] = _Workspace(self.n_tau, n_c, self.settings, self.tau_limit)
+        return ws
+
+    def _layout(self, stance: tuple[bool, ...]) -> _StanceLayout:
+        lay = self._layouts.get(stance)
+        if lay is None:
+            lay = self._layouts[stance] = _StanceLayout(stance)
+        return lay
+
+    def step(self, q: ArrayLike, v: ArrayLike, t: float, reference: DomainReference) -> TickDiagnostics:
+        """Torques for state ``(q (23,), v (22,))`` (Pinocchio convention) at world time ``t`` (s)."""
+        t_start = time.perf_counter()
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        dyn = self.dynamics
+        dyn.update(q, v)
+        lay = self._layout(reference.stance)
+        ws = self._workspace(len(lay.feet))
+        hd, hd_dot, hd_ddot = reference.evaluate(t)
+        y, yd = self._y, self._yd
+        np.subtract(dyn.position, hd, out=y)
+        np.subtract(dyn.velocity, hd_dot, out=yd)
+        c, s = math.cos(reference.yaw), math.sin(reference.yaw)
+        R_d = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        y[ROW_TORSO] = pin.log3(dyn.torso_rotation @ R_d.T)
+        # K = J D⁻¹; free-motion output accelerations J D⁻¹(−H) + J̇ q̇ (22,).
+        np.matmul(dyn.J, dyn.Minv, out=self._K)
+        np.subtract(dyn.drift, self._K @ dyn.h, out=self._free)
+        out, con = lay.output_rows, lay.contact_rows
+        K_out = self._K[out]
+        Jc = dyn.J[con]
+        n_tau = self.n_tau
+        A_y = np.empty((len(out), ws.n))
+        A_y[:, :n_tau] = K_out[:, 6:]
+        A_y[:, n_tau:] = K_out @ Jc.T
+        b_y = self._free[out] - hd_ddot[out] + self.kp[out] * y[out] + self.kd[out] * yd[out]
+        omega = self.settings.defect_weight
+        np.matmul(A_y.T, A_y, out=ws.P)
+        ws.P *= omega
+        ws.P[np.diag_indices(ws.n)] += ws.weights
+        np.matmul(A_y.T, b_y, out=ws.c)
+        ws.c *= omega
+        if ws.n_c:
+            K_con = self._K[con]
+            ws.A[:, :n_tau] = K_con[:, 6:]
+            ws.A[:, n_tau:] = K_con @ Jc.T
+            np.negative(self._free[con], out=ws.b)
+        t_solve = time.perf_counter()
+        status = ws.solve()
+        solve_ms = (time.perf_counter() - t_solve) * 1e3
+        self.ticks += 1
+        x = ws.solver.result.x
+        solved = status == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(x)))
+        forces = np.zeros((4, 3))
+        if solved:
+            x = np.array(x)
+            tau = np.clip(x[:n_tau], -self.tau_limit, self.tau_limit)
+            forces[lay.feet] = x[n_tau:].reshape(-1, 3)
+            delta = -(A_y @ x + b_y)
+            residual = float(np.linalg.norm(ws.A @ x - ws.b)) if ws.n_c else 0.0
+            self.last_tau = tau
+        else:
+            self.failures += 1
+            tau = self.last_tau.copy()
+            delta = np.full(len(out), np.nan)
+            residual = float("nan")
+        return TickDiagnostics(
+            t=t, tau=tau.copy(), forces=forces, y=np.where(lay.output_mask, y, 0.0),
+            ydot=np.where(lay.output_mask, yd, 0.0), outputs=lay.output_mask, delta=delta,
+            delta_norm=float(np.linalg.norm(delta)), contact_residual=residual,
+            status=getattr(status, "name", str(status)), iterations=int(ws.solver.result.info.iter),
+            solve_ms=solve_ms, tick_ms=(time.perf_counter() - t_start) * 1e3, fallback=not solved,
+            stance=reference.stance,
+        )  # fmt: skip
