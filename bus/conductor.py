@@ -105,11 +105,13 @@ class Conductor:
         self.members: dict[str, _Member] = {}
         self.by_index: dict[int, str] = {}
         self.errors: dict[int, str] = {}
+        self.exited: set[int] = set()
         self.rejections: dict[tuple[str, str], int] = {}
         self.tick = 0
         self._dones: dict[str, control.Done] = {}
         self._suspects: dict[str, tuple[float, str]] = {}
         self._ticking = False
+        self._abort_go: control.Go | None = None
         #: perf_counter() at each go published (for benchmarks: the lockstep period per tick).
         self.go_times = array("d")
         self._entities: list[Any] = []
@@ -201,6 +203,7 @@ class Conductor:
                 raise self._fail(name, reason)
 
     def _on_exit(self, index: int, code: int | None) -> None:
+        self.exited.add(index)
         name = self.by_index.get(index)
         if name is not None and code == 0:
             return  # a clean exit; its liveliness token vanishes after its bye, and that is what we go by
@@ -247,6 +250,8 @@ class Conductor:
             raise self._fail(name, str(exc)) from None
         self.members[name] = _Member(name, hello)
         self.by_index[hello.index] = name
+        if self._abort_go is not None:  # joined after the run was aborted: tell it too
+            self._publish_go(self._abort_go)
 
     def _on_done(self, name: str, payload: bytes) -> None:
         member = self.members.get(name)
@@ -287,8 +292,9 @@ class Conductor:
         result.wall_s = time.perf_counter() - start
         if result.failure is not None:
             result.finished_by = ()
+            self._abort_go = control.Go(self.tick, (), stop=True, abort=result.failure.reason)
             with contextlib.suppress(zenoh.ZError):
-                self._publish_go(control.Go(self.tick, (), stop=True, abort=result.failure.reason))
+                self._publish_go(self._abort_go)
         self._shutdown(result)
         return result
 
@@ -329,8 +335,20 @@ class Conductor:
     def _shutdown(self, result: RunResult) -> None:
         """Collect every bye (roles first), then let the recorder finish and close its log."""
         deadline = time.monotonic() + self.timeouts.shutdown_s
+
+        def roles_closed() -> bool:
+            # Every launched process has exited or said bye (a late joiner gets the abort on its hello).
+            for i in range(self.expected):
+                member = self.members.get(self.by_index.get(i, ""))
+                if member is None:
+                    if i not in self.exited:
+                        return False
+                elif member.hello.kind == "role" and member.bye is None and not member.gone:
+                    return False
+            return True
+
+        self._drain(deadline, roles_closed)
         roles = [m for m in self.members.values() if m.hello.kind == "role"]
-        self._drain(deadline, lambda: all(m.bye is not None or m.gone for m in roles))
         recorder = self.recorder
         if recorder is not None and not recorder.gone:
             reports = {m.name: m.bye.reports for m in roles if m.bye is not None}
