@@ -143,12 +143,49 @@ class TickDiagnostics:
     stance: tuple[bool, ...] = field(default=(True, True, True, True))
 
 
+_STATUS_NAMES: dict[object, str] = {}
+
+
+def _status_name(status: object) -> str:
+    """PIQP status name (cached: the enum's ``name`` lookup is slow on the hot path)."""
+    name = _STATUS_NAMES.get(status)
+    if name is None:
+        name = _STATUS_NAMES[status] = getattr(status, "name", str(status))
+    return name
+
+
+@dataclass(frozen=True)
+class QpProblem:
+    """A copy of one tick's QP in the eliminated form, for inspection and tests (x = (τ, F)).
+
+    ``δ = −(A_y x + b_y)``; equalities ``A x = b`` (stance-foot accelerations, (18)); friction
+    rows ``G x ≤ 0``; bounds ``x_l ≤ x ≤ x_u``; cost ``½ xᵀ P x + cᵀ x``.
+    """
+
+    A_y: Array
+    b_y: Array
+    A: Array
+    b: Array
+    G: Array
+    x_l: Array
+    x_u: Array
+    P: Array
+    c: Array
+    weights: Array
+    stance: tuple[bool, ...]
+
+
 class _Workspace:
-    """Preallocated QP arrays and the PIQP solver for one contact count n_c."""
+    """Preallocated QP arrays and the PIQP solver for one contact count n_c (n_y = 22 − 3 n_c outputs)."""
 
     def __init__(self, n_tau: int, n_c: int, settings: WbcSettings, tau_limit: Array):
         self.n = n = n_tau + 3 * n_c
         self.n_tau, self.n_c = n_tau, n_c
+        self.n_y = n_y = N_TASK_ROWS - 3 * n_c
+        #: [∂p̈/∂τ, ∂p̈/∂F] of every task row (22, n), then the output rows (n_y, n) and their offsets.
+        self.A_all = np.zeros((N_TASK_ROWS, n))
+        self.A_y = np.zeros((n_y, n))
+        self.b_y = np.zeros(n_y)
         self.P = np.zeros((n, n), order="F")
         self.c = np.zeros(n)
         self.A = np.zeros((3 * n_c, n), order="F")
@@ -169,6 +206,7 @@ class _Workspace:
         self.x_l[n_tau + 2 :: 3] = settings.min_normal_force
         self.x_u[n_tau + 2 :: 3] = settings.max_normal_force
         self.weights = np.r_[np.ones(n_tau), np.full(3 * n_c, settings.force_weight)]
+        self.diagonal = np.diag_indices(n)
         self.solver = piqp.DenseSolver()
         self.solver.settings.verbose = False
         self.solver.settings.max_iter = settings.max_iter
@@ -205,6 +243,7 @@ class _StanceLayout:
                                      dtype=np.int64)  # fmt: skip
         self.output_mask = np.zeros(N_TASK_ROWS, dtype=bool)
         self.output_mask[self.output_rows] = True
+        self.output_weights = self.output_mask.astype(float)
 
 
 class WholeBodyController:
@@ -229,6 +268,10 @@ class WholeBodyController:
         self._yd = np.zeros(N_TASK_ROWS)
         self._K = np.zeros((N_TASK_ROWS, self.dynamics.nv))
         self._free = np.zeros(N_TASK_ROWS)
+        self._rhs = np.zeros(N_TASK_ROWS)
+        self._yaw = 0.0
+        self._R_d = np.eye(3)
+        self._last: tuple[_Workspace, tuple[bool, ...]] | None = None
         self.last_tau = np.zeros(self.n_tau)
         self.failures = 0
         self.ticks = 0
@@ -248,64 +291,86 @@ class WholeBodyController:
     def step(self, q: ArrayLike, v: ArrayLike, t: float, reference: DomainReference) -> TickDiagnostics:
         """Torques for state ``(q (23,), v (22,))`` (Pinocchio convention) at world time ``t`` (s)."""
         t_start = time.perf_counter()
-        q, v = np.asarray(q, float), np.asarray(v, float)
         dyn = self.dynamics
-        dyn.update(q, v)
+        dyn.update(np.asarray(q, float), np.asarray(v, float))
         lay = self._layout(reference.stance)
         ws = self._workspace(len(lay.feet))
         hd, hd_dot, hd_ddot = reference.evaluate(t)
-        y, yd = self._y, self._yd
+        y, yd, rhs = self._y, self._yd, self._rhs
         np.subtract(dyn.position, hd, out=y)
         np.subtract(dyn.velocity, hd_dot, out=yd)
-        c, s = math.cos(reference.yaw), math.sin(reference.yaw)
-        R_d = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        y[ROW_TORSO] = pin.log3(dyn.torso_rotation @ R_d.T)
-        # K = J D⁻¹; free-motion output accelerations J D⁻¹(−H) + J̇ q̇ (22,).
-        np.matmul(dyn.J, dyn.Minv, out=self._K)
-        np.subtract(dyn.drift, self._K @ dyn.h, out=self._free)
-        out, con = lay.output_rows, lay.contact_rows
-        K_out = self._K[out]
-        Jc = dyn.J[con]
-        n_tau = self.n_tau
-        A_y = np.empty((len(out), ws.n))
-        A_y[:, :n_tau] = K_out[:, 6:]
-        A_y[:, n_tau:] = K_out @ Jc.T
-        b_y = self._free[out] - hd_ddot[out] + self.kp[out] * y[out] + self.kd[out] * yd[out]
+        y[ROW_TORSO] = pin.log3(dyn.torso_rotation @ self._yaw_rotation(reference.yaw).T)
+        # K = J D⁻¹; free-motion accelerations J D⁻¹(−H) + J̇ q̇ − ḧ_d, plus the PD terms (22,).
+        K = self._K
+        np.matmul(dyn.J, dyn.Minv, out=K)
+        np.matmul(K, dyn.h, out=self._free)
+        np.subtract(dyn.drift, self._free, out=self._free)
+        np.subtract(self._free, hd_ddot, out=rhs)
+        rhs += self.kp * y
+        rhs += self.kd * yd
+        n_tau, out, con = self.n_tau, lay.output_rows, lay.contact_rows
+        A_all = ws.A_all
+        A_all[:, :n_tau] = K[:, 6:]
+        if ws.n_c:
+            np.matmul(K, dyn.J[con].T, out=A_all[:, n_tau:])
+        np.take(A_all, out, axis=0, out=ws.A_y)
+        np.take(rhs, out, out=ws.b_y)
         omega = self.settings.defect_weight
-        np.matmul(A_y.T, A_y, out=ws.P)
+        np.matmul(ws.A_y.T, ws.A_y, out=ws.P)
         ws.P *= omega
-        ws.P[np.diag_indices(ws.n)] += ws.weights
-        np.matmul(A_y.T, b_y, out=ws.c)
+        ws.P[ws.diagonal] += ws.weights
+        np.matmul(ws.A_y.T, ws.b_y, out=ws.c)
         ws.c *= omega
         if ws.n_c:
-            K_con = self._K[con]
-            ws.A[:, :n_tau] = K_con[:, 6:]
-            ws.A[:, n_tau:] = K_con @ Jc.T
-            np.negative(self._free[con], out=ws.b)
+            np.take(A_all, con, axis=0, out=ws.A)
+            np.take(self._free, con, out=ws.b)
+            np.negative(ws.b, out=ws.b)
+        self._last = (ws, lay.stance)
         t_solve = time.perf_counter()
         status = ws.solve()
         solve_ms = (time.perf_counter() - t_solve) * 1e3
         self.ticks += 1
-        x = ws.solver.result.x
-        solved = status == piqp.PIQP_SOLVED and bool(np.all(np.isfinite(x)))
+        result = ws.solver.result
+        x = result.x
+        solved = status == piqp.PIQP_SOLVED and bool(np.isfinite(x).all())
         forces = np.zeros((4, 3))
         if solved:
-            x = np.array(x)
-            tau = np.clip(x[:n_tau], -self.tau_limit, self.tau_limit)
+            tau = np.minimum(np.maximum(x[:n_tau], -self.tau_limit), self.tau_limit)
             forces[lay.feet] = x[n_tau:].reshape(-1, 3)
-            delta = -(A_y @ x + b_y)
-            residual = float(np.linalg.norm(ws.A @ x - ws.b)) if ws.n_c else 0.0
+            delta = ws.A_y @ x
+            delta += ws.b_y
+            np.negative(delta, out=delta)
+            if ws.n_c:
+                r = ws.A @ x - ws.b
+                residual = math.sqrt(float(r @ r))
+            else:
+                residual = 0.0
             self.last_tau = tau
         else:
             self.failures += 1
             tau = self.last_tau.copy()
-            delta = np.full(len(out), np.nan)
+            delta = np.full(ws.n_y, np.nan)
             residual = float("nan")
+        mask = lay.output_weights
         return TickDiagnostics(
-            t=t, tau=tau.copy(), forces=forces, y=np.where(lay.output_mask, y, 0.0),
-            ydot=np.where(lay.output_mask, yd, 0.0), outputs=lay.output_mask, delta=delta,
-            delta_norm=float(np.linalg.norm(delta)), contact_residual=residual,
-            status=getattr(status, "name", str(status)), iterations=int(ws.solver.result.info.iter),
-            solve_ms=solve_ms, tick_ms=(time.perf_counter() - t_start) * 1e3, fallback=not solved,
-            stance=reference.stance,
+            t=t, tau=tau, forces=forces, y=y * mask, ydot=yd * mask, outputs=lay.output_mask, delta=delta,
+            delta_norm=math.sqrt(float(delta @ delta)), contact_residual=residual, status=_status_name(status),
+            iterations=int(result.info.iter), solve_ms=solve_ms, tick_ms=(time.perf_counter() - t_start) * 1e3,
+            fallback=not solved, stance=reference.stance,
         )  # fmt: skip
+
+    def last_problem(self) -> QpProblem:
+        """The QP of the last :meth:`step` (copies)."""
+        if self._last is None:
+            raise RuntimeError("no QP has been built yet")
+        ws, stance = self._last
+        return QpProblem(ws.A_y.copy(), ws.b_y.copy(), ws.A.copy(), ws.b.copy(), ws.G.copy(), ws.x_l.copy(),
+                         ws.x_u.copy(), ws.P.copy(), ws.c.copy(), ws.weights.copy(), stance)  # fmt: skip
+
+    def _yaw_rotation(self, yaw: float) -> Array:
+        """R_d = Rz(yaw) (cached for the last heading)."""
+        if yaw != self._yaw:
+            c, s = math.cos(yaw), math.sin(yaw)
+            self._R_d = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            self._yaw = yaw
+        return self._R_d

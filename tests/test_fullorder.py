@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The one-process full-order loop: layout and world placement, scenario keys, a short walk of two agents."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from coloco.deploy.fullorder import JOINT_GROUPS, robot_foot_layout, run_fullorder, world_config
+from coloco.deploy.scenario import parse_scenario
+from coloco.errors import ConfigError
+from coloco.models.robot import RobotDescription, RobotParams
+from coloco.simhost.pybullet_world import PyBulletWorld
+
+DESC = RobotDescription()
+
+
+def scenario(**extra: object):
+    data = {
+        "name": "full-test",
+        "world": "pybullet",
+        "agents": [{"start": [0.0, 0.0]}, {"start": [0.0, 1.0]}],
+        "step": [0.05, 0.0],
+        "domains": 8,
+        "bars": {"mass_kg": 0.5},
+    }
+    data.update(extra)
+    return parse_scenario(data)
+
+
+def test_foot_layout_is_the_robots_nominal_stance() -> None:
+    layout = robot_foot_layout(DESC)
+    P = RobotParams()
+    # feet stand under the hip-pitch axes: x = ±hip_x, y = ±(hip_y + thigh_offset) from the torso centre
+    assert math.isclose(layout.half_length, P.hip_x, abs_tol=1e-9)
+    assert math.isclose(layout.half_width, P.hip_y + P.thigh_offset, abs_tol=1e-9)
+
+
+def test_world_places_each_com_on_its_start() -> None:
+    sc = scenario(agents=[{"start": [0.1, -0.2]}, {"start": [0.1, 0.8]}])
+    with PyBulletWorld(world_config(sc, DESC)) as world:
+        for i, agent in enumerate(sc.agents):
+            q, _ = world.state(i)
+            np.testing.assert_allclose(DESC.center_of_mass(q)[:2], agent.start, atol=1e-9)
+        assert len(world.bars) == 1 and math.isclose(world.bars[0].mass, 0.5)
+
+
+def test_full_order_keys_are_validated() -> None:
+    with pytest.raises(ConfigError, match=r"bars\.mass_kg"):
+        scenario(bars={"mass_kg": -1.0})
+    with pytest.raises(ConfigError, match=r"wbc\.com"):
+        scenario(wbc={"com": [400.0, -1.0]})
+    with pytest.raises(ConfigError, match=r"terrain\.kind"):
+        scenario(terrain={"kind": "hills"})
+    with pytest.raises(ConfigError, match=r"robot\.gear_ratio"):
+        scenario(robot={"gear_ratio": 0.0})
+    sc = scenario(terrain={"kind": "steps", "heights_cm": [-1.0, 1.0], "seed": 3}, robot={"gear_ratio": 20.0})
+    assert sc.terrain.heights_cm == (-1.0, 1.0) and sc.robot.gear_ratio == 20.0
+
+
+def test_two_agents_with_a_bar_walk_eight_domains() -> None:
+    result = run_fullorder(scenario())
+    s = result.summary
+    assert s["outcome"] == "completed" and s["fell"] == [False, False]
+    # 8 domains advance 5 steps of 5 cm: every agent ends near its target
+    np.testing.assert_allclose(s["targets_m"], [[0.25, 0.0], [0.25, 1.0]])
+    assert max(s["final_error_m"]) < 0.02
+    assert min(s["progress_m"]) > 0.2
+    assert s["success"]
+    assert s["qp_failures"] == 0 and s["plan_failures"] == 0
+    assert set(s["peak_torque_nm"]) == set(JOINT_GROUPS)
+    assert s["peak_torque_nm"]["knee"] <= 87.5 + 1e-6
+    assert max(s["com_rms_error_m"]) < 0.01
+    rec = result.record
+    assert rec.ticks == 8 * 320 and rec.tau.shape == (8 * 320, 2, 16)
+    # the QP carries each robot's weight on average (the bar adds ±2.5 N to each)
+    fz = rec.forces[:, :, :, 2].sum(axis=2).mean(axis=0)
+    np.testing.assert_allclose(fz, DESC.total_mass * 9.81, rtol=0.02)
+    for key in ("agent_tick_ms", "event_ms"):
+        assert set(s[key]) >= {"median", "p99"} and s[key]["count"] > 0
+    assert s["rtf"] > 0
