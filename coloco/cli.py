@@ -18,6 +18,7 @@ from coloco.errors import ConfigError
 #: Modules that register sub-commands, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
     "coloco.deploy.cmd_reduced",
+    "coloco.deploy.cmd_launch",
     "coloco.deploy.cmd_log",
 )
 

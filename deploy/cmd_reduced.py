@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from coloco.deploy.plots import plot_paths
-from coloco.deploy.reduced import run_reduced
+from coloco.deploy.reduced import run_reduced, run_reduced_bus
 from coloco.deploy.scenario import load_scenario
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
 
@@ -19,10 +19,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "reduced",
         help="run the supervisory MPC against the interconnected LIP network (one process)",
         description="Reduced-order closed loop: event-based supervisory MPC against the nonlinear "
-        "interconnected LIP dynamics (RK4, 1 ms). Writes summary.json, trajectory.csv and plots.",
+        "interconnected LIP dynamics (RK4, 1 ms), in one process. Writes summary.json, trajectory.csv and plots.",
     )
     p.add_argument("scenario", type=Path, help="scenario YAML file")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: runs/<scenario name>)")
+    p.add_argument("--direct", action="store_true",
+                   help="the paper's idealised loop with no communication (default: the launch roles over an "
+                   "in-memory bus with ideal links)")  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=main)
@@ -38,7 +41,7 @@ def main(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"\r{scenario.name}: domain {done}/{total}", end="", file=sys.stderr, flush=True)
 
-    record = run_reduced(scenario, progress=progress)
+    record = run_reduced(scenario, progress=progress) if args.direct else run_reduced_bus(scenario)
     if not args.quiet:
         print(file=sys.stderr)
     summary = summarize(scenario, record)

@@ -1,11 +1,15 @@
 # SPDX-License-Identifier: Apache-2.0
 """The reduced-order closed loop in one process: supervisory MPC against the nonlinear LIP network.
 
-At every event sample (domain start) the planner — the supervisory MPC, or the individual
-baseline — plans from the measured network state; its optimal COPs are applied sample by sample
-(zero-order hold) to :class:`~coloco.simhost.lip_world.LIPWorld`, which integrates the nonlinear
-interconnected dynamics at 1 ms with RK4. This is the paper's idealised loop (no
-communication delay); ``coloco launch`` runs the same scenario over a bus with emulated links.
+Two ways, both against :class:`~coloco.simhost.lip_world.LIPWorld` (the nonlinear interconnected
+dynamics integrated at 1 ms with RK4):
+
+- :func:`run_reduced_bus` — the default of ``coloco reduced``: the very roles a launched run
+  uses (world, supervisor, agents), over the in-memory bus with ideal links (one tick per hop).
+  ``coloco launch`` of the same scenario with the ideal profile gives the same trajectory.
+- :func:`run_reduced` — ``coloco reduced --direct``: the paper's idealised loop with no
+  communication at all. At every event sample (domain start) the planner plans from the exact
+  network state and its COPs are applied sample by sample (zero-order hold).
 
 Deployments (Remark 4): ``leader`` — one planner solves for all; ``homogeneous`` — every agent
 runs its own planner on the same inputs and applies its own part of its own plan.
@@ -17,11 +21,17 @@ from collections.abc import Callable
 
 import numpy as np
 
+from coloco.agents.lip_agent import LIPAgentRole
+from coloco.bus.memory import MemoryBus
+from coloco.bus.role import IdealLinks, LinkModel
+from coloco.deploy.cosim import build_roles, total_ticks
 from coloco.deploy.scenario import Scenario
 from coloco.deploy.trajectory import PlanEvent, ReducedRecord
 from coloco.models.lip import CoincidentNeighboursError
+from coloco.simhost.lip_role import LIPWorldRole
 from coloco.simhost.lip_world import LIPWorld
 from coloco.supervisor.mpc import Plan, PlanningError
+from coloco.supervisor.role import SupervisorRole
 
 #: Any |r| beyond this (m) counts as divergence.
 DIVERGENCE_M = 100.0
@@ -70,6 +80,21 @@ def run_reduced(
             record.outcome = f"diverged at t = {world.time:.3f} s"
             return record
         u_prev = u
+    return record
+
+
+def run_reduced_bus(scenario: Scenario, links: LinkModel | None = None) -> ReducedRecord:
+    """The scenario's roles over the in-memory bus (ideal links by default), no log."""
+    roles = build_roles(scenario)
+    result = MemoryBus(f"reduced-{scenario.name}", roles, links=links or IdealLinks()).run(total_ticks(scenario) + 10)
+    world = roles[0]
+    assert isinstance(world, LIPWorldRole) and world.record is not None
+    record = world.record
+    if not result.ok:
+        record.outcome = f"role {result.failure.role} failed at tick {result.failure.tick}: {result.failure.reason}"
+    # The leader's events, or agent 1's own planner's in the homogeneous deployment.
+    planners = [r.events for r in roles if isinstance(r, (SupervisorRole, LIPAgentRole)) and r.events is not None]
+    record.events = [PlanEvent(e.sample, e.tick, e.status, e.event_ms, e.solve_ms) for e in planners[0].events]
     return record
 
 

@@ -19,6 +19,7 @@ Example (the paper's N = 3 reduced-order scenario)::
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +28,8 @@ from typing import Any, Literal
 import numpy as np
 
 from coloco.deploy.schema import build, load_yaml, require
+from coloco.deploy.world_spec import BarSpec, RobotSpec, TerrainSpec, WbcSpec
+from coloco.errors import ConfigError
 from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
 from coloco.models.lip import InterconnectedLIP
 from coloco.supervisor.individual import IndividualMPC
@@ -117,6 +120,31 @@ class MPCSpec:
 
 
 @dataclass(frozen=True)
+class CommsSpec:
+    """What the agents send over the wireless links and how the planners treat stale states.
+
+    Attributes:
+        com_period_ms: every agent reports its COM state every this many ms (1 tick = 1 ms).
+        predict_stale: planners predict the received states to the event time.
+        plan_lead_ms: planners solve each domain's event this many ms before the domain starts,
+            predicting the states to it, so that the plan arrives in time. Implies prediction.
+            ``{predict_stale: false, plan_lead_ms: 0}`` is the paper's plain scheme (plan at the
+            domain start from the latest states as they are); it diverges once the links between
+            the agents and the supervisor delay by ~20 ms (docs/COSIM.md), so the default
+            compensates latency up to 30 ms.
+    """
+
+    com_period_ms: int = 10
+    predict_stale: bool = True
+    plan_lead_ms: int = 30
+
+    def validate(self, file: str, path: str) -> None:
+        require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",
+                f"must be 1 … 10000 ms, got {self.com_period_ms}")  # fmt: skip
+        require(self.plan_lead_ms >= 0, file, f"{path}.plan_lead_ms", f"must be ≥ 0 ms, got {self.plan_lead_ms}")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A whole scenario file (docs/SCENARIOS.md)."""
 
@@ -135,7 +163,14 @@ class Scenario:
     gait: GaitSpec = field(default_factory=GaitSpec)
     feet: FeetSpec = field(default_factory=FeetSpec)
     mpc: MPCSpec = field(default_factory=MPCSpec)
+    comms: CommsSpec = field(default_factory=CommsSpec)
     network: str | None = None
+    #: Full-order world only (``world: pybullet``): bars, terrain, robot and controller parameters.
+    bars: BarSpec = field(default_factory=BarSpec)
+    terrain: TerrainSpec = field(default_factory=TerrainSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    wbc: WbcSpec = field(default_factory=WbcSpec)
+    source: str = field(default="<scenario>", compare=False)
 
     def validate(self, file: str, path: str) -> None:
         require(bool(self.name.strip()), file, "name", "must not be empty")
@@ -143,6 +178,9 @@ class Scenario:
         require(self.domains >= 3, file, "domains", f"needs at least 3 (start, trot, stop), got {self.domains}")
         require(self.tolerance_m > 0, file, "tolerance_m", f"must be positive, got {self.tolerance_m}")
         require(self.settle_domains >= 0, file, "settle_domains", f"must be ≥ 0, got {self.settle_domains}")
+        domain_ms = round(self.gait.sample_time * 1000) * self.gait.samples_per_domain
+        require(self.comms.plan_lead_ms < domain_ms, file, "comms.plan_lead_ms",
+                f"must be shorter than a domain ({domain_ms} ms), got {self.comms.plan_lead_ms}")  # fmt: skip
         for i in range(len(self.agents) - 1):
             gap = math.dist(self.agents[i].start, self.agents[i + 1].start)
             require(gap > 1e-6, file, f"agents[{i + 1}].start",
@@ -185,8 +223,20 @@ class Scenario:
 
 
 def parse_scenario(data: dict[str, Any], file: str = "<scenario>") -> Scenario:
-    """Validate a parsed scenario mapping."""
-    return build(Scenario, data, file)
+    """Validate a parsed scenario mapping (``source`` is set from ``file``, not from the data)."""
+    if "source" in data:
+        raise ConfigError(file, "source", "unknown key (it is set by coloco)")
+    return dataclasses.replace(build(Scenario, data, file), source=file)
+
+
+def network_profile_path(scenario: Scenario) -> Path | None:
+    """The scenario's ``network`` profile file, relative to the scenario file's folder if not absolute."""
+    if scenario.network is None:
+        return None
+    p = Path(scenario.network)
+    if not p.is_absolute() and scenario.source != "<scenario>":
+        p = Path(scenario.source).parent / p
+    return p
 
 
 def load_scenario(path: str | Path) -> Scenario:

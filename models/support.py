@@ -34,23 +34,34 @@ def convex_hull(points: Array) -> Array:
     return hull
 
 
-def _distance_to_segment(p: Array, a: Array, b: Array) -> float:
+def _closest_on_segment(p: Array, a: Array, b: Array) -> Array:
     ab = b - a
     denom = float(ab @ ab)
     s = 0.0 if denom == 0.0 else float(np.clip((p - a) @ ab / denom, 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + s * ab)))
+    return a + s * ab
+
+
+def closest_point(point: Array, vertices: Array) -> Array:
+    """The point of the convex hull of ``vertices`` (k, 2) nearest to ``point`` (2,): the point itself if inside."""
+    return closest_point_on_hull(point, convex_hull(vertices))
+
+
+def closest_point_on_hull(point: Array, hull: Array) -> Array:
+    """:func:`closest_point` for a hull already computed by :func:`convex_hull` (counter-clockwise)."""
+    p = np.asarray(point, float)
+    if len(hull) == 1:
+        return hull[0].copy()
+    if len(hull) == 2:
+        return _closest_on_segment(p, hull[0], hull[1])
+    edges = np.roll(hull, -1, axis=0) - hull
+    rel = p - hull
+    if np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= -1e-12):
+        return p.copy()
+    candidates = [_closest_on_segment(p, hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
+    return min(candidates, key=lambda c: float(np.sum((c - p) ** 2)))
 
 
 def distance_outside(point: Array, vertices: Array) -> float:
     """Distance (m) from ``point`` (2,) to the convex hull of ``vertices`` (k, 2); 0 inside."""
     p = np.asarray(point, float)
-    hull = convex_hull(vertices)
-    if len(hull) == 1:
-        return float(np.linalg.norm(p - hull[0]))
-    if len(hull) == 2:
-        return _distance_to_segment(p, hull[0], hull[1])
-    edges = np.roll(hull, -1, axis=0) - hull
-    rel = p - hull
-    if np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= -1e-12):
-        return 0.0
-    return min(_distance_to_segment(p, hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull)))
+    return float(np.linalg.norm(closest_point(p, vertices) - p))

@@ -1,0 +1,166 @@
+# SPDX-License-Identifier: Apache-2.0
+"""coloco's domain messages and the keys they travel on (docs/PROTOCOL.md lists them all).
+
+All positions and velocities are in the world frame, x-y(-z) order, SI units; times are
+simulated seconds; ``tick`` counts 1 ms ticks. Keys are relative to ``coloco/<run_id>/``.
+
+=========================  ==================  ===============================================
+key                        sender → receivers  message
+=========================  ==================  ===============================================
+``state/agent/<i>``        simhost → agent i   :class:`AgentState` (onboard link)
+``cmd/agent/<i>``          agent i → simhost   :class:`CopCommand` (onboard link)
+``com/agent/<i>``          agent i → supervisor :class:`ComState` (wireless; also to the other
+                           (and agents, in       agents in the homogeneous deployment)
+                           homogeneous mode)
+``plan/supervisor``        supervisor → agents :class:`PlanMessage` (wireless)
+``plan/agent/<i>``         agent i → (log)     :class:`PlanMessage` of agent i's own planner
+                                               (homogeneous deployment)
+``event/<planner>``        planner → (log)     :class:`PlannerEvent`, every MPC event, solved or not
+``truth/world``            simhost → (log)     :class:`WorldTruth`, the full network state
+``status/world``           simhost → all       :class:`WorldStatus` at the end of the run
+=========================  ==================  ===============================================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coloco.bus.messages import Message, array_field, message
+
+#: Largest team a message admits (arrays are capped accordingly).
+MAX_AGENTS = 64
+
+
+def state_key(agent: int) -> str:
+    """``state/agent/<i>`` (1-based agent number)."""
+    return f"state/agent/{agent}"
+
+
+def cmd_key(agent: int) -> str:
+    return f"cmd/agent/{agent}"
+
+
+def com_key(agent: int) -> str:
+    return f"com/agent/{agent}"
+
+
+def agent_role(agent: int) -> str:
+    """Role name of agent i (1-based)."""
+    return f"agent/{agent}"
+
+
+def agent_number(name: str) -> int:
+    """1-based number of an ``agent/<i>`` role name, or 0 if ``name`` is not an agent's."""
+    head, _, tail = name.rpartition("/")
+    return int(tail) if head == "agent" and tail.isdigit() else 0
+
+
+def sent_by_agent(sender: str, agent: int, n_agents: int) -> bool:
+    """True if a message claiming to be about ``agent`` (1-based) was sent by that agent's role."""
+    return 1 <= agent <= n_agents and agent_number(sender) == agent
+
+
+PLAN_SUPERVISOR = "plan/supervisor"
+TRUTH_WORLD = "truth/world"
+STATUS_WORLD = "status/world"
+
+
+@message
+class AgentState(Message):
+    """Agent i's reduced-order state as the world measures it (onboard sensing)."""
+
+    TYPE = "coloco/AgentState"
+    VERSION = 1
+    agent: int
+    tick: int  # the state is at time tick · 1 ms
+    t: float  # s
+    com: np.ndarray = array_field((2,), unit="m")  # COM position (x, y)
+    com_vel: np.ndarray = array_field((2,), unit="m/s")
+
+
+@message
+class ComState(Message):
+    """Agent i's COM state as it reports it to the planners (wireless)."""
+
+    TYPE = "coloco/ComState"
+    VERSION = 1
+    agent: int
+    t: float  # s, time of the state (not of sending)
+    com: np.ndarray = array_field((2,), unit="m")
+    com_vel: np.ndarray = array_field((2,), unit="m/s")
+
+
+@message
+class CopCommand(Message):
+    """The COP agent i asks the world to apply from now on (held until the next command)."""
+
+    TYPE = "coloco/CopCommand"
+    VERSION = 1
+    agent: int
+    sample: int  # the MPC sample this COP belongs to
+    cop: np.ndarray = array_field((2,), unit="m")
+
+
+@message
+class PlanMessage(Message):
+    """An optimal plan of the supervisory MPC (or of one agent's own planner).
+
+    ``states`` are the predicted network states x_{k+j|k}, j = 0 … N_h, rows
+    ``[r_1x, r_1y, …, r_Nx, r_Ny, ṙ_1x, …, ṙ_Ny]``; ``cops`` the optimal COPs u_{k+j|k},
+    j = 0 … N_h − 1, rows ``[u_1x, u_1y, …]``; sample j covers simulated time
+    ``[(k + j) T_s, (k + j + 1) T_s)``.
+    """
+
+    TYPE = "coloco/Plan"
+    VERSION = 1
+    planner: str  # role name of the planner
+    sample: int  # event sample k
+    sample_time: float  # T_s, s
+    n_agents: int
+    status: str  # "solved"
+    event_ms: float  # linearise + build + solve, wall ms
+    solve_ms: float  # solver call, wall ms
+    state_age_ms: float  # oldest input state's age at planning time, simulated ms
+    states: np.ndarray = array_field((-1, -1), max_elements=(4 * MAX_AGENTS) * 64, unit="m, m/s")
+    cops: np.ndarray = array_field((-1, -1), max_elements=(2 * MAX_AGENTS) * 64, unit="m")
+
+
+@message
+class PlannerEvent(Message):
+    """One MPC event of a planner (supervisor or homogeneous agent), for the log."""
+
+    TYPE = "coloco/PlannerEvent"
+    VERSION = 1
+    planner: str
+    sample: int
+    status: str  # "solved" or PIQP's status name
+    event_ms: float  # wall ms; 0 when the QP failed
+    solve_ms: float
+    state_age_ms: float  # oldest input state's age, simulated ms
+
+
+def event_key(planner: str) -> str:
+    return f"event/{planner}"
+
+
+@message
+class WorldTruth(Message):
+    """The reduced-order world's full state after a tick (for the log: ground truth)."""
+
+    TYPE = "coloco/WorldTruth"
+    VERSION = 1
+    tick: int
+    t: float
+    x: np.ndarray = array_field((-1,), max_elements=4 * MAX_AGENTS, unit="m, m/s")
+    cops: np.ndarray = array_field((-1,), max_elements=2 * MAX_AGENTS, unit="m")  # applied over the tick
+    multipliers: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS, unit="N/m")
+
+
+@message
+class WorldStatus(Message):
+    """End of the run as the world sees it."""
+
+    TYPE = "coloco/WorldStatus"
+    VERSION = 1
+    tick: int
+    outcome: str  # "completed" or the reason the world stopped

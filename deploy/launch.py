@@ -1,0 +1,147 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Run a scenario as a co-simulation and write ``runs/<run_id>/``: the log, the summary, plots.
+
+One function for both transports: ``transport="processes"`` (one OS process per role over
+Zenoh, the launcher hosting the hub and the lockstep conductor) or ``"memory"`` (every role in
+this process over the in-memory bus, same semantics). Either way every message goes to one
+MCAP log, and the summary, trajectory and plots are rebuilt **from that log alone**.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import secrets
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from coloco.bus.links import IDEAL, ProfileLinks, load_profile
+from coloco.bus.log_reader import inspect
+from coloco.bus.mcap_log import RunLog, collect_metadata
+from coloco.bus.memory import MemoryBus
+from coloco.bus.result import RunResult
+from coloco.deploy.cosim import build_roles, role_specs, total_ticks
+from coloco.deploy.log_record import record_from_log
+from coloco.deploy.plots import plot_paths
+from coloco.deploy.processes import LinksSpec, RecorderSpec, run_processes
+from coloco.deploy.scenario import Scenario, load_scenario, network_profile_path
+from coloco.deploy.schema import load_yaml
+from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+
+Transport = Literal["processes", "memory"]
+
+
+@dataclass(frozen=True)
+class LaunchOptions:
+    """How to run: transport, where to write, network profile override, seed override."""
+
+    transport: Transport = "processes"
+    out: Path | None = None
+    runs_dir: Path = Path("runs")
+    net: Path | None = None
+    seed: int | None = None
+    plots: bool = True
+    extra_ticks: int = 10
+
+
+def new_run_id(name: str) -> str:
+    """``<name>-<UTC time>-<random>``: unique per run, safe as a Zenoh key chunk."""
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%S")
+    safe = "".join(c if c.isalnum() or c in "-_" else "-" for c in name)
+    return f"{safe}-{stamp}-{secrets.token_hex(3)}"
+
+
+def resolve_profile(scenario: Scenario, options: LaunchOptions) -> tuple[Any, str]:
+    """The network profile (``--net`` overrides the scenario's ``network``) and where it came from."""
+    path = options.net or network_profile_path(scenario)
+    profile = load_profile(path) if path is not None else IDEAL
+    if options.seed is not None:
+        profile = profile.with_seed(options.seed)
+    return profile, str(path) if path is not None else "ideal (built in)"
+
+
+def launch(scenario_path: Path, options: LaunchOptions,
+           progress: Callable[[str], None] | None = None) -> tuple[dict[str, Any], Path]:  # fmt: skip
+    """Run the scenario; returns the summary and the run folder. Bad inputs raise ConfigError
+    before anything starts."""
+    scenario = load_scenario(scenario_path)
+    data = load_yaml(scenario_path)
+    profile, profile_source = resolve_profile(scenario, options)
+    run_id = new_run_id(scenario.name)
+    out = options.out or options.runs_dir / run_id
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = out / "log.mcap"
+    metadata = collect_metadata(
+        run_id,
+        scenario_yaml=Path(scenario_path).read_text(),
+        network_profile=yaml.safe_dump(profile.to_dict(), sort_keys=False),
+        seed=str(profile.seed),
+        command_line=" ".join(sys.argv),
+        extra={"transport": options.transport, "profile_source": profile_source},
+    )
+    max_ticks = total_ticks(scenario) + options.extra_ticks
+    say = progress or (lambda _msg: None)
+    say(f"{run_id}: {scenario.n_agents} agents, {scenario.world} world, {options.transport}, "
+        f"network {profile_source}, {max_ticks * 1e-3:.2f} s simulated")  # fmt: skip
+    wall0 = time.perf_counter()
+    if options.transport == "memory":
+        result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks)
+    else:
+        result = run_processes(
+            run_id,
+            role_specs(data, str(scenario_path)),
+            links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
+            recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata}),
+            max_ticks=max_ticks,
+        )
+    wall = time.perf_counter() - wall0
+    summary = _summary(scenario, result, log_path, wall)
+    write_summary(out / "summary.json", summary)
+    if summary.get("log_readable"):
+        record = record_from_log(log_path, scenario)
+        write_trajectory_csv(out / "trajectory.csv", scenario, record)
+        if options.plots and len(record.cops) > 1:
+            plot_paths(scenario, record, out)
+    return summary, out
+
+
+def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, metadata: dict[str, str],
+                max_ticks: int) -> RunResult:  # fmt: skip
+    log = RunLog(log_path, metadata)
+    try:
+        return MemoryBus(run_id, build_roles(scenario), links=ProfileLinks(profile), recorder=log).run(max_ticks)
+    finally:
+        log.close()
+
+
+def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float) -> dict[str, Any]:
+    summary: dict[str, Any] = {"run_id": result.run_id, "ok": result.ok}
+    if result.failure is not None:
+        summary["failure"] = {"role": result.failure.role, "tick": result.failure.tick, "reason": result.failure.reason}
+    summary["finished_by"] = list(result.finished_by)
+    summary["ticks"] = result.ticks
+    summary["wall_s"] = wall
+    summary["rtf"] = result.ticks * 1e-3 / wall if wall > 0 else None
+    try:
+        record = record_from_log(log_path, scenario)
+        summary.update(summarize(scenario, record))
+        summary["converged"] = bool(summary["converged"] and result.ok)
+        log = inspect(log_path)
+        summary["log_readable"] = True
+        summary["log_complete"] = log["complete"]
+        summary["messages"] = log["messages"]
+        summary["links"] = log["links"]
+        summary["rejected"] = log["rejected"]
+    except Exception as exc:  # a broken log must not hide the run's outcome
+        summary["log_readable"] = False
+        summary["log_error"] = f"{type(exc).__name__}: {exc}"
+        summary["converged"] = False
+    summary["roles"] = result.summaries
+    summary["pid"] = os.getpid()
+    return summary
