@@ -19,6 +19,7 @@ from coloco.errors import ConfigError
 COMMAND_MODULES: tuple[str, ...] = (
     "coloco.deploy.cmd_reduced",
     "coloco.deploy.cmd_launch",
+    "coloco.deploy.cmd_replay",
     "coloco.deploy.cmd_log",
 )
 
