@@ -1,0 +1,146 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The reduced-order co-simulation: roles over the in-memory bus and as processes over Zenoh,
+emulated links, the log as the record of the run, and replay."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+from pathlib import Path
+
+import msgpack
+import numpy as np
+import pytest
+
+from coloco.bus.links import ProfileLinks, load_profile
+from coloco.bus.log_reader import inspect, iter_sent
+from coloco.bus.memory import MemoryBus
+from coloco.deploy import replay as replay_module
+from coloco.deploy.cosim import build_roles, total_ticks
+from coloco.deploy.launch import LaunchOptions, launch
+from coloco.deploy.log_record import record_from_log
+from coloco.deploy.reduced import run_reduced, run_reduced_bus
+from coloco.deploy.replay import WALL_CLOCK_FIELDS, replay
+from coloco.deploy.scenario import CommsSpec, load_scenario
+from coloco.deploy.trajectory import summarize
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "deploy/scenarios"
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+SHORT = FIXTURES / "short-n2.yaml"
+NET = ROOT / "deploy/net"
+
+
+def log_content(path: Path) -> list[tuple]:
+    """Every logged message without wall-clock fields: (key, sender, seq, tick, type, body, fates)."""
+    out = []
+    for env, _raw, fates in iter_sent(path):
+        body = {k: v for k, v in env.body.items() if k not in WALL_CLOCK_FIELDS}
+        out.append((env.key, env.sender, env.seq, env.tick, env.type, msgpack.packb(body), sorted(fates.items())))
+    return out
+
+
+def test_bus_loop_stays_within_millimetres_of_the_direct_loop() -> None:
+    """Over the bus the plan is made 30 ms ahead from predicted states and takes effect 2 ticks
+    after it is sent; the zero-latency loop plans at the domain start from the exact state."""
+    scenario = load_scenario(SCENARIOS / "paper-n3.yaml")
+    direct, bus = run_reduced(scenario), run_reduced_bus(scenario)
+    Xd, Xb = np.array(direct.states), np.array(bus.states)
+    assert Xd.shape == Xb.shape
+    n = scenario.n_agents
+    assert np.abs(Xd[:, : 2 * n] - Xb[:, : 2 * n]).max() < 3e-3
+    assert np.abs(Xd[-1, : 2 * n] - Xb[-1, : 2 * n]).max() < 1e-4
+    assert summarize(scenario, bus)["converged"]
+
+
+def test_launch_in_process_equals_coloco_reduced_and_the_log_holds_the_whole_run(tmp_path: Path) -> None:
+    scenario = load_scenario(SHORT)
+    summary, out = launch(SHORT, LaunchOptions(transport="memory", out=tmp_path / "run", plots=False))
+    assert summary["converged"] and summary["log_complete"]
+    from_log = record_from_log(out / "log.mcap", scenario)
+    reference = run_reduced_bus(scenario)
+    np.testing.assert_array_equal(np.array(from_log.states), np.array(reference.states))
+    np.testing.assert_array_equal(np.array(from_log.cops), np.array(reference.cops))
+    assert [e.sample for e in from_log.events] == [e.sample for e in reference.events]
+    # Nothing missing: per (sender, key) the sequence numbers are 0 … n − 1 without a gap.
+    seqs: dict[tuple[str, str], list[int]] = {}
+    for env, _raw, _fates in iter_sent(out / "log.mcap"):
+        seqs.setdefault((env.sender, env.key), []).append(env.seq)
+    assert all(v == list(range(len(v))) for v in seqs.values())
+    assert sum(map(len, seqs.values())) == summary["messages"]
+
+
+@pytest.mark.parametrize("name", ["paper-n2", "paper-n3"])
+def test_paper_scenarios_converge_with_20_ms_and_5_percent_loss(name: str) -> None:
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    s = summarize(scenario, run_reduced_bus(scenario, ProfileLinks(load_profile(NET / "lossy.yaml"))))
+    assert s["converged"], s["final_error_m"]
+
+
+def test_plain_scheme_diverges_at_20_ms_and_latency_compensation_fixes_it() -> None:
+    base = load_scenario(SCENARIOS / "paper-n2.yaml")
+    links = ProfileLinks(load_profile(NET / "lossy.yaml"))
+    plain = dataclasses.replace(base, comms=CommsSpec(predict_stale=False, plan_lead_ms=0))
+    assert not summarize(plain, run_reduced_bus(plain, links))["converged"]
+    assert summarize(base, run_reduced_bus(base, links))["converged"]
+
+
+def test_malformed_payloads_are_counted_and_change_nothing() -> None:
+    scenario = load_scenario(SHORT)
+    clean_roles = build_roles(scenario)
+    MemoryBus("fuzz", clean_roles).run(total_ticks(scenario) + 10)
+    roles = build_roles(scenario)
+    bus = MemoryBus("fuzz", roles)
+    good = msgpack.packb({"p": 1, "run": "fuzz", "key": "com/agent/1", "src": "agent/1", "seq": 0, "tick": 0,
+                          "wall": 0, "type": "coloco/ComState", "ver": 1, "body": {"agent": 1}})  # fmt: skip
+    garbage = [b"\x00\xff", b"", msgpack.packb([1, 2, 3]), good, msgpack.packb({"p": 9})]
+    for t, raw in enumerate(garbage * 20):
+        bus.inject("com/agent/1", raw, tick=5 + t)
+        bus.inject("cmd/agent/2", raw, tick=7 + t)
+    result = bus.run(total_ticks(scenario) + 10)
+    assert result.ok
+    assert result.rejection_total() >= 200
+    np.testing.assert_array_equal(np.array(roles[0].record.states), np.array(clean_roles[0].record.states))
+
+
+def test_replay_of_the_committed_fixture_reproduces_every_component() -> None:
+    log = FIXTURES / "short-n2-lossy.mcap"
+    summary = inspect(log)
+    assert any(ln["dropped"] > 0 for ln in summary["links"])  # the fixture really has losses
+    for component in ("simhost", "supervisor", "agent/1", "agent/2"):
+        r = replay(log, component)
+        assert r.ok, r.mismatch
+        assert r.outputs_compared > 0 and r.inputs > 0
+
+
+def test_replay_names_the_first_mismatch(monkeypatch: pytest.MonkeyPatch) -> None:
+    original = replay_module.build_role
+
+    def perturbed(scenario, name):
+        s = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc, terminal_weight=900.0))
+        return original(s, name)
+
+    monkeypatch.setattr(replay_module, "build_role", perturbed)
+    r = replay(FIXTURES / "short-n2-lossy.mcap", "supervisor")
+    assert not r.ok
+    assert r.mismatch.startswith("tick 0: plan/supervisor#0")
+
+
+@pytest.fixture()
+def copy_of_short(tmp_path: Path) -> Path:
+    dst = tmp_path / "short-n2.yaml"
+    shutil.copy(SHORT, dst)
+    return dst
+
+
+def test_processes_give_the_memory_bus_messages_byte_for_byte_and_repeat_exactly(tmp_path: Path, copy_of_short) -> None:
+    opts = {"net": NET / "lossy.yaml", "seed": 5, "plots": False}
+    memory, m_out = launch(copy_of_short, LaunchOptions(transport="memory", out=tmp_path / "m", **opts))
+    first, p1 = launch(copy_of_short, LaunchOptions(transport="processes", out=tmp_path / "p1", **opts))
+    second, p2 = launch(copy_of_short, LaunchOptions(transport="processes", out=tmp_path / "p2", **opts))
+    assert first["ok"] and second["ok"], (first.get("failure"), second.get("failure"))
+    reference = log_content(m_out / "log.mcap")
+    assert len(reference) > 1000
+    assert log_content(p1 / "log.mcap") == reference
+    assert log_content(p2 / "log.mcap") == reference
+    assert first["final_error_m"] == memory["final_error_m"] == second["final_error_m"]
