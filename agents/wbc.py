@@ -138,6 +138,7 @@ class TickDiagnostics:
     status: str  # PIQP status name
     iterations: int
     solve_ms: float  # PIQP setup/update + solve
+    model_ms: float  # Pinocchio terms (AgentDynamics.update)
     tick_ms: float  # whole controller tick (Pinocchio + build + solve)
     fallback: bool  # True if tau is the fallback, not this tick's QP solution
     stance: tuple[bool, ...] = field(default=(True, True, True, True))
@@ -293,6 +294,7 @@ class WholeBodyController:
         t_start = time.perf_counter()
         dyn = self.dynamics
         dyn.update(np.asarray(q, float), np.asarray(v, float))
+        model_ms = (time.perf_counter() - t_start) * 1e3
         lay = self._layout(reference.stance)
         ws = self._workspace(len(lay.feet))
         hd, hd_dot, hd_ddot = reference.evaluate(t)
@@ -355,8 +357,8 @@ class WholeBodyController:
         return TickDiagnostics(
             t=t, tau=tau, forces=forces, y=y * mask, ydot=yd * mask, outputs=lay.output_mask, delta=delta,
             delta_norm=math.sqrt(float(delta @ delta)), contact_residual=residual, status=_status_name(status),
-            iterations=int(result.info.iter), solve_ms=solve_ms, tick_ms=(time.perf_counter() - t_start) * 1e3,
-            fallback=not solved, stance=reference.stance,
+            iterations=int(result.info.iter), solve_ms=solve_ms, model_ms=model_ms,
+            tick_ms=(time.perf_counter() - t_start) * 1e3, fallback=not solved, stance=reference.stance,
         )  # fmt: skip
 
     def last_problem(self) -> QpProblem:

@@ -36,6 +36,7 @@ from coloco.agents.references import ReferenceSettings
 from coloco.agents.wbc import WbcGains, WbcSettings
 from coloco.deploy.scenario import FeetSpec, Scenario
 from coloco.models.gait import FootLayout
+from coloco.models.lip import InterconnectedLIP
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
 from coloco.simhost.terrain import TerrainConfig
@@ -114,11 +115,17 @@ class FullOrderRecord:
     delta_norm: Array  # (T, N)
     tick_ms: Array  # (T, N)
     solve_ms: Array  # (T, N)
+    model_ms: Array  # (T, N) Pinocchio part of tick_ms
+    world_ms: Array  # (T,) world step + state reads of all robots
     iterations: Array  # (T, N)
     fallback: NDArray[np.bool_]  # (T, N)
     bar_forces: Array  # (T, n_bars, 2, 3) forces of each bar on its two end effectors
     ticks: int = 0
     events: list[dict[str, Any]] = field(default_factory=list)
+    #: Per domain: the measured network state x (4N,) the planners saw, and the leader's (or
+    #: agent 0's) plan, if that event was solved.
+    measured_states: list[Array] = field(default_factory=list)
+    plans: list[Plan | None] = field(default_factory=list)
     outcome: str = "completed"
 
     @classmethod
@@ -127,7 +134,8 @@ class FullOrderRecord:
         return cls(
             dt=dt, t=np.zeros(T), com=np.zeros((T, N, 3)), com_ref=np.zeros((T, N, 3)), y=np.zeros((T, N, 22)),
             tau=np.zeros((T, N, 16)), forces=np.zeros((T, N, 4, 3)), delta_norm=np.zeros((T, N)),
-            tick_ms=np.zeros((T, N)), solve_ms=np.zeros((T, N)), iterations=np.zeros((T, N), dtype=np.int32),
+            tick_ms=np.zeros((T, N)), solve_ms=np.zeros((T, N)), model_ms=np.zeros((T, N)), world_ms=np.zeros(T),
+            iterations=np.zeros((T, N), dtype=np.int32),
             fallback=np.zeros((T, N), dtype=bool), bar_forces=np.zeros((T, n_bars, 2, 3)),
         )  # fmt: skip
 
@@ -155,6 +163,25 @@ def _stats(values: Array | list[float]) -> dict[str, float]:
         return {"median": float("nan"), "p99": float("nan"), "max": float("nan"), "count": 0}
     return {"median": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
             "count": int(a.size)}  # fmt: skip
+
+
+def project_onto_constraints(model: InterconnectedLIP, x: Array) -> Array:
+    """``x`` (4N,) with the COM velocities made consistent with the network's rigid links.
+
+    The interconnected LIP keeps every edge length fixed (Eq. 2) at the *acceleration* level, so
+    a measured relative velocity along an edge (``e_kᵀ ė_k ≠ 0``, which the compliant arms of the
+    full-order agents allow) would persist in its predictions forever and the MPC would fight it
+    with growing interaction forces (FIELD-NOTES; docs/CONTROLLER.md: without this the N = 4
+    full-order walk diverged within 9 domains). The velocities are replaced by their
+    least-squares closest values on the velocity constraint ``J ṙ = 0``:
+    ``ṙ ← ṙ − Jᵀ (J Jᵀ)⁻¹ J ṙ`` (J = ½ ∂‖e‖²/∂r). Positions are kept: the model's edge lengths are
+    whatever they measure.
+    """
+    n = model.n_agents
+    r, rd = x[: 2 * n], x[2 * n :]
+    J = model.constraint_jacobian(r)
+    correction = J.T @ np.linalg.solve(J @ J.T, J @ rd)
+    return np.concatenate([r, rd - correction])
 
 
 def _plan_samples(plan: Plan, i: int, n: int, k: int, n_g: int, T_s: float) -> tuple[Array, Array, Array]:
@@ -210,14 +237,17 @@ def run_fullorder(
             x = np.concatenate([np.concatenate([c.position for c in com]), np.concatenate([c.velocity for c in com])])
             if u_prev is None:
                 u_prev = x[: 2 * n].copy()
+            record.measured_states.append(x)
+            x_plan = project_onto_constraints(planners[0].model, x) if scenario.controller == "supervisory" else x
             for p, planner in enumerate(planners):
                 try:
-                    plans[p] = planner.solve(k, x, u_prev)
+                    plans[p] = planner.solve(k, x_plan, u_prev)
                     record.events.append({"domain": d, "sample": k, "planner": p, "status": "solved",
                                           "event_ms": plans[p].event_ms, "solve_ms": plans[p].solve_ms})  # fmt: skip
                 except PlanningError as exc:
                     record.events.append({"domain": d, "sample": k, "planner": p, "status": exc.status,
                                           "event_ms": float("nan"), "solve_ms": float("nan")})  # fmt: skip
+            record.plans.append(plans[0] if plans[0] is not None and plans[0].sample == k else None)
             for i, agent in enumerate(agents):
                 plan = plans[i if homogeneous else 0]
                 if plan is None:
@@ -240,15 +270,18 @@ def run_fullorder(
                     record.delta_norm[tick, i] = diag.delta_norm
                     record.tick_ms[tick, i] = diag.tick_ms
                     record.solve_ms[tick, i] = diag.solve_ms
+                    record.model_ms[tick, i] = diag.model_ms
                     record.iterations[tick, i] = diag.iterations
                     record.fallback[tick, i] = diag.fallback
+                t_world = time.perf_counter()
                 world.step()
+                states = [world.state(i) for i in range(n)]
+                record.world_ms[tick] = (time.perf_counter() - t_world) * 1e3
                 record.t[tick] = t
                 if world.bars:
                     record.bar_forces[tick] = world.bar_forces()
                 tick += 1
                 record.ticks = tick
-                states = [world.state(i) for i in range(n)]
                 if tick % fall_check_ticks == 0:
                     for i in range(n):
                         fell[i] = fell[i] or world.fall_reason(i)
@@ -315,6 +348,8 @@ def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final
         "peak_bar_force_n": float(bar_force.max()) if bar_force.size else 0.0,
         "agent_tick_ms": _stats(record.tick_ms[:n].ravel()),
         "qp_solve_ms": _stats(record.solve_ms[:n].ravel()),
+        "model_ms": _stats(record.model_ms[:n].ravel()),
+        "world_step_ms": _stats(record.world_ms[:n]),
         "event_ms": _stats([e["event_ms"] for e in events]),
         "plan_failures": sum(e["status"] != "solved" for e in events),
         "qp_failures": int(sum(qp_failures)),
