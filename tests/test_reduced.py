@@ -46,8 +46,9 @@ def test_homogeneous_deployment_gives_the_leaders_trajectory() -> None:
     assert len(b.events) == 2 * len(a.events)  # every agent solved every event
 
 
-def test_individual_baseline_fails_where_the_coupling_is_loaded() -> None:
-    base = load_scenario(SCENARIOS / "coupled-phase-n2.yaml")
+@pytest.mark.parametrize("name", ["coupled-phase-n2", "coupled-steps-n3", "coupled-n4"])
+def test_individual_baseline_fails_where_the_coupling_is_loaded(name: str) -> None:
+    base = load_scenario(SCENARIOS / f"{name}.yaml")
     s = run(dataclasses.replace(base, controller="individual"))
     assert not s["converged"]
     assert max(s["final_error_m"]) > 0.1
