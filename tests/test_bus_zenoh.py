@@ -4,9 +4,13 @@ bad payloads counted, dead processes reported and reaped."""
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import json
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -275,3 +279,60 @@ def test_a_role_exception_is_reported_with_its_tick(live_run) -> None:
     assert (result.failure.role, result.failure.tick) == ("simhost", 7)
     assert "toy world fails at tick 7" in result.failure.reason and "Traceback" in result.failure.detail
     assert result.ticks == 7
+
+
+def _launch(rid: str) -> tuple[subprocess.Popen, list[int]]:
+    here = Path(__file__).parent
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(here), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, str(here / "launch_toy.py"), rid], stdout=subprocess.PIPE, text=True,
+                            env=env, start_new_session=True)
+    line = proc.stdout.readline()  # type: ignore[union-attr]
+    return proc, json.loads(line)
+
+
+def _wait_gone(pids: list[int], timeout: float = 30.0) -> list[int]:
+    """PIDs still alive (not gone, not zombies) after up to ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while True:
+        alive = []
+        for pid in pids:
+            try:
+                state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+            except (OSError, IndexError):
+                continue
+            if state != "Z":
+                alive.append(pid)
+        if not alive or time.monotonic() > deadline:
+            return alive
+
+
+def test_ctrl_c_ends_the_run_cleanly() -> None:
+    proc, pids = _launch(run_id())
+    try:
+        time.sleep(3.0)  # let it join and tick (the outcome is the same if it is still joining)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+        outcome = json.loads(out.strip().splitlines()[-1])
+        assert proc.returncode == 0
+        assert outcome["ok"] is False and "interrupted by the user" in outcome["failure"]
+        assert _wait_gone(pids) == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_children_die_with_their_launcher() -> None:
+    proc, pids = _launch(run_id())
+    try:
+        time.sleep(2.0)
+        proc.kill()  # SIGKILL: no clean-up code runs in the launcher
+        proc.wait(timeout=30)
+        assert _wait_gone(pids) == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        for pid in _wait_gone(pids, timeout=0):  # last resort, so a failing test leaves nothing behind
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)

@@ -1,0 +1,21 @@
+# SPDX-License-Identifier: Apache-2.0
+"""A launcher for the tests that signal it: a long toy run; prints child PIDs, then the outcome."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from coloco.bus.zenoh_bus import Timeouts
+from coloco.deploy.processes import LinksSpec, ProcessRun, RoleSpec
+
+if __name__ == "__main__":
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**9}), RoleSpec("toy_roles:make_agent", {"index": 1}),
+             RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.002})]
+    run = ProcessRun(sys.argv[1], specs, LinksSpec("toy_roles:ToyLinks"), max_ticks=10**9,
+                     timeouts=Timeouts(startup_s=60, tick_s=30, shutdown_s=10, kill_grace_s=1))
+    with run:
+        run.start()
+        print(json.dumps(sorted(run.pids.values())), flush=True)
+        result = run.wait()
+    print(json.dumps({"ok": result.ok, "failure": str(result.failure), "ticks": result.ticks}), flush=True)
