@@ -20,21 +20,32 @@ import json
 import multiprocessing
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-import toy_roles as toy  # noqa: E402
+import toy_roles as toy
 
-from coloco.bus import control  # noqa: E402
-from coloco.bus import zenoh_bus as zb  # noqa: E402
-from coloco.bus import zenoh_config as zc  # noqa: E402
-from coloco.bus.conductor import Conductor  # noqa: E402
-from coloco.bus.memory import MemoryBus  # noqa: E402
-from coloco.bus.role import IdealLinks  # noqa: E402
+from coloco.bus import control
+from coloco.bus import zenoh_bus as zb
+from coloco.bus import zenoh_config as zc
+from coloco.bus.conductor import Conductor
+from coloco.bus.memory import MemoryBus
+from coloco.bus.role import IdealLinks
 
 WARMUP = 200
+
+
+class _World(toy.World):
+    def summary(self):
+        return {"value": self.value}  # no trace: a small bye, as the low-latency transport needs
+
+
+class _Agent(toy.Agent):
+    def summary(self):
+        return {"received": self.received}
 
 
 def _pct(values: list[float], q: float) -> float:
@@ -43,7 +54,7 @@ def _pct(values: list[float], q: float) -> float:
 
 
 def bench_memory(n_agents: int, ticks: int) -> list[float]:
-    roles = [toy.World(finish_at=10**9)] + [toy.Agent(f"agent/{i}") for i in range(1, n_agents + 1)]
+    roles = [_World(finish_at=10**9)] + [_Agent(f"agent/{i}") for i in range(1, n_agents + 1)]
     stamps: list[float] = []
     world_tick = roles[0].on_tick
 
@@ -74,9 +85,9 @@ class _TracingRunner(zb.ZenohRoleRunner):
         self.events.append((time.perf_counter(), 2))
 
 
-def _child(index: int, listen: tuple[str, ...], out: str) -> None:
-    role = toy.World(finish_at=10**9) if index == 0 else toy.Agent(f"agent/{index}")
-    session = zc.open_session(zc.client_config(listen))
+def _child(index: int, listen: tuple[str, ...], out: str, overrides: dict) -> None:
+    role = _World(finish_at=10**9) if index == 0 else _Agent(f"agent/{index}")
+    session = zc.open_session(zc.client_config(listen, overrides))
     runner = _TracingRunner(session, "bench", role, IdealLinks(), zb.Timeouts(), index)
     try:
         runner.serve()
@@ -86,9 +97,10 @@ def _child(index: int, listen: tuple[str, ...], out: str) -> None:
         Path(out).write_text(json.dumps(runner.events))
 
 
-def bench_zenoh(n_agents: int, ticks: int, tmp: Path) -> tuple[list[float], dict[str, float]]:
+def bench_zenoh(n_agents: int, ticks: int, tmp: Path, endpoints: zc.ZenohEndpoints
+                ) -> tuple[list[float], dict[str, float]]:
     n = n_agents + 1
-    hub, listen = zc.open_hub()
+    hub, listen = zc.open_hub(endpoints)
     conductor = Conductor(hub, "bench", n, ticks, zb.Timeouts())
     done_at: list[tuple[float, int]] = []
     on_control = conductor._on_control
@@ -100,7 +112,8 @@ def bench_zenoh(n_agents: int, ticks: int, tmp: Path) -> tuple[list[float], dict
 
     conductor._on_control = traced  # type: ignore[method-assign]
     ctx = multiprocessing.get_context("spawn")
-    procs = [ctx.Process(target=_child, args=(i, listen, str(tmp / f"ev{i}.json")), daemon=True) for i in range(n)]
+    procs = [ctx.Process(target=_child, args=(i, listen, str(tmp / f"ev{i}.json"),
+                                                endpoints.session_overrides()), daemon=True) for i in range(n)]
     try:
         for p in procs:
             p.start()
@@ -143,18 +156,22 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=3000)
     parser.add_argument("--agents", type=int, nargs="+", default=[2, 4])
+    parser.add_argument("--low-latency", action="store_true", help="also measure Zenoh's low-latency transport")
     args = parser.parse_args()
-    import tempfile
-
-    print(f"lockstep overhead per tick, {args.ticks} ticks ({WARMUP} warm-up), load {Path('/proc/loadavg').read_text().split()[:3]}")
+    variants = [("zenoh", zc.ZenohEndpoints())]
+    if args.low_latency:
+        variants.append(("zenoh-ll", zc.ZenohEndpoints(low_latency=True)))
+    load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    print(f"lockstep overhead per tick, {args.ticks} ticks ({WARMUP} warm-up), load average {load}")
     for n in args.agents:
         mem = bench_memory(n, args.ticks)
-        print(f"  memory, {n} agents: median {statistics.median(mem):7.1f} µs  p99 {_pct(mem, 0.99):7.1f} µs")
-        with tempfile.TemporaryDirectory() as tmp:
-            zen, parts = bench_zenoh(n, args.ticks, Path(tmp))
-        where = ", ".join(f"{k} {v:.0f}" for k, v in parts.items())
-        print(f"  zenoh,  {n} agents: median {statistics.median(zen):7.1f} µs  p99 {_pct(zen, 0.99):7.1f} µs"
-              f"  (medians, µs: {where})")
+        print(f"  {'memory,':9} {n} agents: median {statistics.median(mem):7.1f} µs  p99 {_pct(mem, 0.99):7.1f} µs")
+        for label, endpoints in variants:
+            with tempfile.TemporaryDirectory() as tmp:
+                zen, parts = bench_zenoh(n, args.ticks, Path(tmp), endpoints)
+            where = ", ".join(f"{k} {v:.0f}" for k, v in parts.items())
+            print(f"  {label + ',':9} {n} agents: median {statistics.median(zen):7.1f} µs  "
+                  f"p99 {_pct(zen, 0.99):7.1f} µs  (medians, µs: {where})")
 
 
 if __name__ == "__main__":

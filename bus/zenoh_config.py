@@ -36,11 +36,26 @@ class ZenohEndpoints:
         hub_connect: endpoints the hub itself connects to (other routers, multi-host); default none.
         overrides: extra config keys set last on every session, key path → JSON-serialisable
             value, e.g. ``{"transport/link/tx/lease": 5000}``.
+        low_latency: use Zenoh's low-latency unicast transport (≈ 25 % less lockstep time per
+            tick measured here) at the price of QoS and fragmentation: every payload must then fit
+            one batch (< 64 KiB), or it never arrives and the barrier reports it missing.
     """
 
     hub_listen: tuple[str, ...] = ()
     hub_connect: tuple[str, ...] = ()
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    low_latency: bool = False
+
+    def session_overrides(self) -> dict[str, Any]:
+        """The keys every session of the run (hub and clients) gets on top of the closed defaults."""
+        out: dict[str, Any] = {}
+        if self.low_latency:
+            # Both default false/true: the low-latency transport skips batching and priority queues;
+            # Zenoh requires QoS off for it, on both ends of every link.
+            out["transport/unicast/lowlatency"] = True
+            out["transport/unicast/qos/enabled"] = False
+        out.update(self.overrides)
+        return out
 
 
 def free_tcp_port(host: str = LOOPBACK) -> int:
@@ -121,7 +136,7 @@ def open_hub(endpoints: ZenohEndpoints | None = None, attempts: int = 5) -> tupl
     for _ in range(attempts if not endpoints.hub_listen else 1):
         listen = endpoints.hub_listen or (loopback_endpoint(free_tcp_port()),)
         try:
-            session = open_session(hub_config(listen, endpoints.hub_connect, endpoints.overrides))
+            session = open_session(hub_config(listen, endpoints.hub_connect, endpoints.session_overrides()))
         except zenoh.ZError as exc:
             last = exc
             continue

@@ -203,7 +203,7 @@ class ProcessRun:
         for i in order:
             kind, spec = specs[i]
             reader, writer = _SPAWN.Pipe(duplex=False)
-            args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, dict(self.endpoints.overrides),
+            args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, self.endpoints.session_overrides(),
                               self.timeouts, os.getpid())
             proc = _SPAWN.Process(target=_child_main, args=(args, writer), name=f"coloco-{kind}-{i}", daemon=True)
             proc.start()
