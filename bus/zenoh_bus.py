@@ -33,7 +33,7 @@ from coloco.bus import control
 from coloco.bus.envelope import DecodeError, Envelope
 from coloco.bus.keyexpr import KeyMatcher
 from coloco.bus.role import LinkModel, Recorder, Role
-from coloco.bus.scheduler import Inbound, Outbox, RoleInbox, Routing, announce, fates_for
+from coloco.bus.scheduler import MAX_HELD, Inbound, Outbox, RoleInbox, Routing, announce, fates_for
 
 _GO = -1  # queue source ids besides data-subscription indices
 _FINISH = -2
@@ -276,10 +276,13 @@ class ZenohRoleRunner(_Participant):
         self.put_control(control.REJECTED, control.Rejected(tick, full_key, raw, reason, detail))
 
     def on_data(self, key: str, payload: bytes) -> None:
-        if not self.inbox.inbound.roster:
+        inbound = self.inbox.inbound
+        if inbound.roster:
+            inbound.offer(key, payload)
+        elif len(self._early) < MAX_HELD:
             self._early.append((key, payload))
         else:
-            self.inbox.inbound.offer(key, payload)
+            inbound.reject(key, payload, "overflow", f"more than {MAX_HELD} payloads before the run started")
 
     def start(self, go: control.Go) -> None:
         inbound = self.inbox.inbound
@@ -358,10 +361,12 @@ class ZenohRecorderRunner(_Participant):
         self._batch.append((env, raw))
 
     def on_data(self, key: str, payload: bytes) -> None:
-        if self.routing is None:
+        if self.routing is not None:
+            self.inbound.offer(key, payload)
+        elif len(self._early) < MAX_HELD:
             self._early.append((key, payload))
         else:
-            self.inbound.offer(key, payload)
+            self.inbound.reject(key, payload, "overflow", f"more than {MAX_HELD} payloads before the run started")
 
     def on_control_sample(self, key: str, payload: bytes) -> None:
         if not key.startswith(control.REJECTED):

@@ -336,3 +336,32 @@ def test_children_die_with_their_launcher() -> None:
         for pid in _wait_gone(pids, timeout=0):  # last resort, so a failing test leaves nothing behind
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
+
+
+def _log_rows(path: Path) -> list:
+    from coloco.bus.log_reader import iter_sent
+
+    return [toy.comparable(m.envelope, m.deliveries) for m in iter_sent(path)]
+
+
+def test_real_link_profile_and_run_log_match_the_memory_bus(tmp_path) -> None:
+    """ProfileLinks (a pure, seeded netem-like model) built in every process, RunLog in the recorder."""
+    from coloco.bus.links import ProfileLinks
+    from coloco.bus.mcap_log import RunLog
+    from coloco.bus.profile_loader import load_profile
+
+    profile = load_profile(Path(__file__).parents[1] / "deploy" / "net" / "wifi-like.yaml")
+    mem_log = tmp_path / "mem.mcap"
+    MemoryBus("ref", toy.make_roles(2, finish_at=120), links=ProfileLinks(profile),
+              recorder=RunLog(mem_log, {"transport": "memory"})).run(200)
+    zen_log = tmp_path / "zen.mcap"
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 120}), *toy_specs()[1:]]
+    with ProcessRun(run_id(), specs, LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
+                    RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(zen_log), "metadata": {"transport": "z"}}),
+                    max_ticks=200, timeouts=TIMEOUTS) as run:
+        run.start()
+        result = run.wait()
+    assert result.ok and result.ticks == 121, result.report()
+    mem_rows, zen_rows = _log_rows(mem_log), _log_rows(zen_log)
+    assert len(mem_rows) > 300 and zen_rows == mem_rows
+    assert any(not fate for row in mem_rows for _, fate in row[-1])  # the profile really dropped some
