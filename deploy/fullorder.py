@@ -122,8 +122,8 @@ class FullOrderRecord:
     bar_forces: Array  # (T, n_bars, 2, 3) forces of each bar on its two end effectors
     ticks: int = 0
     events: list[dict[str, Any]] = field(default_factory=list)
-    #: Per domain: the measured network state x (4N,) the planners saw, and the leader's (or
-    #: agent 0's) plan, if that event was solved.
+    #: Per domain: the measured network state x (4N,) (before :func:`project_onto_constraints`)
+    #: and the leader's (or agent 0's) plan, if that event was solved.
     measured_states: list[Array] = field(default_factory=list)
     plans: list[Plan | None] = field(default_factory=list)
     outcome: str = "completed"
@@ -166,16 +166,18 @@ def _stats(values: Array | list[float]) -> dict[str, float]:
 
 
 def project_onto_constraints(model: InterconnectedLIP, x: Array) -> Array:
-    """``x`` (4N,) with the COM velocities made consistent with the network's rigid links.
+    """The network state the planner sees: ``x`` (4N,) with COM velocities consistent with the links.
 
-    The interconnected LIP keeps every edge length fixed (Eq. 2) at the *acceleration* level, so
-    a measured relative velocity along an edge (``e_kᵀ ė_k ≠ 0``, which the compliant arms of the
-    full-order agents allow) would persist in its predictions forever and the MPC would fight it
-    with growing interaction forces (FIELD-NOTES; docs/CONTROLLER.md: without this the N = 4
-    full-order walk diverged within 9 domains). The velocities are replaced by their
-    least-squares closest values on the velocity constraint ``J ṙ = 0``:
-    ``ṙ ← ṙ − Jᵀ (J Jᵀ)⁻¹ J ṙ`` (J = ½ ∂‖e‖²/∂r). Positions are kept: the model's edge lengths are
-    whatever they measure.
+    The interconnected LIP links neighbouring COMs rigidly (Eq. 2) and imposes the links at the
+    acceleration level, so its predictions keep every link's length rate ``e_kᵀ ė_k`` constant.
+    The full-order agents hold their bars with compliant arms: their COM distances breathe by
+    millimetres and their relative velocities along the links are not zero. Fed as measured, a
+    rate along a link persists in every prediction and the MPC fights it with growing
+    interaction forces (the N = 4 full-order walk diverged within 9 domains, docs/CONTROLLER.md).
+    The velocities are therefore replaced by the closest ones (least squares) on the velocity
+    constraint: ``ṙ ← ṙ − Jᵀ(J Jᵀ)⁻¹ J ṙ`` with ``J = ½ ∂‖e‖²/∂r``. Positions are kept as measured
+    (the model's link lengths are whatever they measure); the corrections are equal and opposite
+    between neighbours, so the team's mean velocity is kept.
     """
     n = model.n_agents
     r, rd = x[: 2 * n], x[2 * n :]
@@ -224,6 +226,7 @@ def run_fullorder(
         homogeneous = scenario.deployment == "homogeneous"
         planners = [scenario.planner() for _ in range(n if homogeneous else 1)]
         plans: list[Plan | None] = [None] * len(planners)
+        network = planners[0].model if scenario.controller == "supervisory" else None
         record = FullOrderRecord.allocate(n_domains * ticks_per_domain, n, len(world.bars), dt)
         fell: list[str | None] = [None] * n
         u_prev: Array | None = None
@@ -238,7 +241,7 @@ def run_fullorder(
             if u_prev is None:
                 u_prev = x[: 2 * n].copy()
             record.measured_states.append(x)
-            x_plan = project_onto_constraints(planners[0].model, x) if scenario.controller == "supervisory" else x
+            x_plan = x if network is None else project_onto_constraints(network, x)
             for p, planner in enumerate(planners):
                 try:
                     plans[p] = planner.solve(k, x_plan, u_prev)

@@ -8,9 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from coloco.deploy.fullorder import JOINT_GROUPS, robot_foot_layout, run_fullorder, world_config
+from coloco.deploy.fullorder import (
+    JOINT_GROUPS,
+    project_onto_constraints,
+    robot_foot_layout,
+    run_fullorder,
+    world_config,
+)
 from coloco.deploy.scenario import parse_scenario
 from coloco.errors import ConfigError
+from coloco.models.lip import InterconnectedLIP
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.simhost.pybullet_world import PyBulletWorld
 
@@ -45,6 +52,24 @@ def test_world_places_each_com_on_its_start() -> None:
             q, _ = world.state(i)
             np.testing.assert_allclose(DESC.center_of_mass(q)[:2], agent.start, atol=1e-9)
         assert len(world.bars) == 1 and math.isclose(world.bars[0].mass, 0.5)
+
+
+def test_planner_state_projection_removes_link_rates_only() -> None:
+    model = InterconnectedLIP(3)
+    rng = np.random.default_rng(5)
+    r = np.array([0.2, 1.0, 0.0, 0.0, -0.5, -1.0]) + rng.normal(scale=0.01, size=6)
+    rd = rng.normal(scale=0.05, size=6)
+    x = np.concatenate([r, rd])
+    p = project_onto_constraints(model, x)
+    np.testing.assert_array_equal(p[:6], r)  # positions untouched
+    _, rates = model.constraint_residuals(p)
+    np.testing.assert_allclose(rates, 0.0, atol=1e-12)  # e_kᵀ ė_k = 0 on every link
+    np.testing.assert_allclose(p[6:].reshape(3, 2).mean(axis=0), rd.reshape(3, 2).mean(axis=0), atol=1e-12)
+    # minimal: the change is orthogonal to every velocity that already satisfies the links
+    J = model.constraint_jacobian(r)
+    null = np.linalg.svd(J)[2][J.shape[0] :]
+    np.testing.assert_allclose(null @ (p[6:] - rd), 0.0, atol=1e-12)
+    np.testing.assert_allclose(project_onto_constraints(model, p), p, atol=1e-12)  # idempotent
 
 
 def test_full_order_keys_are_validated() -> None:
