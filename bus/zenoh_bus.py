@@ -104,6 +104,8 @@ class _Participant:
         self.stopping: control.Go | None = None
         self.closed = False
         self.control_rejections = 0
+        self._next_go = 0  # tick of the next go to accept
+        self._stop_queued = False
         self._entities: list[Any] = []
         self._pubs: dict[str, zenoh.Publisher] = {}
         remote = zenoh.Locality.REMOTE
@@ -189,8 +191,18 @@ class _Participant:
                 self.on_data(rel, payload)
         elif source == _GO:
             try:
-                self.gos.append(control.decode_go(payload))
+                go = control.decode_go(payload)
             except DecodeError:
+                self.control_rejections += 1
+                return
+            if go.stop:
+                if not self._stop_queued:  # an abort may be repeated for late joiners
+                    self._stop_queued = True
+                    self.gos.append(go)
+            elif go.tick == self._next_go and not self._stop_queued:
+                self._next_go += 1
+                self.gos.append(go)
+            else:  # a repeated or out-of-sequence go (not from this run's conductor)
                 self.control_rejections += 1
         elif source == _FINISH:
             try:

@@ -21,6 +21,7 @@ import pytest
 import toy_roles as toy
 import zenoh
 
+from coloco.bus import control
 from coloco.bus.envelope import Envelope
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
@@ -229,6 +230,10 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
         for raw in bad:
             foreign.put(f"coloco/{rid}/state/world", raw, congestion_control=zenoh.CongestionControl.BLOCK)
         foreign.put(f"coloco/{rid}/_clock/done/simhost", b"\x00", congestion_control=zenoh.CongestionControl.BLOCK)
+        # A garbage go and a replayed go of tick 2: every participant ignores and counts them.
+        replay = control.encode(control.Go(2, ()))
+        for raw in (b"\x00", replay):
+            foreign.put(f"coloco/{rid}/_clock/go", raw, congestion_control=zenoh.CongestionControl.BLOCK)
         time.sleep(0.3)
     finally:
         foreign.close()
@@ -241,8 +246,11 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
     assert {k: v for k, v in result.summaries.items() if k != "gate"} == reference.summaries
     expected = {("state/world", r): 1 for r in ("msgpack", "not-a-map", "run", "version", "schema", "sender")}
     expected[("state/world", "mismatch")] = 1  # well-formed, but not what simhost announced for seq 30
+    expected[("_clock/go", "control")] = 2
     for agent in ("agent/1", "agent/2"):
         assert result.rejections[agent] == expected
+    for other in ("simhost", "supervisor", "gate"):
+        assert result.rejections[other] == {("_clock/go", "control"): 2}
     assert sorted({r[0] for r in rejected}) == ["agent/1", "agent/2"] and len(rejected) == 14
     assert result.rejections["_conductor"] == {("_clock/done/simhost", "control"): 1}
 
