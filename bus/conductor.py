@@ -313,14 +313,18 @@ class Conductor:
         roster = tuple((n, self.members[n].hello.subscriptions) for n in roles)
         recorder = self.recorder
         go = control.Go(0, (), roster)
+        run_deadline = time.monotonic() + self.timeouts.run_s if self.timeouts.run_s else float("inf")
         while True:
             self._dones.clear()
             self.tick = go.tick
             self._publish_go(go)
-            deadline = time.monotonic() + self.timeouts.tick_s
+            tick_deadline = time.monotonic() + self.timeouts.tick_s
+            deadline = min(tick_deadline, run_deadline)
             need_ack = go.tick + 1 - self.recorder_lag
             while len(self._dones) < len(roles) or (recorder is not None and recorder.done < need_ack):
                 if not self._pump(deadline):
+                    if deadline < tick_deadline:
+                        raise self._fail("", f"the run exceeded its wall-clock limit of {self.timeouts.run_s:g} s")
                     late = [n for n in roles if n not in self._dones] or [control.RECORDER]
                     raise self._fail(late[0], f"not done with tick {self.tick} within {self.timeouts.tick_s:g} s "
                                               f"(waiting for {', '.join(late)})")

@@ -52,12 +52,14 @@ class Timeouts:
         tick_s: longest wall time one tick's barrier may take (slowest role's tick included).
         shutdown_s: from the stop until every participant has said bye (and the log is closed).
         kill_grace_s: between SIGTERM and SIGKILL for processes that do not exit.
+        run_s: longest wall time of the ticking phase (None: no limit).
     """
 
     startup_s: float = 60.0
     tick_s: float = 10.0
     shutdown_s: float = 10.0
     kill_grace_s: float = 2.0
+    run_s: float | None = None
 
 
 #: The defaults, as a module-level value (usable as a parameter default).

@@ -373,3 +373,12 @@ def test_real_link_profile_and_run_log_match_the_memory_bus(tmp_path) -> None:
     mem_rows, zen_rows = _log_rows(mem_log), _log_rows(zen_log)
     assert len(mem_rows) > 300 and zen_rows == mem_rows
     assert any(not fate for row in mem_rows for _, fate in row[-1])  # the profile really dropped some
+
+
+def test_the_run_wall_clock_limit_ends_the_run(live_run) -> None:
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**9}),
+             RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.01})]
+    limited = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0, run_s=0.5)
+    result = live_run(run_id(), specs, LINKS, None, max_ticks=10**9, timeouts=limited).join(timeout=60)
+    assert result.failure is not None and "wall-clock limit of 0.5 s" in result.failure.reason
+    assert 0 < result.ticks < 10**9 and set(result.summaries) == {"simhost", "sleeper"}
