@@ -1,0 +1,179 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Where a sweep's runs execute: a small interface and its implementations.
+
+An executor takes a :class:`~coloco.deploy.sweep_spec.RunSpec` and returns a
+:class:`concurrent.futures.Future` of the worker's result (:func:`~coloco.deploy.sweep_run.execute_run`,
+which never raises). A future that raises means the *worker* failed (the process died, the
+cluster lost the task); the sweep then calls :meth:`Executor.recover` and re-runs the runs that
+were in flight one at a time, so the run that kills its worker is found and recorded as a crash.
+
+- :class:`LocalPoolExecutor` (default): a process pool on this machine, spawn start method.
+- :class:`InlineExecutor`: every run in the calling process, one after the other (debugging).
+- :class:`RayExecutor`, :class:`DaskExecutor`: sketches for clusters; they import their package
+  lazily and raise :class:`ExecutorUnavailableError` when it is missing (neither is a coloco
+  dependency). The run folders must be on storage the workers and the sweep share.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import os
+from collections.abc import Callable
+from typing import Any, Protocol
+
+from coloco.deploy.sweep_run import execute_run
+from coloco.deploy.sweep_spec import RunSpec
+
+Worker = Callable[[RunSpec], dict[str, Any]]
+
+#: Names accepted by ``coloco sweep --executor``.
+EXECUTORS = ("local", "inline", "ray", "dask")
+
+
+class ExecutorUnavailableError(RuntimeError):
+    """The requested executor cannot be used here (e.g. its package is not installed)."""
+
+
+class Executor(Protocol):
+    """Runs :class:`RunSpec` s somewhere; ``capacity`` runs at a time make sense."""
+
+    capacity: int
+
+    def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
+        """Start ``spec``; the future holds the worker's result dict."""
+        ...
+
+    def recover(self) -> None:
+        """Make the executor usable again after a worker died (e.g. a fresh process pool)."""
+        ...
+
+    def shutdown(self) -> None:
+        """Stop every worker this executor started (cancelling what has not started)."""
+        ...
+
+
+class LocalPoolExecutor:
+    """A pool of ``jobs`` worker processes on this machine (spawn: no state forked from the parent)."""
+
+    def __init__(self, jobs: int | None = None, worker: Worker = execute_run, max_tasks_per_child: int | None = 50):
+        self.capacity = max(1, jobs or os.cpu_count() or 1)
+        self._worker = worker
+        self._max_tasks = max_tasks_per_child
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> cf.ProcessPoolExecutor:
+        return cf.ProcessPoolExecutor(self.capacity, mp_context=multiprocessing.get_context("spawn"),
+                                      max_tasks_per_child=self._max_tasks)  # fmt: skip
+
+    def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
+        return self._pool.submit(self._worker, spec)
+
+    def recover(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool = self._new_pool()
+
+    def shutdown(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class InlineExecutor:
+    """Every run in this process, when submitted (a crash ends the sweep: use it to debug)."""
+
+    capacity = 1
+
+    def __init__(self, worker: Worker = execute_run):
+        self._worker = worker
+
+    def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
+        future: cf.Future[dict[str, Any]] = cf.Future()
+        try:
+            future.set_result(self._worker(spec))
+        except Exception as exc:
+            future.set_exception(exc)
+        return future
+
+    def recover(self) -> None:
+        pass
+
+    def shutdown(self) -> None:
+        pass
+
+
+class RayExecutor:  # pragma: no cover - needs the ray package, not installed here
+    """Sketch: one Ray task per run (``num_cpus=1``) on the cluster at ``address`` (default: local).
+
+    ``capacity`` = ``jobs`` or the cluster's CPU count. Needs ``pip install ray``.
+    """
+
+    def __init__(self, jobs: int | None = None, address: str | None = None, worker: Worker = execute_run):
+        try:
+            import ray
+        except ImportError:
+            reason = "--executor ray needs the 'ray' package (pip install ray)"
+            raise ExecutorUnavailableError(f"{reason}; it is not a coloco dependency") from None
+        self._ray = ray
+        self._started = not ray.is_initialized()
+        if self._started:
+            ray.init(address=address)
+        self._remote = ray.remote(num_cpus=1)(worker)
+        self.capacity = max(1, jobs or int(ray.cluster_resources().get("CPU", 1)))
+
+    def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
+        return self._remote.remote(spec).future()
+
+    def recover(self) -> None:
+        pass  # Ray restarts dead workers itself
+
+    def shutdown(self) -> None:
+        if self._started:
+            self._ray.shutdown()
+
+
+class DaskExecutor:  # pragma: no cover - needs dask.distributed, not installed here
+    """Sketch: one Dask task per run on the scheduler at ``address`` (default: a local cluster).
+
+    ``capacity`` = ``jobs`` or the cluster's thread count. Needs ``pip install "dask[distributed]"``.
+    """
+
+    def __init__(self, jobs: int | None = None, address: str | None = None, worker: Worker = execute_run):
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            reason = "--executor dask needs 'dask[distributed]' (pip install 'dask[distributed]')"
+            raise ExecutorUnavailableError(f"{reason}; it is not a coloco dependency") from None
+        self._client = Client(address) if address else Client(processes=True, threads_per_worker=1)
+        self._worker = worker
+        self.capacity = max(1, jobs or sum(self._client.nthreads().values()))
+
+    def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
+        future: cf.Future[dict[str, Any]] = cf.Future()
+        task = self._client.submit(self._worker, spec, key=f"coloco-run-{spec.key}", pure=False)
+
+        def done(t: Any) -> None:
+            try:
+                future.set_result(t.result())
+            except Exception as exc:
+                future.set_exception(exc)
+
+        task.add_done_callback(done)
+        return future
+
+    def recover(self) -> None:
+        pass  # the scheduler reschedules lost tasks itself
+
+    def shutdown(self) -> None:
+        self._client.close()
+
+
+def make_executor(name: str, jobs: int | None = None, address: str | None = None) -> Executor:
+    """The executor called ``name`` (one of :data:`EXECUTORS`)."""
+    if name == "local":
+        return LocalPoolExecutor(jobs)
+    if name == "inline":
+        return InlineExecutor()
+    if name == "ray":
+        return RayExecutor(jobs, address)
+    if name == "dask":
+        return DaskExecutor(jobs, address)
+    raise ExecutorUnavailableError(f"unknown executor {name!r} (one of {', '.join(EXECUTORS)})")

@@ -1,0 +1,268 @@
+# SPDX-License-Identifier: Apache-2.0
+"""A sweep's results: ``results.csv`` (one row per run), ``points.csv`` (per grid point over seeds),
+``results.md`` (both tables and the figures) and the figures (PNG, matplotlib Agg).
+
+Per grid point: ``success`` = fraction of its runs that converged (a failed or crashed run counts as
+not converged); final error mean / max over the runs that ran; arrival time mean over the runs that
+arrived; COM tracking RMS mean over the runs that ran. Errors in mm, times in s.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import statistics
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.ticker import FuncFormatter
+
+from coloco.deploy.sweep_spec import FigureSpec, SweepSpec, default_figures
+
+#: Per-run columns after the axis columns, in order.
+RUN_COLUMNS = (
+    "seed", "status", "converged", "max_final_error_m", "arrival_s", "tracking_rms_m", "qp_failures", "sent",
+    "dropped", "wireless_delay_p50_ms", "cop_clipped_ticks", "state_age_max_ms", "outcome", "scenario",
+    "scenario_file", "commit", "wall_s", "resumed", "error", "folder",
+)  # fmt: skip
+#: Per-point columns after the axis columns, in order.
+POINT_COLUMNS = (
+    "runs", "failed", "success_rate", "final_error_mean_m", "final_error_max_m", "arrived", "arrival_mean_s",
+    "tracking_rms_mean_m", "dropped_mean",
+)  # fmt: skip
+#: Metrics of the figures: (aggregate column, axis title, scale, log y).
+FIGURE_METRICS = (
+    ("success_rate", "success rate", 1.0, False),
+    ("final_error_mean_m", "final error, mean (mm)", 1e3, True),
+    ("arrival_mean_s", "arrival time, mean (s)", 1.0, False),
+    ("tracking_rms_mean_m", "COM tracking RMS, mean (mm)", 1e3, True),
+)
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def write_results_csv(path: Path, spec: SweepSpec, rows: list[dict[str, Any]]) -> None:
+    """One row per run: key, label, every axis (its label), then :data:`RUN_COLUMNS`."""
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["key", "label", *spec.axes, *RUN_COLUMNS])
+        for r in rows:
+            w.writerow([r["key"], r["label"], *(r["axes"].get(a, "") for a in spec.axes),
+                        *(_cell(r.get(c)) for c in RUN_COLUMNS)])  # fmt: skip
+
+
+def aggregate(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
+    """The :data:`POINT_COLUMNS` of a group of runs."""
+    rows = list(rows)
+    ran = [r for r in rows if r["status"] == "ok"]
+    errors = [r["max_final_error_m"] for r in ran if r.get("max_final_error_m") is not None]
+    arrivals = [r["arrival_s"] for r in ran if r.get("arrival_s") is not None]
+    tracking = [r["tracking_rms_m"] for r in ran if r.get("tracking_rms_m") is not None]
+    dropped = [r["dropped"] for r in ran if r.get("dropped") is not None]
+
+    def mean(v: list[float]) -> float | None:
+        return statistics.fmean(v) if v else None
+
+    return {
+        "runs": len(rows),
+        "failed": len(rows) - len(ran),
+        "success_rate": sum(bool(r.get("converged")) for r in rows) / len(rows) if rows else None,
+        "final_error_mean_m": mean(errors),
+        "final_error_max_m": max(errors) if errors else None,
+        "arrived": len(arrivals),
+        "arrival_mean_s": mean(arrivals),
+        "tracking_rms_mean_m": mean(tracking),
+        "dropped_mean": mean(dropped),
+    }
+
+
+def points(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per grid point (in grid order): its label, axes and :func:`aggregate` over its seeds."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(r["point"], []).append(r)
+    return [{"point": p, "axes": g[0]["axes"], **aggregate(g)} for p, g in groups.items()]
+
+
+def write_points_csv(path: Path, spec: SweepSpec, table: list[dict[str, Any]]) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["point", *spec.axes, *POINT_COLUMNS])
+        for p in table:
+            w.writerow([p["point"], *(p["axes"].get(a, "") for a in spec.axes), *(_cell(p[c]) for c in POINT_COLUMNS)])
+
+
+# -- figures -------------------------------------------------------------------------------------
+def write_figures(out: Path, spec: SweepSpec, rows: list[dict[str, Any]]) -> list[Path]:
+    """Every figure of the spec (or one per numeric axis); returns the files written."""
+    written = []
+    for fig_spec in default_figures(spec):
+        path = plot_figure(out, spec, fig_spec, rows)
+        if path is not None:
+            written.append(path)
+    return written
+
+
+def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dict[str, Any]]) -> Path | None:
+    """Success rate, final error, arrival time and COM tracking RMS versus ``fig_spec.x``.
+
+    Uses the runs whose grid block has the x axis; one column per value of ``columns``, one line
+    per combination of ``lines`` (default: every other axis that varies among these runs); axes in
+    neither are pooled. None if no run has the x axis.
+    """
+    x = fig_spec.x
+    use = [r for r in rows if x in r["values"]]
+    if not use:
+        return None
+    col_axis = fig_spec.columns
+    line_axes = list(fig_spec.lines) or [
+        a for a in spec.axes if a not in (x, col_axis) and len({r["axes"].get(a, "") for r in use}) > 1
+    ]
+    columns = _ordered(r["axes"].get(col_axis, "") for r in use) if col_axis else [""]
+    groups: dict[tuple[str, tuple[str, ...], float], list[dict[str, Any]]] = {}
+    for r in use:
+        key = (r["axes"].get(col_axis, "") if col_axis else "", tuple(r["axes"].get(a, "–") for a in line_axes),
+               float(r["values"][x]))  # fmt: skip
+        groups.setdefault(key, []).append(r)
+    lines = _ordered(k[1] for k in groups)
+    fig, axes = plt.subplots(len(FIGURE_METRICS), len(columns), figsize=(4.2 * len(columns) + 1.0, 9.5),
+                             squeeze=False, sharex=True)  # fmt: skip
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    styles = ["-", "--", ":", "-."]
+    tolerance = next((r.get("tolerance_m") for r in use if r.get("tolerance_m")), None)
+    for c, col in enumerate(columns):
+        for li, line in enumerate(lines):
+            xs = sorted(k[2] for k in groups if k[0] == col and k[1] == line)
+            if not xs:
+                continue
+            stats = [aggregate(groups[(col, line, xv)]) for xv in xs]
+            style = {"color": colors[li % len(colors)], "ls": styles[(li // len(colors)) % len(styles)],
+                     "marker": "o", "ms": 3.5, "lw": 1.4}  # fmt: skip
+            for m, (metric, _title, scale, _log) in enumerate(FIGURE_METRICS):
+                ys = [math.nan if s[metric] is None else s[metric] * scale for s in stats]
+                axes[m, c].plot(xs, ys, label=", ".join(line) or "all", **style)
+        for m, (_metric, title, _scale, log) in enumerate(FIGURE_METRICS):
+            ax = axes[m, c]
+            ax.grid(True, alpha=0.3)
+            if log:
+                ax.set_yscale("log")
+                _plain_log_labels(ax)
+            if fig_spec.log_x:
+                positive = [k[2] for k in groups if k[2] > 0]
+                ax.set_xscale("symlog", linthresh=min(positive) if positive else 1.0)
+            if c == 0:
+                ax.set_ylabel(title, fontsize=8)
+            if m == 0:
+                ax.set_ylim(-0.05, 1.05)
+                if col_axis:
+                    ax.set_title(f"{col_axis} = {col}", fontsize=9)
+            if m == 1 and tolerance:
+                ax.axhline(tolerance * 1e3, color="k", lw=0.8, ls="--", alpha=0.6)
+        axes[-1, c].set_xlabel(x)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, max(1, len(labels))), fontsize=8,
+               title=", ".join(line_axes) or None, title_fontsize=8)  # fmt: skip
+    fig.suptitle(fig_spec.title or f"{spec.name}: versus {x}", fontsize=10)
+    legend_rows = math.ceil(len(labels) / 4) if labels else 0
+    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.97))
+    path = out / f"{fig_spec.name or 'fig-' + x.replace('.', '_')}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _plain_log_labels(ax: Any) -> None:
+    """Log-axis labels as 0.5, 2, 10 (not 5 × 10⁻¹); minor ticks labelled only within one decade."""
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:.3g}"))
+
+    def minor(v: float, _pos: int) -> str:
+        low, high = ax.get_ylim()
+        return f"{v:.3g}" if low > 0 and high / low < 10 else ""
+
+    ax.yaxis.set_minor_formatter(FuncFormatter(minor))
+
+
+def _ordered(items: Iterable[Any]) -> list[Any]:
+    return list(dict.fromkeys(items))
+
+
+# -- markdown ------------------------------------------------------------------------------------
+def _mm(v: float | None) -> str:
+    return "" if v is None else f"{v * 1e3:.3g}"
+
+
+def _num(v: float | None, fmt: str = ".3g") -> str:
+    return "" if v is None else format(v, fmt)
+
+
+def _table(head: list[str], body: Iterable[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
+    return lines
+
+
+def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], table: list[dict[str, Any]],
+                     figures: list[Path], info: dict[str, Any]) -> None:  # fmt: skip
+    """The report: what ran, the per-point table, the figures, the per-run table."""
+    axes = list(spec.axes)
+    text = [f"# Sweep `{spec.name}`", ""]
+    if spec.description:
+        text += [spec.description.strip(), ""]
+    text += [
+        f"- spec: `{info.get('spec', spec.file)}`; command: `{info.get('command', '')}`",
+        f"- commit: `{info.get('commit', 'unknown')}`; written {info.get('date', '')}",
+        f"- {len(rows)} rows ({len(table)} grid points × {len(spec.seeds)} seeds {list(spec.seeds)}); "
+        f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
+        f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall",
+        "- success = converged (every agent within the scenario's tolerance of its target at the end); "
+        "arrival = first time from which all agents stay within it; COM tracking RMS = RMS distance of the "
+        "COMs from the reference line (docs/SWEEPS.md)",
+        "",
+        "## Per grid point (over seeds)",
+        "",
+    ]
+    text += _table(
+        [*axes, "runs", "success", "final err. mean / max (mm)", "arrival mean (s)", "tracking RMS (mm)", "dropped"],
+        ([*(p["axes"].get(a, "") for a in axes), str(p["runs"]) + (f" ({p['failed']} failed)" if p["failed"] else ""),
+          _num(p["success_rate"], ".0%"), f"{_mm(p['final_error_mean_m'])} / {_mm(p['final_error_max_m'])}",
+          _num(p["arrival_mean_s"]) + (f" ({p['arrived']}/{p['runs']})" if p["arrived"] < p["runs"] else ""),
+          _mm(p["tracking_rms_mean_m"]), _num(p["dropped_mean"], ".0f")] for p in table),
+    )  # fmt: skip
+    if figures:
+        text += ["", "## Figures", ""]
+        text += [f"![{f.stem}]({f.name})" for f in figures]
+    text += ["", "## Runs", ""]
+    text += _table(
+        ["key", *axes, "seed", "status", "converged", "final err. (mm)", "arrival (s)", "tracking RMS (mm)",
+         "QP fail.", "dropped", "commit", "error"],
+        ([f"`{r['key']}`", *(r["axes"].get(a, "") for a in axes), str(r["seed"]), r["status"],
+          _cell(r.get("converged")), _mm(r.get("max_final_error_m")), _num(r.get("arrival_s")),
+          _mm(r.get("tracking_rms_m")), _cell(r.get("qp_failures")), _cell(r.get("dropped")),
+          str(r.get("commit", ""))[:10], r.get("error", "")] for r in rows),
+    )  # fmt: skip
+    path.write_text("\n".join(text) + "\n")
+
+
+def write_report(out: Path, spec: SweepSpec, rows: list[dict[str, Any]], info: dict[str, Any],
+                 figures: bool = True) -> list[Path]:  # fmt: skip
+    """``results.csv``, ``points.csv``, figures (optional) and ``results.md`` in ``out``; returns the figures."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_results_csv(out / "results.csv", spec, rows)
+    table = points(rows)
+    write_points_csv(out / "points.csv", spec, table)
+    figs = write_figures(out, spec, rows) if figures else []
+    write_results_md(out / "results.md", spec, rows, table, figs, info)
+    return figs

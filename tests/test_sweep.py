@@ -1,0 +1,320 @@
+# SPDX-License-Identifier: Apache-2.0
+"""``coloco sweep``: spec validation, grid expansion and run keys, the network template, a tiny
+sweep of the short scenario (tables, resume, failing and crashing runs), and the run metrics."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from coloco.bus.profile_loader import parse_profile
+from coloco.cli import main as coloco_main
+from coloco.deploy.scenario import load_scenario
+from coloco.deploy.sweep import run_sweep
+from coloco.deploy.sweep_executors import InlineExecutor, LocalPoolExecutor
+from coloco.deploy.sweep_grid import expand, grid_points
+from coloco.deploy.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
+from coloco.deploy.sweep_net import template_profile
+from coloco.deploy.sweep_run import execute_run
+from coloco.deploy.sweep_spec import load_spec
+from coloco.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT = Path(__file__).resolve().parent / "fixtures" / "short-n2.yaml"
+STUDIES = ROOT / "deploy" / "studies"
+
+
+def write_spec(folder: Path, body: dict[str, Any], name: str = "spec.yaml") -> Path:
+    path = folder / name
+    path.write_text(yaml.safe_dump({"name": "t", "scenario": str(SHORT), **body}, sort_keys=False))
+    return path
+
+
+def quiet() -> io.StringIO:
+    return io.StringIO()
+
+
+# -- spec validation -----------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("body", "field", "reason"),
+    [
+        ({"grid": {"comms.nope": [1]}}, "grid[0].comms.nope", "not a scenario field"),
+        ({"grid": {"agents[0].weight": [1]}}, "grid[0].agents[0].weight", "not a scenario field"),
+        ({"grid": {"deployment[0]": ["leader"]}}, "grid[0].deployment[0]", "not a list"),
+        ({"grid": {"seed": [1, 2]}}, "grid[0].seed", "comes from 'seeds'"),
+        ({"grid": {"net.latency": [1]}}, "grid[0].net.latency", "unknown template key"),
+        ({"grid": {"deployment": "leader"}}, "grid[0].deployment", "must be a list"),
+        ({"grid": {"deployment": []}}, "grid[0].deployment", "at least one value"),
+        ({"grid": {"net.delay_ms": [10, 10.0]}}, "grid[0].net.delay_ms", "appears twice"),
+        ({"grid": [{"scenario": ["missing.yaml"]}]}, "grid[0].scenario[0]", "file not found"),
+        ({"grid": {"net.delay_ms": [1]}, "overrides": {"network": "x.yaml"}}, "overrides.network", "template"),
+        ({"network": {"loss": 1.5}}, "network.loss", "[0, 1)"),
+        ({"network": {"delay_ms": "fast"}}, "network.delay_ms", "expected a number"),
+        ({"network": {"links": [{"from": "agent/*"}]}}, "network.links[0]", "from, to"),
+        ({"seeds": []}, "seeds", "at least one seed"),
+        ({"seeds": [1, 1]}, "seeds", "distinct"),
+        ({"transport": "carrier-pigeon"}, "transport", "expected one of"),
+        ({"colour": "blue"}, "colour", "unknown key"),
+        ({"grid": {"deployment": ["leader"]}, "figures": [{"x": "deployment"}]}, "figures[0].x", "non-numeric"),
+        ({"grid": {"net.loss": [0.1]}, "figures": [{"x": "net.delay_ms"}]}, "figures[0].x", "not an axis"),
+    ],
+)
+def test_spec_errors_name_the_field(tmp_path: Path, body: dict[str, Any], field: str, reason: str) -> None:
+    path = write_spec(tmp_path, body)
+    with pytest.raises(ConfigError) as err:
+        load_spec(path)
+    assert err.value.file == str(path)
+    assert err.value.field == field
+    assert reason in err.value.reason
+
+
+def test_missing_base_scenario_and_bad_yaml_are_config_errors(tmp_path: Path) -> None:
+    path = tmp_path / "s.yaml"
+    path.write_text("name: t\nscenario: nowhere.yaml\n")
+    with pytest.raises(ConfigError) as err:
+        load_spec(path)
+    assert err.value.field == "scenario" and "file not found" in err.value.reason
+    path.write_text("name: [t\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_spec(path)
+
+
+def test_the_cli_reports_a_bad_spec_in_one_line_with_status_2(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = write_spec(tmp_path, {"grid": {"comms.nope": [1]}})
+    assert coloco_main(["sweep", str(path), "--dry-run"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "grid[0].comms.nope" in err
+
+
+# -- grid and keys -------------------------------------------------------------------------------
+def test_grid_expansion_counts_blocks_times_seeds_and_keys_ignore_axis_order_and_number_spelling(
+    tmp_path: Path,
+) -> None:
+    grid = [{"deployment": ["leader", "homogeneous"], "net.delay_ms": [0, 10, 20]}, {"comms.plan_lead_ms": [0, 30]}]
+    spec = load_spec(write_spec(tmp_path, {"seeds": [0, 1], "grid": grid}))
+    runs = expand(spec, tmp_path / "out")
+    assert len(grid_points(spec)) == 2 * 3 + 2
+    assert len(runs) == (2 * 3 + 2) * 2
+    assert len({r.key for r in runs}) == len(runs)
+    assert all(len(r.key) == 12 and int(r.key, 16) >= 0 for r in runs)
+    assert runs[0].label == "deployment=leader, net.delay_ms=0, seed=0"
+    assert runs[0].run_dir == str(tmp_path / "out" / "runs" / runs[0].key)
+
+    swapped = [{"net.delay_ms": [0.0, 10.0, 20.0], "deployment": ["leader", "homogeneous"]},
+               {"comms.plan_lead_ms": [0, 30]}]  # fmt: skip
+    again = expand(load_spec(write_spec(tmp_path, {"seeds": [0, 1], "grid": swapped}, "other.yaml")), tmp_path / "x")
+    assert {r.key for r in again} == {r.key for r in runs}
+    by_label = {r.label: r.key for r in runs}
+    point = "deployment=leader, net.delay_ms=0"
+    assert by_label[f"{point}, seed=0"] != by_label[f"{point}, seed=1"]
+
+
+def test_run_keys_are_the_same_in_another_process(tmp_path: Path) -> None:
+    spec_path = write_spec(tmp_path, {"seeds": [3], "grid": {"net.loss": [0.1, 0.2], "net.loss_model": ["bernoulli"]}})
+    keys = [r.key for r in expand(load_spec(spec_path), tmp_path)]
+    code = ("import sys; from pathlib import Path; from coloco.deploy.sweep_grid import expand; "
+            "from coloco.deploy.sweep_spec import load_spec; "
+            "print(' '.join(r.key for r in expand(load_spec(sys.argv[1]), Path('.'))))")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code, str(spec_path)], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == keys
+
+
+def test_identical_runs_of_different_grid_points_share_one_key(tmp_path: Path) -> None:
+    """Loss 0 is the same profile whatever the loss model: one run, reported under both points."""
+    spec = load_spec(write_spec(tmp_path, {"grid": {"net.loss_model": ["bernoulli", "gilbert_elliott"],
+                                                    "net.loss": [0, 0.1]}}))  # fmt: skip
+    runs = {r.label: r.key for r in expand(spec, tmp_path)}
+
+    def key(model: str, loss: str) -> str:
+        return runs[f"net.loss_model={model}, net.loss={loss}, seed=0"]
+
+    assert key("bernoulli", "0") == key("gilbert_elliott", "0")
+    assert key("bernoulli", "0.1") != key("gilbert_elliott", "0.1")
+
+
+def test_overrides_and_mapping_values_merge_into_the_scenario(tmp_path: Path) -> None:
+    spec = load_spec(write_spec(tmp_path, {
+        "overrides": {"comms.com_period_ms": 5, "agents[1].payload_kg": 2.5},
+        "grid": {"comms": {"plain": {"predict_stale": False, "plan_lead_ms": 0}}},
+    }))  # fmt: skip
+    (run,) = expand(spec, tmp_path)
+    assert run.error is None
+    assert run.scenario["comms"] == {"com_period_ms": 5, "predict_stale": False, "plan_lead_ms": 0}
+    assert run.scenario["agents"][1]["payload_kg"] == 2.5 and "payload_kg" not in run.scenario["agents"][0]
+    assert run.label == "comms=plain, seed=0"
+
+
+# -- network template ----------------------------------------------------------------------------
+def test_template_gives_a_valid_profile_with_the_intended_loss_statistics() -> None:
+    plain = template_profile({"delay_ms": 20, "jitter_ratio": 0.25, "loss": 0.1, "loss_model": "gilbert_elliott",
+                              "burst_length": 4}, seed=7, file="spec.yaml")  # fmt: skip
+    profile = parse_profile(plain)
+    assert profile.seed == 7 and len(profile.links) == 3
+    for rule in profile.links:
+        assert rule.delay is not None and rule.loss is not None
+        assert (rule.delay.base_ms, rule.delay.jitter_ms, rule.delay.distribution) == (20.0, 5.0, "normal")
+        assert rule.loss.loss_rate == pytest.approx(0.1)  # p / (p + r)
+        assert rule.loss.mean_bad_run == pytest.approx(4.0)  # 1 / r
+    assert {(r.sender, r.receiver) for r in profile.links} == {("agent/*", "supervisor"), ("supervisor", "agent/*"),
+                                                               ("agent/*", "agent/*")}  # fmt: skip
+    bern = parse_profile(template_profile({"loss": 0.05}, seed=0, file="s"))
+    assert bern.links[0].delay is None and bern.links[0].loss.loss_rate == 0.05
+    with pytest.raises(ConfigError) as err:
+        template_profile({"loss": 0.9, "loss_model": "gilbert_elliott", "burst_length": 2}, seed=0, file="s")
+    assert err.value.field == "network.loss"
+
+
+# -- metrics -------------------------------------------------------------------------------------
+def test_arrival_time_is_the_last_entry_into_the_tolerance() -> None:
+    dt, targets = 0.01, np.array([[1.0, 0.0], [1.0, 1.0]])
+    pos = np.repeat(targets[None], 100, axis=0).copy()
+    pos[:50, 0, 0] = 0.0  # agent 1 away until tick 49
+    pos[60:70, 1, 1] += 0.02  # agent 2 leaves again for ticks 60 … 69
+    assert arrival_time_s(pos, targets, 0.01, dt) == pytest.approx(0.70)
+    pos[-1, 0, 0] = 0.5
+    assert arrival_time_s(pos, targets, 0.01, dt) is None
+    assert arrival_time_s(np.repeat(targets[None], 5, axis=0), targets, 0.01, dt) == 0.0
+
+
+def test_tracking_rms_is_zero_on_the_reference_and_the_offset_beside_it() -> None:
+    scenario = load_scenario(SHORT)
+    dt = 1e-3
+    t = np.arange(1281) * dt
+    ref = com_reference(scenario, t)
+    p0, p1, t1, t2 = scenario.team().agents[0].reference_line()
+    assert np.allclose(ref[0, 0], p0) and np.allclose(ref[-1, 0], p1)
+    k = round((t1 + t2) / 2 / dt)
+    assert np.allclose(ref[k, 0], (p0 + p1) / 2, atol=1e-4)
+    assert tracking_rms_m(scenario, ref, dt) == pytest.approx(0.0, abs=1e-12)
+    shifted = ref.copy()
+    shifted[:, :, 1] += 0.003
+    assert tracking_rms_m(scenario, shifted, dt) == pytest.approx(0.003)
+
+
+# -- a tiny sweep --------------------------------------------------------------------------------
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with path.open() as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, int]:
+    """``coloco sweep`` of 2 delays × 2 seeds of the short scenario plus one impossible override, 2 jobs."""
+    folder = tmp_path_factory.mktemp("tiny")
+    spec = write_spec(folder, {"seeds": [0, 1], "keep_trajectories": False, "grid": [
+        {"deployment": ["leader"], "net.delay_ms": [0, 20]},
+        {"agents[5].payload_kg": [1.0]},  # short-n2 has 2 agents: a row with its error
+    ]})  # fmt: skip
+    out = folder / "out"
+    status = coloco_main(["sweep", str(spec), "--jobs", "2", "--out", str(out), "--quiet"])
+    return spec, out, status
+
+
+def test_tiny_sweep_writes_one_row_per_run_with_axes_seed_metrics_and_commit(tiny: tuple[Path, Path, int]) -> None:
+    spec, out, status = tiny
+    assert status == 1  # a run failed (the impossible override); the others ran
+    rows = read_csv(out / "results.csv")
+    assert [(r["net.delay_ms"], r["seed"]) for r in rows] == [("0", "0"), ("0", "1"), ("20", "0"), ("20", "1"),
+                                                              ("", "0"), ("", "1")]  # fmt: skip
+    ok, bad = rows[:4], rows[4:]
+    keys = {r.key: r.label for r in expand(load_spec(spec), out)}
+    assert [keys[r["key"]] for r in rows] == [r["label"] for r in rows]
+    for r in ok:
+        assert r["status"] == "ok" and r["converged"] == "true" and r["deployment"] == "leader"
+        assert 0 < float(r["max_final_error_m"]) < 0.01
+        assert 0 < float(r["arrival_s"]) <= 1.28  # within the 4 domains of 320 ms
+        assert 0 < float(r["tracking_rms_m"]) < 0.01
+        assert r["qp_failures"] == "0" and r["dropped"] == "0"
+        assert len(r["commit"].split("+")[0]) == 40
+        summary = json.loads((Path(r["folder"]) / "summary.json").read_text())
+        assert summary["sweep"]["key"] == r["key"]
+        assert (Path(r["folder"]) / "log.mcap").exists() and not (Path(r["folder"]) / "trajectory.csv").exists()
+    for r in bad:
+        assert r["status"] == "error" and r["agents[5].payload_kg"] == "1"
+        assert "agents[5].payload_kg" in r["error"] and "2 entries" in r["error"]
+    md = (out / "results.md").read_text()
+    assert all(f"`{r['key']}`" in md for r in rows)
+    assert "## Per grid point (over seeds)" in md and "fig-net_delay_ms.png" in md
+    assert (out / "fig-net_delay_ms.png").stat().st_size > 10_000
+    points = read_csv(out / "points.csv")
+    assert [(p["net.delay_ms"], p["runs"], p["success_rate"]) for p in points] == [("0", "2", "1"), ("20", "2", "1"),
+                                                                                   ("", "2", "0")]  # fmt: skip
+
+
+def test_the_template_delays_the_wireless_links_and_leaves_the_onboard_ones(tiny: tuple[Path, Path, int]) -> None:
+    _, out, _ = tiny
+    rows = read_csv(out / "results.csv")
+    for r in rows[:4]:
+        links = json.loads((Path(r["folder"]) / "summary.json").read_text())["links"]
+        want = 20 if r["net.delay_ms"] == "20" else 1  # 0 ms = the bus's one tick
+        for ln in links:
+            d = ln["delay_ms"]
+            expect = 1 if "simhost" in (ln["from"], ln["to"]) else want
+            assert (d["min"], d["max"]) == (expect, expect), ln
+        assert {(ln["from"], ln["to"]) for ln in links} >= {("agent/1", "supervisor"), ("supervisor", "agent/2")}
+        assert float(r["wireless_delay_p50_ms"]) == want
+        assert float(r["state_age_max_ms"]) >= want  # the planner's inputs are at least one delay old
+
+
+def test_resume_skips_finished_runs_and_redoes_only_a_missing_one(tiny: tuple[Path, Path, int]) -> None:
+    spec_path, out, _ = tiny
+    spec = load_spec(spec_path)
+    rows = read_csv(out / "results.csv")
+    ok = [r for r in rows if r["status"] == "ok"]
+    mtimes = {r["key"]: (Path(r["folder"]) / "summary.json").stat().st_mtime_ns for r in ok}
+    again = run_sweep(spec, out, InlineExecutor(), log=quiet())
+    assert (again.skipped, again.executed, again.failed) == (4, 0, 2)  # the 2 invalid rows are re-resolved only
+    assert all(r["resumed"] for r in again.rows if r["status"] == "ok")
+    assert {r["key"]: (Path(r["folder"]) / "summary.json").stat().st_mtime_ns for r in ok} == mtimes
+    redo = ok[1]
+    (Path(redo["folder"]) / "summary.json").unlink()
+    third = run_sweep(spec, out, InlineExecutor(), log=quiet())
+    assert (third.skipped, third.executed) == (3, 1)
+    assert [r["key"] for r in third.rows if r["status"] == "ok" and not r["resumed"]] == [redo["key"]]
+
+
+def test_a_run_that_raises_is_an_error_result_not_an_exception(tmp_path: Path) -> None:
+    spec = load_spec(write_spec(tmp_path, {}))
+    (run,) = expand(spec, tmp_path)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    result = execute_run(dataclasses.replace(run, run_dir=str(blocker / "run")))  # a folder under a file
+    assert result["status"] == "error" and result["error"].startswith(("FileExistsError", "NotADirectoryError"))
+
+
+def crash_if_homogeneous(spec: Any) -> dict[str, Any]:
+    """Worker for the crash test: the homogeneous run kills its worker process."""
+    if "homogeneous" in spec.label:
+        os._exit(3)
+    return execute_run(spec)
+
+
+def test_a_worker_that_dies_is_a_crash_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    spec = load_spec(write_spec(tmp_path, {"keep_logs": False, "grid": {"deployment": ["homogeneous", "leader"]}}))
+    result = run_sweep(spec, tmp_path / "out", LocalPoolExecutor(2, worker=crash_if_homogeneous), log=quiet())
+    by_dep = {r["axes"]["deployment"]: r for r in result.rows}
+    assert by_dep["homogeneous"]["status"] == "crash" and "worker died" in by_dep["homogeneous"]["error"]
+    assert by_dep["leader"]["status"] == "ok" and by_dep["leader"]["converged"]
+    assert result.crashed == 1
+
+
+# -- the shipped studies -------------------------------------------------------------------------
+def test_the_study_specs_load_and_expand_to_their_documented_sizes() -> None:
+    full = load_spec(STUDIES / "comms-reduced.yaml")
+    runs = expand(full, Path("unused"))
+    assert len(runs) == (2 * 2 * 2 * (6 + 2 * 5)) * 3
+    assert len({r.key for r in runs}) == 336  # loss 0 of both models = delay 0: run once
+    assert all(r.error is None for r in runs)
+    quick = expand(load_spec(STUDIES / "comms-reduced-quick.yaml"), Path("unused"))
+    assert 3 <= len({r.key for r in quick}) <= 8 and all(r.error is None for r in quick)
