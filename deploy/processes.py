@@ -10,15 +10,18 @@ children still running are sent SIGTERM, then SIGKILL after a grace period, and 
 reaped. Children die with the launcher: ``PR_SET_PDEATHSIG`` (Linux), a parent-PID check in their
 loop, and the hub's liveliness token.
 
-Example::
+Example (the role factories are illustrative; any importable ``module:callable`` returning a
+Role works, and every keyword argument must be picklable)::
 
     result = run_processes(
         "run-1",
-        [RoleSpec("coloco.simhost.world:make", {"scenario": "s.yaml"}), RoleSpec("coloco.agents.shell:make", {"i": 1})],
-        links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
-        recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": "runs/run-1/log.mcap"}),
+        [RoleSpec("mypkg.world:make_world", {"finish_at": 5000}), RoleSpec("mypkg.agents:make_agent", {"index": 1})],
+        links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": load_profile("deploy/net/lossy.yaml")}),
+        recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": "runs/run-1/log.mcap", "metadata": {}}),
         max_ticks=10_000,
+        timeouts=Timeouts(tick_s=10.0, run_s=3600.0),
     )
+    print(result.report())
 """
 
 from __future__ import annotations
