@@ -115,7 +115,11 @@ class Conductor:
         #: perf_counter() at each go published (for benchmarks: the lockstep period per tick).
         self.go_times = array("d")
         self._entities: list[Any] = []
-        self._entities.append(session.declare_subscriber(self.prefix + control.CLOCK + "/**", self._on_sample))
+        # Only what is addressed to the conductor, and only from other sessions (not its own gos).
+        for prefix in (control.HELLO, control.DONE, control.FAIL, control.BYE):
+            self._entities.append(session.declare_subscriber(
+                self.prefix + prefix + "**", self._on_sample, allowed_origin=zenoh.Locality.REMOTE
+            ))
         self._entities.append(
             session.liveliness().declare_subscriber(self.prefix + control.ALIVE + "**", self._on_alive, history=True)
         )
@@ -228,7 +232,6 @@ class Conductor:
                     fail = control.decode_fail(payload)
                     raise _RunFailedError(RunFailure(name, fail.tick, fail.reason, fail.detail))
                 self._reject(key, "control")
-            # go, finish and rejected reports are ours or the recorder's: nothing to do
         except DecodeError:
             self._reject(key, "control")
 
