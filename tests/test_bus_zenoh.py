@@ -382,3 +382,18 @@ def test_the_run_wall_clock_limit_ends_the_run(live_run) -> None:
     result = live_run(run_id(), specs, LINKS, None, max_ticks=10**9, timeouts=limited).join(timeout=60)
     assert result.failure is not None and "wall-clock limit of 0.5 s" in result.failure.reason
     assert 0 < result.ticks < 10**9 and set(result.summaries) == {"simhost", "sleeper"}
+
+
+def test_killed_recorder_is_reported_and_the_roles_still_close(live_run, tmp_path) -> None:
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**6}), RoleSpec("toy_roles:make_agent", {"index": 1}),
+             RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.001})]
+    recorder = RecorderSpec("toy_roles:FileRecorder", {"path": str(tmp_path / "log.rec")})
+    live = live_run(run_id(), specs, LINKS, recorder, max_ticks=10**6, timeouts=TIMEOUTS)
+    conductor = live.run.conductor
+    live.wait_for(lambda: conductor.tick > 20)
+    pids = dict(live.run.pids)
+    os.kill(pids[len(specs)], signal.SIGKILL)  # the recorder is launched last in index order
+    result = live.join(timeout=30)
+    assert result.failure is not None and result.failure.role == "_recorder", result.report()
+    assert set(result.summaries) == {"simhost", "agent/1", "sleeper"}
+    assert_reaped(list(pids.values()))
