@@ -42,6 +42,7 @@ from types import FrameType
 from typing import Any
 
 from coloco.bus.conductor import Conductor
+from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, client_endpoints, open_hub, open_session
@@ -325,3 +326,16 @@ def run_processes(
         except KeyboardInterrupt:
             return RunResult(run_id, failure=RunFailure("", 0, "interrupted by the user"))
         return run.wait()
+
+
+def run_in_process(
+    run_id: str,
+    roles: Sequence[FactorySpec],
+    links: FactorySpec | None = None,
+    recorder: FactorySpec | None = None,
+    max_ticks: int = 1000,
+) -> RunResult:
+    """The same run from the same specs, every role in this process over the in-memory bus."""
+    built = [spec.build() for spec in roles]
+    log = recorder.build() if recorder is not None else None
+    return MemoryBus(run_id, built, (links or IDEAL_LINKS).build(), log).run(max_ticks)

@@ -27,7 +27,7 @@ from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
 from coloco.bus.zenoh_bus import Timeouts
 from coloco.bus.zenoh_config import client_config, client_endpoints, open_session
-from coloco.deploy.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec
+from coloco.deploy.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec, run_in_process
 
 TIMEOUTS = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0)
 LINKS = LinksSpec("toy_roles:ToyLinks")
@@ -137,6 +137,14 @@ def test_processes_give_the_memory_bus_messages_and_delivery_ticks(memory_refere
     assert zen.summaries == mem.summaries  # includes each role's full delivery trace (tick, order, copy)
     assert zen.links == mem.links
     assert rejected == [] and zen.rejection_total() == 0
+
+
+def test_run_in_process_takes_the_same_specs(zenoh_reference, tmp_path) -> None:
+    log = tmp_path / "log.rec"
+    result = run_in_process("inproc", toy_specs(), LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
+                            max_ticks=100)
+    rows, _, closed = toy.read_file_records(str(log))
+    assert result.ok and closed and rows == zenoh_reference[1]
 
 
 def test_two_process_runs_are_identical(zenoh_reference, tmp_path) -> None:
