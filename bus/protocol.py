@@ -164,3 +164,71 @@ class WorldStatus(Message):
     VERSION = 1
     tick: int
     outcome: str  # "completed" or the reason the world stopped
+
+
+# -- full-order world (``world: pybullet``) ------------------------------------------------------
+
+TRUTH_FULL = "truth/full"
+
+
+def diag_key(agent: int) -> str:
+    return f"diag/agent/{agent}"
+
+
+@message
+class FullState(Message):
+    """Agent i's full state as the world measures it: Pinocchio convention (q = [xyz, quat xyzw,
+    16 joints], v = [linear, angular in the LOCAL base frame, 16 joint rates])."""
+
+    TYPE = "coloco/FullState"
+    VERSION = 1
+    agent: int
+    tick: int
+    t: float
+    q: np.ndarray = array_field((-1,), max_elements=64, unit="m, -, rad")
+    v: np.ndarray = array_field((-1,), max_elements=64, unit="m/s, rad/s")
+
+
+@message
+class TorqueCommand(Message):
+    """Joint torques agent i asks the world to apply (canonical joint order, N·m), held until replaced."""
+
+    TYPE = "coloco/TorqueCommand"
+    VERSION = 1
+    agent: int
+    tick: int  # tick of the state the torques were computed from
+    tau: np.ndarray = array_field((-1,), max_elements=64, unit="N·m")
+
+
+@message
+class AgentDiagnostics(Message):
+    """One whole-body controller tick of agent i (for the log and the plots of Figs. 6–8)."""
+
+    TYPE = "coloco/AgentDiagnostics"
+    VERSION = 1
+    agent: int
+    tick: int
+    domain: int
+    status: str  # PIQP status name
+    fallback: bool  # True if the torques are the explicit fallback, not this tick's QP solution
+    delta_norm: float  # ‖δ‖, output-acceleration units
+    solve_ms: float  # wall ms
+    tick_ms: float  # wall ms (Pinocchio + build + solve)
+    y: np.ndarray = array_field((-1,), max_elements=64, unit="m, rad")  # output errors h0(q) − hd(t)
+    com: np.ndarray = array_field((3,), unit="m")  # measured COM
+    com_ref: np.ndarray = array_field((3,), unit="m")  # desired COM
+    forces: np.ndarray = array_field((-1,), max_elements=64, unit="N")  # QP contact forces, 4 feet × xyz
+
+
+@message
+class FullTruth(Message):
+    """The PyBullet world after a tick, for the log: every robot's COM (N × 3, incl. payload) and
+    fall state, every bar's pivot forces (B × 2 × 3)."""
+
+    TYPE = "coloco/FullTruth"
+    VERSION = 1
+    tick: int
+    t: float
+    com: np.ndarray = array_field((-1,), max_elements=3 * MAX_AGENTS, unit="m")
+    fallen: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)  # 1.0 = fallen
+    bar_forces: np.ndarray = array_field((-1,), max_elements=6 * MAX_AGENTS, unit="N")

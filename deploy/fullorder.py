@@ -36,7 +36,6 @@ from coloco.agents.references import ReferenceSettings
 from coloco.agents.wbc import WbcGains, WbcSettings
 from coloco.deploy.scenario import FeetSpec, Scenario
 from coloco.models.gait import FootLayout
-from coloco.models.lip import InterconnectedLIP
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
 from coloco.simhost.terrain import TerrainConfig
@@ -122,7 +121,7 @@ class FullOrderRecord:
     bar_forces: Array  # (T, n_bars, 2, 3) forces of each bar on its two end effectors
     ticks: int = 0
     events: list[dict[str, Any]] = field(default_factory=list)
-    #: Per domain: the measured network state x (4N,) (before :func:`project_onto_constraints`)
+    #: Per domain: the measured network state x (4N,) (before :meth:`InterconnectedLIP.project_velocities`)
     #: and the leader's (or agent 0's) plan, if that event was solved.
     measured_states: list[Array] = field(default_factory=list)
     plans: list[Plan | None] = field(default_factory=list)
@@ -163,27 +162,6 @@ def _stats(values: Array | list[float]) -> dict[str, float]:
         return {"median": float("nan"), "p99": float("nan"), "max": float("nan"), "count": 0}
     return {"median": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
             "count": int(a.size)}  # fmt: skip
-
-
-def project_onto_constraints(model: InterconnectedLIP, x: Array) -> Array:
-    """The network state the planner sees: ``x`` (4N,) with COM velocities consistent with the links.
-
-    The interconnected LIP links neighbouring COMs rigidly (Eq. 2) and imposes the links at the
-    acceleration level, so its predictions keep every link's length rate ``e_kᵀ ė_k`` constant.
-    The full-order agents hold their bars with compliant arms: their COM distances breathe by
-    millimetres and their relative velocities along the links are not zero. Fed as measured, a
-    rate along a link persists in every prediction and the MPC fights it with growing
-    interaction forces (the N = 4 full-order walk diverged within 9 domains, docs/CONTROLLER.md).
-    The velocities are therefore replaced by the closest ones (least squares) on the velocity
-    constraint: ``ṙ ← ṙ − Jᵀ(J Jᵀ)⁻¹ J ṙ`` with ``J = ½ ∂‖e‖²/∂r``. Positions are kept as measured
-    (the model's link lengths are whatever they measure); the corrections are equal and opposite
-    between neighbours, so the team's mean velocity is kept.
-    """
-    n = model.n_agents
-    r, rd = x[: 2 * n], x[2 * n :]
-    J = model.constraint_jacobian(r)
-    correction = J.T @ np.linalg.solve(J @ J.T, J @ rd)
-    return np.concatenate([r, rd - correction])
 
 
 def _plan_samples(plan: Plan, i: int, n: int, k: int, n_g: int, T_s: float) -> tuple[Array, Array, Array]:
@@ -241,7 +219,7 @@ def run_fullorder(
             if u_prev is None:
                 u_prev = x[: 2 * n].copy()
             record.measured_states.append(x)
-            x_plan = x if network is None else project_onto_constraints(network, x)
+            x_plan = x if network is None else network.project_velocities(x)
             for p, planner in enumerate(planners):
                 try:
                     plans[p] = planner.solve(k, x_plan, u_prev)

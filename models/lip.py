@@ -323,6 +323,24 @@ class InterconnectedLIP(LIPNetwork):
         e, ed = self.edges(r), self.edges(rd)
         return np.einsum("ij,ij->i", e, e), np.einsum("ij,ij->i", e, ed)
 
+    def project_velocities(self, x: Array) -> Array:
+        """``x`` (4N,) with the COM velocities replaced by the nearest ones (least squares) that keep
+        every link length constant: ``ṙ ← ṙ − Jᵀ(J Jᵀ)⁻¹ J ṙ`` (the tangent space of M).
+
+        The network imposes its links at the acceleration level, so its predictions keep every
+        link's length rate ``e_kᵀ ė_k`` constant. Full-order agents hold their bars with
+        compliant arms: their COM distances breathe by millimetres and their relative velocities
+        along the links are not zero; fed as measured, such a rate persists in every prediction
+        and the MPC fights it with growing interaction forces (a full-order N = 4 walk diverged
+        within 9 domains, docs/CONTROLLER.md). Positions are kept; the corrections are equal and
+        opposite between neighbours, so the team's mean velocity is kept.
+        """
+        n = self.n_agents
+        x = np.asarray(x, float)
+        r, rd = x[: 2 * n], x[2 * n :]
+        J = self.constraint_jacobian(r)
+        return np.concatenate([r, rd - J.T @ np.linalg.solve(J @ J.T, J @ rd)])
+
     # -- internals ----------------------------------------------------------------------------
     def _edge_rows(self, v: Array) -> Array:
         """Rows ``v_kᵀ`` at agent k and ``−v_kᵀ`` at agent k+1: (N−1, 2) → (N−1, 2N), batched."""

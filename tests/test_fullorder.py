@@ -10,7 +10,6 @@ import pytest
 
 from coloco.deploy.fullorder import (
     JOINT_GROUPS,
-    project_onto_constraints,
     robot_foot_layout,
     run_fullorder,
     world_config,
@@ -60,7 +59,7 @@ def test_planner_state_projection_removes_link_rates_only() -> None:
     r = np.array([0.2, 1.0, 0.0, 0.0, -0.5, -1.0]) + rng.normal(scale=0.01, size=6)
     rd = rng.normal(scale=0.05, size=6)
     x = np.concatenate([r, rd])
-    p = project_onto_constraints(model, x)
+    p = model.project_velocities(x)
     np.testing.assert_array_equal(p[:6], r)  # positions untouched
     _, rates = model.constraint_residuals(p)
     np.testing.assert_allclose(rates, 0.0, atol=1e-12)  # e_kᵀ ė_k = 0 on every link
@@ -69,7 +68,7 @@ def test_planner_state_projection_removes_link_rates_only() -> None:
     J = model.constraint_jacobian(r)
     null = np.linalg.svd(J)[2][J.shape[0] :]
     np.testing.assert_allclose(null @ (p[6:] - rd), 0.0, atol=1e-12)
-    np.testing.assert_allclose(project_onto_constraints(model, p), p, atol=1e-12)  # idempotent
+    np.testing.assert_allclose(model.project_velocities(p), p, atol=1e-12)  # idempotent
 
 
 def test_full_order_keys_are_validated() -> None:
