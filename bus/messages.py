@@ -50,6 +50,8 @@ class Message:
 
     TYPE: ClassVar[str] = ""
     VERSION: ClassVar[int] = 1
+    #: Fields holding wall-clock measurements: they can never repeat, so replay does not compare them.
+    WALL_CLOCK: ClassVar[frozenset[str]] = frozenset()
 
     def to_body(self) -> dict[str, Any]:
         """The msgpack-native body (arrays become nested lists)."""

@@ -113,6 +113,7 @@ class PlanMessage(Message):
 
     TYPE = "coloco/Plan"
     VERSION = 1
+    WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
     planner: str  # role name of the planner
     sample: int  # event sample k
     sample_time: float  # T_s, s
@@ -131,6 +132,7 @@ class PlannerEvent(Message):
 
     TYPE = "coloco/PlannerEvent"
     VERSION = 1
+    WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
     planner: str
     sample: int
     status: str  # "solved" or PIQP's status name
@@ -206,13 +208,16 @@ class AgentDiagnostics(Message):
 
     TYPE = "coloco/AgentDiagnostics"
     VERSION = 1
+    WALL_CLOCK = frozenset({"solve_ms", "model_ms", "tick_ms"})
     agent: int
     tick: int
     domain: int
     status: str  # PIQP status name
     fallback: bool  # True if the torques are the explicit fallback, not this tick's QP solution
     delta_norm: float  # ‖δ‖, output-acceleration units
+    iterations: int  # PIQP iterations
     solve_ms: float  # wall ms
+    model_ms: float  # wall ms of the Pinocchio terms
     tick_ms: float  # wall ms (Pinocchio + build + solve)
     y: np.ndarray = array_field((-1,), max_elements=64, unit="m, rad")  # output errors h0(q) − hd(t)
     com: np.ndarray = array_field((3,), unit="m")  # measured COM

@@ -49,6 +49,22 @@ def main(args: argparse.Namespace) -> int:
     return 0 if summary.get("converged") else 1
 
 
+def _fullorder_lines(s: dict[str, Any]) -> list[str]:
+    errs = ", ".join(f"{e * 1000:.1f}" for e in s["final_error_m"])
+    fell = [i + 1 for i, f in enumerate(s["fell"]) if f]
+    peaks = ", ".join(f"{k} {v:.1f}" for k, v in s["peak_torque_nm"].items())
+    tick = s["agent_tick_ms"]
+    ev = s["event_ms"]
+    return [
+        f"  {'SUCCESS' if s['success'] else 'FAILURE'}: final error per agent (mm) {errs} (tolerance "
+        f"{s['tolerance_m'] * 1000:.0f} mm); fell: {fell or 'none'}",
+        f"  peak torques (N·m): {peaks}; peak ‖δ‖ {s['peak_delta_norm']:.3g}; COM RMS error (mm) "
+        + ", ".join(f"{e * 1000:.1f}" for e in s["com_rms_error_m"]),
+        f"  agent tick {tick['median']:.3f} ms median / {tick['p99']:.3f} ms p99; MPC event "
+        f"{ev['median']:.3f} / {ev['p99']:.3f} ms; {s['qp_failures']} QP fallbacks, {s['plan_failures']} plan failures",
+    ]  # fmt: skip
+
+
 def format_launch_summary(s: dict[str, Any], out: Path) -> str:
     """The run's verdict, its figures and its per-link traffic."""
     lines = []
@@ -59,7 +75,9 @@ def format_launch_summary(s: dict[str, Any], out: Path) -> str:
     if "failure" in s:
         f = s["failure"]
         lines.append(f"  FAILED: role {f['role'] or '?'} at tick {f['tick']}: {f['reason']}")
-    if "final_error_m" in s:
+    if "peak_torque_nm" in s:
+        lines += _fullorder_lines(s)
+    elif "final_error_m" in s:
         errs = ", ".join(f"{e * 1000:.1f}" for e in s["final_error_m"])
         lines.append(f"  final error per agent (mm): {errs}; max constraint drift {s['max_constraint_drift']:.1e} m²; "
                      f"max COP violation {s['max_cop_violation_m']:.1e} m; {s['qp_failures']} QP failures")  # fmt: skip
@@ -78,5 +96,6 @@ def format_launch_summary(s: dict[str, Any], out: Path) -> str:
         lines.append(f"  rejected payloads: {s['rejected']}")
     if not s.get("log_readable", True):
         lines.append(f"  log unreadable: {s.get('log_error')}")
-    lines.append(f"  wrote {out}/ (log.mcap, summary.json, trajectory.csv, plots)")
+    files = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
+    lines.append(f"  wrote {out}/: {', '.join(files)}")
     return "\n".join(lines)

@@ -3,7 +3,9 @@
 
 Reduced-order world (``world: lip``): ``simhost`` (:class:`~coloco.simhost.lip_role.LIPWorldRole`,
 the clock), ``supervisor`` (:class:`~coloco.supervisor.role.SupervisorRole`, leader deployment
-only) and ``agent/1 … agent/N`` (:class:`~coloco.agents.lip_agent.LIPAgentRole`).
+only) and ``agent/1 … agent/N`` (:class:`~coloco.agents.lip_agent.LIPAgentRole`). Full-order
+world (``world: pybullet``): :class:`~coloco.simhost.pybullet_role.PyBulletWorldRole`, the same
+supervisor, and :class:`~coloco.agents.wbc_agent.WBCAgentRole`.
 
 The factories below take the scenario as its parsed mapping (picklable, so a spawned child can
 rebuild exactly the scenario the launcher validated).
@@ -37,15 +39,22 @@ def role_names(scenario: Scenario) -> list[str]:
 
 
 def build_role(scenario: Scenario, name: str) -> Role:
-    """The role called ``name`` of ``scenario``."""
-    if scenario.world != "lip":
-        raise NotImplementedError(f"world {scenario.world!r} is not available over the bus yet")
+    """The role called ``name`` of ``scenario`` (imports of the full-order world happen only when used)."""
+    full = scenario.world == "pybullet"
     if name == "simhost":
+        if full:
+            from coloco.simhost.pybullet_role import PyBulletWorldRole
+
+            return PyBulletWorldRole(scenario)
         return LIPWorldRole(scenario)
     if name == "supervisor" and scenario.deployment == "leader":
         return SupervisorRole(scenario)
     index = agent_number(name)
     if 1 <= index <= scenario.n_agents:
+        if full:
+            from coloco.agents.wbc_agent import WBCAgentRole
+
+            return WBCAgentRole(scenario, index)
         return LIPAgentRole(scenario, index)
     raise ValueError(f"scenario {scenario.source} has no role {name!r}")
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 import yaml
 
 from coloco.bus.links import IDEAL, ProfileLinks, load_profile
@@ -27,12 +28,17 @@ from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
 from coloco.deploy.cosim import build_roles, role_specs, total_ticks
-from coloco.deploy.log_record import record_from_log
+from coloco.deploy.fullorder import TOLERANCE_M as FULL_TOLERANCE_M
+from coloco.deploy.fullorder import fullorder_scenario, robot_params
+from coloco.deploy.fullorder import summarize as summarize_full
+from coloco.deploy.log_record import fullorder_from_log, record_from_log
 from coloco.deploy.plots import plot_paths
+from coloco.deploy.plots_full import plot_fullorder
 from coloco.deploy.processes import LinksSpec, RecorderSpec, run_processes
 from coloco.deploy.scenario import Scenario, load_scenario, network_profile_path
 from coloco.deploy.schema import load_yaml
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+from coloco.models.robot import RobotDescription
 
 Transport = Literal["processes", "memory"]
 
@@ -104,11 +110,23 @@ def launch(scenario_path: Path, options: LaunchOptions,
     summary = _summary(scenario, result, log_path, wall)
     write_summary(out / "summary.json", summary)
     if summary.get("log_readable"):
-        record = record_from_log(log_path, scenario)
-        write_trajectory_csv(out / "trajectory.csv", scenario, record)
-        if options.plots and len(record.cops) > 1:
-            plot_paths(scenario, record, out)
+        _write_figures(scenario, log_path, out, options.plots)
     return summary, out
+
+
+def _write_figures(scenario: Scenario, log_path: Path, out: Path, plots: bool) -> None:
+    """The trajectory (reduced order) and the figures, from the log."""
+    if scenario.world == "pybullet":
+        if plots:
+            full = fullorder_scenario(scenario, RobotDescription(robot_params(scenario)))
+            record, *_ = fullorder_from_log(log_path, full)
+            if record.ticks > 1:
+                plot_fullorder(full, record, out)
+        return
+    record = record_from_log(log_path, scenario)
+    write_trajectory_csv(out / "trajectory.csv", scenario, record)
+    if plots and len(record.cops) > 1:
+        plot_paths(scenario, record, out)
 
 
 def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, metadata: dict[str, str],
@@ -120,6 +138,27 @@ def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, m
         log.close()
 
 
+def _fullorder_summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float) -> dict[str, Any]:
+    """The full-order figures (:func:`coloco.deploy.fullorder.summarize`) from the log and role summaries."""
+    desc = RobotDescription(robot_params(scenario))
+    full = fullorder_scenario(scenario, desc)
+    record, final, fell, domains = fullorder_from_log(log_path, full)
+    roles = result.summaries
+    world = roles.get("simhost", {})
+    for i, reason in enumerate(world.get("fell", [])):
+        fell[i] = reason or fell[i]
+    saturation = [np.array([v]) for v in world.get("saturated_joint_ticks", [0] * full.n_agents)]
+    qp_failures = [roles.get(f"agent/{i + 1}", {}).get("qp_failures", 0) for i in range(full.n_agents)]
+    out = summarize_full(full, record, full.team().targets(), final, fell, wall, FULL_TOLERANCE_M, domains,
+                         saturation, qp_failures)  # fmt: skip
+    planner = roles.get("supervisor") or roles.get("agent/1", {}).get("planner", {})
+    out["event_ms"] = planner.get("event_ms", out["event_ms"])
+    out["plan_failures"] = planner.get("qp_failures", out["plan_failures"])
+    out["success"] = bool(out["success"] and result.ok)
+    out["converged"] = out["success"]
+    return out
+
+
 def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float) -> dict[str, Any]:
     summary: dict[str, Any] = {"run_id": result.run_id, "ok": result.ok}
     if result.failure is not None:
@@ -129,9 +168,11 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
     summary["wall_s"] = wall
     summary["rtf"] = result.ticks * 1e-3 / wall if wall > 0 else None
     try:
-        record = record_from_log(log_path, scenario)
-        summary.update(summarize(scenario, record))
-        summary["converged"] = bool(summary["converged"] and result.ok)
+        if scenario.world == "pybullet":
+            summary.update(_fullorder_summary(scenario, result, log_path, wall))
+        else:
+            summary.update(summarize(scenario, record_from_log(log_path, scenario)))
+            summary["converged"] = bool(summary["converged"] and result.ok)
         log = inspect(log_path)
         summary["log_readable"] = True
         summary["log_complete"] = log["complete"]

@@ -1,17 +1,32 @@
 # SPDX-License-Identifier: Apache-2.0
-"""A reduced-order run rebuilt from its MCAP log alone (``truth/world`` and ``event/*``)."""
+"""Runs rebuilt from their MCAP log alone: reduced order (``truth/world``, ``event/*``) and full
+order (``diag/agent/*``, ``cmd/agent/*``, ``truth/full``)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.messages import decode_message
-from coloco.bus.protocol import STATUS_WORLD, TRUTH_WORLD, PlannerEvent, WorldStatus, WorldTruth
+from coloco.bus.protocol import (
+    STATUS_WORLD,
+    TRUTH_FULL,
+    TRUTH_WORLD,
+    AgentDiagnostics,
+    FullTruth,
+    PlannerEvent,
+    TorqueCommand,
+    WorldStatus,
+    WorldTruth,
+)
+from coloco.deploy.fullorder import FullOrderRecord
 from coloco.deploy.scenario import Scenario
 from coloco.deploy.trajectory import PlanEvent, ReducedRecord
+
+Array = NDArray[np.float64]
 
 
 def record_from_log(path: str | Path, scenario: Scenario, planner: str | None = None) -> ReducedRecord:
@@ -34,3 +49,55 @@ def record_from_log(path: str | Path, scenario: Scenario, planner: str | None = 
         elif isinstance(msg, WorldStatus):
             record.outcome = msg.outcome
     return record
+
+
+def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderRecord, Array, list[str | None], int]:
+    """A full-order run rebuilt from its log: the per-tick record (from ``diag/agent/*`` and
+    ``truth/full``), each agent's last measured model COM (N, 2), fall reasons, domains walked."""
+    n = scenario.n_agents
+    diags: list[tuple[int, AgentDiagnostics]] = []
+    truths: list[FullTruth] = []
+    outcome = "incomplete log"
+    for env, _raw, _fates in iter_sent(path, keys=["diag/agent/*", TRUTH_FULL, STATUS_WORLD]):
+        msg = decode_message(env)
+        if isinstance(msg, AgentDiagnostics):
+            diags.append((env.tick, msg))
+        elif isinstance(msg, FullTruth):
+            truths.append(msg)
+        elif isinstance(msg, WorldStatus):
+            outcome = msg.outcome
+    # Every array is indexed by the lockstep tick at which the message was sent.
+    T = max([len(truths)] + [t + 1 for t, _ in diags])
+    n_bars = len(truths[0].bar_forces) // 6 if truths else 0
+    record = FullOrderRecord.allocate(T, n, n_bars, 1e-3)
+    final = np.full((n, 2), np.nan)
+    for tick, m in diags:
+        i = m.agent - 1
+        record.com[tick, i] = m.com
+        record.com_ref[tick, i] = m.com_ref
+        record.y[tick, i, : len(m.y)] = m.y
+        record.forces[tick, i] = np.asarray(m.forces).reshape(4, 3)
+        record.delta_norm[tick, i] = m.delta_norm
+        record.tick_ms[tick, i] = m.tick_ms
+        record.solve_ms[tick, i] = m.solve_ms
+        record.model_ms[tick, i] = m.model_ms
+        record.iterations[tick, i] = m.iterations
+        record.fallback[tick, i] = m.fallback
+        final[i] = m.com[:2]
+    for tau_env, _r, _f in iter_sent(path, keys=["cmd/agent/*"]):
+        m = decode_message(tau_env)
+        if isinstance(m, TorqueCommand):
+            record.tau[tau_env.tick, m.agent - 1] = m.tau
+    fell: list[str | None] = [None] * n
+    for m in truths:
+        if m.tick - 1 < T:
+            record.t[m.tick - 1] = (m.tick - 1) * 1e-3
+            if n_bars:
+                record.bar_forces[m.tick - 1] = np.asarray(m.bar_forces).reshape(n_bars, 2, 3)
+        for i, f in enumerate(m.fallen):
+            if f and fell[i] is None:
+                fell[i] = f"fell by t = {m.t:.3f} s"
+    record.ticks = T
+    record.outcome = outcome
+    ticks_per_domain = round(scenario.gait.sample_time * 1000) * scenario.gait.samples_per_domain
+    return record.trimmed(), final, fell, -(-len(truths) // ticks_per_domain)

@@ -5,8 +5,8 @@ A fresh instance of the role (built from the scenario stored in the log's metada
 tick by tick with exactly the deliveries the log says it received — each message's recorded
 delivery ticks to that receiver, duplicates included, in the transports' canonical order — and
 every message it publishes is compared with what the original instance published at that tick:
-same key, same type, same body. Fields that hold wall-clock timings (``event_ms``,
-``solve_ms``) cannot repeat and are left out of the comparison. The first difference is
+same key, same type, same body. Fields that hold wall-clock timings (each message type's
+``WALL_CLOCK`` fields, e.g. ``event_ms``) cannot repeat and are left out of the comparison. The first difference is
 reported with its tick, key, sequence number and field.
 """
 
@@ -22,14 +22,17 @@ import yaml
 
 from coloco.bus.envelope import Envelope
 from coloco.bus.log_reader import LogReader, iter_sent
-from coloco.bus.messages import decode_message
+from coloco.bus.messages import REGISTRY, decode_message
 from coloco.bus.role import Delivery
 from coloco.deploy.cosim import build_role
-from coloco.deploy.scenario import parse_scenario
+from coloco.deploy.scenario import Scenario, parse_scenario
 from coloco.errors import ConfigError
 
-#: Body fields that carry wall-clock measurements: never compared.
-WALL_CLOCK_FIELDS = frozenset({"event_ms", "solve_ms"})
+
+def wall_clock_fields(type_name: str) -> frozenset[str]:
+    """The fields of message type ``type_name`` that hold wall-clock measurements (never compared)."""
+    cls = REGISTRY.get(type_name)
+    return cls.WALL_CLOCK if cls is not None else frozenset()
 
 
 @dataclass
@@ -47,7 +50,9 @@ class ReplayResult:
         return self.mismatch is None
 
 
-def _scenario_from_log(path: Path):
+def scenario_from_log(path: str | Path) -> Scenario:
+    """The scenario stored in a log's run metadata (written by coloco launch)."""
+    path = Path(path)
     reader = LogReader(path)
     for _ in reader.records():
         pass
@@ -57,10 +62,10 @@ def _scenario_from_log(path: Path):
     return parse_scenario(yaml.safe_load(meta["scenario"]), f"{path}#scenario")
 
 
-def _differs(a: Any, b: Any, tol: float, where: str) -> str | None:
+def _differs(a: Any, b: Any, tol: float, where: str, skip: frozenset[str] = frozenset()) -> str | None:
     if isinstance(a, dict) and isinstance(b, dict):
         for k in sorted(set(a) | set(b)):
-            if k in WALL_CLOCK_FIELDS:
+            if k in skip:
                 continue
             if k not in a or k not in b:
                 return f"{where}.{k} present in only one"
@@ -83,7 +88,7 @@ def _differs(a: Any, b: Any, tol: float, where: str) -> str | None:
 def replay(path: str | Path, component: str, tolerance: float = 0.0) -> ReplayResult:
     """Replay ``component`` (a role name such as ``supervisor`` or ``agent/2``) from the log at ``path``."""
     path = Path(path)
-    scenario = _scenario_from_log(path)
+    scenario = scenario_from_log(path)
     try:
         role = build_role(scenario, component)
     except ValueError as exc:
@@ -116,7 +121,8 @@ def replay(path: str | Path, component: str, tolerance: float = 0.0) -> ReplayRe
                     result.mismatch = (f"tick {tick}: replayed {key} ({pub.message.TYPE}), "
                                        f"recorded {env.key} ({env.type})")  # fmt: skip
                     return result
-                diff = _differs(pub.message.to_body(), env.body, tolerance, f"{env.key}#{env.seq}")
+                diff = _differs(pub.message.to_body(), env.body, tolerance, f"{env.key}#{env.seq}",
+                                wall_clock_fields(env.type))  # fmt: skip
                 if diff:
                     result.mismatch = f"tick {tick}: {diff}"
                     return result

@@ -11,6 +11,8 @@ a domain — it assembles the network state and solves the MPC:
 - ``predict_stale=True`` (a mitigation, measured in the studies): the states are first
   predicted to the event time — each agent alone (its LIP, its planned COPs) to the newest
   state's time, then the whole interconnected network, with the last plan's COPs;
+- full-order worlds (``project_velocities``): the measured COM velocities are first replaced by
+  the nearest ones that keep the link lengths (:meth:`InterconnectedLIP.project_velocities`);
 - ``lead_ticks = L > 0`` (latency compensation): the event for domain start t_k is solved at
   t_k − L with the states predicted to t_k, so that the plan reaches the agents by t_k on a link
   slower than L ticks only.
@@ -29,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from coloco.models.lip import IndependentLIP, LIPNetwork
+from coloco.models.lip import IndependentLIP, InterconnectedLIP, LIPNetwork
 from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
 
@@ -62,6 +64,7 @@ class EventPlanner:
         predict_stale: bool = False,
         network: LIPNetwork | None = None,
         lead_ticks: int = 0,
+        project_velocities: bool = False,
     ):
         self.planner = planner
         self.n = len(starts)
@@ -71,6 +74,9 @@ class EventPlanner:
         self.n_samples = n_samples
         if lead_ticks < 0 or lead_ticks >= self.ticks_per_domain:
             raise ValueError(f"lead_ticks must be in [0, {self.ticks_per_domain}), got {lead_ticks}")
+        if project_velocities and not isinstance(network, InterconnectedLIP):
+            raise ValueError("projecting velocities onto the links needs the interconnected network model")
+        self.project_velocities = project_velocities
         self.predict_stale = predict_stale or lead_ticks > 0
         self.lead_ticks = lead_ticks
         self._network = network
@@ -114,6 +120,8 @@ class EventPlanner:
         if self.predict_stale:
             com, vel = self._predict(com, vel, target)
         x = np.concatenate([com.ravel(), vel.ravel()])
+        if self.project_velocities:
+            x = self._network.project_velocities(x)  # type: ignore[union-attr]
         age_ms = float(ages.max() * 1e3)
         try:
             plan = self.planner.solve(k, x, self._u_prev(k, com))

@@ -20,7 +20,7 @@ from coloco.deploy.cosim import build_roles, total_ticks
 from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.log_record import record_from_log
 from coloco.deploy.reduced import run_reduced, run_reduced_bus
-from coloco.deploy.replay import WALL_CLOCK_FIELDS, replay
+from coloco.deploy.replay import replay, wall_clock_fields
 from coloco.deploy.scenario import CommsSpec, load_scenario
 from coloco.deploy.trajectory import summarize
 
@@ -35,7 +35,7 @@ def log_content(path: Path) -> list[tuple]:
     """Every logged message without wall-clock fields: (key, sender, seq, tick, type, body, fates)."""
     out = []
     for env, _raw, fates in iter_sent(path):
-        body = {k: v for k, v in env.body.items() if k not in WALL_CLOCK_FIELDS}
+        body = {k: v for k, v in env.body.items() if k not in wall_clock_fields(env.type)}
         out.append((env.key, env.sender, env.seq, env.tick, env.type, msgpack.packb(body), sorted(fates.items())))
     return out
 

@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The ``agent/<i>`` role of full-order runs: the whole-body QP controller at 1 kHz behind the bus.
+
+Each tick the agent takes its own full state from the world (onboard link), updates its plans
+(:class:`~coloco.agents.plan_follower.PlanFollower`), and at every domain start rebuilds its
+references (:class:`~coloco.agents.agent.LocomotionAgent`) from the newest plan covering that
+domain — a plan made one domain earlier still covers it (plans span ``horizon_domains`` = 2),
+and without any plan the agent holds its measured COM. Then it solves its QP (19) and sends
+the torques (applied by the world from the next tick) with the tick's diagnostics; every
+``com_period_ms`` it reports its COM x-y state from its own kinematic model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from coloco.agents.agent import LocomotionAgent
+from coloco.agents.plan_follower import HeldPlan, PlanFollower
+from coloco.bus.protocol import AgentDiagnostics, FullState, TorqueCommand, cmd_key, diag_key
+from coloco.bus.role import Delivery, Publish, Role
+from coloco.deploy.fullorder import controller_parts, fullorder_scenario, robot_params
+from coloco.deploy.scenario import Scenario
+from coloco.models.robot import RobotDescription
+
+
+def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: float,
+                 com: np.ndarray, com_vel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Agent i's (0-based) planned COM samples k … k + n_g: times from sample k (s), x-y (m), velocities (m/s).
+
+    The first sample is the measured COM (continuity); samples the plan does not cover hold its last
+    state at rest; without a plan the agent holds its measured COM.
+    """
+    times = np.arange(n_g + 1) * T_s
+    if plan is None:
+        return times, np.tile(com[:2], (n_g + 1, 1)), np.zeros((n_g + 1, 2))
+    rel = np.arange(k, k + n_g + 1) - plan.sample
+    j = np.clip(rel, 0, len(plan.states) - 1)
+    pos = plan.states[j, 2 * i : 2 * i + 2].copy()
+    vel = plan.states[j, 2 * n + 2 * i : 2 * n + 2 * i + 2].copy()
+    vel[rel > len(plan.states) - 1] = 0.0
+    pos[0], vel[0] = com[:2], com_vel[:2]
+    return times, pos, vel
+
+
+class WBCAgentRole(Role):
+    """Agent ``index`` (1-based) of a full-order team."""
+
+    def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
+        desc = RobotDescription(robot_params(scenario))
+        self.scenario = fullorder_scenario(scenario, desc)
+        self.follower = PlanFollower(self.scenario, index, dt)
+        self.name = self.follower.name
+        self.index = index
+        self.dt = dt
+        gains, settings, refs = controller_parts(self.scenario)
+        self.agent = LocomotionAgent(index - 1, self.scenario.team().agents[index - 1], desc, gains, settings, refs)
+        self.ticks_per_domain = self.follower.ticks_per_sample * self.scenario.gait.samples_per_domain
+        self.state: FullState | None = None
+        self.domain = 0
+        self.domains_without_plan = 0
+
+    @property
+    def events(self):
+        """The agent's own planner (homogeneous deployment) or None."""
+        return self.follower.events
+
+    def subscriptions(self) -> Sequence[str]:
+        return [f"state/{self.name}", *self.follower.subscriptions()]
+
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        for d in inbox:
+            m = d.message
+            if isinstance(m, FullState) and m.agent == self.index and (self.state is None or m.tick > self.state.tick):
+                self.state = m
+        f = self.follower
+        f.take(inbox)
+        if self.state is None:
+            return []
+        q, v, t = self.state.q, self.state.v, self.state.t
+        out: list[Publish] = []
+        if f.homogeneous:
+            com = self.agent.measure(q, v)
+            out += f.plan_if_event(tick, t, com.position, com.velocity)
+        domain = min(tick // self.ticks_per_domain + 1, self.scenario.domains)
+        if domain != self.domain:
+            self._start_domain(domain, q, v)
+        diag = self.agent.step(q, v, t)
+        dyn = self.agent.dynamics
+        ref = self.agent.reference
+        out.append(Publish(cmd_key(self.index), TorqueCommand(agent=self.index, tick=self.state.tick, tau=diag.tau)))
+        out.append(Publish(diag_key(self.index), AgentDiagnostics(
+            agent=self.index, tick=self.state.tick, domain=domain, status=diag.status, fallback=diag.fallback,
+            delta_norm=diag.delta_norm, iterations=diag.iterations, solve_ms=diag.solve_ms, model_ms=diag.model_ms,
+            tick_ms=diag.tick_ms, y=diag.y, com=dyn.com, com_ref=ref.position[:3] if ref is not None else dyn.com,
+            forces=diag.forces.ravel())))  # fmt: skip
+        out += f.com_report(tick, t, dyn.com[:2].copy(), dyn.com_velocity[:2].copy())
+        return out
+
+    def _start_domain(self, domain: int, q: np.ndarray, v: np.ndarray) -> None:
+        s = self.scenario
+        n_g = s.gait.samples_per_domain
+        k = (domain - 1) * n_g
+        plan = self.follower.covering(k)
+        if plan is None:
+            self.domains_without_plan += 1
+        com = self.agent.measure(q, v)
+        times, pos, vel = plan_samples(plan, self.index - 1, s.n_agents, k, n_g, s.gait.sample_time,
+                                       com.position, com.velocity)  # fmt: skip
+        self.agent.start_domain(domain, (domain - 1) * self.ticks_per_domain * self.dt, times, pos, vel, q, v)
+        self.domain = domain
+
+    def summary(self) -> dict[str, Any]:
+        return {**self.follower.summary(), "domains_without_plan": self.domains_without_plan,
+                "qp_failures": self.agent.qp_failures}  # fmt: skip

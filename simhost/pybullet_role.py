@@ -1,0 +1,103 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The ``simhost`` role of full-order runs: the PyBullet world and the clock, behind the bus.
+
+Tick t: the torque commands delivered at t replace the held ones (the world clips them to the
+joint limits and re-applies them every step); the world steps 1 ms; each agent is sent its full
+state at t + 1 (``state/agent/<i>``, Pinocchio convention) and ``truth/full`` gets every robot's
+COM, fall flag and the bars' pivot forces. Every ``fall_check_ticks`` the robots are checked for
+falls (torso low or tilted, a non-foot link on the ground); the role finishes at the first fall
+or after the walk, publishing ``status/world``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from coloco.bus.protocol import (
+    STATUS_WORLD,
+    TRUTH_FULL,
+    FullState,
+    FullTruth,
+    TorqueCommand,
+    WorldStatus,
+    sent_by_agent,
+    state_key,
+)
+from coloco.bus.role import Delivery, Publish, Role
+from coloco.deploy.fullorder import fullorder_scenario, robot_params, world_config
+from coloco.deploy.scenario import Scenario
+from coloco.models.robot import RobotDescription
+from coloco.simhost.pybullet_world import PyBulletWorld
+
+
+class PyBulletWorldRole(Role):
+    """N 22-DOF robots, bars, payloads and terrain in PyBullet; owns the clock."""
+
+    def __init__(self, scenario: Scenario, fall_check_ticks: int = 10, name: str = "simhost"):
+        self.name = name
+        desc = RobotDescription(robot_params(scenario))
+        self.scenario = fullorder_scenario(scenario, desc)
+        self.n = scenario.n_agents
+        self.world = PyBulletWorld(world_config(self.scenario, desc))
+        self.tau = np.zeros((self.n, len(desc.joint_names)))
+        samples = (scenario.domains + scenario.settle_domains) * scenario.gait.samples_per_domain
+        self.total_ticks = samples * round(scenario.gait.sample_time / self.world.config.time_step)
+        self.fall_check_ticks = fall_check_ticks
+        self.fell: list[str | None] = [None] * self.n
+        self.outcome = "running"
+        self._finished = False
+        self.rejected_commands = 0
+
+    def subscriptions(self) -> Sequence[str]:
+        return ["cmd/agent/*"]
+
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        for d in inbox:
+            m = d.message
+            if isinstance(m, TorqueCommand) and sent_by_agent(d.envelope.sender, m.agent, self.n) and \
+                    m.tau.shape == self.tau[0].shape:  # fmt: skip
+                self.tau[m.agent - 1] = m.tau
+            else:
+                self.rejected_commands += 1
+        w = self.world
+        for i in range(self.n):
+            w.apply_torques(i, self.tau[i])
+        w.step()
+        t = w.time
+        out = []
+        for i in range(self.n):
+            q, v = w.state(i)
+            out.append(Publish(state_key(i + 1), FullState(agent=i + 1, tick=tick + 1, t=t, q=q, v=v)))
+        if (tick + 1) % self.fall_check_ticks == 0:
+            for i in range(self.n):
+                self.fell[i] = self.fell[i] or w.fall_reason(i)
+        coms = np.array([w.com(i, with_payload=True) for i in range(self.n)])
+        bars = w.bar_forces().ravel() if w.bars else np.zeros(0)
+        fallen = np.array([1.0 if f else 0.0 for f in self.fell])
+        out.append(Publish(TRUTH_FULL, FullTruth(tick=tick + 1, t=t, com=coms.ravel(), fallen=fallen, bar_forces=bars)))
+        if any(self.fell):
+            who = ", ".join(f"agent {i + 1}: {r}" for i, r in enumerate(self.fell) if r)
+            out.append(self._finish(tick + 1, f"fell at t = {t:.3f} s ({who})"))
+        elif tick + 1 >= self.total_ticks:
+            out.append(self._finish(tick + 1, "completed"))
+        return out
+
+    def _finish(self, tick: int, outcome: str) -> Publish:
+        self.outcome = outcome
+        self._finished = True
+        return Publish(STATUS_WORLD, WorldStatus(tick=tick, outcome=outcome))
+
+    def summary(self) -> dict[str, Any]:
+        saturated = [int(self.world.saturation_counts(i).sum()) for i in range(self.n)]
+        return {"outcome": self.outcome, "fell": [f or "" for f in self.fell],
+                "rejected_commands": self.rejected_commands, "saturated_joint_ticks": saturated}  # fmt: skip
+
+    def close(self) -> None:
+        self.world.close()

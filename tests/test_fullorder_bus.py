@@ -1,0 +1,59 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The full-order co-simulation over the bus: PyBullet world, supervisor and whole-body QP agents
+as roles; summary, figures and replay from the log."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from coloco.cli import main
+from coloco.deploy.launch import LaunchOptions, launch
+from coloco.deploy.replay import replay
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def short_full(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
+    """full-n2 (0.5 kg bar) cut to 4 domains, launched in-process with the lossy profile."""
+    tmp = tmp_path_factory.mktemp("full")
+    data = yaml.safe_load((ROOT / "deploy/scenarios/full-n2.yaml").read_text())
+    data["domains"] = 4
+    path = tmp / "full-n2-short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    opts = LaunchOptions(transport="memory", out=tmp / "run", net=ROOT / "deploy/net/lossy.yaml", seed=2)
+    return launch(path, opts)
+
+
+def test_short_full_order_walk_over_the_bus(short_full) -> None:
+    summary, out = short_full
+    assert summary["ok"] and summary["log_complete"]
+    assert summary["fell"] == [False, False]
+    assert summary["qp_failures"] == 0 and summary["plan_failures"] == 0
+    for key in ("success", "final_error_m", "peak_torque_nm", "peak_delta_norm", "com_rms_error_m",
+                "agent_tick_ms", "event_ms", "rtf"):  # fmt: skip
+        assert key in summary
+    assert set(summary["peak_torque_nm"]) == {"hip_roll", "hip_pitch", "knee", "arm"}
+    assert max(summary["com_rms_error_m"]) < 0.02
+    # The plan really crossed a lossy 20 ms link.
+    plan_links = [ln for ln in summary["links"] if ln["key"] == "plan/supervisor"]
+    assert plan_links and all(ln["delay_ms"]["min"] >= 5 for ln in plan_links)
+    for png in ("outputs.png", "torques.png", "delta.png", "com_paths.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_command_draws_the_figures_from_the_log(short_full, tmp_path: Path, capsys) -> None:
+    _, out = short_full
+    assert main(["plot", str(out / "log.mcap"), "--out", str(tmp_path)]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == {"outputs.png", "torques.png", "delta.png", "com_paths.png"}
+
+
+@pytest.mark.parametrize("component", ["supervisor", "agent/2"])
+def test_full_order_components_replay_exactly(short_full, component: str) -> None:
+    _, out = short_full
+    r = replay(out / "log.mcap", component)
+    assert r.ok, r.mismatch
+    assert r.outputs_compared >= 8  # supervisor: a plan and an event per domain; agent: 2 per tick
