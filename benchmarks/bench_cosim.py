@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--skip-processes", action="store_true")
     args = ap.parse_args()
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; {args.domains} domains per run")
-    print(f"{'N':>2} {'mode':<22} {'ticks':>6} {'wall s':>7} {'RTF':>6} {'ms/tick':>8}")
+    print(f"{'N':>2} {"mode":<30} {'ticks':>6} {'wall s':>7} {'RTF':>6} {'ms/tick':>8}")
     with tempfile.TemporaryDirectory() as tmp:
         for n, name in CASES.items():
             data = yaml.safe_load((ROOT / "deploy/scenarios" / f"{name}.yaml").read_text())
@@ -51,12 +51,12 @@ def main() -> None:
             launch(path, LaunchOptions(transport="memory", out=Path(tmp) / f"m{n}", plots=False))
             rows.append(("launch --in-process", time.perf_counter() - t0))
             if not args.skip_processes:
-                t0 = time.perf_counter()
                 s, _ = launch(path, LaunchOptions(transport="processes", out=Path(tmp) / f"p{n}", plots=False))
-                rows.append((f"launch (processes: {len(s['roles'])} roles)", time.perf_counter() - t0))
+                rows.append((f"processes, ticking ({len(s['roles'])} roles)", s["ticking_wall_s"]))
+                rows.append(("processes, whole launch", s["wall_s"]))
             for mode, wall in rows:
                 rtf, per_tick = ticks * 1e-3 / wall, 1e3 * wall / ticks
-                print(f"{n:>2} {mode:<22} {ticks:>6} {wall:>7.2f} {rtf:>6.2f} {per_tick:>8.3f}")
+                print(f"{n:>2} {mode:<30} {ticks:>6} {wall:>7.2f} {rtf:>6.2f} {per_tick:>8.3f}")
 
 
 if __name__ == "__main__":

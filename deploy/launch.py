@@ -10,7 +10,6 @@ MCAP log, and the summary, trajectory and plots are rebuilt **from that log alon
 from __future__ import annotations
 
 import datetime as _dt
-import os
 import secrets
 import sys
 import time
@@ -165,11 +164,13 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
         summary["failure"] = {"role": result.failure.role, "tick": result.failure.tick, "reason": result.failure.reason}
     summary["finished_by"] = list(result.finished_by)
     summary["ticks"] = result.ticks
-    summary["wall_s"] = wall
-    summary["rtf"] = result.ticks * 1e-3 / wall if wall > 0 else None
+    ticking = result.wall_s if result.wall_s > 0 else wall
+    summary["wall_s"] = wall  # the whole launch: start-up, ticking, shutdown
+    summary["ticking_wall_s"] = ticking
+    summary["rtf"] = result.ticks * 1e-3 / ticking if ticking > 0 else None  # over the ticking phase
     try:
         if scenario.world == "pybullet":
-            summary.update(_fullorder_summary(scenario, result, log_path, wall))
+            summary.update(_fullorder_summary(scenario, result, log_path, ticking))
         else:
             summary.update(summarize(scenario, record_from_log(log_path, scenario)))
             summary["converged"] = bool(summary["converged"] and result.ok)
@@ -184,5 +185,6 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
         summary["log_error"] = f"{type(exc).__name__}: {exc}"
         summary["converged"] = False
     summary["roles"] = result.summaries
-    summary["pid"] = os.getpid()
+    summary["wall_s"] = wall
+    summary["rtf"] = result.ticks * 1e-3 / ticking if ticking > 0 else None
     return summary
