@@ -35,7 +35,7 @@ def main() -> None:
     ap.add_argument("--skip-processes", action="store_true")
     args = ap.parse_args()
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; {args.domains} domains per run")
-    print(f"{'N':>2} {"mode":<30} {'ticks':>6} {'wall s':>7} {'RTF':>6} {'ms/tick':>8}")
+    print(f"{'N':>2} {'mode':<30} {'ticks':>6} {'wall s':>7} {'RTF':>6} {'ms/tick':>8}")
     with tempfile.TemporaryDirectory() as tmp:
         for n, name in CASES.items():
             data = yaml.safe_load((ROOT / "deploy/scenarios" / f"{name}.yaml").read_text())
