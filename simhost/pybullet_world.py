@@ -36,7 +36,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pybullet
+
+from coloco.simhost.quiet import quiet_stdout
+
+with quiet_stdout():
+    import pybullet
 from numpy.typing import ArrayLike, NDArray
 from pybullet_utils.bullet_client import BulletClient
 
@@ -149,7 +153,8 @@ class PyBulletWorld:
     def __init__(self, config: WorldConfig | None = None):
         self.config = config or WorldConfig()
         self.description = RobotDescription(self.config.params)
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        with quiet_stdout():
+            self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.profile = StepProfile.from_config(self.config.terrain)
         self._tmp = tempfile.TemporaryDirectory(prefix="coloco-urdf-")
         self._urdfs = [self._urdf_for(i) for i in range(self.config.n_agents)]
