@@ -13,10 +13,13 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from coloco.deploy.fullorder import FullOrderRecord, run_fullorder
+if TYPE_CHECKING:
+    from coloco.deploy.fullorder import FullOrderRecord
+
 from coloco.deploy.scenario import load_scenario
 
 
@@ -38,6 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from coloco.deploy.fullorder import run_fullorder  # PyBullet and Pinocchio only when used
+
     scenario = load_scenario(args.scenario)
     if args.controller is not None:
         scenario = dataclasses.replace(scenario, controller=args.controller)

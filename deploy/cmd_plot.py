@@ -6,14 +6,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from coloco.bus.log_reader import inspect
-from coloco.deploy.fullorder import fullorder_scenario, robot_params
-from coloco.deploy.log_record import fullorder_from_log, record_from_log
-from coloco.deploy.plots import plot_paths
-from coloco.deploy.plots_full import plot_fullorder
-from coloco.deploy.replay import scenario_from_log
-from coloco.models.robot import RobotDescription
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -28,10 +20,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from coloco.bus.log_reader import inspect
+    from coloco.deploy.log_record import fullorder_from_log, record_from_log
+    from coloco.deploy.plots import plot_paths
+    from coloco.deploy.replay import scenario_from_log
+
     scenario = scenario_from_log(args.log)
     out = args.out or args.log.parent
     out.mkdir(parents=True, exist_ok=True)
     if scenario.world == "pybullet":
+        from coloco.deploy.fullorder import fullorder_scenario, robot_params
+        from coloco.deploy.plots_full import plot_fullorder
+        from coloco.models.robot import RobotDescription
+
         full = fullorder_scenario(scenario, RobotDescription(robot_params(scenario)))
         record, _final, _fell, _domains = fullorder_from_log(args.log, full)
         written = plot_fullorder(full, record, out)

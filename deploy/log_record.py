@@ -5,9 +5,13 @@ order (``diag/agent/*``, ``cmd/agent/*``, ``truth/full``)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from coloco.deploy.fullorder import FullOrderRecord
 
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.messages import decode_message
@@ -22,7 +26,6 @@ from coloco.bus.protocol import (
     WorldStatus,
     WorldTruth,
 )
-from coloco.deploy.fullorder import FullOrderRecord
 from coloco.deploy.scenario import Scenario
 from coloco.deploy.trajectory import PlanEvent, ReducedRecord
 
@@ -54,6 +57,8 @@ def record_from_log(path: str | Path, scenario: Scenario, planner: str | None = 
 def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderRecord, Array, list[str | None], int]:
     """A full-order run rebuilt from its log: the per-tick record (from ``diag/agent/*`` and
     ``truth/full``), each agent's last measured model COM (N, 2), fall reasons, domains walked."""
+    from coloco.deploy.fullorder import FullOrderRecord  # PyBullet only where needed
+
     n = scenario.n_agents
     diags: list[tuple[int, AgentDiagnostics]] = []
     truths: list[FullTruth] = []

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Silence C libraries that print to the process's standard output (PyBullet prints its build
+"""Silence C libraries that print to the process's standard streams (PyBullet prints its build
 time on import and ``argv[0]=`` on connect), so that coloco's own output stays readable."""
 
 from __future__ import annotations
@@ -24,19 +24,24 @@ def _flush_c_stdio() -> None:
 
 @contextlib.contextmanager
 def quiet_stdout() -> Iterator[None]:
-    """Redirect file descriptor 1 to /dev/null for the duration (Python-level output is flushed first)."""
-    sys.stdout.flush()
+    """Redirect file descriptors 1 and 2 to /dev/null for the duration (Python's own buffers are
+    flushed first; Python exceptions still propagate and are reported after the block)."""
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
     try:
-        saved = os.dup(1)
-    except OSError:  # no usable stdout (e.g. closed): nothing to silence
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no usable standard streams: nothing to silence
         yield
         return
     try:
         with open(os.devnull, "wb") as devnull:
             os.dup2(devnull.fileno(), 1)
+            os.dup2(devnull.fileno(), 2)
             yield
     finally:
-        sys.stdout.flush()
+        for stream in (sys.stdout, sys.stderr):
+            stream.flush()
         _flush_c_stdio()
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in zip((1, 2), saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
