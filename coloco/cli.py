@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "coloco.deploy.cmd_replay",
     "coloco.deploy.cmd_full",
     "coloco.deploy.cmd_plot",
+    "coloco.deploy.cmd_render",
     "coloco.deploy.cmd_log",
     "coloco.deploy.cmd_sweep",
 )

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -57,3 +58,17 @@ def test_full_order_components_replay_exactly(short_full, component: str) -> Non
     r = replay(out / "log.mcap", component)
     assert r.ok, r.mismatch
     assert r.outputs_compared >= 8  # supervisor: a plan and an event per domain; agent: 2 per tick
+
+
+def test_render_draws_snapshots_and_a_gif_from_the_log(short_full, tmp_path: Path, capsys) -> None:
+    _, out = short_full
+    assert main(["render", str(out / "log.mcap"), "--out", str(tmp_path), "--fps", "2", "--snapshots", "2",
+                 "--size", "160", "120"]) == 0  # fmt: skip
+    from PIL import Image
+
+    gif = Image.open(tmp_path / "run.gif")
+    assert gif.n_frames >= 2 and gif.size == (160, 120)
+    snaps = sorted(tmp_path.glob("snapshot_*.png"))
+    assert len(snaps) == 2
+    pixels = np.asarray(Image.open(snaps[0]))
+    assert pixels.std() > 5  # not a blank image
