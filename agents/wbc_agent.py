@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from coloco.agents.agent import LocomotionAgent
 from coloco.agents.plan_follower import HeldPlan, PlanFollower
@@ -25,13 +26,16 @@ from coloco.deploy.fullorder import controller_parts, fullorder_scenario, robot_
 from coloco.deploy.scenario import Scenario
 from coloco.models.robot import RobotDescription
 
+Array = np.ndarray
 
-def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: float,
-                 com: np.ndarray, com_vel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+
+def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: float, com: np.ndarray,
+                 com_vel: np.ndarray, measured_first: bool = True) -> tuple[Array, Array, Array]:  # fmt: skip
     """Agent i's (0-based) planned COM samples k … k + n_g: times from sample k (s), x-y (m), velocities (m/s).
 
-    The first sample is the measured COM (continuity); samples the plan does not cover hold its last
-    state at rest; without a plan the agent holds its measured COM.
+    With ``measured_first`` the first sample is the measured COM (continuity at the domain start);
+    samples the plan does not cover hold its last state at rest; without a plan the agent holds
+    its measured COM.
     """
     times = np.arange(n_g + 1) * T_s
     if plan is None:
@@ -41,7 +45,8 @@ def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: f
     pos = plan.states[j, 2 * i : 2 * i + 2].copy()
     vel = plan.states[j, 2 * n + 2 * i : 2 * n + 2 * i + 2].copy()
     vel[rel > len(plan.states) - 1] = 0.0
-    pos[0], vel[0] = com[:2], com_vel[:2]
+    if measured_first:
+        pos[0], vel[0] = com[:2], com_vel[:2]
     return times, pos, vel
 
 
@@ -61,6 +66,11 @@ class WBCAgentRole(Role):
         self.state: FullState | None = None
         self.domain = 0
         self.domains_without_plan = 0
+        self.late_rebuilds = 0
+        self._plan_sample = -1
+        self.predict_delay = True
+        self._model = self.agent.dynamics.model
+        self._v_prev: np.ndarray | None = None
 
     @property
     def events(self):
@@ -87,7 +97,10 @@ class WBCAgentRole(Role):
         domain = min(tick // self.ticks_per_domain + 1, self.scenario.domains)
         if domain != self.domain:
             self._start_domain(domain, q, v)
-        diag = self.agent.step(q, v, t)
+        elif self._late_plan_for(domain):
+            self._start_domain(domain, q, v, late=True)
+        q_ctl, v_ctl, t_ctl = self._predicted(q, v, t)
+        diag = self.agent.step(q_ctl, v_ctl, t_ctl)
         dyn = self.agent.dynamics
         ref = self.agent.reference
         out.append(Publish(cmd_key(self.index), TorqueCommand(agent=self.index, tick=self.state.tick, tau=diag.tau)))
@@ -99,19 +112,41 @@ class WBCAgentRole(Role):
         out += f.com_report(tick, t, dyn.com[:2].copy(), dyn.com_velocity[:2].copy())
         return out
 
-    def _start_domain(self, domain: int, q: np.ndarray, v: np.ndarray) -> None:
+    def _predicted(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """The state one tick ahead, when the torques will act (onboard-link delay compensation):
+        ``q ⊕ v dt`` on the configuration manifold, ``v + v̇ dt`` with v̇ the finite difference of
+        the last two measured velocities. Off if the scenario's ``wbc.predict_onboard_delay`` is false."""
+        v_prev, self._v_prev = self._v_prev, v
+        if not self.predict_delay:
+            return q, v, t
+        acc = (v - v_prev) / self.dt if v_prev is not None else np.zeros_like(v)
+        return pin.integrate(self._model, q, v * self.dt), v + acc * self.dt, t + self.dt
+
+    def _late_plan_for(self, domain: int) -> bool:
+        """Has a plan for this domain's start arrived after the domain's references were built?"""
+        k = (domain - 1) * self.scenario.gait.samples_per_domain
+        plan = self.follower.covering(k)
+        return plan is not None and plan.sample > self._plan_sample
+
+    def _start_domain(self, domain: int, q: np.ndarray, v: np.ndarray, late: bool = False) -> None:
+        """Build the domain's references from the newest plan covering its start. At the domain
+        start the first sample is the measured COM (continuity); for a plan that arrived late the
+        references are rebuilt mid-domain from the plan's own samples (a late plan is used late)."""
         s = self.scenario
         n_g = s.gait.samples_per_domain
         k = (domain - 1) * n_g
         plan = self.follower.covering(k)
         if plan is None:
             self.domains_without_plan += 1
+        else:
+            self.late_rebuilds += late
         com = self.agent.measure(q, v)
         times, pos, vel = plan_samples(plan, self.index - 1, s.n_agents, k, n_g, s.gait.sample_time,
-                                       com.position, com.velocity)  # fmt: skip
+                                       com.position, com.velocity, measured_first=not late)  # fmt: skip
         self.agent.start_domain(domain, (domain - 1) * self.ticks_per_domain * self.dt, times, pos, vel, q, v)
         self.domain = domain
+        self._plan_sample = plan.sample if plan is not None else -1
 
     def summary(self) -> dict[str, Any]:
         return {**self.follower.summary(), "domains_without_plan": self.domains_without_plan,
-                "qp_failures": self.agent.qp_failures}  # fmt: skip
+                "late_rebuilds": self.late_rebuilds, "qp_failures": self.agent.qp_failures}  # fmt: skip

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from coloco.deploy.fullorder import FullOrderRecord
 
+from coloco.bus.envelope import DecodeError
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.messages import decode_message
 from coloco.bus.protocol import (
@@ -32,14 +33,23 @@ from coloco.deploy.trajectory import PlanEvent, ReducedRecord
 Array = NDArray[np.float64]
 
 
+def _decoded(path: str | Path, keys: list[str]):
+    """(envelope, message) of the logged messages on ``keys``; a message whose body does not
+    decode (which a sender should never have published) is skipped, not fatal."""
+    for env, _raw, _fates in iter_sent(path, keys=keys):
+        try:
+            yield env, decode_message(env)
+        except DecodeError:
+            continue
+
+
 def record_from_log(path: str | Path, scenario: Scenario, planner: str | None = None) -> ReducedRecord:
     """The run's :class:`ReducedRecord` from the log: the world's ground truth per tick and the
     events of ``planner`` (default: ``supervisor``, or ``agent/1`` in the homogeneous deployment)."""
     planner = planner or ("supervisor" if scenario.deployment == "leader" else "agent/1")
     record = ReducedRecord(dt=1e-3, states=[scenario.initial_state()], outcome="incomplete log")
     expected = 1
-    for env, _raw, _fates in iter_sent(path, keys=[TRUTH_WORLD, STATUS_WORLD, f"event/{planner}"]):
-        msg = decode_message(env)
+    for env, msg in _decoded(path, [TRUTH_WORLD, STATUS_WORLD, f"event/{planner}"]):
         if isinstance(msg, WorldTruth):
             if msg.tick != expected:
                 raise ValueError(f"{path}: truth/world jumps from tick {expected - 1} to {msg.tick}")
@@ -63,8 +73,7 @@ def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderR
     diags: list[tuple[int, AgentDiagnostics]] = []
     truths: list[FullTruth] = []
     outcome = "incomplete log"
-    for env, _raw, _fates in iter_sent(path, keys=["diag/agent/*", TRUTH_FULL, STATUS_WORLD]):
-        msg = decode_message(env)
+    for env, msg in _decoded(path, ["diag/agent/*", TRUTH_FULL, STATUS_WORLD]):
         if isinstance(msg, AgentDiagnostics):
             diags.append((env.tick, msg))
         elif isinstance(msg, FullTruth):
@@ -89,8 +98,7 @@ def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderR
         record.iterations[tick, i] = m.iterations
         record.fallback[tick, i] = m.fallback
         final[i] = m.com[:2]
-    for tau_env, _r, _f in iter_sent(path, keys=["cmd/agent/*"]):
-        m = decode_message(tau_env)
+    for tau_env, m in _decoded(path, ["cmd/agent/*"]):
         if isinstance(m, TorqueCommand):
             record.tau[tau_env.tick, m.agent - 1] = m.tau
     fell: list[str | None] = [None] * n

@@ -130,18 +130,22 @@ class CommsSpec:
             predicting the states to it, so that the plan arrives in time. Implies prediction.
             ``{predict_stale: false, plan_lead_ms: 0}`` is the paper's plain scheme (plan at the
             domain start from the latest states as they are); it diverges once the links between
-            the agents and the supervisor delay by ~20 ms (docs/COSIM.md), so the default
-            compensates latency up to 30 ms.
+            the agents and the supervisor delay by ~20 ms (docs/COSIM.md). Default (None): 30 ms
+            in the reduced-order world, where the model predicts the plant exactly; 0 in the
+            full-order world, where predicting 30 ms ahead with the LIP from measured robot states
+            leaves a gap between plan and robot (final error 45 mm vs 1.4 mm, docs/COSIM.md);
+            full-order agents instead rebuild their references when a late plan arrives.
     """
 
     com_period_ms: int = 10
     predict_stale: bool = True
-    plan_lead_ms: int = 30
+    plan_lead_ms: int | None = None
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",
                 f"must be 1 … 10000 ms, got {self.com_period_ms}")  # fmt: skip
-        require(self.plan_lead_ms >= 0, file, f"{path}.plan_lead_ms", f"must be ≥ 0 ms, got {self.plan_lead_ms}")
+        require(self.plan_lead_ms is None or self.plan_lead_ms >= 0, file, f"{path}.plan_lead_ms",
+                f"must be ≥ 0 ms, got {self.plan_lead_ms}")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -179,7 +183,7 @@ class Scenario:
         require(self.tolerance_m > 0, file, "tolerance_m", f"must be positive, got {self.tolerance_m}")
         require(self.settle_domains >= 0, file, "settle_domains", f"must be ≥ 0, got {self.settle_domains}")
         domain_ms = round(self.gait.sample_time * 1000) * self.gait.samples_per_domain
-        require(self.comms.plan_lead_ms < domain_ms, file, "comms.plan_lead_ms",
+        require(self.plan_lead_ms() < domain_ms, file, "comms.plan_lead_ms",
                 f"must be shorter than a domain ({domain_ms} ms), got {self.comms.plan_lead_ms}")  # fmt: skip
         for i in range(len(self.agents) - 1):
             gap = math.dist(self.agents[i].start, self.agents[i + 1].start)
@@ -187,6 +191,11 @@ class Scenario:
                     f"coincides with agents[{i}].start: adjacent agents must not share a COM (Theorem 1)")  # fmt: skip
 
     # -- what the scenario builds ---------------------------------------------------------------
+    def plan_lead_ms(self) -> int:
+        """The planners' lead (ms): ``comms.plan_lead_ms``, or the world's default (30 lip, 0 pybullet)."""
+        lead = self.comms.plan_lead_ms
+        return lead if lead is not None else (30 if self.world == "lip" else 0)
+
     @property
     def n_agents(self) -> int:
         return len(self.agents)

@@ -23,7 +23,7 @@ def make_event_planner(scenario: Scenario) -> EventPlanner:
     network = scenario.network_model() if scenario.controller == "supervisory" else None
     return EventPlanner(scenario.planner(), scenario.initial_state()[: 2 * scenario.n_agents].reshape(-1, 2),
                         ticks, scenario.gait.samples_per_domain, n_samples, TICK_S, scenario.comms.predict_stale,
-                        network, scenario.comms.plan_lead_ms,
+                        network, scenario.plan_lead_ms(),
                         project_velocities=network is not None and scenario.world == "pybullet")  # fmt: skip
 
 
