@@ -50,7 +50,8 @@ class LocomotionAgent:
     def measure(self, q: ArrayLike, v: ArrayLike) -> ComState:
         """COM x-y position and velocity at state ``(q, v)``."""
         self.dynamics.update(np.asarray(q, float), np.asarray(v, float))
-        return ComState(self.dynamics.com[:2].copy(), self.dynamics.com_velocity[:2].copy())
+        shift = self.controller.com_shift()
+        return ComState(self.dynamics.com[:2] + shift, self.dynamics.com_velocity[:2].copy())
 
     def start_domain(self, domain: int, t0: float, plan_times: ArrayLike, plan_positions: ArrayLike,
                      plan_velocities: ArrayLike, q: ArrayLike, v: ArrayLike) -> DomainReference:  # fmt: skip

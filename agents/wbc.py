@@ -95,6 +95,12 @@ class WbcSettings:
         min_normal_force, max_normal_force: bounds on each stance foot's F_z (N).
         torque_scale: fraction of the URDF torque limits the QP may use (≤ 1).
         max_iter: PIQP iteration cap per tick.
+        ee_relative_to_com: track the end effector relative to the COM (output ``p_ee − p_com``,
+            reference the nominal offset) instead of its world position (reference desired COM + offset).
+        load_filter_time: time constant (s) of the end-effector load estimate (:class:`EndEffectorLoadEstimator`);
+            0 = no estimate. The estimate enters the QP's dynamics as a known end-effector force.
+        load_com_shift: with an estimate, track and report the COM of robot + the load's vertical part
+            (as if it were a point mass at the end effector) instead of the model COM.
     """
 
     defect_weight: float = 1e7
@@ -104,6 +110,10 @@ class WbcSettings:
     max_normal_force: float = 1000.0
     torque_scale: float = 1.0
     max_iter: int = 60
+    ee_relative_to_com: bool = False
+    load_filter_time: float = 0.0
+    load_com_shift: bool = True
+    load_in_qp: bool = True
 
     def __post_init__(self) -> None:
         checks = {
@@ -114,6 +124,7 @@ class WbcSettings:
             "max_normal_force": self.max_normal_force > self.min_normal_force,
             "torque_scale": 0 < self.torque_scale <= 1,
             "max_iter": self.max_iter >= 1,
+            "load_filter_time": self.load_filter_time >= 0,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -174,6 +185,44 @@ class QpProblem:
     c: Array
     weights: Array
     stance: tuple[bool, ...]
+
+
+class EndEffectorLoadEstimator:
+    """Proprioceptive estimate of the force (3,) N, world, that a carried object exerts on the end effector.
+
+    The arm joints' rows of the dynamics involve no contact force (the feet's Jacobians have no arm
+    columns), so ``(D q̈ + H)_arm − τ_arm = J_ee,armᵀ f``: with q̈ from the finite difference of the
+    measured velocities and the torques applied at the previous tick, f is their least-squares
+    solution, low-pass filtered with time constant ``filter_time`` (s). The object's mass is not needed.
+    """
+
+    def __init__(self, dynamics: AgentDynamics, filter_time: float):
+        self.dynamics = dynamics
+        self.filter_time = filter_time
+        desc = dynamics.description
+        self.arm = np.array([6 + desc.joint_index(j) for j in ("shoulder_yaw", "shoulder_pitch", "elbow_pitch",
+                                                             "wrist_pitch")])  # fmt: skip
+        self.force = np.zeros(3)
+        self._v: Array | None = None
+        self._t = 0.0
+
+    def update(self, q: Array, v: Array, t: float, tau_applied: Array) -> Array:
+        """New estimate from the state at ``t`` (s) and the torques (16,) applied since the last call."""
+        dyn = self.dynamics
+        if self._v is not None and t > self._t:
+            dt = t - self._t
+            a = (v - self._v) / dt
+            M = pin.crba(dyn.model, dyn.data, q)  # upper triangle only
+            M = np.triu(M) + np.triu(M, 1).T
+            arm = self.arm
+            residual = M[arm] @ a + dyn.h[arm] - tau_applied[arm - 6]
+            Jt = dyn.J[ROW_EE][:, arm].T
+            f, *_ = np.linalg.lstsq(Jt, residual, rcond=None)
+            alpha = min(dt / self.filter_time, 1.0)
+            self.force += alpha * (f - self.force)
+        self._v = v.copy()
+        self._t = t
+        return self.force
 
 
 class _Workspace:
@@ -270,6 +319,10 @@ class WholeBodyController:
         self._K = np.zeros((N_TASK_ROWS, self.dynamics.nv))
         self._free = np.zeros(N_TASK_ROWS)
         self._rhs = np.zeros(N_TASK_ROWS)
+        self.load = (EndEffectorLoadEstimator(self.dynamics, self.settings.load_filter_time)
+                     if self.settings.load_filter_time > 0 else None)  # fmt: skip
+        self._J_rel = np.zeros((N_TASK_ROWS, self.dynamics.nv))
+        self._drift_rel = np.zeros(N_TASK_ROWS)
         self._yaw = 0.0
         self._R_d = np.eye(3)
         self._last: tuple[_Workspace, tuple[bool, ...]] | None = None
@@ -293,7 +346,9 @@ class WholeBodyController:
         """Torques for state ``(q (23,), v (22,))`` (Pinocchio convention) at world time ``t`` (s)."""
         t_start = time.perf_counter()
         dyn = self.dynamics
-        dyn.update(np.asarray(q, float), np.asarray(v, float))
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        dyn.update(q, v)
+        load = None if self.load is None else self.load.update(q, v, t, self.last_tau)
         model_ms = (time.perf_counter() - t_start) * 1e3
         lay = self._layout(reference.stance)
         ws = self._workspace(len(lay.feet))
@@ -301,20 +356,37 @@ class WholeBodyController:
         y, yd, rhs = self._y, self._yd, self._rhs
         np.subtract(dyn.position, hd, out=y)
         np.subtract(dyn.velocity, hd_dot, out=yd)
+        if load is not None and self.settings.load_com_shift:
+            y[0:2] += self.com_shift()
+        J, drift = dyn.J, dyn.drift  # relative EE rows: p_ee − p_com, tracked against the (shifted) COM
+        if self.settings.ee_relative_to_com:
+            J, drift = self._J_rel, self._drift_rel
+            J[:] = dyn.J
+            drift[:] = dyn.drift
+            J[ROW_EE] -= dyn.J[ROW_COM]
+            drift[ROW_EE] -= dyn.drift[ROW_COM]
+            y[ROW_EE] -= y[ROW_COM]
+            yd[ROW_EE] -= yd[ROW_COM]
         y[ROW_TORSO] = pin.log3(dyn.torso_rotation @ self._yaw_rotation(reference.yaw).T)
         # K = J D⁻¹; free-motion accelerations J D⁻¹(−H) + J̇ q̇ − ḧ_d, plus the PD terms (22,).
         K = self._K
-        np.matmul(dyn.J, dyn.Minv, out=K)
-        np.matmul(K, dyn.h, out=self._free)
-        np.subtract(dyn.drift, self._free, out=self._free)
+        np.matmul(J, dyn.Minv, out=K)
+        if load is not None and self.settings.load_in_qp:
+            # the estimated weight of the carried object: D q̈ + H = Y τ + J_cᵀ F + J_eeᵀ (0, 0, f_z)
+            np.matmul(K, dyn.h - dyn.J[ROW_EE.start + 2] * load[2], out=self._free)
+        else:
+            np.matmul(K, dyn.h, out=self._free)
+        np.subtract(drift, self._free, out=self._free)
         np.subtract(self._free, hd_ddot, out=rhs)
+        if self.settings.ee_relative_to_com:
+            rhs[ROW_EE] += hd_ddot[ROW_COM]  # the relative reference (constant offset) does not accelerate
         rhs += self.kp * y
         rhs += self.kd * yd
         n_tau, out, con = self.n_tau, lay.output_rows, lay.contact_rows
         A_all = ws.A_all
         A_all[:, :n_tau] = K[:, 6:]
         if ws.n_c:
-            np.matmul(K, dyn.J[con].T, out=A_all[:, n_tau:])
+            np.matmul(K, J[con].T, out=A_all[:, n_tau:])
         np.take(A_all, out, axis=0, out=ws.A_y)
         np.take(rhs, out, out=ws.b_y)
         omega = self.settings.defect_weight
@@ -360,6 +432,18 @@ class WholeBodyController:
             iterations=int(result.info.iter), solve_ms=solve_ms, model_ms=model_ms,
             tick_ms=(time.perf_counter() - t_start) * 1e3, fallback=not solved, stance=reference.stance,
         )  # fmt: skip
+
+    def com_shift(self) -> Array:
+        """x-y shift (2,) m from the model COM to the COM of robot + estimated load (zero without an estimate).
+
+        The load's vertical part is treated as a point mass at the end effector; at the current state.
+        """
+        if self.load is None or not self.settings.load_com_shift:
+            return np.zeros(2)
+        dyn = self.dynamics
+        w = max(-self.load.force[2], 0.0)  # N, downward
+        mg = dyn.mass * dyn.gravity
+        return w * (dyn.position[ROW_EE][:2] - dyn.com[:2]) / (mg + w)
 
     def last_problem(self) -> QpProblem:
         """The QP of the last :meth:`step` (copies)."""

@@ -90,7 +90,9 @@ def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, Referen
     w = scenario.wbc
     gains = WbcGains(w.com, w.torso, w.end_effector, w.wrist, w.swing_foot)
     settings = WbcSettings(defect_weight=w.defect_weight, friction=scenario.mpc.friction,
-                           min_normal_force=w.min_normal_force)  # fmt: skip
+                           min_normal_force=w.min_normal_force, ee_relative_to_com=w.ee_relative_to_com,
+                           load_filter_time=w.load_filter_time_s, load_com_shift=w.load_com_shift,
+                           load_in_qp=w.load_in_qp)  # fmt: skip
     refs = ReferenceSettings(swing_apex=w.swing_apex_m, touchdown_offset=w.touchdown_offset_m,
                              com_height=scenario.lip.height)  # fmt: skip
     return gains, settings, refs

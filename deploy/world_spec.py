@@ -82,6 +82,13 @@ class WbcSpec:
     min_normal_force: float = 0.0
     swing_apex_m: float = 0.08
     touchdown_offset_m: float = 0.0
+    #: Track the end effector relative to the COM rather than in the world (WbcSettings.ee_relative_to_com).
+    ee_relative_to_com: bool = True
+    #: Time constant (s) of the proprioceptive end-effector load estimate; 0 = none (WbcSettings.load_filter_time).
+    load_filter_time_s: float = 0.2
+    #: With an estimate: track/report the COM of robot + load, and put the load in the QP's dynamics.
+    load_com_shift: bool = True
+    load_in_qp: bool = True
 
     def validate(self, file: str, path: str) -> None:
         for name in ("com", "torso", "end_effector", "wrist", "swing_foot"):
@@ -94,3 +101,5 @@ class WbcSpec:
                 f"must be in [0, 0.3] m, got {self.swing_apex_m}")  # fmt: skip
         require(abs(self.touchdown_offset_m) <= 0.05, file, f"{path}.touchdown_offset_m",
                 f"must be within ±0.05 m, got {self.touchdown_offset_m}")  # fmt: skip
+        require(0 <= self.load_filter_time_s <= 10, file, f"{path}.load_filter_time_s",
+                f"must be in [0, 10] s, got {self.load_filter_time_s}")  # fmt: skip

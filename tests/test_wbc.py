@@ -18,7 +18,7 @@ import pytest
 
 from coloco.agents.dynamics import ROW_COM, AgentDynamics, foot_rows
 from coloco.agents.references import DomainReference, MeasuredPose, ReferenceGenerator
-from coloco.agents.wbc import WbcSettings, WholeBodyController
+from coloco.agents.wbc import EndEffectorLoadEstimator, WbcSettings, WholeBodyController
 from coloco.deploy.fullorder import robot_foot_layout
 from coloco.models.gait import AgentGait, GaitSchedule
 from coloco.models.robot import RobotDescription
@@ -250,3 +250,35 @@ def test_standing_robot_tracks_a_3_cm_com_shift(world: PyBulletWorld) -> None:
     np.testing.assert_allclose(r["com"][:2] - r["com0"][:2], [0.0, 0.03], atol=2e-3)
     assert abs(r["com"][2] - r["com0"][2]) < 2e-3
     np.testing.assert_allclose(r["fz"], MG, rtol=0.01)
+
+
+def test_load_estimator_recovers_an_end_effector_force() -> None:
+    """A force f at the end effector, through the free-flyer forward dynamics q̈ = D⁻¹(Y τ + J_eeᵀ f − H)
+    with no contacts: one finite-difference step later the estimate (no filtering) returns f."""
+    dyn = AgentDynamics()
+    q = dyn.description.nominal_configuration()
+    v0 = np.zeros(dyn.nv)
+    dyn.update(q, v0)
+    rng = np.random.default_rng(3)
+    tau = rng.uniform(-2.0, 2.0, dyn.description.n_actuated)
+    f = np.array([3.0, -1.5, -2.45])
+    generalized = np.r_[np.zeros(6), tau] + dyn.J[6:9].T @ f - dyn.h
+    dt = 1e-4
+    v1 = v0 + dt * (dyn.Minv @ generalized)
+    estimator = EndEffectorLoadEstimator(dyn, filter_time=dt)
+    estimator.update(q, v0, 0.0, tau)
+    dyn.update(q, v1)
+    estimate = estimator.update(q, v1, dt, tau)
+    np.testing.assert_allclose(estimate, f, atol=2e-3)
+
+
+def test_ee_relative_output_is_the_offset_from_the_com() -> None:
+    """With ``ee_relative_to_com`` the EE rows' error is (p_ee − p_com) − nominal offset: zero in the nominal
+    pose even where the COM lags its reference by 5 cm (the world-frame EE error would be 5 cm too)."""
+    ctrl = WholeBodyController(DESC, settings=WbcSettings(ee_relative_to_com=True))
+    q, v = DESC.nominal_configuration(x=0.3, y=-0.2), np.zeros(DESC.nv)
+    ctrl.dynamics.update(q, v)
+    ref = make_reference(ctrl.dynamics, com_shift=(0.05, 0.0))
+    diag = ctrl.step(q, v, ref.t0 + ref.duration, ref)
+    assert abs(diag.y[0] + 0.05) < 1e-9
+    assert np.linalg.norm(diag.y[6:9]) < 1e-9
