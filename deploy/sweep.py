@@ -19,10 +19,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from coloco.bus.mcap_log import collect_metadata
 from coloco.deploy.sweep_executors import Executor
 from coloco.deploy.sweep_grid import expand
-from coloco.deploy.sweep_run import finished_summary
+from coloco.deploy.sweep_run import code_commit, finished_summary
 from coloco.deploy.sweep_spec import RunSpec, SweepSpec
 
 
@@ -42,8 +41,7 @@ class SweepResult:
 
 def current_commit() -> str:
     """``git rev-parse HEAD`` of the coloco source tree (``+dirty`` if modified), or ``unknown``."""
-    meta = collect_metadata("sweep")
-    return meta["git_commit"] + ("+dirty" if meta["git_dirty"] == "true" else "")
+    return code_commit()
 
 
 def row(spec: RunSpec, result: dict[str, Any], resumed: bool = False) -> dict[str, Any]:
@@ -64,6 +62,8 @@ def row(spec: RunSpec, result: dict[str, Any], resumed: bool = False) -> dict[st
     wireless = [ln for ln in links if "simhost" not in (ln.get("from"), ln.get("to"))]
     roles = summary.get("roles") or {}
     age = (roles.get("supervisor") or {}).get("state_age_ms") or {}
+    agents = [v for k, v in roles.items() if k.startswith("agent/") and isinstance(v, dict)]
+    uncovered = [v.get("uncovered_samples", 0) for v in agents]
     out.update({
         "converged": bool(summary.get("converged")),
         "outcome": summary.get("outcome", ""),
@@ -77,9 +77,10 @@ def row(spec: RunSpec, result: dict[str, Any], resumed: bool = False) -> dict[st
         "wireless_delay_p50_ms": _median_delay(wireless),
         "cop_clipped_ticks": (roles.get("simhost") or {}).get("cop_clipped_ticks"),
         "state_age_max_ms": age.get("max"),
+        "uncovered_samples_max": max(uncovered, default=None),
         "commit": sweep.get("commit", spec.commit),
         "wall_s": sweep.get("wall_s", out["wall_s"]),
-    })  # fmt: skip
+    })
     return out
 
 
@@ -97,10 +98,10 @@ class Progress:
         self.done = self.executed = self.failed = self.instant = 0
         self.t0 = time.monotonic()
 
-    def skipped(self, n: int) -> None:
-        self.done += n
-        if n:
-            self._say(f"{n} run(s) already finished in the output folder: skipped")
+    def skipped(self, rows: int, runs: int) -> None:
+        self.done += rows
+        if rows:
+            self._say(f"{rows} rows ({runs} runs) already finished in the output folder: skipped")
 
     def finished(self, rows: list[dict[str, Any]]) -> None:
         self.done += len(rows)
@@ -166,7 +167,7 @@ def run_sweep(
                 rows[i] = row(runs[i], {"status": "ok", "summary": done}, resumed=True)
             result.skipped += 1
     progress = Progress(len(runs), len(todo) + len(invalid), log)
-    progress.skipped(sum(r is not None for r in rows))
+    progress.skipped(sum(r is not None for r in rows), result.skipped)
 
     def record(spec: RunSpec, outcome: dict[str, Any], ran: bool = True) -> None:
         new = [row(runs[i], outcome) for i in by_key[spec.key]]

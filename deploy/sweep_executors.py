@@ -54,9 +54,14 @@ class Executor(Protocol):
 
 
 class LocalPoolExecutor:
-    """A pool of ``jobs`` worker processes on this machine (spawn: no state forked from the parent)."""
+    """A pool of ``jobs`` worker processes on this machine (spawn: no state forked from the parent).
 
-    def __init__(self, jobs: int | None = None, worker: Worker = execute_run, max_tasks_per_child: int | None = 50):
+    Workers live for the whole sweep by default (``max_tasks_per_child=None``), so each runs the
+    code it imported once; a checkout that changes during the sweep reaches only workers started
+    after a crash (the ``commit`` column shows which).
+    """
+
+    def __init__(self, jobs: int | None = None, worker: Worker = execute_run, max_tasks_per_child: int | None = None):
         self.capacity = max(1, jobs or os.cpu_count() or 1)
         self._worker = worker
         self._max_tasks = max_tasks_per_child

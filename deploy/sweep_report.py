@@ -20,14 +20,15 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import FuncFormatter, NullLocator
 
 from coloco.deploy.sweep_spec import FigureSpec, SweepSpec, default_figures
 
 #: Per-run columns after the axis columns, in order.
 RUN_COLUMNS = (
     "seed", "status", "converged", "max_final_error_m", "arrival_s", "tracking_rms_m", "qp_failures", "sent",
-    "dropped", "wireless_delay_p50_ms", "cop_clipped_ticks", "state_age_max_ms", "outcome", "scenario",
+    "dropped", "wireless_delay_p50_ms", "cop_clipped_ticks", "state_age_max_ms", "uncovered_samples_max", "outcome",
+    "scenario",
     "scenario_file", "commit", "wall_s", "resumed", "error", "folder",
 )  # fmt: skip
 #: Per-point columns after the axis columns, in order.
@@ -119,12 +120,12 @@ def write_figures(out: Path, spec: SweepSpec, rows: list[dict[str, Any]]) -> lis
 def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dict[str, Any]]) -> Path | None:
     """Success rate, final error, arrival time and COM tracking RMS versus ``fig_spec.x``.
 
-    Uses the runs whose grid block has the x axis; one column per value of ``columns``, one line
-    per combination of ``lines`` (default: every other axis that varies among these runs); axes in
-    neither are pooled. None if no run has the x axis.
+    Uses the runs whose grid block has the x axis (and is in ``blocks``, if given); one column per
+    value of ``columns``, one line per combination of ``lines`` (default: every other axis that
+    varies among these runs); axes in neither are pooled. None if no run has the x axis.
     """
     x = fig_spec.x
-    use = [r for r in rows if x in r["values"]]
+    use = [r for r in rows if x in r["values"] and (not fig_spec.blocks or r["block"] in fig_spec.blocks)]
     if not use:
         return None
     col_axis = fig_spec.columns
@@ -161,8 +162,12 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
                 ax.set_yscale("log")
                 _plain_log_labels(ax)
             if fig_spec.log_x:
-                positive = [k[2] for k in groups if k[2] > 0]
+                xs_all = sorted({k[2] for k in groups})
+                positive = [v for v in xs_all if v > 0]
                 ax.set_xscale("symlog", linthresh=min(positive) if positive else 1.0)
+                ax.set_xticks(xs_all)  # the grid's values, labelled as written
+                ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+                ax.xaxis.set_minor_locator(NullLocator())
             if c == 0:
                 ax.set_ylabel(title, fontsize=8)
             if m == 0:
@@ -173,10 +178,12 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
                 ax.axhline(tolerance * 1e3, color="k", lw=0.8, ls="--", alpha=0.6)
         axes[-1, c].set_xlabel(x)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, max(1, len(labels))), fontsize=8,
-               title=", ".join(line_axes) or None, title_fontsize=8)  # fmt: skip
+    entry_in = 0.7 + 0.065 * max((len(lab) for lab in labels), default=0)  # legend entry width, inches
+    ncol = max(1, min(len(labels), int(fig.get_figwidth() / entry_in)))
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=", ".join(line_axes) or None,
+               title_fontsize=8)  # fmt: skip
     fig.suptitle(fig_spec.title or f"{spec.name}: versus {x}", fontsize=10)
-    legend_rows = math.ceil(len(labels) / 4) if labels else 0
+    legend_rows = math.ceil(len(labels) / ncol) if labels else 0
     fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.97))
     path = out / f"{fig_spec.name or 'fig-' + x.replace('.', '_')}.png"
     fig.savefig(path, dpi=110)
@@ -193,6 +200,11 @@ def _plain_log_labels(ax: Any) -> None:
         return f"{v:.3g}" if low > 0 and high / low < 10 else ""
 
     ax.yaxis.set_minor_formatter(FuncFormatter(minor))
+
+
+def _unique(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per run key (rows of different grid points can share a run)."""
+    return list({r["key"]: r for r in rows}.values())
 
 
 def _ordered(items: Iterable[Any]) -> list[Any]:
@@ -226,7 +238,8 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         f"- commit: `{info.get('commit', 'unknown')}`; written {info.get('date', '')}",
         f"- {len(rows)} rows ({len(table)} grid points × {len(spec.seeds)} seeds {list(spec.seeds)}); "
         f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
-        f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall",
+        f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall; "
+        f"the runs took {sum(r.get('wall_s') or 0.0 for r in _unique(rows)):.0f} s of worker time in all",
         "- success = converged (every agent within the scenario's tolerance of its target at the end); "
         "arrival = first time from which all agents stay within it; COM tracking RMS = RMS distance of the "
         "COMs from the reference line (docs/SWEEPS.md)",

@@ -12,6 +12,7 @@ has a ``sweep`` section with its key.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import time
 import traceback
@@ -31,6 +32,15 @@ SUMMARY = "summary.json"
 ERROR = "error.txt"
 
 
+@functools.cache
+def code_commit() -> str:
+    """The git commit of the coloco checkout (``+dirty`` if modified) when this process first asks:
+    in a worker, right after it imported the code it runs (a checkout that moves on during a sweep
+    shows up as different commits in the results, not as a wrong one)."""
+    meta = collect_metadata("commit")
+    return meta["git_commit"] + ("+dirty" if meta["git_dirty"] == "true" else "")
+
+
 def finished_summary(spec: RunSpec) -> dict[str, Any] | None:
     """The summary of a finished run of ``spec`` in its folder, or None (absent, unreadable, other key)."""
     try:
@@ -44,6 +54,7 @@ def finished_summary(spec: RunSpec) -> dict[str, Any] | None:
 def execute_run(spec: RunSpec) -> dict[str, Any]:
     """Run ``spec``; never raises. Returns ``{key, status: ok|error, summary | error, wall_s}``."""
     wall0 = time.perf_counter()
+    code_commit()  # before anything else: the commit of the code this process imported
     if spec.error is not None:
         return {"key": spec.key, "status": "error", "error": spec.error, "wall_s": 0.0}
     run_dir = Path(spec.run_dir)
@@ -57,7 +68,6 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         options = LaunchOptions(transport=spec.transport, out=run_dir, net=net_path, plots=spec.plots)
         summary, _ = launch(scenario_path, options)
         scenario = load_scenario(scenario_path)
-        meta = collect_metadata(spec.key)
         summary["sweep"] = {
             "key": spec.key,
             "label": spec.label,
@@ -65,7 +75,7 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
             "axes": spec.point.labels(),
             "seed": spec.seed,
             "scenario_file": spec.scenario_file,
-            "commit": meta["git_commit"] + ("+dirty" if meta["git_dirty"] == "true" else ""),
+            "commit": code_commit(),
             **run_metrics(scenario, run_dir / "trajectory.csv", summary),
             "wall_s": time.perf_counter() - wall0,
         }

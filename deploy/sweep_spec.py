@@ -75,7 +75,8 @@ class FigureSpec:
         columns: an axis with one column of panels per value (optional).
         name: file stem (default ``fig-<x>``).
         title: figure title (default: the sweep's name).
-        log_x: logarithmic x axis.
+        log_x: logarithmic x axis (symlog, linear below the smallest positive x).
+        blocks: indices of the grid blocks whose rows are used (default: every block with ``x``).
     """
 
     x: str
@@ -84,6 +85,7 @@ class FigureSpec:
     name: str | None = None
     title: str = ""
     log_x: bool = False
+    blocks: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -423,6 +425,11 @@ def _check_figure(spec: SweepSpec, fig: FigureSpec, where: str) -> None:
     require(all(a.numeric for a in spec.axis(fig.x)), spec.file, f"{where}.x", f"axis {fig.x!r} has non-numeric values")
     for i, name in enumerate(fig.lines):
         require(name in axes and name != fig.x, spec.file, f"{where}.lines[{i}]", f"{name!r} is not another axis")
+    for i, b in enumerate(fig.blocks):
+        require(0 <= b < len(spec.blocks), spec.file, f"{where}.blocks[{i}]",
+                f"no grid block {b} (the grid has {len(spec.blocks)})")  # fmt: skip
+        require(any(a.path == fig.x for a in spec.blocks[b]), spec.file, f"{where}.blocks[{i}]",
+                f"grid block {b} has no axis {fig.x!r}")  # fmt: skip
     if fig.columns is not None:
         require(fig.columns in axes and fig.columns != fig.x and fig.columns not in fig.lines, spec.file,
                 f"{where}.columns", f"{fig.columns!r} is not another axis (nor a lines axis)")  # fmt: skip

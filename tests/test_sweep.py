@@ -68,6 +68,8 @@ def quiet() -> io.StringIO:
         ({"colour": "blue"}, "colour", "unknown key"),
         ({"grid": {"deployment": ["leader"]}, "figures": [{"x": "deployment"}]}, "figures[0].x", "non-numeric"),
         ({"grid": {"net.loss": [0.1]}, "figures": [{"x": "net.delay_ms"}]}, "figures[0].x", "not an axis"),
+        ({"grid": {"net.loss": [0.1]}, "figures": [{"x": "net.loss", "blocks": [1]}]}, "figures[0].blocks[0]",
+         "no grid block 1"),
     ],
 )
 def test_spec_errors_name_the_field(tmp_path: Path, body: dict[str, Any], field: str, reason: str) -> None:
@@ -95,6 +97,31 @@ def test_the_cli_reports_a_bad_spec_in_one_line_with_status_2(tmp_path: Path, ca
     assert coloco_main(["sweep", str(path), "--dry-run"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "grid[0].comms.nope" in err
+
+
+def test_dry_run_lists_rows_to_run_identical_and_invalid(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    path = write_spec(tmp_path, {"grid": [{"net.loss_model": ["bernoulli", "gilbert_elliott"], "net.loss": [0]},
+                                          {"agents[2].start": [[0.0, 2.0]]}]})  # fmt: skip
+    assert coloco_main(["sweep", str(path), "--dry-run", "--out", str(tmp_path / "out")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].endswith("[to run]") and "[same as net.loss_model=bernoulli, net.loss=0, seed=0]" in lines[1]
+    assert "[invalid: ConfigError:" in lines[2] and "agents has 2 entries" in lines[2]
+    assert "3 rows = 3 grid points × 1 seeds; 1 to run, 0 already done" in lines[3]
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", ["ray", "dask"])
+def test_a_missing_cluster_package_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixture, name: str) -> None:
+    try:
+        __import__(name)
+    except ImportError:
+        pass
+    else:
+        pytest.skip(f"{name} is installed: this checks the message when it is not")
+    assert coloco_main(["sweep", str(write_spec(tmp_path, {})), "--executor", name, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and f"--executor {name} needs" in err and "not a coloco dependency" in err
+    assert not (tmp_path / "o").exists()
 
 
 # -- grid and keys -------------------------------------------------------------------------------
@@ -313,8 +340,9 @@ def test_a_worker_that_dies_is_a_crash_row_and_the_sweep_goes_on(tmp_path: Path)
 def test_the_study_specs_load_and_expand_to_their_documented_sizes() -> None:
     full = load_spec(STUDIES / "comms-reduced.yaml")
     runs = expand(full, Path("unused"))
-    assert len(runs) == (2 * 2 * 2 * (6 + 2 * 5)) * 3
-    assert len({r.key for r in runs}) == 336  # loss 0 of both models = delay 0: run once
+    assert len(runs) == (2 * 2 * 2 * (6 + 2 * 5) + 2 * 4 * 4) * 3
+    # loss 0 of both models = delay 0, and plan lead 30 = 'compensated': run once
+    assert len({r.key for r in runs}) == (2 * 2 * 2 * (6 + 4 * 2) + 2 * 3 * 4) * 3
     assert all(r.error is None for r in runs)
     quick = expand(load_spec(STUDIES / "comms-reduced-quick.yaml"), Path("unused"))
     assert 3 <= len({r.key for r in quick}) <= 8 and all(r.error is None for r in quick)
