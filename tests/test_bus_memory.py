@@ -138,7 +138,7 @@ def test_malformed_and_forged_payloads_are_counted_and_change_nothing() -> None:
 
 
 class NanWorld(Role):
-    """Publishes a state whose position is NaN at tick 2 (a sender bug the receivers must survive)."""
+    """Publishes a state whose position is NaN at tick 2 (a bug in the role)."""
 
     name = "simhost"
 
@@ -150,14 +150,30 @@ class NanWorld(Role):
         return [Publish("state/world", toy.ToyState(tick=tick, value=tick, pos=pos))]
 
 
-def test_a_bad_message_from_a_real_sender_is_rejected_by_its_receivers() -> None:
+def test_a_non_finite_message_is_refused_by_its_sender_which_is_named() -> None:
     agent = toy.Agent("agent/1")
     result = MemoryBus(RUN, [NanWorld(), agent]).run(6)
+    assert result.failure is not None and (result.failure.role, result.failure.tick) == ("simhost", 2)
+    assert "on 'state/world'" in result.failure.reason and "field 'pos' is not finite" in result.failure.reason
+    assert result.ticks == 2 and [row[1] for row in agent.trace] == [0]  # tick 0's state, delivered at 1
+    assert result.rejections["agent/1"] == {}  # nothing non-finite ever reached it
+
+
+class FiniteWorld(NanWorld):
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        return [Publish("state/world", toy.ToyState(tick=tick, value=tick, pos=np.zeros(3)))]
+
+
+def test_a_forged_non_finite_copy_is_rejected_by_its_receivers() -> None:
+    agent = toy.Agent("agent/1")
+    bus = MemoryBus(RUN, [FiniteWorld(), agent])
+    forged = Envelope(RUN, "state/world", "simhost", 2, 2, 0, "toy/State", 1,
+                      {"tick": 2, "value": 2, "pos": [math.nan, 0.0, 0.0]}).encode()  # fmt: skip
+    bus.inject("state/world", forged, tick=2)
+    result = bus.run(6)
     assert result.ok and result.ticks == 6
     assert result.rejections["agent/1"] == {("state/world", "nonfinite"): 1}
-    counts = result.links[("simhost", "agent/1")]
-    assert (counts.sent, counts.rejected, counts.delivered) == (6, 1, 4)  # ticks 0..4 sent-and-delivered, minus #2
-    assert [row[1] for row in agent.trace] == [0, 1, 3, 4]
+    assert [row[1] for row in agent.trace] == [0, 1, 2, 3, 4]  # the real seq 2 still arrived
 
 
 class ClosingWorld(toy.World):
