@@ -24,7 +24,12 @@ Physics settings, chosen to match the controllers' Pinocchio model:
 
 Fall criterion (:meth:`PyBulletWorld.fall_reason`): the torso origin is less than
 ``fall_height`` above the ground under it, or the torso z axis is tilted more than
-``fall_tilt`` from vertical, or any link other than a foot touches the ground.
+``fall_tilt`` from vertical, or a link above the knees (torso, payload, hip, thigh, arm) touches
+the ground, or a shank (lower leg) has touched the ground for ``fall_shank_contact_s``
+continuously. A shank may graze a step edge while the robot walks on (measured on ±2 cm steps:
+shank–riser contacts of 30–300 ms with the torso 0.52 m high and tilted < 3 mrad, the walk
+completing to 2–7 mm); a robot lying on its legs keeps them on the ground. Shank contacts are
+sampled at each :meth:`PyBulletWorld.fall_reason` call: "continuously" means seen at every call.
 """
 
 from __future__ import annotations
@@ -82,7 +87,8 @@ class WorldConfig:
     fall_height: float = 0.25
     #: … or the torso z axis tilts more than this from vertical (rad) …
     fall_tilt: float = 0.8
-    #: … or a non-foot link touches the ground.
+    #: … or a link above the knees touches the ground, or a shank has touched it this long (s).
+    fall_shank_contact_s: float = 0.5
 
     def __post_init__(self) -> None:
         if not self.starts:
@@ -97,7 +103,7 @@ class WorldConfig:
         if not math.isfinite(self.bar_mass) or self.bar_mass < 0.0:
             raise ValueError(f"WorldConfig.bar_mass must be a non-negative mass (kg), got {self.bar_mass!r}")
         for name in ("bar_radius", "bar_max_force", "foot_friction", "time_step", "gravity", "fall_height",
-                     "fall_tilt"):
+                     "fall_tilt", "fall_shank_contact_s"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"WorldConfig.{name} must be a positive number, got {value!r}")
@@ -185,6 +191,8 @@ class PyBulletWorld:
                 self.bars.append(create_bar(c, ((a.body, a.ee), (b.body, b.ee)), cfg.bar_mass, cfg.bar_radius,
                                             cfg.bar_max_force))
         self.tick = 0
+        #: Per robot: shank link name → tick since which it has touched the ground (fall criterion).
+        self._shank_contact_since: list[dict[str, int]] = [{} for _ in self.robots]
 
     def close(self) -> None:
         """Disconnect from PyBullet and remove the generated URDF files."""
@@ -327,8 +335,17 @@ class PyBulletWorld:
         if tilt > self.config.fall_tilt:
             return f"torso tilted {tilt:.2f} rad (> {self.config.fall_tilt} rad)"
         ground = self.contacts(i).ground_links
-        if ground:
-            return f"{', '.join(ground)} touching the ground"
+        shanks = [name for name in ground if name.endswith("_shank")]
+        others = [name for name in ground if name not in shanks]
+        if others:
+            return f"{', '.join(others)} touching the ground"
+        since = self._shank_contact_since[i]
+        since = {name: since.get(name, self.tick) for name in shanks}
+        self._shank_contact_since[i] = since
+        limit_ticks = round(self.config.fall_shank_contact_s / self.config.time_step)
+        stuck = sorted(name for name, t in since.items() if self.tick - t >= limit_ticks)
+        if stuck:
+            return f"{', '.join(stuck)} on the ground for ≥ {self.config.fall_shank_contact_s} s"
         return None
 
     def fallen(self, i: int) -> bool:

@@ -18,7 +18,7 @@ from PIL import Image
 
 from coloco.models.robot import RobotDescription
 from coloco.simhost.bars import MASSLESS_BAR_MASS
-from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
+from coloco.simhost.pybullet_world import Contacts, PyBulletWorld, WorldConfig
 from coloco.simhost.render import save_png, snapshot, write_gif
 from coloco.simhost.terrain import StepProfile, TerrainConfig
 
@@ -245,6 +245,30 @@ def test_an_upside_down_robot_is_fallen(make_world) -> None:
     q[3:7] = [0.0, 0.0, 0.0, 1.0]
     world.set_state(0, q, np.zeros(DESC.nv))
     assert "above ground" in world.fall_reason(0)
+
+
+def test_a_shank_grazing_the_ground_counts_only_if_it_stays(make_world, monkeypatch) -> None:
+    world = make_world(fall_shank_contact_s=0.5)
+    ground: list[tuple[str, ...]] = [()]
+
+    def fake_contacts(i: int) -> Contacts:
+        return Contacts((True,) * 4, np.zeros((4, 3)), ground[0], ground[0])
+
+    monkeypatch.setattr(world, "contacts", fake_contacts)
+
+    def at(t: float, links: tuple[str, ...]) -> str | None:
+        world.tick = round(t / world.config.time_step)
+        ground[0] = links
+        return world.fall_reason(0)
+
+    assert at(0.0, ("fl_shank",)) is None
+    assert at(0.49, ("fl_shank",)) is None
+    assert at(0.6, ()) is None  # the contact ended: the clock restarts
+    assert at(0.7, ("fl_shank",)) is None
+    assert at(1.19, ("fl_shank", "rr_shank")) is None
+    assert "fl_shank on the ground for" in at(1.2, ("fl_shank", "rr_shank"))
+    assert "fl_thigh touching the ground" in at(1.21, ("fl_thigh",))  # above the knee: at once
+    assert "torso touching the ground" in at(1.22, ("torso",))
 
 
 # -- terrain ----------------------------------------------------------------------------------
