@@ -90,6 +90,7 @@ class Conductor:
         timeouts: Timeouts = DEFAULT_TIMEOUTS,
         recorder_lag: int = 4,
         describe: Callable[[int], str] = lambda i: f"process #{i}",
+        progress: Callable[[int], None] | None = None,
     ):
         if recorder_lag < 1:
             raise ValueError("recorder_lag must be >= 1")
@@ -101,6 +102,7 @@ class Conductor:
         self.timeouts = timeouts
         self.recorder_lag = recorder_lag
         self.describe = describe
+        self.progress = progress  # called with the number of ticks done after every tick
         self.q: queue.SimpleQueue[tuple[int, Any, Any]] = queue.SimpleQueue()
         self.members: dict[str, _Member] = {}
         self.by_index: dict[int, str] = {}
@@ -332,6 +334,8 @@ class Conductor:
                     raise self._fail(late[0], f"not done with tick {self.tick} within {self.timeouts.tick_s:g} s "
                                               f"(waiting for {', '.join(late)})")
             result.ticks = self.tick + 1
+            if self.progress is not None:
+                self.progress(result.ticks)
             anns = tuple(a for n in roles for a in self._dones[n].announcements)
             finished = tuple(n for n in roles if self._dones[n].finished)
             if finished or result.ticks >= self.max_ticks:

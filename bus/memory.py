@@ -39,6 +39,7 @@ class MemoryBus:
         links: the link model deciding every message's fate (default: ideal, one tick).
         recorder: receives every sent message with its fates, and every rejection.
         wall_clock: wall-clock source for envelopes, ns (injectable for tests).
+        progress: called with the number of ticks done after every tick.
     """
 
     def __init__(
@@ -48,6 +49,7 @@ class MemoryBus:
         links: LinkModel | None = None,
         recorder: Recorder | None = None,
         wall_clock: Callable[[], int] = time.time_ns,
+        progress: Callable[[int], None] | None = None,
     ):
         names = [check_role_name(r.name) for r in roles]
         if len(set(names)) != len(names):
@@ -57,6 +59,7 @@ class MemoryBus:
         self.roles = list(roles)
         self.links: LinkModel = links if links is not None else IdealLinks()
         self.recorder = recorder
+        self.progress = progress  # called with the number of ticks done after every tick
         subscriptions = {r.name: list(r.subscriptions()) for r in self.roles}
         self.routing = Routing(subscriptions)
         self._outboxes = {r.name: Outbox(run_id, r.name, wall_clock) for r in self.roles}
@@ -100,6 +103,8 @@ class MemoryBus:
                 current = ""
                 self._exchange(tick, canonical_order(sent))
                 result.ticks = tick + 1
+                if self.progress is not None:
+                    self.progress(result.ticks)
                 finished = tuple(sorted(r.name for r in self.roles if r.finished))
                 if finished:
                     result.finished_by = finished

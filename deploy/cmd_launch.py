@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -40,11 +41,19 @@ def main(args: argparse.Namespace) -> int:
         plots=not args.no_plots,
     )
 
-    def progress(msg: str) -> None:
-        if not args.quiet:
-            print(msg, file=sys.stderr, flush=True)
+    tty = sys.stderr.isatty()
+    last_line = [0.0]
 
-    summary, out = launch(args.scenario, options, progress)
+    def progress(msg: str) -> None:
+        if not msg.startswith(("\r", "\n")):
+            print(msg, file=sys.stderr, flush=True)
+        elif tty:  # the simulated-time progress line, rewritten in place
+            print(msg, end="", file=sys.stderr, flush=True)
+        elif msg.startswith("\r") and time.monotonic() - last_line[0] >= 10.0:  # logs: a line every 10 s
+            last_line[0] = time.monotonic()
+            print(msg[1:], file=sys.stderr, flush=True)
+
+    summary, out = launch(args.scenario, options, None if args.quiet else progress)
     print(format_launch_summary(summary, out))
     return 0 if summary.get("converged") else 1
 

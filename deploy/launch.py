@@ -90,8 +90,9 @@ def launch(scenario_path: Path, options: LaunchOptions,
     say(f"{run_id}: {scenario.n_agents} agents, {scenario.world} world, {options.transport}, "
         f"network {profile_source}, {max_ticks * 1e-3:.2f} s simulated")  # fmt: skip
     wall0 = time.perf_counter()
+    ticker = _Ticker(scenario, max_ticks, say) if progress is not None else None
     if options.transport == "memory":
-        result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks)
+        result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks, ticker)
     else:
         result = run_processes(
             run_id,
@@ -99,8 +100,11 @@ def launch(scenario_path: Path, options: LaunchOptions,
             links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
             recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata}),
             max_ticks=max_ticks,
+            progress=ticker,
         )
     wall = time.perf_counter() - wall0
+    if ticker is not None:
+        ticker.done()
     summary = _summary(scenario, result, log_path, wall)
     write_summary(out / "summary.json", summary)
     if summary.get("log_readable"):
@@ -127,11 +131,40 @@ def _write_figures(scenario: Scenario, log_path: Path, out: Path, plots: bool) -
         plot_paths(scenario, record, out)
 
 
+class _Ticker:
+    """Progress in simulated time, at most twice a wall second: ``t = 1.28 / 6.40 s, domain 5/20``."""
+
+    def __init__(self, scenario: Scenario, max_ticks: int, say: Callable[[str], None]):
+        self.ticks_per_domain = round(scenario.gait.sample_time * 1000) * scenario.gait.samples_per_domain
+        self.domains = scenario.domains + scenario.settle_domains
+        self.max_ticks = max_ticks
+        self.say = say
+        self.last = 0.0
+        self.ticks = 0
+
+    def __call__(self, ticks: int) -> None:
+        self.ticks = ticks
+        now = time.monotonic()
+        if now - self.last >= 0.5:
+            self.last = now
+            self._show("\r")
+
+    def _show(self, end: str) -> None:
+        domain = min(self.ticks // self.ticks_per_domain + 1, self.domains)
+        self.say(f"{end}  t = {self.ticks * 1e-3:.2f} / {self.max_ticks * 1e-3:.2f} s simulated, "
+                 f"domain {domain}/{self.domains}")  # fmt: skip
+
+    def done(self) -> None:
+        self._show("\r")
+        self.say("\n")
+
+
 def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, metadata: dict[str, str],
-                max_ticks: int) -> RunResult:  # fmt: skip
+                max_ticks: int, progress: Callable[[int], None] | None) -> RunResult:  # fmt: skip
     log = RunLog(log_path, metadata)
     try:
-        return MemoryBus(run_id, build_roles(scenario), links=ProfileLinks(profile), recorder=log).run(max_ticks)
+        bus = MemoryBus(run_id, build_roles(scenario), links=ProfileLinks(profile), recorder=log, progress=progress)
+        return bus.run(max_ticks)
     finally:
         log.close()
 

@@ -36,7 +36,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
@@ -159,8 +159,10 @@ class ProcessRun:
         timeouts: Timeouts = DEFAULT_TIMEOUTS,
         endpoints: ZenohEndpoints | None = None,
         recorder_lag: int = 4,
+        progress: Callable[[int], None] | None = None,
     ):
         self.run_id = run_id
+        self.progress = progress
         self.role_specs = list(roles)
         self.links = links or IDEAL_LINKS
         self.recorder_spec = recorder
@@ -200,7 +202,7 @@ class ProcessRun:
         self.hub_endpoints = listen
         specs = self.specs
         self.conductor = Conductor(self._session, self.run_id, len(specs), self.max_ticks, self.timeouts,
-                                   self.recorder_lag, self._describe)
+                                   self.recorder_lag, self._describe, self.progress)
         connect = client_endpoints(listen)
         readers: dict[int, multiprocessing.connection.Connection] = {}
         order = sorted(range(len(specs)), key=lambda i: specs[i][0] != "recorder")  # recorder first
@@ -262,10 +264,10 @@ class ProcessRun:
         with self._reap:  # one reaper at a time: a lost waitpid race would make a reaped PID look alive
             return proc.exitcode is not None
 
-    def _await_exit(self, timeout: float) -> None:
-        """Wait (without reaping) until every child has exited or ``timeout`` s passed."""
+    def _await_exit(self, timeout: float, procs: Sequence[multiprocessing.process.BaseProcess] | None = None) -> None:
+        """Wait (without reaping) until every child (of ``procs``) has exited or ``timeout`` s passed."""
         deadline = time.monotonic() + timeout
-        pending = [p.sentinel for p in self.processes.values()]
+        pending = [p.sentinel for p in (self.processes.values() if procs is None else procs)]
         while pending:
             left = deadline - time.monotonic()
             if left <= 0:
@@ -273,13 +275,31 @@ class ProcessRun:
             ready = multiprocessing.connection.wait(pending, left)
             pending = [s for s in pending if s not in ready]
 
+    def _silent(self) -> set[int]:
+        """Launch indices whose participant the conductor declared gone without a bye (e.g. a frozen process
+        whose session lease expired)."""
+        conductor = self.conductor
+        if conductor is None:
+            return set()
+        out = set()
+        for index, name in list(conductor.by_index.items()):
+            member = conductor.members.get(name)
+            if member is not None and member.gone and member.bye is None and index in self.processes:
+                out.add(index)
+        return out
+
     def close(self) -> None:
         """Stop every child still running (SIGTERM, then SIGKILL), reap all, close the hub. Idempotent."""
         if self._closed:
             return
         self._closed = True
         procs = [p for i, p in sorted(self.processes.items(), key=lambda kv: self.specs[kv[0]][0] == "recorder")]
-        self._await_exit(self.timeouts.shutdown_s)  # they exit by themselves after their bye
+        silent = self._silent()
+        for i in silent:  # frozen or cut off: it will never say bye, so do not wait for it to leave
+            if not self._exited(self.processes[i]):
+                self.processes[i].terminate()
+        others = [p for i, p in self.processes.items() if i not in silent]
+        self._await_exit(self.timeouts.shutdown_s, others)  # they exit by themselves after their bye
         for p in procs:  # roles first, the recorder last: it closes its log on SIGTERM
             if not self._exited(p):
                 p.terminate()
@@ -318,9 +338,11 @@ def run_processes(
     timeouts: Timeouts = DEFAULT_TIMEOUTS,
     endpoints: ZenohEndpoints | None = None,
     recorder_lag: int = 4,
+    progress: Callable[[int], None] | None = None,
 ) -> RunResult:
-    """Run the roles, one process each, in lockstep over Zenoh; the run's result (never raises on a failed run)."""
-    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag) as run:
+    """Run the roles, one process each, in lockstep over Zenoh; the run's result (never raises on a failed
+    run). ``progress(ticks_done)`` is called in this process after every tick."""
+    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag, progress) as run:
         try:
             run.start()
         except KeyboardInterrupt:
