@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Real-time factor of the reduced-order co-simulation: in one process vs one process per role.
+"""Real-time factor of the co-simulation: in one process vs one process per role.
 
-For N = 2, 3, 4 (paper-n2, paper-n3, coupled-n4, cut to ``--domains`` domains) this runs the
-scenario with the ideal profile (1) as plain roles over the in-memory bus without a log,
-(2) through ``coloco launch --in-process`` (in-memory bus + MCAP log) and (3) as processes over
-Zenoh, and prints simulated seconds per wall second and wall ms per 1 ms tick.
+For N = 2, 3, 4 — reduced order (``--world lip``: paper-n2, paper-n3, coupled-n4) or full order
+(``--world pybullet``: full-n2, full-n3, full-n4: PyBullet + whole-body QP agents) — cut to
+``--domains`` domains, this runs the scenario with the ideal profile (1) as plain roles over the
+in-memory bus without a log, (2) through ``coloco launch --in-process`` (in-memory bus + MCAP
+log) and (3) as processes over Zenoh (ticking phase, and the whole launch with start-up), and
+prints simulated seconds per wall second and wall ms per 1 ms tick.
 
-    python benchmarks/bench_cosim.py [--domains 8] [--skip-processes]
+    python benchmarks/bench_cosim.py [--world lip|pybullet] [--domains 8] [--skip-processes]
 """
 
 from __future__ import annotations
@@ -26,18 +28,21 @@ from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = {2: "paper-n2", 3: "paper-n3", 4: "coupled-n4"}
+CASES = {"lip": {2: "paper-n2", 3: "paper-n3", 4: "coupled-n4"},
+         "pybullet": {2: "full-n2", 3: "full-n3", 4: "full-n4"}}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--domains", type=int, default=8)
+    ap.add_argument("--world", choices=sorted(CASES), default="lip")
+    ap.add_argument("--domains", type=int, default=None, help="domains per run (default: 8 lip, 3 pybullet)")
     ap.add_argument("--skip-processes", action="store_true")
     args = ap.parse_args()
+    args.domains = args.domains or (8 if args.world == "lip" else 3)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; {args.domains} domains per run")
     print(f"{'N':>2} {'mode':<30} {'ticks':>6} {'wall s':>7} {'RTF':>6} {'ms/tick':>8}")
     with tempfile.TemporaryDirectory() as tmp:
-        for n, name in CASES.items():
+        for n, name in CASES[args.world].items():
             data = yaml.safe_load((ROOT / "deploy/scenarios" / f"{name}.yaml").read_text())
             data["domains"] = args.domains
             path = Path(tmp) / f"{name}.yaml"
