@@ -15,41 +15,28 @@ from typing import Any
 
 import numpy as np
 
-from coloco.agents.plan_follower import PlanFollower
+from coloco.agents.plan_follower import FollowingAgentRole
 from coloco.bus.protocol import AgentState, CopCommand, cmd_key
-from coloco.bus.role import Delivery, Publish, Role
+from coloco.bus.role import Delivery, Publish
 from coloco.deploy.scenario import Scenario
 
 
-class LIPAgentRole(Role):
+class LIPAgentRole(FollowingAgentRole):
     """Agent ``index`` (1-based) of a reduced-order team."""
 
+    state_type = AgentState
+
     def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
-        self.follower = PlanFollower(scenario, index, dt)
-        self.name = self.follower.name
-        self.index = index
+        super().__init__(scenario, index, dt)
         self.own = slice(2 * (index - 1), 2 * index)
-        self.state: AgentState | None = None
         self.cop = np.asarray(scenario.agents[index - 1].start, float).copy()
         self.sent_cop: np.ndarray | None = None
         self.uncovered_samples = 0
         self._last_uncovered = -1
 
-    @property
-    def events(self):
-        """The agent's own planner (homogeneous deployment) or None."""
-        return self.follower.events
-
-    def subscriptions(self) -> Sequence[str]:
-        return [f"state/{self.name}", *self.follower.subscriptions()]
-
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
-        for d in inbox:
-            m = d.message
-            if isinstance(m, AgentState) and m.agent == self.index and (self.state is None or m.tick > self.state.tick):
-                self.state = m
+        self.absorb(inbox)
         f = self.follower
-        f.take(inbox)
         out: list[Publish] = []
         if self.state is not None:
             out += f.plan_if_event(tick, self.state.t, self.state.com, self.state.com_vel)

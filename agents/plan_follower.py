@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, PlanMessage, agent_role, com_key, sent_by_agent
-from coloco.bus.role import Delivery, Publish
+from coloco.bus.role import Delivery, Publish, Role
 from coloco.deploy.scenario import Scenario
 from coloco.supervisor.role import event_message, make_event_planner, plan_message
 
@@ -113,3 +113,34 @@ class PlanFollower:
         if self.events is not None:
             out["planner"] = self.events.summary()
         return out
+
+
+class FollowingAgentRole(Role):
+    """Base of the agent roles: its own state from the world on ``state/agent/<i>`` (newest by
+    tick, of type ``state_type``) and a :class:`PlanFollower` for everything about plans."""
+
+    #: Message type of the world's state messages for this agent (``tick`` and ``agent`` fields).
+    state_type: type = object
+
+    def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
+        self.follower = PlanFollower(scenario, index, dt)
+        self.name = self.follower.name
+        self.index = index
+        self.state: Any = None
+
+    @property
+    def events(self):
+        """The agent's own planner (homogeneous deployment) or None."""
+        return self.follower.events
+
+    def subscriptions(self) -> Sequence[str]:
+        return [f"state/{self.name}", *self.follower.subscriptions()]
+
+    def absorb(self, inbox: Sequence[Delivery]) -> None:
+        """Take the tick's inbox: the newest own state, plans, (homogeneous) the others' COM states."""
+        for d in inbox:
+            m = d.message
+            newer = self.state is None or m.tick > self.state.tick if isinstance(m, self.state_type) else False
+            if newer and m.agent == self.index:
+                self.state = m
+        self.follower.take(inbox)

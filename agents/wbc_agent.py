@@ -19,9 +19,9 @@ import numpy as np
 import pinocchio as pin
 
 from coloco.agents.agent import LocomotionAgent
-from coloco.agents.plan_follower import HeldPlan, PlanFollower
+from coloco.agents.plan_follower import FollowingAgentRole, HeldPlan
 from coloco.bus.protocol import AgentDiagnostics, FullState, TorqueCommand, cmd_key, diag_key
-from coloco.bus.role import Delivery, Publish, Role
+from coloco.bus.role import Delivery, Publish
 from coloco.deploy.fullorder import controller_parts, fullorder_scenario, robot_params
 from coloco.deploy.scenario import Scenario
 from coloco.models.robot import RobotDescription
@@ -50,20 +50,19 @@ def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: f
     return times, pos, vel
 
 
-class WBCAgentRole(Role):
+class WBCAgentRole(FollowingAgentRole):
     """Agent ``index`` (1-based) of a full-order team."""
+
+    state_type = FullState
 
     def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
         desc = RobotDescription(robot_params(scenario))
         self.scenario = fullorder_scenario(scenario, desc)
-        self.follower = PlanFollower(self.scenario, index, dt)
-        self.name = self.follower.name
-        self.index = index
+        super().__init__(self.scenario, index, dt)
         self.dt = dt
         gains, settings, refs = controller_parts(self.scenario)
         self.agent = LocomotionAgent(index - 1, self.scenario.team().agents[index - 1], desc, gains, settings, refs)
         self.ticks_per_domain = self.follower.ticks_per_sample * self.scenario.gait.samples_per_domain
-        self.state: FullState | None = None
         self.domain = 0
         self.domains_without_plan = 0
         self.late_rebuilds = 0
@@ -72,21 +71,9 @@ class WBCAgentRole(Role):
         self._model = self.agent.dynamics.model
         self._v_prev: np.ndarray | None = None
 
-    @property
-    def events(self):
-        """The agent's own planner (homogeneous deployment) or None."""
-        return self.follower.events
-
-    def subscriptions(self) -> Sequence[str]:
-        return [f"state/{self.name}", *self.follower.subscriptions()]
-
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
-        for d in inbox:
-            m = d.message
-            if isinstance(m, FullState) and m.agent == self.index and (self.state is None or m.tick > self.state.tick):
-                self.state = m
+        self.absorb(inbox)
         f = self.follower
-        f.take(inbox)
         if self.state is None:
             return []
         q, v, t = self.state.q, self.state.v, self.state.t
