@@ -374,11 +374,18 @@ class Inbound:
         else:
             self.reject(key, raw, reason, detail)
 
-    def finish(self) -> None:
-        """End of run: every payload still held was never announced; reject it."""
+    def finish(self, discard_from: int | None = None) -> None:
+        """End of run: every payload still held was never announced; reject it.
+
+        ``discard_from``: the tick an aborted run stopped at. Payloads sent at or after it could never
+        be announced (that tick's barrier never closed): they are dropped uncounted, so a failure does
+        not show up as rejections of the survivors' last messages.
+        """
         for (sender, key), slots in sorted(self._slots.items()):
             for seq, held in sorted(slots.held.items()):
-                for _crc, raw, _env, prepared in held:
+                for _crc, raw, env, prepared in held:
+                    if discard_from is not None and env.tick >= discard_from:
+                        continue
                     self._reject_held(key, raw, prepared, "unannounced", f"{sender} seq {seq} was never announced")
             slots.held.clear()
         self._held = 0

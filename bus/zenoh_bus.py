@@ -106,6 +106,7 @@ class _Participant:
         self.stopping: control.Go | None = None
         self.closed = False
         self.control_rejections = 0
+        self.aborted_at: int | None = None  # the tick an aborted run stopped at
         self._next_go = 0  # tick of the next go to accept
         self._stop_queued = False
         self._entities: list[Any] = []
@@ -201,6 +202,8 @@ class _Participant:
                 if not self._stop_queued:  # an abort may be repeated for late joiners
                     self._stop_queued = True
                     self.gos.append(go)
+                    if go.abort:
+                        self.aborted_at = go.tick
             elif go.tick == self._next_go and not self._stop_queued:
                 self._next_go += 1
                 self.gos.append(go)
@@ -337,7 +340,7 @@ class ZenohRoleRunner(_Participant):
             summary = self.role.summary()
         except Exception as exc:
             summary = {"error": f"summary: {type(exc).__name__}: {exc}"}
-        self.inbox.inbound.finish()
+        self.inbox.inbound.finish(self.aborted_at)
         rejections = tuple((k, r, n) for (k, r), n in sorted(self.inbox.inbound.rejections.items()))
         if self.control_rejections:
             rejections += (("_clock/go", "control", self.control_rejections),)
@@ -445,7 +448,7 @@ class ZenohRecorderRunner(_Participant):
             self.wait_finish()
 
     def bye(self) -> control.Bye:
-        self.inbound.finish()
+        self.inbound.finish(self.aborted_at)
         rejections = tuple((k, r, n) for (k, r), n in sorted(self.inbound.rejections.items()))
         if self.control_rejections:
             rejections += (("_clock", "control", self.control_rejections),)
