@@ -1,0 +1,48 @@
+# SPDX-License-Identifier: Apache-2.0
+"""What the reliability tests check in a run log: its content without wall-clock fields, gaps in
+sequence numbers, the run ids it holds, and its rejection records."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import msgpack
+
+from coloco.bus.log_layout import REJECTED_TOPIC
+from coloco.bus.log_reader import LogReader, iter_sent
+from coloco.deploy.replay import wall_clock_fields
+
+Row = tuple[str, str, int, int, str, bytes, tuple[tuple[str, tuple[int, ...]], ...]]
+
+
+def content(path: Path, last_tick: int | None = None) -> list[Row]:
+    """Every logged message up to send tick ``last_tick`` in log order, without wall-clock fields:
+    (key, sender, seq, tick, type, packed body, fates per receiver)."""
+    out = []
+    for env, _raw, fates in iter_sent(path):
+        if last_tick is not None and env.tick > last_tick:
+            continue
+        body = {k: v for k, v in env.body.items() if k not in wall_clock_fields(env.type)}
+        fate_rows = tuple(sorted((r, tuple(t)) for r, t in fates.items()))
+        out.append((env.key, env.sender, env.seq, env.tick, env.type, msgpack.packb(body), fate_rows))
+    return out
+
+
+def seq_gaps(path: Path) -> list[tuple[str, str]]:
+    """(sender, key) pairs whose logged sequence numbers are not exactly 0 … n − 1 in order."""
+    seqs: dict[tuple[str, str], list[int]] = {}
+    for env, _raw, _fates in iter_sent(path):
+        seqs.setdefault((env.sender, env.key), []).append(env.seq)
+    return sorted(k for k, v in seqs.items() if v != list(range(len(v))))
+
+
+def run_ids(path: Path) -> Counter[str]:
+    """How many logged envelopes carry each run id."""
+    return Counter(env.run_id for env, _raw, _fates in iter_sent(path))
+
+
+def rejections(path: Path) -> list[dict]:
+    """The log's rejection records: {receiver, tick, key, reason, detail, size, head}."""
+    reader = LogReader(path)
+    return [msgpack.unpackb(m.data) for m in reader.messages() if m.topic == REJECTED_TOPIC]

@@ -1,0 +1,159 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Read-only Linux /proc probes for the reliability tests and benchmarks: process state, children,
+resident memory, and the sockets and multicast groups a set of processes holds."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+#: IPv4 and IPv6 loopback addresses as /proc/net/tcp* prints them (IPv4 in host byte order).
+LOOPBACK_HEX = frozenset({"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"})
+#: The unspecified address (remote end of a listening socket).
+ANY_HEX = frozenset({"00000000", "00000000000000000000000000000000"})
+_TCP_LISTEN = "0A"
+
+
+def _stat_fields(pid: int) -> list[str] | None:
+    """Fields of /proc/<pid>/stat after the command name (state first), or None if gone."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
+def state(pid: int) -> str | None:
+    """One-letter process state (R, S, T = stopped, Z = zombie, …), or None if the PID is gone."""
+    fields = _stat_fields(pid)
+    return fields[0] if fields else None
+
+
+def alive(pid: int) -> bool:
+    """True if ``pid`` exists and is not a zombie."""
+    s = state(pid)
+    return s is not None and s != "Z"
+
+
+def parent(pid: int) -> int | None:
+    fields = _stat_fields(pid)
+    return int(fields[1]) if fields else None
+
+
+def children(ppid: int) -> list[int]:
+    """PIDs whose parent is ``ppid`` (zombies included), sorted."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit() and parent(int(entry)) == ppid:
+            out.append(int(entry))
+    return sorted(out)
+
+
+def cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def rss_kib(pid: int) -> int | None:
+    """Resident set size (VmRSS), KiB; None if the process is gone (or a zombie)."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def wait_gone(pids: Iterable[int], timeout: float) -> list[int]:
+    """PIDs still alive (not gone, not zombies) after up to ``timeout`` s."""
+    pids = list(pids)
+    deadline = time.monotonic() + timeout
+    while True:
+        left = [p for p in pids if alive(p)]
+        if not left or time.monotonic() >= deadline:
+            return left
+        time.sleep(0.05)
+
+
+def still_our_children(pids: Iterable[int]) -> list[int]:
+    """The subset of ``pids`` that are still children of this process (alive or unreaped): should be empty."""
+    me = os.getpid()
+    return [p for p in pids if parent(p) == me]
+
+
+@dataclass(frozen=True)
+class InetSocket:
+    """One TCP/UDP socket: its table (tcp, tcp6, udp, udp6), addresses (hex, as /proc prints them), TCP state."""
+
+    table: str
+    local: str
+    remote: str
+    tcp_state: str
+
+    @property
+    def listening(self) -> bool:
+        return self.table.startswith("tcp") and self.tcp_state == _TCP_LISTEN
+
+
+def inet_sockets() -> dict[str, InetSocket]:
+    """Inode → socket for every TCP and UDP socket of the machine's network namespace."""
+    out = {}
+    for table in ("tcp", "tcp6", "udp", "udp6"):
+        path = Path(f"/proc/net/{table}")
+        if not path.exists():
+            continue
+        for line in path.read_text().splitlines()[1:]:
+            cols = line.split()
+            out[cols[9]] = InetSocket(table, cols[1].split(":")[0], cols[2].split(":")[0], cols[3])
+    return out
+
+
+def socket_inodes(pid: int) -> set[str]:
+    """Inodes of the sockets process ``pid`` holds open (empty if it is gone)."""
+    inodes = set()
+    try:
+        fds = os.listdir(f"/proc/{pid}/fd")
+    except OSError:
+        return inodes
+    for fd in fds:
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    return inodes
+
+
+def sockets_of(pids: Iterable[int]) -> list[tuple[int, InetSocket]]:
+    """Every TCP/UDP socket the processes hold, as (pid, socket)."""
+    table = inet_sockets()
+    return [(pid, table[i]) for pid in pids for i in sorted(socket_inodes(pid)) if i in table]
+
+
+def exposure(pids: Iterable[int]) -> list[str]:
+    """What would break "closed by default": UDP sockets, and TCP sockets bound or connected off loopback."""
+    problems = []
+    for pid, s in sockets_of(pids):
+        if not s.table.startswith("tcp"):
+            problems.append(f"pid {pid} holds a {s.table} socket")
+        elif s.local not in LOOPBACK_HEX:
+            problems.append(f"pid {pid} {'listens' if s.listening else 'is bound'} on {s.local}")
+        elif s.remote not in LOOPBACK_HEX | ANY_HEX:
+            problems.append(f"pid {pid} is connected to {s.remote}")
+    return problems
+
+
+def multicast_groups() -> set[str]:
+    """Lines of /proc/net/igmp and igmp6: the multicast groups joined on this machine."""
+    groups = set()
+    for name in ("igmp", "igmp6"):
+        path = Path(f"/proc/net/{name}")
+        if path.exists():
+            groups.update(line.strip() for line in path.read_text().splitlines())
+    return groups
