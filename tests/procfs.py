@@ -88,12 +88,14 @@ def still_our_children(pids: Iterable[int]) -> list[int]:
 
 @dataclass(frozen=True)
 class InetSocket:
-    """One TCP/UDP socket: its table (tcp, tcp6, udp, udp6), addresses (hex, as /proc prints them), TCP state."""
+    """One TCP/UDP socket: its table (tcp, tcp6, udp, udp6), addresses (hex, as /proc prints them), ports, TCP state."""
 
     table: str
     local: str
     remote: str
     tcp_state: str
+    local_port: int = 0
+    remote_port: int = 0
 
     @property
     def listening(self) -> bool:
@@ -109,7 +111,8 @@ def inet_sockets() -> dict[str, InetSocket]:
             continue
         for line in path.read_text().splitlines()[1:]:
             cols = line.split()
-            out[cols[9]] = InetSocket(table, cols[1].split(":")[0], cols[2].split(":")[0], cols[3])
+            (local, lport), (remote, rport) = cols[1].split(":"), cols[2].split(":")
+            out[cols[9]] = InetSocket(table, local, remote, cols[3], int(lport, 16), int(rport, 16))
     return out
 
 
