@@ -91,11 +91,12 @@ class WBCAgentRole(FollowingAgentRole):
         dyn = self.agent.dynamics
         ref = self.agent.reference
         out.append(Publish(cmd_key(self.index), TorqueCommand(agent=self.index, tick=self.state.tick, tau=diag.tau)))
+        delta_norm = diag.delta_norm if np.isfinite(diag.delta_norm) else -1.0  # −1: no QP solution this tick
         out.append(Publish(diag_key(self.index), AgentDiagnostics(
             agent=self.index, tick=self.state.tick, domain=domain, status=diag.status, fallback=diag.fallback,
-            delta_norm=diag.delta_norm, iterations=diag.iterations, solve_ms=diag.solve_ms, model_ms=diag.model_ms,
+            delta_norm=delta_norm, iterations=diag.iterations, solve_ms=diag.solve_ms, model_ms=diag.model_ms,
             tick_ms=diag.tick_ms, y=diag.y, com=dyn.com, com_ref=ref.position[:3] if ref is not None else dyn.com,
-            forces=diag.forces.ravel())))  # fmt: skip
+            forces=np.nan_to_num(diag.forces.ravel()))))  # fmt: skip
         out += f.com_report(tick, t, dyn.com[:2].copy(), dyn.com_velocity[:2].copy())
         return out
 

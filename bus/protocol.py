@@ -214,7 +214,7 @@ class AgentDiagnostics(Message):
     domain: int
     status: str  # PIQP status name
     fallback: bool  # True if the torques are the explicit fallback, not this tick's QP solution
-    delta_norm: float  # ‖δ‖, output-acceleration units
+    delta_norm: float  # ‖δ‖, output-acceleration units; −1 when the QP had no solution (fallback tick)
     iterations: int  # PIQP iterations
     solve_ms: float  # wall ms
     model_ms: float  # wall ms of the Pinocchio terms
