@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,9 @@ def run(data: dict[str, Any]) -> dict[str, Any]:
     from coloco.deploy.scenario import parse_scenario
 
     s = run_fullorder(parse_scenario(data, f"<{data['name']}>")).summary
+    payload = [a.get("payload_kg", 0.0) for a in data["agents"]]
+    print(f"{data['name']} terrain={data.get('terrain')} payload={payload}: success={s['success']} "
+          f"{[r for r in s['fall_reasons'] if r]}", file=sys.stderr, flush=True)
     return {"success": s["success"], "fell": any(s["fell"]), "reasons": [r for r in s["fall_reasons"] if r],
             "error_mm": 1e3 * max(s["final_error_m"]), "sim_s": s["sim_s"],
             "knee": s["peak_torque_nm"]["knee"], "hip_pitch": s["peak_torque_nm"]["hip_pitch"]}  # fmt: skip
@@ -55,8 +59,10 @@ def terrain_case(team: str, domains: int, seed: int, heights_cm: list[float], co
     return data
 
 
-def payload_case(team: str, domains: int, mass: float, mode: str) -> dict[str, Any]:
+def payload_case(team: str, domains: int, mass: float, mode: str, gear_ratio: float | None) -> dict[str, Any]:
     data = copy.deepcopy(scenario_data(team, domains))
+    if gear_ratio is not None:  # leg torque limit = gear_ratio × 5 N·m (models/robot.py)
+        data["robot"] = {**data.get("robot", {}), "gear_ratio": gear_ratio}
     agents = data["agents"]
     for k, agent in enumerate(agents):
         agent.pop("payload_kg", None)
@@ -101,11 +107,12 @@ def study_terrain(args: argparse.Namespace) -> None:
         print(f"| {team} | {sum(ok)} / {len(ok)} |")
 
 
-def bisect_payload(team: str, domains: int, lo: float, hi: float, resolution: float, mode: str) -> list[tuple]:
+def bisect_payload(team: str, domains: int, lo: float, hi: float, resolution: float, mode: str,
+                   gear_ratio: float | None) -> list[tuple]:  # fmt: skip
     """Largest successful payload in [lo, hi] to ``resolution`` kg: the trials (mass, result) in order."""
     trials = []
     for mass in (hi, lo):
-        r = run(payload_case(team, domains, mass, mode))
+        r = run(payload_case(team, domains, mass, mode, gear_ratio))
         trials.append((mass, r))
         if mass == hi and r["success"]:
             return trials  # capacity ≥ hi: widen the bracket
@@ -114,7 +121,7 @@ def bisect_payload(team: str, domains: int, lo: float, hi: float, resolution: fl
     while hi - lo > resolution:
         mid = round(0.5 * (lo + hi) / resolution) * resolution
         mid = min(max(mid, lo + resolution), hi - resolution)
-        r = run(payload_case(team, domains, mid, mode))
+        r = run(payload_case(team, domains, mid, mode, gear_ratio))
         trials.append((mid, r))
         lo, hi = (mid, hi) if r["success"] else (lo, mid)
     return trials
@@ -122,11 +129,13 @@ def bisect_payload(team: str, domains: int, lo: float, hi: float, resolution: fl
 
 def study_payload(args: argparse.Namespace) -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
-        futures = [pool.submit(bisect_payload, team, args.domains, args.payload_lo, args.payload_hi,
-                               args.payload_resolution, args.payload_mode) for team in args.teams]  # fmt: skip
+        bracket = (args.payload_lo, args.payload_hi, args.payload_resolution)
+        futures = [pool.submit(bisect_payload, team, args.domains, *bracket, args.payload_mode, args.gear_ratio)
+                   for team in args.teams]  # fmt: skip
         all_trials = [f.result() for f in futures]
     print(f"\nPayload bisection ({args.payload_mode}: "
-          f"{'all on agent 0' if args.payload_mode == 'one' else 'split equally'}), {args.domains} domains\n")
+          f"{'all on agent 0' if args.payload_mode == 'one' else 'split equally'}), {args.domains} domains, "
+          f"leg torque limit {(args.gear_ratio or 17.5) * 5.0:g} N·m\n")
     print("| team | payload (kg) | outcome | max final error (mm) | peak knee / hip pitch (N·m) | fall reason |")
     print("|---|---|---|---|---|---|")
     for team, trials in zip(args.teams, all_trials, strict=True):
@@ -158,6 +167,7 @@ def main() -> None:
     parser.add_argument("--payload-hi", type=float, default=40.0)
     parser.add_argument("--payload-resolution", type=float, default=1.0)
     parser.add_argument("--payload-mode", choices=("one", "split"), default="one")
+    parser.add_argument("--gear-ratio", type=float, default=None, help="leg gear ratio (default: the scenario's, 17.5)")
     args = parser.parse_args()
     (study_terrain if args.study == "terrain" else study_payload)(args)
 
