@@ -5,8 +5,9 @@ resident memory, and the sockets and multicast groups a set of processes holds."
 from __future__ import annotations
 
 import os
+import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -160,3 +161,39 @@ def multicast_groups() -> set[str]:
         if path.exists():
             groups.update(line.strip() for line in path.read_text().splitlines())
     return groups
+
+
+class RssSampler:
+    """Samples the resident memory of a changing set of processes every ``period_s`` s in a thread.
+
+    ``samples[pid]`` is a list of (time.monotonic(), KiB); ``ticks`` the caller's progress marks
+    (e.g. the run's tick) at each sampling round, from ``progress()``.
+    """
+
+    def __init__(self, pids: Callable[[], Iterable[int]], period_s: float = 0.25,
+                 progress: Callable[[], int] | None = None):  # fmt: skip
+        self._pids = pids
+        self._period = period_s
+        self._progress = progress or (lambda: 0)
+        self.samples: dict[int, list[tuple[float, int]]] = {}
+        self.rounds: list[tuple[float, int]] = []  # (time, progress) of each round
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._main, daemon=True, name="rss-sampler")
+
+    def _main(self) -> None:
+        while not self._stop.is_set():
+            now = time.monotonic()
+            self.rounds.append((now, self._progress()))
+            for pid in self._pids():
+                kib = rss_kib(pid)
+                if kib is not None:
+                    self.samples.setdefault(pid, []).append((now, kib))
+            self._stop.wait(self._period)
+
+    def start(self) -> RssSampler:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(10.0)
