@@ -71,5 +71,12 @@ def role_specs(scenario_data: dict[str, Any], source: str) -> list[RoleSpec]:
 
 
 def make_role(scenario: dict[str, Any], source: str, name: str) -> Role:
-    """Factory run in a child process: the role called ``name`` of the scenario."""
-    return build_role(parse_scenario(scenario, source), name)
+    """Factory run in a child process: the role called ``name`` of the scenario.
+
+    The reduced-order world keeps no in-memory record there: the launcher rebuilds the run from the
+    log, and the record grows with every tick (≈ 1.6 KB per tick at N = 16, docs/RELIABILITY.md).
+    """
+    parsed = parse_scenario(scenario, source)
+    if name == "simhost" and parsed.world == "lip":
+        return LIPWorldRole(parsed, keep_record=False)
+    return build_role(parsed, name)
