@@ -133,7 +133,7 @@ def study_payload(args: argparse.Namespace) -> None:
         futures = [pool.submit(bisect_payload, team, args.domains, *bracket, args.payload_mode, args.gear_ratio)
                    for team in args.teams]  # fmt: skip
         all_trials = [f.result() for f in futures]
-    print(f"\nPayload bisection ({args.payload_mode}: "
+    print(f"\nPayload bisection ("
           f"{'all on agent 0' if args.payload_mode == 'one' else 'split equally'}), {args.domains} domains, "
           f"leg torque limit {(args.gear_ratio or 17.5) * 5.0:g} N·m\n")
     print("| team | payload (kg) | outcome | max final error (mm) | peak knee / hip pitch (N·m) | fall reason |")
