@@ -39,12 +39,19 @@ class ZenohEndpoints:
         low_latency: use Zenoh's low-latency unicast transport (≈ 25 % less lockstep time per
             tick measured here) at the price of QoS and fragmentation: every payload must then fit
             one batch (< 64 KiB), or it never arrives and the barrier reports it missing.
+        hub_overrides: keys set after ``overrides`` on the hub only (e.g. its TLS certificate, ACL).
+        client_overrides: keys set after ``overrides`` on every role session only (e.g. the CA to trust).
+        client_connect: endpoints role sessions connect to; empty = the hub's listen endpoints
+            (:func:`client_endpoints`). Set it when roles reach the hub by another address (other hosts).
     """
 
     hub_listen: tuple[str, ...] = ()
     hub_connect: tuple[str, ...] = ()
     overrides: Mapping[str, Any] = field(default_factory=dict)
     low_latency: bool = False
+    hub_overrides: Mapping[str, Any] = field(default_factory=dict)
+    client_overrides: Mapping[str, Any] = field(default_factory=dict)
+    client_connect: tuple[str, ...] = ()
 
     def session_overrides(self) -> dict[str, Any]:
         """The keys every session of the run (hub and clients) gets on top of the closed defaults."""
@@ -56,6 +63,18 @@ class ZenohEndpoints:
             out["transport/unicast/qos/enabled"] = False
         out.update(self.overrides)
         return out
+
+    def hub_session_overrides(self) -> dict[str, Any]:
+        """The keys the hub gets on top of the closed defaults: the shared ones, then its own."""
+        return {**self.session_overrides(), **self.hub_overrides}
+
+    def client_session_overrides(self) -> dict[str, Any]:
+        """The keys every role session gets on top of the closed defaults: the shared ones, then its own."""
+        return {**self.session_overrides(), **self.client_overrides}
+
+    def role_connect(self, hub_listen: tuple[str, ...]) -> tuple[str, ...]:
+        """Where role sessions connect, given the endpoints the hub listens on."""
+        return self.client_connect or client_endpoints(hub_listen)
 
 
 def free_tcp_port(host: str = LOOPBACK) -> int:
@@ -136,7 +155,7 @@ def open_hub(endpoints: ZenohEndpoints | None = None, attempts: int = 5) -> tupl
     for _ in range(attempts if not endpoints.hub_listen else 1):
         listen = endpoints.hub_listen or (loopback_endpoint(free_tcp_port()),)
         try:
-            session = open_session(hub_config(listen, endpoints.hub_connect, endpoints.session_overrides()))
+            session = open_session(hub_config(listen, endpoints.hub_connect, endpoints.hub_session_overrides()))
         except zenoh.ZError as exc:
             last = exc
             continue

@@ -36,7 +36,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
@@ -45,7 +45,7 @@ from coloco.bus.conductor import Conductor
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
-from coloco.bus.zenoh_config import ZenohEndpoints, client_config, client_endpoints, open_hub, open_session
+from coloco.bus.zenoh_config import ZenohEndpoints, client_config, open_hub, open_session
 
 _SPAWN = multiprocessing.get_context("spawn")
 _PR_SET_PDEATHSIG = 1
@@ -147,6 +147,9 @@ class ProcessRun:
         timeouts: wall-clock limits.
         endpoints: hub endpoints (default: a free port on 127.0.0.1).
         recorder_lag: ticks the recorder may lag behind the roles.
+        progress: called with the ticks done after every tick (in the conductor's thread).
+        remote: launch indices served from other hosts (:func:`serve_remote`), not spawned here; the
+            conductor waits for their hello and watches them by their liveliness token and the barrier.
     """
 
     def __init__(
@@ -160,9 +163,11 @@ class ProcessRun:
         endpoints: ZenohEndpoints | None = None,
         recorder_lag: int = 4,
         progress: Callable[[int], None] | None = None,
+        remote: Collection[int] = (),
     ):
         self.run_id = run_id
         self.progress = progress
+        self.remote = frozenset(remote)
         self.role_specs = list(roles)
         self.links = links or IDEAL_LINKS
         self.recorder_spec = recorder
@@ -203,14 +208,16 @@ class ProcessRun:
         specs = self.specs
         self.conductor = Conductor(self._session, self.run_id, len(specs), self.max_ticks, self.timeouts,
                                    self.recorder_lag, self._describe, self.progress)
-        connect = client_endpoints(listen)
+        connect = self.endpoints.role_connect(listen)
+        overrides = self.endpoints.client_session_overrides()
         readers: dict[int, multiprocessing.connection.Connection] = {}
         order = sorted(range(len(specs)), key=lambda i: specs[i][0] != "recorder")  # recorder first
         for i in order:
+            if i in self.remote:
+                continue  # served from another host (serve_remote); the conductor waits for its hello
             kind, spec = specs[i]
             reader, writer = _SPAWN.Pipe(duplex=False)
-            args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, self.endpoints.session_overrides(),
-                              self.timeouts, os.getpid())
+            args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, overrides, self.timeouts, os.getpid())
             proc = _SPAWN.Process(target=_child_main, args=(args, writer), name=f"coloco-{kind}-{i}", daemon=True)
             proc.start()
             writer.close()
@@ -327,6 +334,27 @@ class ProcessRun:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def serve_remote(run_id: str, index: int, spec: FactorySpec, links: FactorySpec, endpoints: ZenohEndpoints,
+                 timeouts: Timeouts = DEFAULT_TIMEOUTS, kind: str = "role") -> int:  # fmt: skip
+    """Serve launch index ``index`` of run ``run_id`` from this host, for a launcher that lists it in
+    ``ProcessRun(remote=...)``: build it from ``spec``, connect to ``endpoints.client_connect`` with the
+    role-side overrides, run until the run ends. Returns 0 (clean) or 1 (failed or gave up).
+
+    ``links`` must be the launcher's link model spec (the model is pure: every participant computes
+    the same fates). With no launcher process to watch, it leaves when the hub's liveliness token
+    vanishes or the conductor falls silent (``timeouts``).
+    """
+    if not endpoints.client_connect:
+        raise ValueError("serve_remote needs endpoints.client_connect: the hub's address as seen from this host")
+    built, link_model = spec.build(), links.build()
+    session = open_session(client_config(endpoints.client_connect, endpoints.client_session_overrides()))
+    try:
+        serve = serve_recorder if kind == "recorder" else serve_role
+        return serve(session, run_id, built, link_model, timeouts, index, None)
+    finally:
+        session.close()
 
 
 def run_processes(
