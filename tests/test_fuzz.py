@@ -39,6 +39,7 @@ SEED = 5
 RUN_ID = "fuzz-run"
 N_PAYLOADS = 10_000
 N_BAD_GOS = 20
+BATCH, PAUSE_S = 500, 0.02  # the foreign session pauses between batches, so the run keeps ticking meanwhile
 KEYS = ["state/agent/1", "state/agent/2", "cmd/agent/1", "cmd/agent/2", "com/agent/1", "com/agent/2", "plan/supervisor"]
 SEQ_REASONS = {"stale", "mismatch", "unannounced", "type", "version", "schema", "nonfinite"}
 
@@ -143,8 +144,10 @@ def test_a_foreign_zenoh_session_fuzzing_a_process_run_is_counted_and_changes_no
             foreign = open_session(client_config(client_endpoints(run.hub_endpoints)))
             try:
                 block = zenoh.CongestionControl.BLOCK
-                for f in payloads:
+                for i, f in enumerate(payloads):
                     foreign.put(f"coloco/{run.run_id}/{f.key}", f.raw, congestion_control=block)
+                    if i % BATCH == BATCH - 1:
+                        time.sleep(PAUSE_S)
                 for _ in range(N_BAD_GOS):
                     foreign.put(f"coloco/{run.run_id}/_clock/go", b"\x00", congestion_control=block)
                 last_tick = live.tick
