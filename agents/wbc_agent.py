@@ -30,12 +30,11 @@ Array = np.ndarray
 
 
 def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: float, com: np.ndarray,
-                 com_vel: np.ndarray, measured_first: bool = True) -> tuple[Array, Array, Array]:  # fmt: skip
+                 com_vel: np.ndarray) -> tuple[Array, Array, Array]:  # fmt: skip
     """Agent i's (0-based) planned COM samples k … k + n_g: times from sample k (s), x-y (m), velocities (m/s).
 
-    With ``measured_first`` the first sample is the measured COM (continuity at the domain start);
-    samples the plan does not cover hold its last state at rest; without a plan the agent holds
-    its measured COM.
+    The first sample is the measured COM (continuity at the domain start); samples the plan does
+    not cover hold its last state at rest; without a plan the agent holds its measured COM.
     """
     times = np.arange(n_g + 1) * T_s
     if plan is None:
@@ -45,8 +44,7 @@ def plan_samples(plan: HeldPlan | None, i: int, n: int, k: int, n_g: int, T_s: f
     pos = plan.states[j, 2 * i : 2 * i + 2].copy()
     vel = plan.states[j, 2 * n + 2 * i : 2 * n + 2 * i + 2].copy()
     vel[rel > len(plan.states) - 1] = 0.0
-    if measured_first:
-        pos[0], vel[0] = com[:2], com_vel[:2]
+    pos[0], vel[0] = com[:2], com_vel[:2]
     return times, pos, vel
 
 
@@ -67,6 +65,7 @@ class WBCAgentRole(FollowingAgentRole):
         self.domains_without_plan = 0
         self.late_rebuilds = 0
         self._plan_sample = -1
+        self._domain_start_state: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
         self.predict_delay = True
         self._model = self.agent.dynamics.model
         self._v_prev: np.ndarray | None = None
@@ -103,7 +102,7 @@ class WBCAgentRole(FollowingAgentRole):
     def _predicted(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, float]:
         """The state one tick ahead, when the torques will act (onboard-link delay compensation):
         ``q ⊕ v dt`` on the configuration manifold, ``v + v̇ dt`` with v̇ the finite difference of
-        the last two measured velocities. Off if the scenario's ``wbc.predict_onboard_delay`` is false."""
+        the last two measured velocities. Off when ``predict_delay`` is set to False."""
         v_prev, self._v_prev = self._v_prev, v
         if not self.predict_delay:
             return q, v, t
@@ -117,9 +116,14 @@ class WBCAgentRole(FollowingAgentRole):
         return plan is not None and plan.sample > self._plan_sample
 
     def _start_domain(self, domain: int, q: np.ndarray, v: np.ndarray, late: bool = False) -> None:
-        """Build the domain's references from the newest plan covering its start. At the domain
-        start the first sample is the measured COM (continuity); for a plan that arrived late the
-        references are rebuilt mid-domain from the plan's own samples (a late plan is used late)."""
+        """Build the domain's references from the newest plan covering its start, the first sample
+        being the COM measured at the domain start (continuity). A plan that arrives after the domain
+        started rebuilds them as if it had arrived in time — from the state measured at the domain
+        start, so the swing feet and the COM up to now are unchanged (a late plan is used late)."""
+        if late:
+            q, v = self._domain_start_state
+        else:
+            self._domain_start_state = (q.copy(), v.copy())
         s = self.scenario
         n_g = s.gait.samples_per_domain
         k = (domain - 1) * n_g
@@ -130,7 +134,7 @@ class WBCAgentRole(FollowingAgentRole):
             self.late_rebuilds += late
         com = self.agent.measure(q, v)
         times, pos, vel = plan_samples(plan, self.index - 1, s.n_agents, k, n_g, s.gait.sample_time,
-                                       com.position, com.velocity, measured_first=not late)  # fmt: skip
+                                       com.position, com.velocity)  # fmt: skip
         self.agent.start_domain(domain, (domain - 1) * self.ticks_per_domain * self.dt, times, pos, vel, q, v)
         self.domain = domain
         self._plan_sample = plan.sample if plan is not None else -1
