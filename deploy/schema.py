@@ -17,30 +17,17 @@ import typing
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
-import yaml
-
 from coloco.errors import ConfigError
+from coloco.yaml_files import read_yaml
 
 T = TypeVar("T")
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Parse a YAML file into a mapping; a missing, unreadable or non-mapping file is a ConfigError."""
-    file = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(file, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(file, "", f"cannot read file ({exc.__class__.__name__})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(file, "", f"not valid YAML{where}") from None
+    """Parse a YAML file into a mapping; a missing, unreadable, malformed or non-mapping file is a ConfigError."""
+    data = read_yaml(path)
     if not isinstance(data, dict):
-        raise ConfigError(file, "", f"expected a mapping at the top level, got {_kind(data)}")
+        raise ConfigError(str(path), "", f"expected a mapping at the top level, got {_kind(data)}")
     return data
 
 

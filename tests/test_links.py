@@ -466,10 +466,10 @@ def test_bad_profile_names_the_field(data: Any, field: str) -> None:
 @pytest.mark.parametrize(
     ("text", "field", "words"),
     [
-        (None, "", "no such file"),
+        (None, "", "file not found"),
         ("", "", "empty"),
         ("# only a comment\n", "", "empty"),
-        ("links: [\n", "", "invalid YAML"),
+        ("links: [\n", "", "not valid YAML"),
         ("links: []\nseed: 1\nseed: 2\n", "", "duplicate key 'seed'"),
         ("links:\n  - {from: a, to: b, loss: {bernoulli: 1e-3}}\n", "links[0].loss.bernoulli", "1.0e-3"),
     ],
