@@ -470,6 +470,18 @@ def _farewell(runner: ZenohRoleRunner | ZenohRecorderRunner, close: Callable[[],
     runner.close_entities()  # the liveliness token goes after the bye
 
 
+def _serve(runner: Any, close: Callable[[], None]) -> str:
+    """Serve a participant until the run stops, then say goodbye and ``close``; the reason it gave up, or ""."""
+    failed = ""
+    try:
+        runner.serve()
+    except ParticipantAbortError as exc:
+        failed = str(exc)
+    finally:
+        _farewell(runner, close, failed)
+    return failed
+
+
 def serve_role(
     session: zenoh.Session,
     run_id: str,
@@ -481,14 +493,7 @@ def serve_role(
 ) -> int:
     """Run ``role`` until the run stops; close it; return 0 (clean) or 1 (gave up or failed)."""
     runner = ZenohRoleRunner(session, run_id, role, links, timeouts, index, parent_pid)
-    failed = ""
-    try:
-        runner.serve()
-    except ParticipantAbortError as exc:
-        failed = str(exc)
-    finally:
-        _farewell(runner, role.close, failed)
-    return 1 if failed or runner.failed else 0
+    return 1 if _serve(runner, role.close) or runner.failed else 0
 
 
 def serve_recorder(
@@ -502,11 +507,4 @@ def serve_recorder(
 ) -> int:
     """Record the run until the conductor's finish; close the recorder; return 0 or 1."""
     runner = ZenohRecorderRunner(session, run_id, recorder, links, timeouts, index, parent_pid)
-    failed = ""
-    try:
-        runner.serve()
-    except ParticipantAbortError as exc:
-        failed = str(exc)
-    finally:
-        _farewell(runner, recorder.close, failed)
-    return 1 if failed else 0
+    return 1 if _serve(runner, recorder.close) else 0

@@ -18,31 +18,30 @@ from typing import Any
 import numpy as np
 
 from coloco.bus.protocol import (
-    STATUS_WORLD,
     TRUTH_WORLD,
     AgentState,
     CopCommand,
-    WorldStatus,
     WorldTruth,
     sent_by_agent,
     state_key,
 )
-from coloco.bus.role import Delivery, Publish, Role
+from coloco.bus.role import Delivery, Publish
 from coloco.deploy.scenario import Scenario
 from coloco.deploy.trajectory import ReducedRecord
 from coloco.models.lip import CoincidentNeighboursError
 from coloco.models.support import closest_point_on_hull, convex_hull
 from coloco.simhost.lip_world import LIPWorld
+from coloco.simhost.world_role import WorldRole
 
 #: Any |r| beyond this (m) counts as divergence.
 DIVERGENCE_M = 100.0
 
 
-class LIPWorldRole(Role):
+class LIPWorldRole(WorldRole):
     """The reduced-order world: owns the clock, integrates the interconnected LIP network."""
 
     def __init__(self, scenario: Scenario, dt: float = 1e-3, keep_record: bool = True, name: str = "simhost"):
-        self.name = name
+        super().__init__(name)
         self.scenario = scenario
         self.n = scenario.n_agents
         self.world = LIPWorld(scenario.network_model(), scenario.initial_state(), dt)
@@ -50,21 +49,11 @@ class LIPWorldRole(Role):
         samples = (scenario.domains + scenario.settle_domains) * scenario.gait.samples_per_domain
         self.total_ticks = samples * round(scenario.gait.sample_time / dt)
         self.record = ReducedRecord(dt=dt, states=[self.world.x.copy()]) if keep_record else None
-        self.outcome = "running"
-        self._finished = False
-        self.rejected_commands = 0
         self.clipped_ticks = 0
         self.max_commanded_violation = 0.0
         self._team = scenario.team()
         self._hulls: dict[int, list[np.ndarray]] = {}
         self._ticks_per_sample = round(scenario.gait.sample_time / dt)
-
-    def subscriptions(self) -> Sequence[str]:
-        return ["cmd/agent/*"]
-
-    @property
-    def finished(self) -> bool:
-        return self._finished
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         for d in inbox:
@@ -114,11 +103,9 @@ class LIPWorldRole(Role):
         return u
 
     def _finish(self, outcome: str) -> list[Publish]:
-        self.outcome = outcome
-        self._finished = True
         if self.record is not None:
             self.record.outcome = outcome
-        return [Publish(STATUS_WORLD, WorldStatus(tick=self.world.tick, outcome=outcome))]
+        return [self.finish(self.world.tick, outcome)]
 
     def summary(self) -> dict[str, Any]:
         return {"outcome": self.outcome, "ticks": self.world.tick, "rejected_commands": self.rejected_commands,

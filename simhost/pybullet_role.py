@@ -17,27 +17,26 @@ from typing import Any
 import numpy as np
 
 from coloco.bus.protocol import (
-    STATUS_WORLD,
     TRUTH_FULL,
     FullState,
     FullTruth,
     TorqueCommand,
-    WorldStatus,
     sent_by_agent,
     state_key,
 )
-from coloco.bus.role import Delivery, Publish, Role
+from coloco.bus.role import Delivery, Publish
 from coloco.deploy.fullorder import fullorder_scenario, robot_params, world_config
 from coloco.deploy.scenario import Scenario
 from coloco.models.robot import RobotDescription
 from coloco.simhost.pybullet_world import PyBulletWorld
+from coloco.simhost.world_role import WorldRole
 
 
-class PyBulletWorldRole(Role):
+class PyBulletWorldRole(WorldRole):
     """N 22-DOF robots, bars, payloads and terrain in PyBullet; owns the clock."""
 
     def __init__(self, scenario: Scenario, fall_check_ticks: int = 10, name: str = "simhost"):
-        self.name = name
+        super().__init__(name)
         desc = RobotDescription(robot_params(scenario))
         self.scenario = fullorder_scenario(scenario, desc)
         self.n = scenario.n_agents
@@ -47,16 +46,6 @@ class PyBulletWorldRole(Role):
         self.total_ticks = samples * round(scenario.gait.sample_time / self.world.config.time_step)
         self.fall_check_ticks = fall_check_ticks
         self.fell: list[str | None] = [None] * self.n
-        self.outcome = "running"
-        self._finished = False
-        self.rejected_commands = 0
-
-    def subscriptions(self) -> Sequence[str]:
-        return ["cmd/agent/*"]
-
-    @property
-    def finished(self) -> bool:
-        return self._finished
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         for d in inbox:
@@ -84,15 +73,10 @@ class PyBulletWorldRole(Role):
         out.append(Publish(TRUTH_FULL, FullTruth(tick=tick + 1, t=t, com=coms.ravel(), fallen=fallen, bar_forces=bars)))
         if any(self.fell):
             who = ", ".join(f"agent {i + 1}: {r}" for i, r in enumerate(self.fell) if r)
-            out.append(self._finish(tick + 1, f"fell at t = {t:.3f} s ({who})"))
+            out.append(self.finish(tick + 1, f"fell at t = {t:.3f} s ({who})"))
         elif tick + 1 >= self.total_ticks:
-            out.append(self._finish(tick + 1, "completed"))
+            out.append(self.finish(tick + 1, "completed"))
         return out
-
-    def _finish(self, tick: int, outcome: str) -> Publish:
-        self.outcome = outcome
-        self._finished = True
-        return Publish(STATUS_WORLD, WorldStatus(tick=tick, outcome=outcome))
 
     def summary(self) -> dict[str, Any]:
         saturated = [int(self.world.saturation_counts(i).sum()) for i in range(self.n)]
