@@ -20,6 +20,7 @@ import msgpack
 import pytest
 import toy_roles as toy
 import zenoh
+from procfs import ANY_HEX, LOOPBACK_HEX, multicast_groups
 
 from coloco.bus import control
 from coloco.bus.envelope import Envelope
@@ -183,19 +184,6 @@ def _inet_sockets() -> dict[str, tuple[str, str, str]]:
     return out
 
 
-_LOOPBACK = {"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
-_ANY = {"00000000", "00000000000000000000000000000000"}
-
-
-def _multicast_groups() -> set[str]:
-    groups = set()
-    for name in ("igmp", "igmp6"):
-        path = Path(f"/proc/net/{name}")
-        if path.exists():
-            groups.update(line.strip() for line in path.read_text().splitlines())
-    return groups
-
-
 def _forged_state(rid: str, **fields) -> bytes:
     env = {"run_id": rid, "key": "state/world", "sender": "simhost", "seq": 30, "tick": 30, "wall_ns": 0,
            "type": "toy/State", "version": 1, "body": {"tick": 30, "value": 1, "pos": [0.0, 0.0, 0.0]}}
@@ -204,7 +192,7 @@ def _forged_state(rid: str, **fields) -> bytes:
 
 
 def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_reference, tmp_path) -> None:
-    groups_before = _multicast_groups()
+    groups_before = multicast_groups()
     rid = run_id()
     gate = tmp_path / "open"
     log = tmp_path / "log.rec"
@@ -225,10 +213,10 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
             table, local, remote = sockets[inode]
             seen += 1
             assert table.startswith("tcp"), f"pid {pid} has a {table} socket"
-            assert local in _LOOPBACK, f"pid {pid} bound {local}"
-            assert remote in _LOOPBACK | _ANY, f"pid {pid} connected to {remote}"
+            assert local in LOOPBACK_HEX, f"pid {pid} bound {local}"
+            assert remote in LOOPBACK_HEX | ANY_HEX, f"pid {pid} connected to {remote}"
     assert seen >= 2 * len(live.run.pids)  # hub listener + each client's connection, both ends
-    assert _multicast_groups() == groups_before
+    assert multicast_groups() == groups_before
 
     # A foreign session publishes garbage and forgeries on a key two roles subscribe to.
     bad = [b"\xc1garbage", msgpack.packb([1, 2]), _forged_state("other-run"), _forged_state(rid, version=9),
