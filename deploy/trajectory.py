@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from coloco.deploy.scenario import Scenario
 from coloco.models.support import distance_outside
+from coloco.stats import summary_stats
 
 Array = NDArray[np.float64]
 
@@ -61,13 +62,6 @@ class ReducedRecord:
         return np.array(self.states), np.array(self.cops), np.array(self.multipliers)
 
 
-def _stats(values: list[float]) -> dict[str, float | None]:
-    if not values:
-        return {"median": None, "p99": None, "max": None, "count": 0}
-    v = np.asarray(values, float)
-    return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "max": float(v.max()), "count": len(v)}
-
-
 def summarize(scenario: Scenario, record: ReducedRecord) -> dict[str, Any]:
     """The run summary: convergence, constraint drift, COP violation, MPC timing and failures."""
     team = scenario.team()
@@ -104,8 +98,8 @@ def summarize(scenario: Scenario, record: ReducedRecord) -> dict[str, Any]:
         "max_constraint_drift": drift,
         "max_cop_violation_m": float(violation),
         "max_abs_multiplier": float(np.max(np.abs(L))) if L.size else 0.0,
-        "event_ms": _stats([e.event_ms for e in solved]),
-        "solve_ms": _stats([e.solve_ms for e in solved]),
+        "event_ms": summary_stats([e.event_ms for e in solved]),
+        "solve_ms": summary_stats([e.solve_ms for e in solved]),
         "events": len(record.events),
         "qp_failures": len(record.events) - len(solved),
         "simulated_s": (len(X) - 1) * record.dt,

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.models.lip import IndependentLIP, InterconnectedLIP, LIPNetwork
+from coloco.stats import summary_stats
 from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
 
@@ -186,19 +187,12 @@ class EventPlanner:
         """Event counts and timing statistics (JSON-serialisable)."""
         solved = [e for e in self.events if e.status == "solved"]
 
-        def stats(values: list[float]) -> dict:
-            if not values:
-                return {"median": None, "p99": None, "max": None, "count": 0}
-            v = np.asarray(values)
-            return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "max": float(v.max()),
-                    "count": len(v)}  # fmt: skip
-
         return {
             "events": len(self.events),
             "qp_failures": len(self.events) - len(solved),
-            "event_ms": stats([e.event_ms for e in solved]),
-            "solve_ms": stats([e.solve_ms for e in solved]),
-            "state_age_ms": stats([e.state_age_ms for e in self.events]),
+            "event_ms": summary_stats([e.event_ms for e in solved]),
+            "solve_ms": summary_stats([e.solve_ms for e in solved]),
+            "state_age_ms": summary_stats([e.state_age_ms for e in self.events]),
             "failures": [
                 {"sample": e.sample, "tick": e.tick, "status": e.status} for e in self.events if e.status != "solved"
             ],
