@@ -47,10 +47,13 @@ class LocomotionAgent:
         self.references = ReferenceGenerator(self.description, gait, reference_settings)
         self.reference: DomainReference | None = None
 
-    def measure(self, q: ArrayLike, v: ArrayLike) -> ComState:
-        """COM x-y position and velocity at state ``(q, v)``."""
+    def measure(self, q: ArrayLike, v: ArrayLike, with_load: bool = True) -> ComState:
+        """COM x-y position and velocity at state ``(q, v)``: what the agent tracks and reports — with
+        ``wbc.load_com_shift`` the COM of robot + estimated end-effector load — or, if not
+        ``with_load``, the robot's own COM (its kinematic model, which is exact: the simulator
+        loads the same description)."""
         self.dynamics.update(np.asarray(q, float), np.asarray(v, float))
-        shift = self.controller.com_shift()
+        shift = self.controller.com_shift() if with_load else 0.0
         return ComState(self.dynamics.com[:2] + shift, self.dynamics.com_velocity[:2].copy())
 
     def start_domain(self, domain: int, t0: float, plan_times: ArrayLike, plan_positions: ArrayLike,
@@ -63,11 +66,13 @@ class LocomotionAgent:
         self.reference = self.references.build(domain, t0, plan_times, plan_positions, plan_velocities, pose)
         return self.reference
 
-    def step(self, q: ArrayLike, v: ArrayLike, t: float) -> TickDiagnostics:
-        """Torques and diagnostics for one tick; needs :meth:`start_domain` first."""
+    def step(self, q: ArrayLike, v: ArrayLike, t: float,
+             measured: tuple[ArrayLike, ArrayLike, float] | None = None) -> TickDiagnostics:  # fmt: skip
+        """Torques and diagnostics for one tick; needs :meth:`start_domain` first. ``measured``: the
+        measured state when ``(q, v, t)`` is a prediction (:meth:`WholeBodyController.step`)."""
         if self.reference is None:
             raise RuntimeError(f"agent {self.index}: no reference yet (call start_domain first)")
-        return self.controller.step(q, v, t, self.reference)
+        return self.controller.step(q, v, t, self.reference, measured)
 
     @property
     def qp_failures(self) -> int:

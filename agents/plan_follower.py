@@ -95,9 +95,13 @@ class PlanFollower:
                 return p
         return None
 
+    def report_due(self, tick: int) -> bool:
+        """Is a COM report due at this tick (every ``com_period`` ticks)?"""
+        return (tick + 1) % self.com_period == 0
+
     def com_report(self, tick: int, t: float, com: Array, com_vel: Array) -> list[Publish]:
         """The COM report due at this tick, if any (state of time ``t``)."""
-        if (tick + 1) % self.com_period:
+        if not self.report_due(tick):
             return []
         return [Publish(com_key(self.index), ComState(agent=self.index, t=t, com=com, com_vel=com_vel))]
 

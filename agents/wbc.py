@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,6 +102,10 @@ class WbcSettings:
             0 = no estimate. The estimate enters the QP's dynamics as a known end-effector force.
         load_com_shift: with an estimate, track and report the COM of robot + the load's vertical part
             (as if it were a point mass at the end effector) instead of the model COM.
+        actuation_delay_ticks: ticks between the measured state a torque is computed from and the tick
+            the world starts applying it — 0 in the one-process loop, 1 behind the bus (the world applies
+            a command from the tick after it arrives). The load estimate pairs each measured interval
+            with the torque that actually acted over it.
     """
 
     defect_weight: float = 1e7
@@ -112,8 +117,9 @@ class WbcSettings:
     max_iter: int = 60
     ee_relative_to_com: bool = False
     load_filter_time: float = 0.0
-    load_com_shift: bool = True
+    load_com_shift: bool = False
     load_in_qp: bool = True
+    actuation_delay_ticks: int = 0
 
     def __post_init__(self) -> None:
         checks = {
@@ -125,6 +131,7 @@ class WbcSettings:
             "torque_scale": 0 < self.torque_scale <= 1,
             "max_iter": self.max_iter >= 1,
             "load_filter_time": self.load_filter_time >= 0,
+            "actuation_delay_ticks": self.actuation_delay_ticks >= 0,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -327,6 +334,9 @@ class WholeBodyController:
         self._R_d = np.eye(3)
         self._last: tuple[_Workspace, tuple[bool, ...]] | None = None
         self.last_tau = np.zeros(self.n_tau)
+        #: The torques sent at the last ``actuation_delay_ticks + 1`` ticks, oldest first.
+        self._sent: deque[Array] = deque([np.zeros(self.n_tau)] * (self.settings.actuation_delay_ticks + 1),
+                                         maxlen=self.settings.actuation_delay_ticks + 1)  # fmt: skip
         self.failures = 0
         self.ticks = 0
 
@@ -342,13 +352,30 @@ class WholeBodyController:
             lay = self._layouts[stance] = _StanceLayout(stance)
         return lay
 
-    def step(self, q: ArrayLike, v: ArrayLike, t: float, reference: DomainReference) -> TickDiagnostics:
-        """Torques for state ``(q (23,), v (22,))`` (Pinocchio convention) at world time ``t`` (s)."""
+    def applied_torque(self) -> Array:
+        """The torques (16,) N·m that acted over the interval ending at the newest measured state:
+        those sent ``actuation_delay_ticks + 1`` ticks ago."""
+        return self._sent[0]
+
+    def step(self, q: ArrayLike, v: ArrayLike, t: float, reference: DomainReference,
+             measured: tuple[ArrayLike, ArrayLike, float] | None = None) -> TickDiagnostics:  # fmt: skip
+        """Torques for state ``(q (23,), v (22,))`` (Pinocchio convention) at world time ``t`` (s).
+
+        ``measured`` is the measured state ``(q, v, t)`` when ``(q, v, t)`` is a prediction of it (the
+        delay compensation of the bus roles); the load estimate is made from measured states only.
+        Its Pinocchio terms (bias forces, end-effector Jacobian) are those of ``(q, v)``.
+        """
         t_start = time.perf_counter()
         dyn = self.dynamics
         q, v = np.asarray(q, float), np.asarray(v, float)
         dyn.update(q, v)
-        load = None if self.load is None else self.load.update(q, v, t, self.last_tau)
+        load = None
+        if self.load is not None:
+            if measured is None:
+                load = self.load.update(q, v, t, self.applied_torque())
+            else:
+                q_m, v_m, t_m = measured
+                load = self.load.update(np.asarray(q_m, float), np.asarray(v_m, float), t_m, self.applied_torque())
         model_ms = (time.perf_counter() - t_start) * 1e3
         lay = self._layout(reference.stance)
         ws = self._workspace(len(lay.feet))
@@ -425,6 +452,7 @@ class WholeBodyController:
             tau = self.last_tau.copy()
             delta = np.full(ws.n_y, np.nan)
             residual = float("nan")
+        self._sent.append(tau.copy())
         mask = lay.output_weights
         return TickDiagnostics(
             t=t, tau=tau, forces=forces, y=y * mask, ydot=yd * mask, outputs=lay.output_mask, delta=delta,

@@ -12,6 +12,7 @@ the torques (applied by the world from the next tick) with the tick's diagnostic
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -59,6 +60,7 @@ class WBCAgentRole(FollowingAgentRole):
         super().__init__(self.scenario, index, dt)
         self.dt = dt
         gains, settings, refs = controller_parts(self.scenario)
+        settings = dataclasses.replace(settings, actuation_delay_ticks=1)  # applied from the tick after it arrives
         self.agent = LocomotionAgent(index - 1, self.scenario.team().agents[index - 1], desc, gains, settings, refs)
         self.ticks_per_domain = self.follower.ticks_per_sample * self.scenario.gait.samples_per_domain
         self.domain = 0
@@ -77,8 +79,8 @@ class WBCAgentRole(FollowingAgentRole):
             return []
         q, v, t = self.state.q, self.state.v, self.state.t
         out: list[Publish] = []
-        if f.homogeneous:
-            com = self.agent.measure(q, v)
+        com = self.agent.measure(q, v) if f.homogeneous or f.report_due(tick) else None
+        if com is not None and f.homogeneous:
             out += f.plan_if_event(tick, t, com.position, com.velocity)
         domain = min(tick // self.ticks_per_domain + 1, self.scenario.domains)
         if domain != self.domain:
@@ -86,7 +88,7 @@ class WBCAgentRole(FollowingAgentRole):
         elif self._late_plan_for(domain):
             self._start_domain(domain, q, v, late=True)
         q_ctl, v_ctl, t_ctl = self._predicted(q, v, t)
-        diag = self.agent.step(q_ctl, v_ctl, t_ctl)
+        diag = self.agent.step(q_ctl, v_ctl, t_ctl, measured=(q, v, t))
         dyn = self.agent.dynamics
         ref = self.agent.reference
         out.append(Publish(cmd_key(self.index), TorqueCommand(agent=self.index, tick=self.state.tick, tau=diag.tau)))
@@ -96,7 +98,8 @@ class WBCAgentRole(FollowingAgentRole):
             delta_norm=delta_norm, iterations=diag.iterations, solve_ms=diag.solve_ms, model_ms=diag.model_ms,
             tick_ms=diag.tick_ms, y=diag.y, com=dyn.com, com_ref=ref.position[:3] if ref is not None else dyn.com,
             forces=np.nan_to_num(diag.forces.ravel()))))  # fmt: skip
-        out += f.com_report(tick, t, dyn.com[:2].copy(), dyn.com_velocity[:2].copy())
+        if com is not None and f.report_due(tick):
+            out += f.com_report(tick, t, com.position, com.velocity)
         return out
 
     def _predicted(self, q: np.ndarray, v: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, float]:

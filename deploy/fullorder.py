@@ -17,7 +17,8 @@ COM sits 0.45 mm ahead of the centre of its feet; the layout is symmetric, so th
 footholds are 0.45 mm off the initial feet (negligible).
 
 Success: no agent fell and every agent's final COM x-y is within ``tolerance_m`` (5 cm) of its
-target (the centre of its stop-domain footholds).
+target (the centre of its stop-domain footholds). The final COM is the robot's own (payload and
+estimated end-effector load excluded), as the bus runs measure it (:mod:`coloco.deploy.log_record`).
 """
 
 from __future__ import annotations
@@ -282,7 +283,7 @@ def run_fullorder(
                 record.outcome = f"fell at t = {tick * dt:.3f} s ({who})"
                 break
         wall = time.perf_counter() - wall0
-        final = np.array([agents[i].measure(*states[i]).position for i in range(n)])
+        final = np.array([agents[i].measure(*states[i], with_load=False).position for i in range(n)])
         saturation = [world.saturation_counts(i) for i in range(n)]
         summary = summarize(scenario, record, team.targets(), final, fell, wall, tolerance_m, n_domains, saturation,
                             [a.qp_failures for a in agents])  # fmt: skip

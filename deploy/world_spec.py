@@ -86,8 +86,10 @@ class WbcSpec:
     ee_relative_to_com: bool = True
     #: Time constant (s) of the proprioceptive end-effector load estimate; 0 = none (WbcSettings.load_filter_time).
     load_filter_time_s: float = 0.2
-    #: With an estimate: track/report the COM of robot + load, and put the load in the QP's dynamics.
-    load_com_shift: bool = True
+    #: With an estimate: track and report the COM of robot + load instead of the robot's (WbcSettings.load_com_shift;
+    #: off by default, docs/CONTROLLER.md "End-effector load estimate").
+    load_com_shift: bool = False
+    #: With an estimate: put the load in the QP's dynamics (WbcSettings.load_in_qp).
     load_in_qp: bool = True
 
     def validate(self, file: str, path: str) -> None:

@@ -272,6 +272,32 @@ def test_load_estimator_recovers_an_end_effector_force() -> None:
     np.testing.assert_allclose(estimate, f, atol=2e-3)
 
 
+@pytest.mark.parametrize("delay", [0, 1, 3])
+def test_load_estimate_pairs_each_interval_with_the_torque_that_acted_over_it(delay: int) -> None:
+    """With ``actuation_delay_ticks`` = d, the torque a measured interval is paired with is the one sent
+    d + 1 ticks before (zero before any was sent); a robot driven with that delay and an end-effector force
+    f gets f back from the estimate (one-tick filter), whatever the delay."""
+    settings = WbcSettings(load_filter_time=1e-3, actuation_delay_ticks=delay)
+    ctl = WholeBodyController(DESC, settings=settings)
+    dyn, dt = ctl.dynamics, 1e-3
+    q, v = DESC.nominal_configuration(), np.zeros(DESC.nv)
+    dyn.update(q, v)
+    ref = make_reference(dyn)
+    f = np.array([1.0, -2.0, -4.9])
+    sent: list[np.ndarray] = []
+    for k in range(8):
+        acting = sent[-delay - 1] if len(sent) > delay else np.zeros(DESC.n_actuated)
+        np.testing.assert_array_equal(ctl.applied_torque(), acting)
+        sent.append(ctl.step(q, v, k * dt, ref).tau.copy())
+        acting = sent[-delay - 1] if len(sent) > delay else np.zeros(DESC.n_actuated)
+        dyn.update(q, v)  # the world: free-flyer forward dynamics (no contacts), explicit Euler
+        generalized = np.r_[np.zeros(6), acting] + dyn.J[6:9].T @ f - dyn.h
+        v = v + dt * (dyn.Minv @ generalized)
+        q = pin.integrate(dyn.model, q, v * dt)
+    assert ctl.load is not None
+    np.testing.assert_allclose(ctl.load.force, f, atol=0.05)
+
+
 def test_ee_relative_output_is_the_offset_from_the_com() -> None:
     """With ``ee_relative_to_com`` the EE rows' error is (p_ee − p_com) − nominal offset: zero in the nominal
     pose even where the COM lags its reference by 5 cm (the world-frame EE error would be 5 cm too)."""
