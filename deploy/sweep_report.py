@@ -45,7 +45,8 @@ FIGURE_METRICS = (
 )
 
 
-def _cell(value: Any) -> str:
+def cell(value: Any) -> str:
+    """A value as table text: empty for None, true/false, floats to 6 significant digits."""
     if value is None:
         return ""
     if isinstance(value, bool):
@@ -62,7 +63,7 @@ def write_results_csv(path: Path, spec: SweepSpec, rows: list[dict[str, Any]]) -
         w.writerow(["key", "label", *spec.axes, *RUN_COLUMNS])
         for r in rows:
             w.writerow([r["key"], r["label"], *(r["axes"].get(a, "") for a in spec.axes),
-                        *(_cell(r.get(c)) for c in RUN_COLUMNS)])  # fmt: skip
+                        *(cell(r.get(c)) for c in RUN_COLUMNS)])  # fmt: skip
 
 
 def aggregate(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
@@ -103,7 +104,7 @@ def write_points_csv(path: Path, spec: SweepSpec, table: list[dict[str, Any]]) -
         w = csv.writer(fh)
         w.writerow(["point", *spec.axes, *POINT_COLUMNS])
         for p in table:
-            w.writerow([p["point"], *(p["axes"].get(a, "") for a in spec.axes), *(_cell(p[c]) for c in POINT_COLUMNS)])
+            w.writerow([p["point"], *(p["axes"].get(a, "") for a in spec.axes), *(cell(p[c]) for c in POINT_COLUMNS)])
 
 
 # -- figures -------------------------------------------------------------------------------------
@@ -220,7 +221,8 @@ def _num(v: float | None, fmt: str = ".3g") -> str:
     return "" if v is None else format(v, fmt)
 
 
-def _table(head: list[str], body: Iterable[list[str]]) -> list[str]:
+def markdown_table(head: list[str], body: Iterable[list[str]]) -> list[str]:
+    """A Markdown table: the header row, the rule, one row per body entry (``|`` escaped)."""
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
     return lines
@@ -247,7 +249,7 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         "## Per grid point (over seeds)",
         "",
     ]
-    text += _table(
+    text += markdown_table(
         [*axes, "runs", "success", "final err. mean / max (mm)", "arrival mean (s)", "tracking RMS (mm)", "dropped"],
         ([*(p["axes"].get(a, "") for a in axes), str(p["runs"]) + (f" ({p['failed']} failed)" if p["failed"] else ""),
           _num(p["success_rate"], ".0%"), f"{_mm(p['final_error_mean_m'])} / {_mm(p['final_error_max_m'])}",
@@ -258,12 +260,12 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         text += ["", "## Figures", ""]
         text += [f"![{f.stem}]({f.name})" for f in figures]
     text += ["", "## Runs", ""]
-    text += _table(
+    text += markdown_table(
         ["key", *axes, "seed", "status", "converged", "final err. (mm)", "arrival (s)", "tracking RMS (mm)",
          "QP fail.", "dropped", "commit", "error"],
         ([f"`{r['key']}`", *(r["axes"].get(a, "") for a in axes), str(r["seed"]), r["status"],
-          _cell(r.get("converged")), _mm(r.get("max_final_error_m")), _num(r.get("arrival_s")),
-          _mm(r.get("tracking_rms_m")), _cell(r.get("qp_failures")), _cell(r.get("dropped")),
+          cell(r.get("converged")), _mm(r.get("max_final_error_m")), _num(r.get("arrival_s")),
+          _mm(r.get("tracking_rms_m")), cell(r.get("qp_failures")), cell(r.get("dropped")),
           str(r.get("commit", ""))[:10], r.get("error", "")] for r in rows),
     )  # fmt: skip
     path.write_text("\n".join(text) + "\n")

@@ -205,6 +205,16 @@ def parse_path(path: str) -> list[str | int]:
     return tokens
 
 
+def check_scenario_path(path: str, file: str, where: str) -> list[str | int]:
+    """The tokens of dotted ``path`` if it names a scenario field; else ConfigError(file, where, …)."""
+    try:
+        tokens = parse_path(path)
+    except ValueError as exc:
+        raise ConfigError(file, where, str(exc)) from None
+    _check_scenario_path(tokens, file, where)
+    return tokens
+
+
 def _check_scenario_path(tokens: list[str | int], file: str, where: str) -> None:
     """Raise ConfigError unless ``tokens`` name a field of the scenario schema."""
     hint: Any = Scenario
