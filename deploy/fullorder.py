@@ -79,8 +79,9 @@ def world_config(scenario: Scenario, description: RobotDescription) -> WorldConf
     starts = tuple((a.start[0] + float(torso[0]), a.start[1] + float(torso[1])) for a in scenario.agents)
     payloads = tuple(a.payload_kg for a in scenario.agents)
     t = scenario.terrain
+    seed = t.seed if t.seed is not None else scenario.seed
     terrain = TerrainConfig(kind=t.kind, cell_length=t.cell_m, heights=tuple(h / 100.0 for h in t.heights_cm),
-                            seed=t.seed, start_x=t.start_x, length=t.length_m)  # fmt: skip
+                            seed=seed, start_x=t.start_x, length=t.length_m)  # fmt: skip
     return WorldConfig(starts=starts, payloads=payloads if any(payloads) else (), bars=scenario.bars.enabled,
                        bar_mass=scenario.bars.mass_kg, terrain=terrain, foot_friction=scenario.robot.foot_friction,
                        params=description.params)  # fmt: skip

@@ -32,7 +32,8 @@ class TerrainSpec:
 
     kind: Literal["flat", "steps"] = "flat"
     heights_cm: tuple[float, ...] = (-2.0, -1.0, 1.0, 2.0)
-    seed: int = 0
+    #: Seed of the step heights; None (default): the scenario's ``seed`` (so a sweep's seeds draw the profiles).
+    seed: int | None = None
     #: Length of one step cell along x (m).
     cell_m: float = 0.25
     #: The steps start at this x (m); flat before (where the robots start).
