@@ -173,6 +173,7 @@ def _fullorder_summary(scenario: Scenario, result: RunResult, log_path: Path, wa
     """The full-order figures (:func:`coloco.deploy.fullorder.summarize`) from the log and role summaries."""
     from coloco.deploy.fullorder import TOLERANCE_M, fullorder_scenario, robot_params
     from coloco.deploy.fullorder import summarize as summarize_full
+    from coloco.deploy.sweep_metrics import position_metrics
     from coloco.models.robot import RobotDescription
 
     desc = RobotDescription(robot_params(scenario))
@@ -191,6 +192,8 @@ def _fullorder_summary(scenario: Scenario, result: RunResult, log_path: Path, wa
     out["plan_failures"] = planner.get("qp_failures", out["plan_failures"])
     out["success"] = bool(out["success"] and result.ok)
     out["converged"] = out["success"]
+    positions = np.concatenate([record.com[:, :, :2], final[None]]) if record.ticks else final[None]
+    out.update(position_metrics(full, positions, TOLERANCE_M))
     return out
 
 

@@ -67,13 +67,20 @@ def read_positions(trajectory_csv: Path, n_agents: int, final_com: list[list[flo
     return np.concatenate(rows)
 
 
+def position_metrics(scenario: Scenario, positions: Array, tolerance_m: float, dt: float = 1e-3) -> dict[str, Any]:
+    """``arrival_s`` (with ``tolerance_m``) and ``tracking_rms_m`` of the COMs ``positions`` (T + 1, N, 2)."""
+    return {
+        "arrival_s": arrival_time_s(positions, scenario.team().targets(), tolerance_m, dt),
+        "tracking_rms_m": tracking_rms_m(scenario, positions, dt),
+    }
+
+
 def run_metrics(scenario: Scenario, trajectory_csv: Path, summary: dict[str, Any], dt: float = 1e-3) -> dict[str, Any]:
-    """``arrival_s`` and ``tracking_rms_m`` of a finished run (None where the run left no trajectory)."""
+    """``arrival_s`` and ``tracking_rms_m`` of a finished run: full-order summaries carry them already
+    (:func:`coloco.deploy.launch.launch`); otherwise from ``trajectory.csv`` (None where there is none)."""
+    if "arrival_s" in summary and "tracking_rms_m" in summary:
+        return {"arrival_s": summary["arrival_s"], "tracking_rms_m": summary["tracking_rms_m"]}
     if not trajectory_csv.exists():
         return {"arrival_s": None, "tracking_rms_m": None}
     positions = read_positions(trajectory_csv, scenario.n_agents, summary.get("final_com"))
-    targets = scenario.team().targets()
-    return {
-        "arrival_s": arrival_time_s(positions, targets, scenario.tolerance_m, dt),
-        "tracking_rms_m": tracking_rms_m(scenario, positions, dt),
-    }
+    return position_metrics(scenario, positions, scenario.tolerance_m, dt)
