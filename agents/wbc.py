@@ -198,9 +198,11 @@ class EndEffectorLoadEstimator:
     """Proprioceptive estimate of the force (3,) N, world, that a carried object exerts on the end effector.
 
     The arm joints' rows of the dynamics involve no contact force (the feet's Jacobians have no arm
-    columns), so ``(D q̈ + H)_arm − τ_arm = J_ee,armᵀ f``: with q̈ from the finite difference of the
-    measured velocities and the torques applied at the previous tick, f is their least-squares
-    solution, low-pass filtered with time constant ``filter_time`` (s). The object's mass is not needed.
+    columns), so ``(D q̈ + H)_arm − τ_arm = J_ee,armᵀ f``: with q̈ the finite difference of two
+    measured velocities, ``D q̈ + H`` by recursive Newton–Euler at the newer state, and τ the torques
+    that acted over that interval, f is their least-squares solution (``J_ee`` from the dynamics'
+    current update), low-pass filtered with time constant ``filter_time`` (s). The object's mass is
+    not needed.
     """
 
     def __init__(self, dynamics: AgentDynamics, filter_time: float):
@@ -210,6 +212,7 @@ class EndEffectorLoadEstimator:
         self.arm = np.array([6 + desc.joint_index(j) for j in ("shoulder_yaw", "shoulder_pitch", "elbow_pitch",
                                                              "wrist_pitch")])  # fmt: skip
         self.force = np.zeros(3)
+        self._data = dynamics.model.createData()
         self._v: Array | None = None
         self._t = 0.0
 
@@ -219,10 +222,9 @@ class EndEffectorLoadEstimator:
         if self._v is not None and t > self._t:
             dt = t - self._t
             a = (v - self._v) / dt
-            M = pin.crba(dyn.model, dyn.data, q)  # upper triangle only
-            M = np.triu(M) + np.triu(M, 1).T
             arm = self.arm
-            residual = M[arm] @ a + dyn.h[arm] - tau_applied[arm - 6]
+            # D(q) q̈ + H(q, q̇) by recursive Newton–Euler at the measured state (O(n), own workspace)
+            residual = pin.rnea(dyn.model, self._data, q, v, a)[arm] - tau_applied[arm - 6]
             Jt = dyn.J[ROW_EE][:, arm].T
             f, *_ = np.linalg.lstsq(Jt, residual, rcond=None)
             alpha = min(dt / self.filter_time, 1.0)

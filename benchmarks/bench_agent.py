@@ -18,25 +18,42 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
 from coloco.agents.references import MeasuredPose, ReferenceGenerator
-from coloco.agents.wbc import WholeBodyController
-from coloco.deploy.fullorder import robot_foot_layout, run_fullorder
-from coloco.deploy.scenario import parse_scenario
+from coloco.agents.wbc import WbcSettings, WholeBodyController
+from coloco.deploy.fullorder import controller_parts, robot_foot_layout, run_fullorder
+from coloco.deploy.scenario import load_scenario, parse_scenario
 from coloco.models.gait import AgentGait, GaitSchedule
 from coloco.models.robot import RobotDescription
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _pct(values: np.ndarray) -> dict[str, float]:
     return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
 
 
+def shipped_settings() -> WbcSettings:
+    """The whole-body QP settings of the shipped full-order scenarios (EE-load estimate on)."""
+    return controller_parts(load_scenario(ROOT / "deploy/scenarios/full-n2.yaml"))[1]
+
+
 def bench_tick_alone(ticks: int) -> dict[str, dict[str, dict[str, float]]]:
-    """Agent tick on a fixed state: standing (domain 1) and trotting (domain 2)."""
+    """Agent tick on a fixed state: standing (domain 1) and trotting (domain 2), with the shipped
+    settings (EE-load estimate on: its cost is in the Pinocchio column) and without the estimate."""
+    out = {}
+    for label, settings in (("shipped", shipped_settings()), ("no load estimate", WbcSettings())):
+        for case, parts in _tick_alone(ticks, settings).items():
+            out[f"{case}, {label}"] = parts
+    return out
+
+
+def _tick_alone(ticks: int, settings: WbcSettings) -> dict[str, dict[str, dict[str, float]]]:
     desc = RobotDescription()
-    ctl = WholeBodyController(desc)
+    ctl = WholeBodyController(desc, settings=settings)
     q, v = desc.nominal_configuration(), np.zeros(desc.nv)
     ctl.dynamics.update(q, v)
     com = ctl.dynamics.com.copy()
@@ -50,7 +67,7 @@ def bench_tick_alone(ticks: int) -> dict[str, dict[str, dict[str, float]]]:
         rows = []
         for k in range(ticks + 200):
             t0 = time.perf_counter()
-            d = ctl.step(q, v, 0.1 + 1e-4 * (k % 100), ref)
+            d = ctl.step(q, v, 0.1 + 2e-5 * k, ref)  # increasing (the load estimate updates), within the domain
             total = (time.perf_counter() - t0) * 1e3
             if k >= 200:
                 rows.append((total, d.model_ms, d.solve_ms))
