@@ -138,8 +138,9 @@ def _overview(info: dict[str, Any] | None, kind: str | None) -> dict[str, str]:
     commits = info.get("commits") or [info.get("commit", "unknown")]
     runs = (f"{info.get('rows', '')} rows, {info.get('executed', '')} run" if kind == "sweep"
             else f"{info.get('trials', '')} trials")  # fmt: skip
-    return {"commit": ", ".join(f"`{str(c)[:12]}`" for c in commits), "wall": f"{float(info.get('wall_s', 0)):.0f} s",
-            "runs": runs, "date": str(info.get("date", "")), "machine": machine_text(info.get("machine"))}  # fmt: skip
+    wall = float(info.get("wall_s_total", info.get("wall_s", 0.0)))
+    return {"commit": ", ".join(f"`{str(c)[:12]}`" for c in commits), "wall": f"{wall:.0f} s", "runs": runs,
+            "date": str(info.get("date", "")), "machine": machine_text(info.get("machine"))}  # fmt: skip
 
 
 def section_text(section: Section, root: Path, doc_dir: Path, notes: Path) -> tuple[list[str], dict[str, str]]:

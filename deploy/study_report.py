@@ -10,12 +10,13 @@ bisect study, ``results.json`` (every trial and case), ``results.csv`` (one row 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import datetime as _dt
 import json
+import math
 import os
 import platform
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -53,11 +54,19 @@ def study_info(name: str, kind: str, command: str, commits: list[str], wall_s: f
     return {
         "name": name, "kind": kind, "command": command, "commits": sorted(set(commits)),
         "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"), "machine": machine(),
-        "wall_s": wall_s, "argv": sys.argv, **counts,
+        "wall_s": wall_s, **counts,
     }  # fmt: skip
 
 
 def write_info(out: Path, info: dict[str, Any]) -> None:
+    """Write ``study.json``; ``wall_s_total`` adds this invocation's wall time to the earlier ones that
+    ran part of the same study (an invocation that reused no trial starts the count afresh)."""
+    entry = {k: info.get(k) for k in ("date", "command", "wall_s", "executed", "resumed")}
+    history = [entry]
+    if info.get("resumed"):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            history = list(json.loads((out / "study.json").read_text()).get("history", [])) + history
+    info = {**info, "history": history, "wall_s_total": sum(float(h.get("wall_s") or 0.0) for h in history)}
     (out / "study.json").write_text(json.dumps(info, indent=2) + "\n")
 
 
@@ -101,7 +110,8 @@ def write_csv(path: Path, trials: list[dict[str, Any]]) -> None:
 def plot_study(path: Path, spec: BisectSpec, summaries: list[dict[str, Any]], trials: list[dict[str, Any]]) -> Path:
     """One strip per case: its trials along the variable axis (success ●, failure ✕, numbered in
     order), the largest value carried (green dashes) and the paper's value (black dots)."""
-    fig, axes = plt.subplots(len(summaries), 1, figsize=(8.0, 0.9 + 0.8 * len(summaries)), sharex=True, squeeze=False)
+    height = 1.5 + 0.75 * len(summaries)  # inches: title, legend and x axis, plus one strip per case
+    fig, axes = plt.subplots(len(summaries), 1, figsize=(8.0, height), sharex=True, squeeze=False)
     for ax, s in zip(axes[:, 0], summaries, strict=True):
         mine = [t for t in trials if t["case"] == s["case"]]
         for t in mine:
@@ -125,9 +135,9 @@ def plot_study(path: Path, spec: BisectSpec, summaries: list[dict[str, Any]], tr
                plt.Line2D([], [], ls="none", marker="x", color="tab:red", label="failure"),
                plt.Line2D([], [], color="tab:green", ls="--", label="largest carried"),
                plt.Line2D([], [], color="k", ls=":", label="paper")]  # fmt: skip
-    fig.legend(handles=handles, loc="upper center", ncol=4, fontsize=8, frameon=False)
-    fig.suptitle(f"{spec.name}: bisection of {spec.variable} (trial numbers in order)", fontsize=9, y=0.995)
-    fig.tight_layout(rect=(0, 0, 1, 0.9 if len(summaries) > 2 else 0.8))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle(f"{spec.name}: bisection of {spec.variable} (trial numbers in order)", fontsize=9)
+    fig.tight_layout(rect=(0, 0.35 / height, 1, 1 - 0.1 / height))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -170,7 +180,8 @@ def write_results_md(path: Path, spec: BisectSpec, summaries: list[dict[str, Any
          "peak knee / hip pitch (N·m)", "sim (s)", "wall (s)", "key", "commit"],
         ([t["case"], str(t["order"]), f"{t['value']:g}", describe(t),
           "" if t["max_final_error_m"] is None else f"{t['max_final_error_m'] * 1e3:.1f}",
-          " / ".join(_num(t["peak_torque_nm"].get(j)) for j in ("knee", "hip_pitch")) if t["peak_torque_nm"] else "",
+          " / ".join(f"{t['peak_torque_nm'].get(j, math.nan):.1f}" for j in ("knee", "hip_pitch"))
+          if t["peak_torque_nm"] else "",
           "" if t["sim_s"] is None else f"{t['sim_s']:.1f}", "" if t["wall_s"] is None else f"{t['wall_s']:.0f}",
           f"`{t['key']}`", str(t["commit"])[:10]] for t in trials),
     )  # fmt: skip

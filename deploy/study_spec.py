@@ -173,11 +173,17 @@ def load_study(path: str | Path, quick: bool = False) -> BisectSpec:
                        quick_opts.hi if quick_opts.hi is not None else opts.hi,
                        quick_opts.resolution if quick_opts.resolution is not None else opts.resolution,
                        file, "quick.")  # fmt: skip
-    return BisectSpec(
+    spec = BisectSpec(
         file=file, name=name, description=opts.description, variable=opts.variable, mode=opts.mode, unit=opts.unit,
         lo=lo, hi=hi, resolution=resolution, seed=opts.seed, keep_logs=opts.keep_logs, overrides=overrides,
         cases=cases, quick=quick,
     )  # fmt: skip
+    for case in spec.cases:  # a case whose bracket ends do not resolve would fail every trial
+        for value in (spec.lo, spec.hi):
+            error = trial_run(spec, case, value, Path(".")).error
+            require(error is None, file, "cases", f"case {case.label!r} at {spec.variable} = {value:g}: "
+                    f"{(error or '').removeprefix('ConfigError: ')}")  # fmt: skip
+    return spec
 
 
 def _check_bracket(lo: float, hi: float, resolution: float, file: str, prefix: str) -> None:

@@ -4,7 +4,7 @@
 # individual-MPC baseline. The paper's 4.5 / 9 / 13.5 kg for N = 2 / 3 / 4 are 4.5 kg per bar (1 / 2 / 3 bars).
 # Bisection 0-30 kg to 0.5 kg (≤ 8 trials a case).
 # Run:  coloco study deploy/studies/bar.yaml --jobs 2            (format: docs/STUDIES.md)
-#       coloco study deploy/studies/bar.yaml --quick              (N = 2, 4 domains, 7.5 kg: < 2 min)
+#       coloco study deploy/studies/bar.yaml --quick              (N = 2, 10 domains, 7.5 kg: < 2 min)
 
 kind: bisect
 name: bar
@@ -42,5 +42,5 @@ cases:
     paper: {text: no robustly stable cooperative locomotion without the supervisory MPC, source: "Sec. 5, Figs. 12-14"}
 quick:
   cases: [N=2]
-  overrides: {domains: 4}
+  overrides: {domains: 10}
   resolution: 7.5

@@ -3,7 +3,7 @@
 # split equally over the agents' torsos (agents[i].payload_kg), with the supervisory MPC and with the
 # individual-MPC baseline. 0.5 kg bars as in the scenario files. Bisection 0-70 kg to 1 kg (≤ 9 trials a case).
 # Run:  coloco study deploy/studies/payload.yaml --jobs 2        (≈ 1 h on 2 cores; format: docs/STUDIES.md)
-#       coloco study deploy/studies/payload.yaml --quick          (N = 2, 4 domains, 10 kg: < 2 min)
+#       coloco study deploy/studies/payload.yaml --quick          (N = 2, 10 domains, 10 kg: < 2 min)
 
 kind: bisect
 name: payload
@@ -42,5 +42,5 @@ cases:
     paper: {text: cannot depart from the initial positions, source: Sec. 6.1.1}
 quick:
   cases: [N=2]
-  overrides: {domains: 4}
+  overrides: {domains: 10}
   resolution: 10

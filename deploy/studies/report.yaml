@@ -1,0 +1,43 @@
+# SPDX-License-Identifier: Apache-2.0
+# The sections of docs/RESULTS.md, in order: `coloco study report` regenerates that file from the output
+# folders named here (format: docs/STUDIES.md). Paths are relative to `root` (the repository).
+title: Results
+root: ../..
+notes: docs/results-notes
+sections:
+  - id: reduced
+    title: Reduced order (Sec. 5, Fig. 5)
+    command: coloco study reduced
+    out: studies/reduced
+    claim: >-
+      The supervisory MPC on the interconnected LIP network brings every agent to its target; the
+      individual MPC of Ref. [33] (each agent on its own LIP, ignoring the interaction forces) does not.
+  - id: comms-reduced
+    title: Communication effects (beyond the paper), reduced order
+    command: coloco sweep deploy/studies/comms-reduced.yaml --jobs 2 --out docs/sweeps/comms-reduced
+    out: docs/sweeps/comms-reduced
+    claim: None (the paper assumes ideal communication); issue 5 asks where delay and loss break the scheme.
+  - id: payload
+    title: Unknown torso payload, full order (Sec. 6.1.1)
+    command: coloco study deploy/studies/payload.yaml --jobs 2
+    out: studies/payload
+    claim: >-
+      Over 50 domains, 2 / 3 / 4 agents carry unknown payloads of 20 / 34 / 48 kg on their torsos (57 /
+      97 / 137 % of one 35 kg agent); without the supervisory MPC the agents cannot depart from their starts.
+  - id: bar
+    title: Heavy bars between the end effectors, full order (Sec. 6.1.1)
+    command: coloco study deploy/studies/bar.yaml --jobs 2
+    out: studies/bar
+    claim: >-
+      Ignoring the arm's 0.5 kg payload limit, 2 / 3 / 4 agents carry 4.5 / 9 / 13.5 kg between their end
+      effectors (4.5 kg per bar).
+  - id: terrain
+    title: Varying ground height profiles, full order (Sec. 6.1.2)
+    command: coloco sweep deploy/studies/terrain.yaml --jobs 2 --out studies/terrain
+    out: studies/terrain
+    claim: N = 2 and 3 agents reach their targets on 100 unknown ground profiles with steps of ±1, ±2 cm (100 domains each).
+  - id: comms-full
+    title: Communication effects (beyond the paper), full order
+    command: coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full
+    out: studies/comms-full
+    claim: None (the paper assumes ideal communication).
