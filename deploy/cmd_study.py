@@ -17,10 +17,10 @@ import shlex
 import sys
 from pathlib import Path
 
+from coloco.deploy.cmd_sweep import add_run_options, start
 from coloco.deploy.study_bisect import Bisection, run_study, summary_text
 from coloco.deploy.study_spec import BisectSpec, load_study, trial_run
 from coloco.deploy.sweep import current_commit
-from coloco.deploy.sweep_executors import EXECUTORS, ExecutorUnavailableError, make_executor
 from coloco.deploy.sweep_run import finished_summary
 
 #: Registry of docs/RESULTS.md's sections.
@@ -37,18 +37,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "studies' and sweeps' output folders. Exit status 0, 1 if a trial failed to run, 2 on a bad spec.",
     )
     p.add_argument("spec", help="bisect spec YAML file, or 'reduced', or 'report'")
-    p.add_argument("--jobs", "-j", type=int, default=None, help="trials at a time (default: CPU cores)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default studies/<name>; with report: the Markdown file, default "
                    "docs/RESULTS.md)")  # fmt: skip
     p.add_argument("--quick", action="store_true", help="the spec's quick: variant, into <out>-quick")
     p.add_argument("--dry-run", action="store_true", help="list the cases and their first trials; run nothing")
-    p.add_argument("--force", action="store_true", help="re-run trials that are already finished")
-    p.add_argument("--executor", choices=EXECUTORS, default="local", help="where trials run (as coloco sweep)")
-    p.add_argument("--address", default=None, help="cluster address for --executor ray/dask")
     p.add_argument("--registry", type=Path, default=REGISTRY, help="with report: the section registry")
-    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_run_options(p, "trials")
     p.set_defaults(func=main)
 
 
@@ -76,13 +71,9 @@ def main(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(dry_run(spec, out))
         return 0
-    try:
-        executor = make_executor(args.executor, args.jobs, args.address)
-    except ExecutorUnavailableError as exc:
-        print(f"coloco study: error: {exc}", file=sys.stderr)
+    executor = start(args, out)
+    if executor is None:
         return 2
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "spec.yaml").write_text(Path(args.spec).read_text())
     if not args.quiet:
         print(f"coloco study {spec.name}: {len(spec.cases)} cases, {executor.capacity} trials at a time, into {out}/",
               file=sys.stderr, flush=True)  # fmt: skip

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from coloco.deploy.sweep import SweepResult, current_commit, run_sweep
-from coloco.deploy.sweep_executors import EXECUTORS, ExecutorUnavailableError, make_executor
+from coloco.deploy.sweep_executors import EXECUTORS, Executor, ExecutorUnavailableError, make_executor
 from coloco.deploy.sweep_grid import expand
 from coloco.deploy.sweep_report import write_report, write_results_csv
 from coloco.deploy.sweep_run import finished_summary
@@ -33,17 +33,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         "with its error. Exit status 0 if no run failed, 1 if some did, 2 on a bad spec.",
     )
     p.add_argument("spec", type=Path, help="sweep spec YAML file")
-    p.add_argument("--jobs", "-j", type=int, default=None, help="runs at a time (default: CPU cores)")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: sweeps/<spec name>)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and what would be done; run nothing")
+    add_run_options(p, "runs")
+    p.set_defaults(func=main)
+
+
+def add_run_options(p: argparse.ArgumentParser, noun: str) -> None:
+    """--jobs, --executor, --address, --force, --no-figures and --quiet (``noun``: runs or trials)."""
+    p.add_argument("--jobs", "-j", type=int, default=None, help=f"{noun} at a time (default: CPU cores)")
     p.add_argument("--executor", choices=EXECUTORS, default="local",
-                   help="where runs execute: local process pool (default), inline (this process), "
+                   help=f"where {noun} execute: local process pool (default), inline (this process), "
                    "ray or dask (need their package; docs/SWEEPS.md)")  # fmt: skip
     p.add_argument("--address", default=None, help="cluster address for --executor ray/dask")
-    p.add_argument("--force", action="store_true", help="re-run runs that are already finished")
+    p.add_argument("--force", action="store_true", help=f"re-run {noun} that are already finished")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -55,13 +60,9 @@ def main(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(dry_run(spec, out))
         return 0
-    try:
-        executor = make_executor(args.executor, args.jobs, args.address)
-    except ExecutorUnavailableError as exc:
-        print(f"coloco sweep: error: {exc}", file=sys.stderr)
+    executor = start(args, out)
+    if executor is None:
         return 2
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "spec.yaml").write_text(Path(args.spec).read_text())
     log = io.StringIO() if args.quiet else sys.stderr
     if not args.quiet:
         print(f"coloco sweep {spec.name}: {args.executor} executor, {executor.capacity} at a time, into {out}/",
@@ -84,6 +85,19 @@ def main(args: argparse.Namespace) -> int:
           f"{result.failed} failed, {result.crashed} crashed; {info['wall']} wall")  # fmt: skip
     print(f"  wrote {out}/results.csv, points.csv, results.md" + (f" and {len(figures)} figures" if figures else ""))
     return 0 if result.failed + result.crashed == 0 else 1
+
+
+def start(args: argparse.Namespace, out: Path) -> Executor | None:
+    """The executor that ``--executor``, ``--jobs`` and ``--address`` ask for, with ``out`` created and
+    holding a copy of the spec; None (after one line on stderr) if that executor is unavailable."""
+    try:
+        executor = make_executor(args.executor, args.jobs, args.address)
+    except ExecutorUnavailableError as exc:
+        print(f"coloco {args.command}: error: {exc}", file=sys.stderr)
+        return None
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "spec.yaml").write_text(Path(args.spec).read_text())
+    return executor
 
 
 def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepResult) -> dict[str, Any]:
