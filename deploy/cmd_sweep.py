@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from coloco.deploy.study_report import machine
 from coloco.deploy.sweep import SweepResult, current_commit, run_sweep
 from coloco.deploy.sweep_executors import EXECUTORS, Executor, ExecutorUnavailableError, make_executor
 from coloco.deploy.sweep_grid import expand
@@ -112,7 +113,7 @@ def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepRes
         "spec": str(args.spec), "name": spec.name, "command": shlex.join(command), "commit": result.commit,
         "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"), "executed": result.executed,
         "skipped": result.skipped, "failed": result.failed, "crashed": result.crashed, "rows": len(result.rows),
-        "wall_s": result.wall_s, "wall": f"{result.wall_s:.0f} s", "out": str(out),
+        "wall_s": result.wall_s, "wall": f"{result.wall_s:.0f} s", "out": str(out), "machine": machine(),
     }  # fmt: skip
 
 
