@@ -134,13 +134,14 @@ def _trim(lines: list[str]) -> list[str]:
 def _overview(info: dict[str, Any] | None, kind: str | None) -> dict[str, str]:
     """The header row of a section: commit, wall time, runs, date, machine."""
     if info is None:
-        return {"commit": "", "wall": "", "runs": "not run", "date": "", "machine": ""}
+        return {"commit": "", "wall": "", "runs": "not run", "date": "", "machine": "", "wall_s": ""}
     commits = info.get("commits") or [info.get("commit", "unknown")]
     runs = (f"{info.get('rows', '')} rows, {info.get('executed', '')} run" if kind == "sweep"
             else f"{info.get('trials', '')} trials")  # fmt: skip
     wall = float(info.get("wall_s_total", info.get("wall_s", 0.0)))
     return {"commit": ", ".join(f"`{str(c)[:12]}`" for c in commits), "wall": f"{wall:.0f} s", "runs": runs,
-            "date": str(info.get("date", "")), "machine": machine_text(info.get("machine"))}  # fmt: skip
+            "date": str(info.get("date", "")), "machine": machine_text(info.get("machine")),
+            "wall_s": f"{wall}"}  # fmt: skip
 
 
 def section_text(section: Section, root: Path, doc_dir: Path, notes: Path) -> tuple[list[str], dict[str, str]]:
@@ -166,6 +167,15 @@ def section_text(section: Section, root: Path, doc_dir: Path, notes: Path) -> tu
     return text, {"section": section.title, "command": f"`{section.command}`", **overview}
 
 
+def rerun_text(rows: list[dict[str, str]]) -> str:
+    """One line: the wall time a rerun of every section takes, from the sections' recorded wall times."""
+    walls = [float(r["wall_s"]) for r in rows if r.get("wall_s")]
+    missing = [r["section"] for r in rows if not r.get("wall_s")]
+    text = (f"A full rerun of the {len(walls)} sections that ran took {sum(walls) / 60:.0f} min of wall time "
+            "on the machine of each section (the commands one after another, each with the `--jobs` it names).")
+    return text + (f" Not run yet: {'; '.join(missing)}." if missing else "")
+
+
 def results_doc(registry_path: Path, doc: Path) -> str:
     """The text of the report (:func:`write_results_doc` writes it)."""
     registry = load_registry(registry_path)
@@ -188,6 +198,8 @@ def results_doc(registry_path: Path, doc: Path) -> str:
         *markdown_table(["section", "command", "commit of the runs", "wall", "runs", "date", "machine"],
                         ([r[k] for k in ("section", "command", "commit", "wall", "runs", "date", "machine")]
                          for r in rows)),
+        "",
+        rerun_text(rows),
         "",
     ]  # fmt: skip
     intro = notes / "intro.md"

@@ -287,3 +287,11 @@ def test_quick_full_order_study_end_to_end(tmp_path: Path, capsys: pytest.Captur
         assert (Path(t["folder"]) / "summary.json").is_file() and not (Path(t["folder"]) / "log.mcap").exists()
     assert [t["success"] for t in data["trials"]] == [False, True] and data["cases"][0]["carried"] == 0
     assert "N=2:" in capsys.readouterr().out
+
+
+def test_rerun_time_sums_the_sections_that_ran_and_names_the_others() -> None:
+    from coloco.deploy.results_doc import rerun_text
+
+    rows = [{"section": "a", "wall_s": "60.0"}, {"section": "b", "wall_s": "120.0"}, {"section": "c", "wall_s": ""}]
+    text = rerun_text(rows)
+    assert "2 sections that ran took 3 min" in text and text.endswith("Not run yet: c.")
