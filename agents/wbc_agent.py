@@ -96,7 +96,8 @@ class WBCAgentRole(FollowingAgentRole):
         out.append(Publish(diag_key(self.index), AgentDiagnostics(
             agent=self.index, tick=self.state.tick, domain=domain, status=diag.status, fallback=diag.fallback,
             delta_norm=delta_norm, iterations=diag.iterations, solve_ms=diag.solve_ms, model_ms=diag.model_ms,
-            tick_ms=diag.tick_ms, y=diag.y, com=dyn.com, com_ref=ref.position[:3] if ref is not None else dyn.com,
+            tick_ms=diag.tick_ms, y=diag.y, ydot=diag.ydot, com=dyn.com,
+            com_ref=ref.position[:3] if ref is not None else dyn.com,
             forces=np.nan_to_num(diag.forces.ravel()))))  # fmt: skip
         if com is not None and f.report_due(tick):
             out += f.com_report(tick, t, com.position, com.velocity)

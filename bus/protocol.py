@@ -207,7 +207,7 @@ class AgentDiagnostics(Message):
     """One whole-body controller tick of agent i (for the log and the plots of Figs. 6–8)."""
 
     TYPE = "coloco/AgentDiagnostics"
-    VERSION = 1
+    VERSION = 2  # 2: ydot
     WALL_CLOCK = frozenset({"solve_ms", "model_ms", "tick_ms"})
     agent: int
     tick: int
@@ -220,6 +220,7 @@ class AgentDiagnostics(Message):
     model_ms: float  # wall ms of the Pinocchio terms
     tick_ms: float  # wall ms (Pinocchio + build + solve)
     y: np.ndarray = array_field((-1,), max_elements=64, unit="m, rad")  # output errors h0(q) − hd(t)
+    ydot: np.ndarray = array_field((-1,), max_elements=64, unit="m/s, rad/s")  # their rates
     com: np.ndarray = array_field((3,), unit="m")  # measured COM
     com_ref: np.ndarray = array_field((3,), unit="m")  # desired COM
     forces: np.ndarray = array_field((-1,), max_elements=64, unit="N")  # QP contact forces, 4 feet × xyz

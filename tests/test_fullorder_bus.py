@@ -72,3 +72,24 @@ def test_render_draws_snapshots_and_a_gif_from_the_log(short_full, tmp_path: Pat
     assert len(snaps) == 2
     pixels = np.asarray(Image.open(snaps[0]))
     assert pixels.std() > 5  # not a blank image
+
+
+def test_diagnostics_carry_outputs_and_rates_consistent_over_ticks(short_full) -> None:
+    """Each agent's logged ẏ is the time derivative of its logged y: between consecutive ticks of one
+    domain (no stance switch) the finite difference of y matches the mean of ẏ (the COM rows, 1 ms)."""
+    from coloco.bus.log_reader import iter_sent
+    from coloco.bus.messages import decode_message
+    from coloco.bus.protocol import AgentDiagnostics
+
+    _, out = short_full
+    diags = [decode_message(env) for env, _raw, _f in iter_sent(out / "log.mcap", keys=["diag/agent/1"])]
+    assert diags and all(isinstance(d, AgentDiagnostics) and d.ydot.shape == d.y.shape == (22,) for d in diags)
+    y = np.array([d.y[:3] for d in diags])
+    ydot = np.array([d.ydot[:3] for d in diags])
+    same_domain = np.diff([d.domain for d in diags]) == 0
+    fd = np.diff(y, axis=0) / 1e-3
+    mid = 0.5 * (ydot[1:] + ydot[:-1])
+    err = np.abs(fd - mid)[same_domain]
+    scale = np.median(np.abs(mid))
+    assert scale > 1e-4  # the rates are not trivially zero (≈ 1 mm/s here)
+    assert np.median(err) < 0.1 * scale
