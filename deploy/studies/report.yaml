@@ -24,6 +24,13 @@ sections:
     claim: >-
       Over 50 domains, 2 / 3 / 4 agents carry unknown payloads of 20 / 34 / 48 kg on their torsos (57 /
       97 / 137 % of one 35 kg agent); without the supervisory MPC the agents cannot depart from their starts.
+  - id: payload-one
+    title: Unknown payload on one agent's torso, full order (beyond Sec. 6.1.1)
+    command: coloco study deploy/studies/payload-one.yaml --jobs 2
+    out: studies/payload-one
+    claim: >-
+      The paper does not say how the payloads sit on the torsos; here the whole mass is on agent 1, so the
+      team is unequally loaded and the bar carries the difference.
   - id: bar
     title: Heavy bars between the end effectors, full order (Sec. 6.1.1)
     command: coloco study deploy/studies/bar.yaml --jobs 2
