@@ -3,15 +3,15 @@
 # at 1 kHz): one-way delay with normal jitter (std 20 %) and loss (Bernoulli, or Gilbert-Elliott bursts of
 # 4) on the wireless links (agents <-> supervisor, agent <-> agent; the onboard simhost <-> agent links stay
 # ideal), N = 2 with and without the unknown 20 kg payload, leader vs homogeneous deployment, latency
-# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme. 36 runs, about
-# 40 min on 2 cores.
+# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme; and N = 3 (bent line)
+# with prediction at 0, 50, 100 ms, without and with 20 % loss. 52 runs, 20-40 min on 2 cores.
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
 description: >-
   Full-order N = 2 (0.5 kg bar; with and without an unknown 20 kg payload on agent 1): success, final
   error and COM tracking versus one-way delay (normal jitter 20 %) and loss (Bernoulli, bursts of 4) on
-  the wireless links; leader vs homogeneous deployment; stale-state prediction on vs off.
+  the wireless links; leader vs homogeneous deployment; stale-state prediction on vs off; and N = 3.
 scenario: ../scenarios/full-n2.yaml
 seeds: [0]
 keep_logs: false
@@ -30,3 +30,9 @@ grid:
       predict: {predict_stale: true}
     net.loss_model: [bernoulli, gilbert_elliott]
     net.loss: [0.2]
+  - scenario: {n3: ../scenarios/full-n3.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+    net.delay_ms: [0, 50, 100]
+    net.loss: [0, 0.2]
