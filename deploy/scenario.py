@@ -107,9 +107,14 @@ class MPCSpec:
     friction: float = 0.6
     discretization: Literal["euler", "rk4", "zoh"] = "zoh"
     substeps: int = 1
+    #: ω_h (rad/s) of the planner's link hold: its network pulls each link back to its length at the
+    #: start (InterconnectedLIP ``link_hold``; docs/EQUATIONS.md). 0 = the paper's network.
+    link_hold: float = 0.0
 
     def validate(self, file: str, path: str) -> None:
         require(self.horizon_domains >= 1, file, f"{path}.horizon_domains", f"must be ≥ 1, got {self.horizon_domains}")
+        require(0 <= self.link_hold <= 100, file, f"{path}.link_hold",
+                f"must be in [0, 100] rad/s, got {self.link_hold}")  # fmt: skip
         require(self.substeps >= 1, file, f"{path}.substeps", f"must be ≥ 1, got {self.substeps}")
         for name in ("state_weight", "terminal_weight", "input_weight", "friction"):
             v = getattr(self, name)
@@ -214,16 +219,22 @@ class Scenario:
             for a in self.agents
         ))  # fmt: skip
 
-    def network_model(self) -> InterconnectedLIP:
-        """The interconnected LIP network of the team (the plant of reduced-order runs)."""
-        return InterconnectedLIP(self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
+    def network_model(self, for_planner: bool = False) -> InterconnectedLIP:
+        """The interconnected LIP network of the team: the plant of reduced-order runs, or with
+        ``for_planner`` the planners' model, whose links ``mpc.link_hold`` pulls back to their start lengths."""
+        lip = (self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
+        if not for_planner or self.mpc.link_hold == 0.0:
+            return InterconnectedLIP(*lip)
+        starts = np.array([a.start for a in self.agents], float)
+        lengths = np.linalg.norm(starts[:-1] - starts[1:], axis=1)
+        return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=self.mpc.link_hold)
 
     def planner(self) -> SupervisoryMPC | IndividualMPC:
         """A fresh planner of the scenario's controller kind."""
         team, settings = self.team(), self.mpc.settings()
         if self.controller == "individual":
             return IndividualMPC(team, settings, self.lip.mass, self.lip.height, self.lip.g)
-        return SupervisoryMPC(self.network_model(), team, settings)
+        return SupervisoryMPC(self.network_model(for_planner=True), team, settings)
 
     def initial_state(self) -> np.ndarray:
         """Network state at rest at the start positions (4N,)."""

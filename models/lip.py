@@ -257,11 +257,23 @@ class InterconnectedLIP(LIPNetwork):
     #: Edges shorter than this (m) count as coincident neighbours.
     min_edge_length = 1e-9
 
-    def __init__(self, n_agents: int, mass: float = 35.0, height: float = 0.5, g: float = 9.81):
+    def __init__(self, n_agents: int, mass: float = 35.0, height: float = 0.5, g: float = 9.81,
+                 link_lengths: Array | None = None, link_hold: float = 0.0):  # fmt: skip
+        """``link_lengths`` (N−1,) m and ``link_hold`` ω_h (rad/s): a planner's variant whose links are
+        pulled back to those lengths (critically damped, ``φ̈ + 2ω_h φ̇ + ω_h² φ = 0`` with
+        ``φ_k = ½(‖e_k‖² − c_k)``, docs/EQUATIONS.md); ω_h = 0 (default) is the paper's network."""
         super().__init__(n_agents, mass, height, g)
         if self.n_agents < 2:
             raise ValueError(f"an interconnected network needs at least 2 agents, got {n_agents}")
         n = self.n_agents
+        if not (np.isfinite(link_hold) and link_hold >= 0.0):
+            raise ValueError(f"link_hold must be a finite rate ≥ 0 (rad/s), got {link_hold!r}")
+        if link_hold > 0.0 and link_lengths is None:
+            raise ValueError("link_hold > 0 needs the link_lengths to hold")
+        self.link_hold = float(link_hold)
+        #: Squared link lengths c_k (N−1,) m² that ``link_hold`` restores (zeros when off).
+        self.link_c = (np.zeros(n - 1) if link_lengths is None
+                       else np.asarray(link_lengths, float).reshape(n - 1) ** 2)  # fmt: skip
         # Edge incidence E = D ⊗ I₂, D[k, k] = 1, D[k, k+1] = −1 (2(N−1), 2N).
         D = np.zeros((n - 1, n))
         D[np.arange(n - 1), np.arange(n - 1)] = 1.0
@@ -296,7 +308,8 @@ class InterconnectedLIP(LIPNetwork):
         return L
 
     def b(self, r: Array, rdot: Array, u: Array) -> Array:
-        """b(r, ṙ, u) (N−1,) of Eq. (5), in N·m: ``(mg/ℓ)e_kᵀ(u_k − u_{k+1}) − (mg/ℓ)‖e_k‖² − m‖ė_k‖²``."""
+        """b(r, ṙ, u) (N−1,) of Eq. (5), in N·m: ``(mg/ℓ)e_kᵀ(u_k − u_{k+1}) − (mg/ℓ)‖e_k‖² − m‖ė_k‖²``,
+        minus ``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` with the link hold."""
         e, ed = self.edges(r), self.edges(rdot)
         du = self.edges(u)
         mg_l = self.mass * self.omega2
@@ -304,7 +317,16 @@ class InterconnectedLIP(LIPNetwork):
             mg_l * np.einsum("ij,ij->i", e, du)
             - mg_l * np.einsum("ij,ij->i", e, e)
             - self.mass * np.einsum("ij,ij->i", ed, ed)
+            - self._hold_term(e, ed)
         )
+
+    def _hold_term(self, e: Array, ed: Array) -> Array | float:
+        """``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` (N−1,) N·m, the link hold's part of −b (0.0 when off)."""
+        w = self.link_hold
+        if w == 0.0:
+            return 0.0
+        phi = 0.5 * (np.einsum("ij,ij->i", e, e) - self.link_c)
+        return self.mass * (2.0 * w * np.einsum("ij,ij->i", e, ed) + w * w * phi)
 
     def multipliers(self, r: Array, rdot: Array, u: Array) -> Array:
         """Lagrange multipliers λ (N−1,) in N/m, ``λ_k = λ_{k,k+1}`` (Eq. 5, Theorem 1)."""
@@ -363,6 +385,7 @@ class InterconnectedLIP(LIPNetwork):
         self._check_edges(ee)
         mg_l = self.mass * self.omega2
         b = mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
+        b -= self._hold_term(e, ed)
         Lam = np.zeros((n - 1, n - 1))
         Lam.flat[self._diag] = 2.0 * ee
         off = -np.einsum("ij,ij->i", e[:-1], e[1:])
@@ -381,7 +404,10 @@ class InterconnectedLIP(LIPNetwork):
         dphi = phi.reshape(n, 2)
         # ∂(Λλ)/∂r at fixed λ = Φ + J L(λ) with Φ row k = (φ_k − φ_{k+1})ᵀ at agent k, minus at k+1;
         # ∂b/∂r = (mg/ℓ) rows(Δu − 2e), ∂b/∂ṙ = −2m rows(ė), ∂b/∂u = (mg/ℓ) J.
-        rows = self._edge_rows(np.stack([mg_l * (du - 2.0 * e) - (dphi[:-1] - dphi[1:]), -2.0 * self.mass * ed]))
+        # The link hold adds −m(2ω_h ė + ω_h² e) to ∂b/∂r and −2mω_h e to ∂b/∂ṙ (per edge, as rows).
+        w, m = self.link_hold, self.mass
+        d_r = mg_l * (du - 2.0 * e) - (dphi[:-1] - dphi[1:]) - m * (2.0 * w * ed + w * w * e)
+        rows = self._edge_rows(np.stack([d_r, -2.0 * m * ed - 2.0 * m * w * e]))
         rhs = np.concatenate([rows[0] - J @ Lap, rows[1], mg_l * J], axis=1)
         dlam = Lam_inv @ rhs
         n2 = 2 * n

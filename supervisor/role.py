@@ -20,7 +20,7 @@ def make_event_planner(scenario: Scenario) -> EventPlanner:
     ``comms`` section; it predicts with the model its controller plans with."""
     ticks = round(scenario.gait.sample_time / TICK_S)
     n_samples = (scenario.domains + scenario.settle_domains) * scenario.gait.samples_per_domain
-    network = scenario.network_model() if scenario.controller == "supervisory" else None
+    network = scenario.network_model(for_planner=True) if scenario.controller == "supervisory" else None
     return EventPlanner(scenario.planner(), scenario.initial_state()[: 2 * scenario.n_agents].reshape(-1, 2),
                         ticks, scenario.gait.samples_per_domain, n_samples, TICK_S, scenario.comms.predict_stale,
                         network, scenario.plan_lead_ms(),

@@ -184,3 +184,51 @@ def test_rk4_flow_keeps_the_constraint_manifold() -> None:
     sq, half_rate = lip.constraint_residuals(x)
     assert np.abs(sq - sq0).max() < 1e-10
     assert np.abs(half_rate).max() < 1e-9
+
+
+def held_network(rng: np.random.Generator, n: int, hold: float) -> tuple[InterconnectedLIP, np.ndarray, np.ndarray]:
+    """A network with the link hold at rate ``hold``, nominal lengths perturbed from a random state's."""
+    r, rd = random_state(rng, n)
+    e = r[:-1] - r[1:]
+    lengths = np.linalg.norm(e, axis=1) * rng.uniform(0.9, 1.1, size=n - 1)
+    lip = InterconnectedLIP(n, link_lengths=lengths, link_hold=hold)
+    u = (r + rng.normal(scale=0.1, size=r.shape)).ravel()
+    return lip, lip.pack(r, rd), u
+
+
+@given(n=st.integers(2, 6), seed=st.integers(0, 2**31))
+@settings(max_examples=25, deadline=None)
+def test_link_hold_jacobians_match_finite_differences(n: int, seed: int) -> None:
+    lip, x, u = held_network(np.random.default_rng(seed), n, hold=4.0)
+    der = lip.derivatives(x, u)
+    scale = 1.0 + np.abs(der.f_x).max()
+    np.testing.assert_allclose(der.f_x, numeric_jacobian(lambda z: lip.f(z, u), x), atol=1e-6 * scale)
+    np.testing.assert_allclose(der.f_u, numeric_jacobian(lambda v: lip.f(x, v), u), atol=1e-6 * scale)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_link_hold_makes_each_link_error_a_critically_damped_oscillator(n: int) -> None:
+    """With φ_k = ½(‖e_k‖² − c_k): φ̈ = ‖ė_k‖² + e_kᵀ ë_k from the model's accelerations equals
+    −2ω_h φ̇ − ω_h² φ at any state (and 0 = the paper's constraint when ω_h = 0)."""
+    rng = np.random.default_rng(n)
+    for hold in (0.0, 3.0):
+        lip, x, u = held_network(rng, n, hold)
+        r, rd = lip.unpack(x)
+        a = lip.accel(r, rd, u.reshape(n, 2))
+        e, ed, edd = r[:-1] - r[1:], rd[:-1] - rd[1:], a[:-1] - a[1:]
+        phi = 0.5 * (np.einsum("ij,ij->i", e, e) - lip.link_c)
+        phi_d = np.einsum("ij,ij->i", e, ed)
+        phi_dd = np.einsum("ij,ij->i", ed, ed) + np.einsum("ij,ij->i", e, edd)
+        np.testing.assert_allclose(phi_dd, -2.0 * hold * phi_d - hold**2 * phi, atol=1e-9)
+
+
+def test_link_hold_off_is_the_paper_network_and_bad_settings_are_refused() -> None:
+    rng = np.random.default_rng(0)
+    r, rd = random_state(rng, 3)
+    x, u = InterconnectedLIP(3).pack(r, rd), r.ravel()
+    lengths = np.linalg.norm(r[:-1] - r[1:], axis=1) * 1.05
+    np.testing.assert_array_equal(InterconnectedLIP(3, link_lengths=lengths).f(x, u), InterconnectedLIP(3).f(x, u))
+    with pytest.raises(ValueError, match="link_lengths"):
+        InterconnectedLIP(3, link_hold=2.0)
+    with pytest.raises(ValueError, match="link_hold"):
+        InterconnectedLIP(3, link_lengths=lengths, link_hold=-1.0)
