@@ -40,6 +40,18 @@ cases:
     scenario: ../scenarios/full-n4.yaml
     overrides: {controller: individual}
     paper: {text: cannot depart from the initial positions, source: Sec. 6.1.1}
+  - label: N=2 link hold
+    scenario: ../scenarios/full-n2.yaml
+    overrides: {mpc: {link_hold: 5.0}}
+    paper: {value: 20, text: 57 % of one agent, source: Sec. 6.1.1}
+  - label: N=3 link hold
+    scenario: ../scenarios/full-n3.yaml
+    overrides: {mpc: {link_hold: 5.0}}
+    paper: {value: 34, text: 97 % of one agent, source: Sec. 6.1.1}
+  - label: N=4 link hold
+    scenario: ../scenarios/full-n4.yaml
+    overrides: {mpc: {link_hold: 5.0}}
+    paper: {value: 48, text: 137 % of one agent, source: Sec. 6.1.1}
 quick:
   cases: [N=2]
   overrides: {domains: 10}
