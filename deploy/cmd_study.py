@@ -112,9 +112,9 @@ def dry_run(spec: BisectSpec, out: Path) -> str:
     lines = [f"{spec.name}: bisection of {spec.variable_label} in [{spec.lo:g}, {spec.hi:g}]{unit} to "
              f"{spec.resolution:g}{unit}, ≤ {most} trials per case, into {out}/"]  # fmt: skip
     for case in spec.cases:
-        first = Bisection(spec.lo, spec.hi, spec.resolution).next_value()
-        run = trial_run(spec, case, first if first is not None else spec.hi, out, commit)
+        first = Bisection(spec.lo, spec.case_hi(case), spec.resolution).next_value()
+        run = trial_run(spec, case, first if first is not None else spec.case_hi(case), out, commit)
         state = f"invalid: {run.error}" if run.error else ("done" if finished_summary(run) else "to run")
         lines.append(f"  {case.label}: {Path(case.scenario).name} {dict(case.overrides) or ''} — first trial "
-                     f"{spec.variable} = {spec.hi:g}{unit} ({run.key}) [{state}]")  # fmt: skip
+                     f"{spec.variable} = {spec.case_hi(case):g}{unit} ({run.key}) [{state}]")  # fmt: skip
     return "\n".join(lines)

@@ -196,7 +196,7 @@ def run_study(spec: BisectSpec, out: Path, executor: Executor, *, force: bool = 
     """
     wall0 = time.monotonic()
     commit = current_commit()
-    bisections = {c.label: Bisection(spec.lo, spec.hi, spec.resolution) for c in spec.cases}
+    bisections = {c.label: Bisection(spec.lo, spec.case_hi(c), spec.resolution) for c in spec.cases}
     result = StudyResult(trials=[], bisections=bisections, commit=commit)
     progress = _Progress(spec, log)
     outcomes: dict[str, tuple[dict[str, Any], bool]] = {}  # key → (outcome, resumed), this invocation

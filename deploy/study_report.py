@@ -129,7 +129,7 @@ def plot_study(path: Path, spec: BisectSpec, summaries: list[dict[str, Any]], tr
         ax.set_ylim(-1.0, 1.0)
         ax.set_ylabel(s["case"], rotation=0, ha="right", va="center", fontsize=8)
         ax.grid(True, axis="x", alpha=0.3)
-    axes[-1, 0].set_xlim(spec.lo - 0.03 * (spec.hi - spec.lo), spec.hi + 0.03 * (spec.hi - spec.lo))
+    axes[-1, 0].set_xlim(spec.lo - 0.03 * (spec.top - spec.lo), spec.top + 0.03 * (spec.top - spec.lo))
     axes[-1, 0].set_xlabel(spec.variable_label)
     handles = [plt.Line2D([], [], ls="none", marker="o", color="tab:green", label="success"),
                plt.Line2D([], [], ls="none", marker="x", color="tab:red", label="failure"),
@@ -156,7 +156,8 @@ def write_results_md(path: Path, spec: BisectSpec, summaries: list[dict[str, Any
         f"- {info['trials']} trials ({info['executed']} run, {info['resumed']} reused from the run folders, "
         f"{info['failed']} failed to run); {info['wall_s']:.0f} s wall; the runs took "
         f"{sum(t.get('wall_s') or 0.0 for t in trials):.0f} s of worker time",
-        f"- bisection of {spec.variable_label} in [{spec.lo:g}, {spec.hi:g}] to {spec.resolution:g}{unit}; "
+        f"- bisection of {spec.variable_label} in [{spec.lo:g}, {spec.hi:g}] to {spec.resolution:g}{unit}"
+        + "".join(f" ({c.label}: up to {c.hi:g})" for c in spec.cases if spec.case_hi(c) != spec.hi) + "; "
         f"overrides {dict(spec.overrides) or 'none'}; seed {spec.seed}; success = the launch summary's `success` "
         "(full order: no fall, every final COM within 5 cm of its target)",
         "",

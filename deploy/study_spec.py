@@ -58,6 +58,7 @@ class _CaseOptions:
     label: str
     scenario: str
     paper: PaperValue | None = None
+    hi: float | None = None
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,8 @@ class Case:
     overrides: tuple[tuple[str, Any], ...]
     paper: PaperValue | None
     n_agents: int
+    #: This case's upper end of the bracket, if not the spec's ``hi`` (the quick variant's ``hi`` wins).
+    hi: float | None = None
 
 
 @dataclass(frozen=True)
@@ -119,8 +122,17 @@ class BisectSpec:
 
     @property
     def steps(self) -> int:
-        """Grid steps of the bracket: values lo + k · resolution, k = 0 … steps."""
-        return round((self.hi - self.lo) / self.resolution)
+        """Grid steps of the widest bracket: values lo + k · resolution, k = 0 … steps."""
+        return round((self.top - self.lo) / self.resolution)
+
+    @property
+    def top(self) -> float:
+        """The highest upper end of any case's bracket."""
+        return max(self.case_hi(c) for c in self.cases)
+
+    def case_hi(self, case: Case) -> float:
+        """The upper end of ``case``'s bracket: its own ``hi`` or the spec's."""
+        return self.hi if case.hi is None or self.quick else case.hi
 
     @property
     def variable_label(self) -> str:
@@ -178,8 +190,9 @@ def load_study(path: str | Path, quick: bool = False) -> BisectSpec:
         lo=lo, hi=hi, resolution=resolution, seed=opts.seed, keep_logs=opts.keep_logs, overrides=overrides,
         cases=cases, quick=quick,
     )  # fmt: skip
-    for case in spec.cases:  # a case whose bracket ends do not resolve would fail every trial
-        for value in (spec.lo, spec.hi):
+    for i, case in enumerate(spec.cases):  # a case whose bracket ends do not resolve would fail every trial
+        _check_bracket(spec.lo, spec.case_hi(case), spec.resolution, file, f"cases[{i}].")
+        for value in (spec.lo, spec.case_hi(case)):
             error = trial_run(spec, case, value, Path(".")).error
             require(error is None, file, "cases", f"case {case.label!r} at {spec.variable} = {value:g}: "
                     f"{(error or '').removeprefix('ConfigError: ')}")  # fmt: skip
@@ -227,7 +240,7 @@ def _case(raw: Any, file: str, where: str, spec_dir: Path) -> Case:
     except ConfigError as exc:
         raise ConfigError(file, f"{where}.scenario", f"cannot use scenario {scenario}: {exc.reason}") from None
     require(isinstance(agents, list) and bool(agents), file, f"{where}.scenario", f"{scenario} has no agents list")
-    return Case(opts.label, str(scenario), overrides, opts.paper, len(agents))
+    return Case(opts.label, str(scenario), overrides, opts.paper, len(agents), opts.hi)
 
 
 def _quick(raw: Any, file: str, labels: list[str]) -> tuple[_QuickOptions, tuple[tuple[str, Any], ...]]:

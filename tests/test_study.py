@@ -88,9 +88,10 @@ def test_bad_spec_exits_2_and_names_the_field(tmp_path: Path, capsys: pytest.Cap
 
 
 def test_shipped_specs_load_with_and_without_quick() -> None:
-    for name in ("payload", "bar"):
+    for name, n_cases, quick_cases in (("payload", 9, ["N=2"]), ("bar", 6, ["N=2"]),
+                                       ("payload-one", 9, ["N=2", "N=2 individual"])):  # fmt: skip
         full, quick = load_study(STUDIES / f"{name}.yaml"), load_study(STUDIES / f"{name}.yaml", quick=True)
-        assert len(full.cases) == 6 and [c.label for c in quick.cases] == ["N=2"]
+        assert len(full.cases) == n_cases and [c.label for c in quick.cases] == quick_cases
         assert dict(full.overrides)["domains"] == 50 and dict(quick.overrides)["domains"] < 50
         assert quick.name == f"{name}-quick" and quick.steps < full.steps
 
@@ -295,3 +296,13 @@ def test_rerun_time_sums_the_sections_that_ran_and_names_the_others() -> None:
     rows = [{"section": "a", "wall_s": "60.0"}, {"section": "b", "wall_s": "120.0"}, {"section": "c", "wall_s": ""}]
     text = rerun_text(rows)
     assert "2 sections that ran took 3 min" in text and text.endswith("Not run yet: c.")
+
+
+def test_a_case_may_widen_its_own_bracket(tmp_path: Path) -> None:
+    spec = load_study(write_spec(tmp_path, cases=[{"label": "a", "scenario": str(FULL_N3)},
+                                                  {"label": "b", "scenario": str(FULL_N3), "hi": 120}]))  # fmt: skip
+    a, b = spec.cases
+    assert (spec.case_hi(a), spec.case_hi(b), spec.top) == (spec.hi, 120, 120)
+    bad = write_spec(tmp_path, cases=[{"label": "a", "scenario": str(FULL_N3), "hi": spec.lo}])
+    with pytest.raises(ConfigError, match=r"cases\[0\]\.hi"):
+        load_study(bad)

@@ -47,10 +47,12 @@ cases:
   - label: N=3 link hold
     scenario: ../scenarios/full-n3.yaml
     overrides: {mpc: {link_hold: 5.0}}
+    hi: 120
     paper: {value: 34, text: 97 % of one agent, source: Sec. 6.1.1}
   - label: N=4 link hold
     scenario: ../scenarios/full-n4.yaml
     overrides: {mpc: {link_hold: 5.0}}
+    hi: 120
     paper: {value: 48, text: 137 % of one agent, source: Sec. 6.1.1}
 quick:
   cases: [N=2]
