@@ -315,7 +315,7 @@ def test_ctrl_c_ends_the_run_cleanly() -> None:
     try:
         time.sleep(3.0)  # let it join and tick (the outcome is the same if it is still joining)
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+        out, _ = proc.communicate(timeout=120)  # generous: joining roles on a loaded 2-core machine
         outcome = json.loads(out.strip().splitlines()[-1])
         assert proc.returncode == 0
         assert outcome["ok"] is False and "interrupted by the user" in outcome["failure"]
