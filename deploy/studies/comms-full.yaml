@@ -3,8 +3,8 @@
 # at 1 kHz): one-way delay with normal jitter (std 20 %) and loss (Bernoulli, or Gilbert-Elliott bursts of
 # 4) on the wireless links (agents <-> supervisor, agent <-> agent; the onboard simhost <-> agent links stay
 # ideal), N = 2 with and without the unknown 20 kg payload, leader vs homogeneous deployment, latency
-# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme; and N = 3 (bent line)
-# with prediction at 0 and 100 ms, without and with 20 % loss. 40 runs, 20-40 min on 2 cores.
+# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload); and N = 3 (bent line)
+# with prediction at 0 and 100 ms, without and with 20 % loss. 34 runs, 20-40 min on 2 cores.
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
@@ -18,11 +18,16 @@ keep_logs: false
 keep_trajectories: false
 network: {jitter_ratio: 0.2, distribution: normal, burst_length: 4}
 grid:
-  - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
+  - scenario: {n2: ../scenarios/full-n2.yaml}
     deployment: [leader, homogeneous]
     comms:
       predict: {predict_stale: true}
       plain: {predict_stale: false}
+    net.delay_ms: [0, 20, 100]
+  - scenario: {n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
     net.delay_ms: [0, 20, 100]
   - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
     deployment: [leader, homogeneous]
