@@ -40,6 +40,14 @@ cases:
     scenario: ../scenarios/full-n4.yaml
     overrides: {controller: individual}
     paper: {text: no robustly stable cooperative locomotion without the supervisory MPC, source: "Sec. 5, Figs. 12-14"}
+  - label: N=3 link hold
+    scenario: ../scenarios/full-n3.yaml
+    overrides: {mpc: {link_hold: 5.0}}
+    paper: {value: 4.5, text: 9 kg in all (2 bars), source: Sec. 6.1.1}
+  - label: N=4 link hold
+    scenario: ../scenarios/full-n4.yaml
+    overrides: {mpc: {link_hold: 5.0}}
+    paper: {value: 4.5, text: 13.5 kg in all (3 bars), source: Sec. 6.1.1}
 quick:
   cases: [N=2]
   overrides: {domains: 10}
