@@ -1,0 +1,43 @@
+# SPDX-License-Identifier: Apache-2.0
+# Communication effects on the full-order co-simulation (22-DOF robots in PyBullet, whole-body QP agents
+# at 1 kHz): one-way delay with normal jitter (std 20 %) and loss (Bernoulli, or Gilbert-Elliott bursts of
+# 4) on the wireless links (agents <-> supervisor, agent <-> agent; the onboard simhost <-> agent links stay
+# ideal), N = 2 with and without the unknown 20 kg payload, leader vs homogeneous deployment, latency
+# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload); and N = 3 (bent line)
+# with prediction at 0 and 100 ms, without and with 20 % loss. 34 runs, 20-40 min on 2 cores.
+# Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
+
+name: comms-full
+description: >-
+  Full-order N = 2 (0.5 kg bar; with and without an unknown 20 kg payload on agent 1): success, final
+  error and COM tracking versus one-way delay (normal jitter 20 %) and loss (Bernoulli, bursts of 4) on
+  the wireless links; leader vs homogeneous deployment; stale-state prediction on vs off; and N = 3.
+scenario: ../scenarios/full-n2.yaml
+seeds: [0]
+keep_logs: false
+keep_trajectories: false
+network: {jitter_ratio: 0.2, distribution: normal, burst_length: 4}
+grid:
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+      plain: {predict_stale: false}
+    net.delay_ms: [0, 20, 100]
+  - scenario: {n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+    net.delay_ms: [0, 20, 100]
+  - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+    net.loss_model: [bernoulli, gilbert_elliott]
+    net.loss: [0.2]
+  - scenario: {n3: ../scenarios/full-n3.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+    net.delay_ms: [0, 100]
+    net.loss: [0, 0.2]
