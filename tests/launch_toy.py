@@ -12,8 +12,16 @@ from coloco.deploy.processes import LinksSpec, ProcessRun, RoleSpec
 if __name__ == "__main__":
     specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**9}), RoleSpec("toy_roles:make_agent", {"index": 1}),
              RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.002})]
+    ticking: list[bool] = []
+
+    def first_tick(ticks: int) -> None:
+        """Say once, on stdout, that the run is ticking (the Ctrl-C test waits for it)."""
+        if not ticking:
+            ticking.append(True)
+            print("ticking", flush=True)
+
     run = ProcessRun(sys.argv[1], specs, LinksSpec("toy_roles:ToyLinks"), max_ticks=10**9,
-                     timeouts=Timeouts(startup_s=60, tick_s=30, shutdown_s=10, kill_grace_s=1))
+                     timeouts=Timeouts(startup_s=60, tick_s=30, shutdown_s=10, kill_grace_s=1), progress=first_tick)
     with run:
         run.start()
         print(json.dumps(sorted(run.pids.values())), flush=True)

@@ -313,9 +313,15 @@ def _wait_gone(pids: list[int], timeout: float = 30.0) -> list[int]:
 def test_ctrl_c_ends_the_run_cleanly() -> None:
     proc, pids = _launch(run_id())
     try:
-        time.sleep(3.0)  # let it join and tick (the outcome is the same if it is still joining)
+        # Interrupt a ticking run: wait (≤ 60 s) for the launcher's "ticking" line (a thread reads it:
+        # the line may already sit in the pipe reader's buffer, where select() would not see it).
+        line: list[str] = []
+        reader = threading.Thread(target=lambda: line.append(proc.stdout.readline()), daemon=True)  # type: ignore[union-attr]
+        reader.start()
+        reader.join(60.0)
+        assert line and line[0].strip() == "ticking"
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=120)  # generous: joining roles on a loaded 2-core machine
+        out, _ = proc.communicate(timeout=120)  # generous: closing roles on a loaded 2-core machine
         outcome = json.loads(out.strip().splitlines()[-1])
         assert proc.returncode == 0
         assert outcome["ok"] is False and "interrupted by the user" in outcome["failure"]
