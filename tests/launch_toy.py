@@ -4,12 +4,16 @@
 from __future__ import annotations
 
 import json
+import signal
 import sys
 
 from coloco.bus.zenoh_bus import Timeouts
 from coloco.deploy.processes import LinksSpec, ProcessRun, RoleSpec
 
 if __name__ == "__main__":
+    # A shell that starts the test run in the background (`cmd &`) ignores SIGINT for it, and an ignored
+    # SIGINT is inherited: restore Python's handler so that the test's Ctrl-C reaches this launcher.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**9}), RoleSpec("toy_roles:make_agent", {"index": 1}),
              RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.002})]
     ticking: list[bool] = []
