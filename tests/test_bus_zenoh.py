@@ -20,7 +20,7 @@ import msgpack
 import pytest
 import toy_roles as toy
 import zenoh
-from procfs import ANY_HEX, LOOPBACK_HEX, multicast_groups
+from procfs import ANY_HEX, LOOPBACK_HEX, multicast_groups, sockets_of
 
 from coloco.bus import control
 from coloco.bus.envelope import Envelope
@@ -161,29 +161,6 @@ def test_two_process_runs_are_identical(zenoh_reference, tmp_path) -> None:
     assert result.summaries == first.summaries
 
 
-def _socket_inodes(pid: int) -> set[str]:
-    inodes = set()
-    for fd in os.listdir(f"/proc/{pid}/fd"):
-        try:
-            target = os.readlink(f"/proc/{pid}/fd/{fd}")
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(target[8:-1])
-    return inodes
-
-
-def _inet_sockets() -> dict[str, tuple[str, str, str]]:
-    """inode → (table, local address, remote address) for every TCP/UDP socket of the machine."""
-    out = {}
-    for table in ("tcp", "tcp6", "udp", "udp6"):
-        lines = Path(f"/proc/net/{table}").read_text().splitlines()[1:]
-        for line in lines:
-            cols = line.split()
-            out[cols[9]] = (table, cols[1].split(":")[0], cols[2].split(":")[0])
-    return out
-
-
 def _forged_state(rid: str, **fields) -> bytes:
     env = {"run_id": rid, "key": "state/world", "sender": "simhost", "seq": 30, "tick": 30, "wall_ns": 0,
            "type": "toy/State", "version": 1, "body": {"tick": 30, "value": 1, "pos": [0.0, 0.0, 0.0]}}
@@ -203,18 +180,12 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
     live.wait_for(lambda: conductor.tick == 5)  # every process joined; the gate holds tick 5
 
     # Every socket of the run is on loopback; none is UDP (no scouting); no multicast group joined.
-    sockets = _inet_sockets()
-    pids = [os.getpid(), *live.run.pids.values()]
     seen = 0
-    for pid in pids:
-        for inode in _socket_inodes(pid):
-            if inode not in sockets:
-                continue  # a Unix or netlink socket
-            table, local, remote = sockets[inode]
-            seen += 1
-            assert table.startswith("tcp"), f"pid {pid} has a {table} socket"
-            assert local in LOOPBACK_HEX, f"pid {pid} bound {local}"
-            assert remote in LOOPBACK_HEX | ANY_HEX, f"pid {pid} connected to {remote}"
+    for pid, sock in sockets_of([os.getpid(), *live.run.pids.values()]):  # TCP/UDP only (no Unix, netlink)
+        seen += 1
+        assert sock.table.startswith("tcp"), f"pid {pid} has a {sock.table} socket"
+        assert sock.local in LOOPBACK_HEX, f"pid {pid} bound {sock.local}"
+        assert sock.remote in LOOPBACK_HEX | ANY_HEX, f"pid {pid} connected to {sock.remote}"
     assert seen >= 2 * len(live.run.pids)  # hub listener + each client's connection, both ends
     assert multicast_groups() == groups_before
 
