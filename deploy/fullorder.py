@@ -27,7 +27,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -100,6 +100,20 @@ def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, Referen
     return gains, settings, refs
 
 
+class ControllerTick(Protocol):
+    """What one controller tick reports (:class:`~coloco.agents.wbc.TickDiagnostics`, or its logged
+    :class:`~coloco.bus.protocol.AgentDiagnostics`)."""
+
+    y: Array
+    forces: Array
+    delta_norm: float
+    tick_ms: float
+    solve_ms: float
+    model_ms: float
+    iterations: int
+    fallback: bool
+
+
 @dataclass
 class FullOrderRecord:
     """Per-tick record of a full-order run, arrays (ticks, N, …); SI units, world frame.
@@ -141,6 +155,19 @@ class FullOrderRecord:
             iterations=np.zeros((T, N), dtype=np.int32),
             fallback=np.zeros((T, N), dtype=bool), bar_forces=np.zeros((T, n_bars, 2, 3)),
         )  # fmt: skip
+
+    def store(self, tick: int, i: int, d: ControllerTick, com: Array, com_ref: Array) -> None:
+        """Agent ``i``'s controller tick ``d`` at ``tick``, with its measured and desired COM (3,) m."""
+        self.com[tick, i] = com
+        self.com_ref[tick, i] = com_ref
+        self.y[tick, i, : len(d.y)] = d.y
+        self.forces[tick, i] = np.asarray(d.forces).reshape(4, 3)
+        self.delta_norm[tick, i] = d.delta_norm
+        self.tick_ms[tick, i] = d.tick_ms
+        self.solve_ms[tick, i] = d.solve_ms
+        self.model_ms[tick, i] = d.model_ms
+        self.iterations[tick, i] = d.iterations
+        self.fallback[tick, i] = d.fallback
 
     def trimmed(self) -> FullOrderRecord:
         """A copy holding only the filled ticks."""
@@ -247,17 +274,8 @@ def run_fullorder(
                     q, v = states[i]
                     diag = agent.step(q, v, t)
                     world.apply_torques(i, diag.tau)
-                    record.com[tick, i] = agent.dynamics.com
-                    record.com_ref[tick, i] = agent.reference.position[:3]  # type: ignore[union-attr]
-                    record.y[tick, i] = diag.y
+                    record.store(tick, i, diag, agent.dynamics.com, agent.reference.position[:3])  # type: ignore[union-attr]
                     record.tau[tick, i] = diag.tau
-                    record.forces[tick, i] = diag.forces
-                    record.delta_norm[tick, i] = diag.delta_norm
-                    record.tick_ms[tick, i] = diag.tick_ms
-                    record.solve_ms[tick, i] = diag.solve_ms
-                    record.model_ms[tick, i] = diag.model_ms
-                    record.iterations[tick, i] = diag.iterations
-                    record.fallback[tick, i] = diag.fallback
                 t_world = time.perf_counter()
                 world.step()
                 states = [world.state(i) for i in range(n)]

@@ -86,18 +86,8 @@ def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderR
     record = FullOrderRecord.allocate(T, n, n_bars, 1e-3)
     final = np.full((n, 2), np.nan)
     for tick, m in diags:
-        i = m.agent - 1
-        record.com[tick, i] = m.com
-        record.com_ref[tick, i] = m.com_ref
-        record.y[tick, i, : len(m.y)] = m.y
-        record.forces[tick, i] = np.asarray(m.forces).reshape(4, 3)
-        record.delta_norm[tick, i] = m.delta_norm
-        record.tick_ms[tick, i] = m.tick_ms
-        record.solve_ms[tick, i] = m.solve_ms
-        record.model_ms[tick, i] = m.model_ms
-        record.iterations[tick, i] = m.iterations
-        record.fallback[tick, i] = m.fallback
-        final[i] = m.com[:2]
+        record.store(tick, m.agent - 1, m, m.com, m.com_ref)
+        final[m.agent - 1] = m.com[:2]
     for tau_env, m in _decoded(path, ["cmd/agent/*"]):
         if isinstance(m, TorqueCommand):
             record.tau[tau_env.tick, m.agent - 1] = m.tau
