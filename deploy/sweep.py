@@ -2,10 +2,11 @@
 """``coloco sweep``: every run of a sweep spec on an executor, resumable, with one results table.
 
 :func:`run_sweep` expands the spec (grid points × seeds), skips the runs whose folder already holds
-their finished summary, runs the others at most ``executor.capacity`` at a time, and turns every
-run — finished, skipped, failed or crashed — into one row. A run that fails is a row with its
-error; a worker that dies makes the runs it was running re-run one at a time, and the one that
-dies again alone is a row with status ``crash``. Nothing a run does ends the sweep.
+their finished summary, runs the others seed by seed (:func:`seed_major`), at most
+``executor.capacity`` at a time, and turns every run — finished, skipped, failed or crashed — into
+one row. A run that fails is a row with its error; a worker that dies makes the runs it was
+running re-run one at a time, and the one that dies again alone is a row with status ``crash``.
+Nothing a run does ends the sweep.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import concurrent.futures as cf
 import sys
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -130,6 +131,16 @@ def _clock(seconds: float) -> str:
     return f"{h}h{m:02d}m{s:02d}s" if h else f"{m}m{s:02d}s"
 
 
+def seed_major(runs: Iterable[RunSpec], seeds: Sequence[int]) -> list[RunSpec]:
+    """``runs`` in the order they should start: seed by seed, each seed's grid points in grid order.
+
+    A sweep cut off part-way (or grown by more seeds) then holds whole seeds: every grid point has
+    the same number of finished runs, so its rates compare like with like.
+    """
+    rank = {seed: i for i, seed in enumerate(seeds)}
+    return sorted(runs, key=lambda r: rank[r.seed])  # stable: grid order within a seed
+
+
 def run_sweep(
     spec: SweepSpec,
     out: Path,
@@ -166,6 +177,7 @@ def run_sweep(
             for i in indices:
                 rows[i] = row(runs[i], {"status": "ok", "summary": done}, resumed=True)
             result.skipped += 1
+    todo = deque(seed_major(todo, spec.seeds))
     progress = Progress(len(runs), len(todo) + len(invalid), log)
     progress.skipped(sum(r is not None for r in rows), result.skipped)
 

@@ -21,7 +21,7 @@ import yaml
 from coloco.bus.profile_loader import parse_profile
 from coloco.cli import main as coloco_main
 from coloco.deploy.scenario import load_scenario
-from coloco.deploy.sweep import run_sweep
+from coloco.deploy.sweep import run_sweep, seed_major
 from coloco.deploy.sweep_executors import InlineExecutor, LocalPoolExecutor
 from coloco.deploy.sweep_grid import expand, grid_points
 from coloco.deploy.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
@@ -309,6 +309,16 @@ def test_resume_skips_finished_runs_and_redoes_only_a_missing_one(tiny: tuple[Pa
     third = run_sweep(spec, out, InlineExecutor(), log=quiet())
     assert (third.skipped, third.executed) == (3, 1)
     assert [r["key"] for r in third.rows if r["status"] == "ok" and not r["resumed"]] == [redo["key"]]
+
+
+def test_runs_start_seed_by_seed_so_a_cut_off_sweep_holds_whole_seeds(tmp_path: Path) -> None:
+    spec = load_spec(write_spec(tmp_path, {"seeds": [7, 3, 5], "grid": {"deployment": ["homogeneous", "leader"]}}))
+    runs = expand(spec, tmp_path)
+    assert [r.seed for r in runs] == [7, 3, 5, 7, 3, 5]  # expansion is grid-major
+    ordered = seed_major(runs, spec.seeds)
+    assert [r.seed for r in ordered] == [7, 7, 3, 3, 5, 5]
+    assert [r.point.label for r in ordered[:2]] == [runs[0].point.label, runs[3].point.label]
+    assert sorted(r.key for r in ordered) == sorted(r.key for r in runs)
 
 
 def test_a_run_that_raises_is_an_error_result_not_an_exception(tmp_path: Path) -> None:
