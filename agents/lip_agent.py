@@ -38,8 +38,8 @@ class LIPAgentRole(FollowingAgentRole):
         self.absorb(inbox)
         f = self.follower
         out: list[Publish] = []
-        if self.state is not None:
-            out += f.plan_if_event(tick, self.state.t, self.state.com, self.state.com_vel)
+        own = None if self.state is None else (self.state.t, self.state.com, self.state.com_vel)
+        out += f.plan_if_event(tick, own)
         sample = (tick + 1) // f.ticks_per_sample  # the command takes effect next tick
         plan = f.covering(sample)
         if plan is not None:

@@ -73,11 +73,17 @@ class PlanFollower:
                   and sent_by_agent(d.envelope.sender, m.agent, n)):  # fmt: skip
                 self.events.observe(m.agent - 1, m.t, m.com, m.com_vel)
 
-    def plan_if_event(self, tick: int, t: float, com: Array, com_vel: Array) -> list[Publish]:
-        """Homogeneous deployment: at an event tick, plan on the own state (t, com, com_vel) and the others'."""
+    def plan_if_event(self, tick: int, own: tuple[float, Array, Array] | None = None) -> list[Publish]:
+        """Homogeneous deployment: at an event tick, plan on the own state ``own = (t, com, com_vel)``
+        and the others' reported ones.
+
+        ``own`` is None before the world's first state has arrived (tick 0): the first domain is then
+        planned from the scenario's starts, as the leader's supervisor plans it.
+        """
         if self.events is None:
             return []
-        self.events.observe(self.index - 1, t, com, com_vel)
+        if own is not None:
+            self.events.observe(self.index - 1, *own)
         if not self.events.is_event(tick):
             return []
         plan = self.events.plan(tick)

@@ -75,13 +75,13 @@ class WBCAgentRole(FollowingAgentRole):
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         self.absorb(inbox)
         f = self.follower
-        if self.state is None:
-            return []
+        if self.state is None:  # tick 0: no state yet; the homogeneous planner plans domain 1 from the starts
+            return f.plan_if_event(tick)
         q, v, t = self.state.q, self.state.v, self.state.t
         out: list[Publish] = []
         com = self.agent.measure(q, v) if f.homogeneous or f.report_due(tick) else None
         if com is not None and f.homogeneous:
-            out += f.plan_if_event(tick, t, com.position, com.velocity)
+            out += f.plan_if_event(tick, (t, com.position, com.velocity))
         domain = min(tick // self.ticks_per_domain + 1, self.scenario.domains)
         if domain != self.domain:
             self._start_domain(domain, q, v)

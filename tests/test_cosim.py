@@ -70,6 +70,26 @@ def test_launch_in_process_equals_coloco_reduced_and_the_log_holds_the_whole_run
     assert sum(map(len, seqs.values())) == summary["messages"]
 
 
+def agent_roles_after_run(scenario) -> list:
+    roles = build_roles(scenario)
+    assert MemoryBus(f"t-{scenario.name}", roles).run(total_ticks(scenario) + 10).ok
+    return [r for r in roles if r.name.startswith("agent/")]
+
+
+def test_homogeneous_agents_plan_the_first_domain_at_tick_0_as_the_leader_does() -> None:
+    """Before the world's first state arrives, each agent plans domain 1 from the scenario's starts:
+    no agent walks a domain without a plan (it used to miss domain 1: 4-5 uncovered samples)."""
+    leader = load_scenario(SHORT)
+    homogeneous = dataclasses.replace(leader, deployment="homogeneous")
+    led, own = agent_roles_after_run(leader), agent_roles_after_run(homogeneous)
+    for agent in own:
+        events = agent.events.events
+        assert (events[0].sample, events[0].tick) == (0, 0)
+        assert [e.sample for e in events] == [d * leader.gait.samples_per_domain for d in range(leader.domains)]
+    assert [a.uncovered_samples for a in own] == [0] * len(own)  # the own plan acts from tick 0
+    assert max(a.uncovered_samples for a in led) == 1  # tick 0's command, before the leader's plan arrives
+
+
 @pytest.mark.parametrize("name", ["paper-n2", "paper-n3"])
 def test_paper_scenarios_converge_with_20_ms_and_5_percent_loss(name: str) -> None:
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
