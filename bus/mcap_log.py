@@ -252,8 +252,9 @@ def collect_metadata(
     Keys: ``run_id``, ``scenario`` (YAML text), ``network_profile`` (text), ``seed``,
     ``command_line`` (default: this process's), ``git_commit`` (``git rev-parse HEAD`` in ``repo``,
     default the coloco source tree; ``unknown`` if not a git checkout), ``git_dirty``
-    (``true``/``false``/``unknown``), ``python``, ``version.<distribution>`` for
-    :data:`VERSIONED_PACKAGES` (``not installed`` when absent), then ``extra``.
+    (``true``/``false``/``unknown``: does tracked code, not ``studies/`` or ``docs/``, differ from
+    the commit), ``python``, ``version.<distribution>`` for :data:`VERSIONED_PACKAGES` (``not
+    installed`` when absent), then ``extra``.
     """
     argv = list(sys.argv) if command_line is None else list(command_line)
     commit, dirty = _git_state(Path(repo) if repo is not None else Path(__file__).resolve().parent.parent)
@@ -276,15 +277,22 @@ def collect_metadata(
     return meta
 
 
+#: Folders of a checkout that hold outputs and prose, not code: a study writing its results into the
+#: committed ``studies/`` (or a regenerated ``docs/RESULTS.md``) does not make the code dirty.
+NOT_CODE = ("studies", "docs")
+
+
 def _git_state(repo: Path) -> tuple[str, str]:
-    """(commit, dirty) of the git checkout at ``repo``; ``("unknown", "unknown")`` if unavailable."""
+    """(commit, dirty) of the git checkout at ``repo``; ``("unknown", "unknown")`` if unavailable.
+    Dirty: a tracked file outside :data:`NOT_CODE` differs from the commit."""
     try:
         head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True,
                               text=True, timeout=5, check=False)
         if head.returncode != 0:
             return "unknown", "unknown"
-        status = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no"],
-                                capture_output=True, text=True, timeout=5, check=False)
+        status = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no", "--",
+                                 ".", *(f":(exclude){d}" for d in NOT_CODE)],
+                                capture_output=True, text=True, timeout=5, check=False)  # fmt: skip
         dirty = "unknown" if status.returncode != 0 else str(bool(status.stdout.strip())).lower()
         return head.stdout.strip() or "unknown", dirty
     except (OSError, subprocess.SubprocessError):

@@ -196,6 +196,26 @@ def test_collect_metadata_never_fails(tmp_path):
     assert here["git_commit"] == "unknown" or len(here["git_commit"]) == 40
 
 
+def test_git_dirty_means_changed_code_not_changed_study_outputs(tmp_path):
+    def git(*args: str) -> None:
+        subprocess.run(["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@localhost", *args],
+                       check=True, capture_output=True)  # fmt: skip
+
+    for name in ("agents/a.py", "studies/s/results.csv", "docs/RESULTS.md"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("0\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "init")
+    assert collect_metadata("r", repo=tmp_path)["git_dirty"] == "false"
+    (tmp_path / "studies/s/results.csv").write_text("1\n")
+    (tmp_path / "docs/RESULTS.md").write_text("1\n")
+    (tmp_path / "studies/s/new-run.json").write_text("{}")
+    assert collect_metadata("r", repo=tmp_path)["git_dirty"] == "false"
+    (tmp_path / "agents/a.py").write_text("1\n")
+    assert collect_metadata("r", repo=tmp_path)["git_dirty"] == "true"
+
+
 def test_rejections_and_events_are_logged(tmp_path):
     path = tmp_path / "run.mcap"
     with RunLog(path, {"run_id": RUN}) as log:
