@@ -5,7 +5,7 @@
 # leader deployment, agent <-> agent in the homogeneous one), for the paper's N = 2 and N = 3
 # scenarios, leader vs homogeneous deployment, latency compensation vs the plain scheme; and, in the
 # leader deployment, how far latency compensation reaches as its planning lead grows.
-# Run:  coloco sweep deploy/studies/comms-reduced.yaml --jobs 2      (format: docs/SWEEPS.md)
+# Run:  coloco sweep deploy/studies/comms-reduced.yaml --jobs 2 --out studies/comms-reduced      (format: docs/SWEEPS.md)
 
 name: comms-reduced
 description: >-

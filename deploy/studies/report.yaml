@@ -14,8 +14,8 @@ sections:
       individual MPC of Ref. [33] (each agent on its own LIP, ignoring the interaction forces) does not.
   - id: comms-reduced
     title: Communication effects (beyond the paper), reduced order
-    command: coloco sweep deploy/studies/comms-reduced.yaml --jobs 2 --out docs/sweeps/comms-reduced
-    out: docs/sweeps/comms-reduced
+    command: coloco sweep deploy/studies/comms-reduced.yaml --jobs 2 --out studies/comms-reduced
+    out: studies/comms-reduced
     claim: None (the paper assumes ideal communication); issue 5 asks where delay and loss break the scheme.
   - id: payload
     title: Unknown torso payload, full order (Sec. 6.1.1)
