@@ -9,14 +9,18 @@ were in flight one at a time, so the run that kills its worker is found and reco
 
 - :class:`LocalPoolExecutor` (default): a process pool on this machine, spawn start method.
 - :class:`InlineExecutor`: every run in the calling process, one after the other (debugging).
-- :class:`RayExecutor`, :class:`DaskExecutor`: sketches for clusters; they import their package
-  lazily and raise :class:`ExecutorUnavailableError` when it is missing (neither is a coloco
-  dependency). The run folders must be on storage the workers and the sweep share.
+- :class:`DaskExecutor`: a Dask cluster (``dask[distributed]``, the ``cluster`` extra), a local
+  one on loopback by default; tested here.
+- :class:`RayExecutor`: a sketch for Ray clusters, not run here.
+- Both import their package lazily and raise :class:`ExecutorUnavailableError` when it is missing.
+  On a cluster, the run folders must be on storage the workers and the sweep share.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import itertools
+import logging
 import multiprocessing
 import os
 from collections.abc import Callable
@@ -135,40 +139,67 @@ class RayExecutor:  # pragma: no cover - needs the ray package, not installed he
             self._ray.shutdown()
 
 
-class DaskExecutor:  # pragma: no cover - needs dask.distributed, not installed here
-    """Sketch: one Dask task per run on the scheduler at ``address`` (default: a local cluster).
+class DaskExecutor:
+    """One Dask task per run, on the scheduler at ``address`` or on a local cluster started here.
 
-    ``capacity`` = ``jobs`` or the cluster's thread count. Needs ``pip install "dask[distributed]"``.
+    The local cluster (no ``address``) has ``jobs`` (default: the CPU count) single-threaded worker
+    processes and binds only 127.0.0.1: scheduler, workers, nannies and the scheduler's HTTP routes
+    (health and metrics; the dashboard itself would need bokeh) listen on loopback, the latter on an
+    ephemeral port instead of the fixed 8787. Dask's own retries are off (``allowed-failures`` 0) there, so a run that
+    kills its worker comes back to the sweep at once, which re-runs it alone and records the crash.
+    On an existing cluster (``address``), what it allows is the cluster's business; ``capacity`` is
+    ``jobs`` or the cluster's thread count. Needs ``pip install "dask[distributed]"``.
     """
 
     def __init__(self, jobs: int | None = None, address: str | None = None, worker: Worker = execute_run):
         try:
-            from dask.distributed import Client
+            import dask
+            from dask.distributed import Client, LocalCluster
         except ImportError:
             reason = "--executor dask needs 'dask[distributed]' (pip install 'dask[distributed]')"
             raise ExecutorUnavailableError(f"{reason}; it is not a coloco dependency") from None
-        self._client = Client(address) if address else Client(processes=True, threads_per_worker=1)
+        self._cluster: Any = None
+        if address:
+            self._client = Client(address)
+        else:
+            n = max(1, jobs or os.cpu_count() or 1)
+            with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                             dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)  # fmt: skip
+            self._client = Client(self._cluster)
         self._worker = worker
+        self._submitted = itertools.count()
         self.capacity = max(1, jobs or sum(self._client.nthreads().values()))
+
+    @property
+    def worker_pids(self) -> list[int]:
+        """PIDs of the cluster's worker processes (for checks; empty on a remote cluster)."""
+        if self._cluster is None:
+            return []
+        return sorted(self._client.run(os.getpid).values())
 
     def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
         future: cf.Future[dict[str, Any]] = cf.Future()
-        task = self._client.submit(self._worker, spec, key=f"coloco-run-{spec.key}", pure=False)
+        # A key of its own per submission: a run re-submitted after a crash must not meet its erred task.
+        key = f"coloco-run-{spec.key}-{next(self._submitted)}"
+        task = self._client.submit(self._worker, spec, key=key, pure=False)
 
         def done(t: Any) -> None:
             try:
                 future.set_result(t.result())
-            except Exception as exc:
+            except BaseException as exc:  # the task erred or its worker died (KilledWorker)
                 future.set_exception(exc)
 
         task.add_done_callback(done)
         return future
 
     def recover(self) -> None:
-        pass  # the scheduler reschedules lost tasks itself
+        pass  # the nannies restart dead workers themselves
 
     def shutdown(self) -> None:
         self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
 
 
 def make_executor(name: str, jobs: int | None = None, address: str | None = None) -> Executor:

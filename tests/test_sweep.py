@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import procfs
 import pytest
 import yaml
 
@@ -22,7 +23,7 @@ from coloco.bus.profile_loader import parse_profile
 from coloco.cli import main as coloco_main
 from coloco.deploy.scenario import load_scenario
 from coloco.deploy.sweep import run_sweep, seed_major
-from coloco.deploy.sweep_executors import InlineExecutor, LocalPoolExecutor
+from coloco.deploy.sweep_executors import DaskExecutor, InlineExecutor, LocalPoolExecutor
 from coloco.deploy.sweep_grid import expand, grid_points
 from coloco.deploy.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
 from coloco.deploy.sweep_net import template_profile
@@ -111,13 +112,9 @@ def test_dry_run_lists_rows_to_run_identical_and_invalid(tmp_path: Path, capsys:
 
 
 @pytest.mark.parametrize("name", ["ray", "dask"])
-def test_a_missing_cluster_package_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixture, name: str) -> None:
-    try:
-        __import__(name)
-    except ImportError:
-        pass
-    else:
-        pytest.skip(f"{name} is installed: this checks the message when it is not")
+def test_a_missing_cluster_package_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixture,
+                                                     monkeypatch: pytest.MonkeyPatch, name: str) -> None:  # fmt: skip
+    monkeypatch.setitem(sys.modules, name, None)  # `import name` raises ImportError, installed or not
     assert coloco_main(["sweep", str(write_spec(tmp_path, {})), "--executor", name, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and f"--executor {name} needs" in err and "not a coloco dependency" in err
@@ -340,6 +337,53 @@ def crash_if_homogeneous(spec: Any) -> dict[str, Any]:
 def test_a_worker_that_dies_is_a_crash_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
     spec = load_spec(write_spec(tmp_path, {"keep_logs": False, "grid": {"deployment": ["homogeneous", "leader"]}}))
     result = run_sweep(spec, tmp_path / "out", LocalPoolExecutor(2, worker=crash_if_homogeneous), log=quiet())
+    by_dep = {r["axes"]["deployment"]: r for r in result.rows}
+    assert by_dep["homogeneous"]["status"] == "crash" and "worker died" in by_dep["homogeneous"]["error"]
+    assert by_dep["leader"]["status"] == "ok" and by_dep["leader"]["converged"]
+    assert result.crashed == 1
+
+
+# -- the Dask executor ---------------------------------------------------------------------------
+def dask_processes() -> list[int]:
+    """This process's children (the nannies) and theirs (the workers)."""
+    nannies = procfs.children(os.getpid())
+    return [*nannies, *(w for n in nannies for w in procfs.children(n))]
+
+
+def test_dask_local_cluster_runs_the_sweep_like_the_local_pool_on_loopback_only(tmp_path: Path) -> None:
+    spec = load_spec(write_spec(tmp_path, {"keep_logs": False, "grid": {"net.delay_ms": [0, 20]}}))
+    pool = LocalPoolExecutor(2)
+    try:
+        local = run_sweep(spec, tmp_path / "local", pool, log=quiet())
+    finally:
+        pool.shutdown()
+    before = set(procfs.children(os.getpid()))
+    executor = DaskExecutor(2)
+    try:
+        assert executor.capacity == 2 and len(executor.worker_pids) == 2
+        on_dask = run_sweep(spec, tmp_path / "dask", executor, log=quiet())
+        cluster = [os.getpid(), *dask_processes()]
+        held = procfs.sockets_of(cluster)
+        assert any(s.listening for _, s in held)  # the scheduler and the workers do listen ...
+        assert procfs.exposure(cluster) == []  # ... on loopback only, and nothing is UDP
+    finally:
+        executor.shutdown()
+    assert [r["status"] for r in on_dask.rows] == ["ok", "ok"]
+    for a, b in zip(local.rows, on_dask.rows, strict=True):
+        assert (a["key"], a["converged"], a["max_final_error_m"]) == (b["key"], b["converged"], b["max_final_error_m"])
+    assert procfs.wait_gone(set(procfs.children(os.getpid())) - before, timeout=10) == []  # the cluster is gone
+
+
+def test_a_run_that_kills_its_dask_worker_is_a_crash_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    cloudpickle = pytest.importorskip("cloudpickle")  # a dependency of dask.distributed
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test module
+    spec = load_spec(write_spec(tmp_path, {"keep_logs": False, "grid": {"deployment": ["homogeneous", "leader"]}}))
+    executor = DaskExecutor(2, worker=crash_if_homogeneous)
+    try:
+        result = run_sweep(spec, tmp_path / "out", executor, log=quiet())
+    finally:
+        executor.shutdown()
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
     by_dep = {r["axes"]["deployment"]: r for r in result.rows}
     assert by_dep["homogeneous"]["status"] == "crash" and "worker died" in by_dep["homogeneous"]["error"]
     assert by_dep["leader"]["status"] == "ok" and by_dep["leader"]["converged"]
