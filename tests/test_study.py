@@ -89,7 +89,7 @@ def test_bad_spec_exits_2_and_names_the_field(tmp_path: Path, capsys: pytest.Cap
 
 def test_shipped_specs_load_with_and_without_quick() -> None:
     for name, n_cases, quick_cases in (("payload", 9, ["N=2"]), ("bar", 8, ["N=2"]),
-                                       ("payload-one", 6, ["N=2", "N=2 individual"])):  # fmt: skip
+                                       ("payload-one", 9, ["N=2", "N=2 individual"])):  # fmt: skip
         full, quick = load_study(STUDIES / f"{name}.yaml"), load_study(STUDIES / f"{name}.yaml", quick=True)
         assert len(full.cases) == n_cases and [c.label for c in quick.cases] == quick_cases
         assert dict(full.overrides)["domains"] == 50 and dict(quick.overrides)["domains"] < 50
