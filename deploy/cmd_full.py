@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from coloco.deploy.fullorder import FullOrderRecord
 
 from coloco.deploy.scenario import load_scenario
+from coloco.stats import median_p99
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -80,7 +81,7 @@ def format_summary(s: dict, out: Path) -> str:
         f"{s['scenario']}: {verdict} ({s['outcome']}), N = {s['n_agents']}, {s['controller']}, {s['domains']} domains",
         f"  final COM error per agent (mm): {errs}  (tolerance {s['tolerance_m'] * 1000:.0f} mm)",
         f"  peak |τ| (N·m): {peak}; peak ‖δ‖ {s['peak_delta_norm']:.2f}; QP failures {s['qp_failures']}",
-        f"  agent tick {tick['median']:.3f} ms median / {tick['p99']:.3f} p99; MPC event {ev['median']:.2f} / "
-        f"{ev['p99']:.2f} ms; real-time factor {s['rtf']:.2f}",
+        f"  agent tick {median_p99(tick)} ms median / p99; MPC event {median_p99(ev, '.2f')} ms; "
+        f"real-time factor {s['rtf']:.2f}",
         f"  wrote {out}/summary.json",
     ])  # fmt: skip

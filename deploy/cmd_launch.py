@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from coloco.deploy.launch import LaunchOptions, launch
+from coloco.stats import median_p99
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,8 +70,8 @@ def _fullorder_lines(s: dict[str, Any]) -> list[str]:
         f"{s['tolerance_m'] * 1000:.0f} mm); fell: {fell or 'none'}",
         f"  peak torques (N·m): {peaks}; peak ‖δ‖ {s['peak_delta_norm']:.3g}; COM RMS error (mm) "
         + ", ".join(f"{e * 1000:.1f}" for e in s["com_rms_error_m"]),
-        f"  agent tick {tick['median']:.3f} ms median / {tick['p99']:.3f} ms p99; MPC event "
-        f"{ev['median']:.3f} / {ev['p99']:.3f} ms; {s['qp_failures']} QP fallbacks, {s['plan_failures']} plan failures",
+        f"  agent tick {median_p99(tick)} ms median / p99; MPC event {median_p99(ev)} ms; "
+        f"{s['qp_failures']} QP fallbacks, {s['plan_failures']} plan failures",
     ]  # fmt: skip
 
 
@@ -92,7 +93,7 @@ def format_launch_summary(s: dict[str, Any], out: Path) -> str:
                      f"max COP violation {s['max_cop_violation_m']:.1e} m; {s['qp_failures']} QP failures")  # fmt: skip
         ev = s["event_ms"]
         if ev["count"]:
-            lines.append(f"  MPC event {ev['median']:.3f} ms median / {ev['p99']:.3f} ms p99 over {ev['count']} events")
+            lines.append(f"  MPC event {median_p99(ev)} ms median / p99 over {ev['count']} events")
     if s.get("links"):
         lines.append(f"  {'link':<34} {'sent':>7} {'deliv':>7} {'drop':>6} {'dup':>5}   delay ms min/p50/p99/max")
         for ln in s["links"]:

@@ -12,6 +12,7 @@ from coloco.deploy.plots import plot_paths
 from coloco.deploy.reduced import run_reduced, run_reduced_bus
 from coloco.deploy.scenario import load_scenario
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+from coloco.stats import median_p99
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -58,8 +59,7 @@ def format_summary(s: dict, out: Path) -> str:
     """A short human summary of a reduced-order run."""
     errs = ", ".join(f"{e * 1000:.1f}" for e in s["final_error_m"])
     ev, so = s["event_ms"], s["solve_ms"]
-    timing = (f"event {ev['median']:.3f} ms median / {ev['p99']:.3f} p99, solve {so['median']:.3f} / {so['p99']:.3f}"
-              if ev["count"] else "no solved event")  # fmt: skip
+    timing = f"event {median_p99(ev)} ms median / p99, solve {median_p99(so)}" if ev["count"] else "no solved event"
     verdict = "CONVERGED" if s["converged"] else "NOT CONVERGED"
     return "\n".join([
         f"{s['scenario']}: {verdict} ({s['outcome']}), N = {s['n_agents']}, {s['controller']}/{s['deployment']}",

@@ -40,6 +40,7 @@ from coloco.models.gait import FootLayout
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
 from coloco.simhost.terrain import TerrainConfig
+from coloco.stats import summary_stats
 from coloco.supervisor.mpc import Plan, PlanningError
 
 Array = NDArray[np.float64]
@@ -184,15 +185,6 @@ class FullOrderResult:
     scenario: Scenario
     record: FullOrderRecord
     summary: dict[str, Any]
-
-
-def _stats(values: Array | list[float]) -> dict[str, float]:
-    a = np.asarray(values, float)
-    a = a[np.isfinite(a)]
-    if a.size == 0:
-        return {"median": float("nan"), "p99": float("nan"), "max": float("nan"), "count": 0}
-    return {"median": float(np.median(a)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
-            "count": int(a.size)}  # fmt: skip
 
 
 def _plan_samples(plan: Plan, i: int, n: int, k: int, n_g: int, T_s: float) -> tuple[Array, Array, Array]:
@@ -349,11 +341,11 @@ def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final
         "com_rms_error_m": np.sqrt(np.mean(com_err**2, axis=0)).tolist(),
         "com_max_error_m": com_err.max(axis=0).tolist(),
         "peak_bar_force_n": float(bar_force.max()) if bar_force.size else 0.0,
-        "agent_tick_ms": _stats(record.tick_ms[:n].ravel()),
-        "qp_solve_ms": _stats(record.solve_ms[:n].ravel()),
-        "model_ms": _stats(record.model_ms[:n].ravel()),
-        "world_step_ms": _stats(record.world_ms[:n]),
-        "event_ms": _stats([e["event_ms"] for e in events]),
+        "agent_tick_ms": summary_stats(record.tick_ms[:n]),
+        "qp_solve_ms": summary_stats(record.solve_ms[:n]),
+        "model_ms": summary_stats(record.model_ms[:n]),
+        "world_step_ms": summary_stats(record.world_ms[:n]),
+        "event_ms": summary_stats([e["event_ms"] for e in events]),
         "plan_failures": sum(e["status"] != "solved" for e in events),
         "qp_failures": int(sum(qp_failures)),
         "sim_s": sim_s,
