@@ -79,7 +79,7 @@ def main(args: argparse.Namespace) -> int:
         result = run_sweep(spec, out, executor, force=args.force, log=log, on_rows=refresh)
     finally:
         executor.shutdown()
-    info = _info(args, spec, out, result)
+    info = _info(args, spec, out, result, executor.capacity)
     figures = write_report(out, spec, result.rows, info, figures=not args.no_figures)
     (out / "sweep.json").write_text(json.dumps(info, indent=2) + "\n")
     print(f"{spec.name}: {len(result.rows)} rows; {result.executed} runs executed, {result.skipped} already done, "
@@ -101,7 +101,14 @@ def start(args: argparse.Namespace, out: Path) -> Executor | None:
     return executor
 
 
-def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepResult) -> dict[str, Any]:
+def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepResult, capacity: int) -> dict[str, Any]:
+    """sweep.json: the invocation (command, commit, date, counts, wall time, machine), the commits the
+    runs were made with, their worker time and ``rerun_s`` = worker time / ``capacity``, the wall
+    time a rerun from scratch would take at this capacity (a resumed invocation's own wall time says
+    nothing about that)."""
+    runs = list({r["key"]: r for r in result.rows}.values())
+    worker_s = sum(float(r.get("wall_s") or 0.0) for r in runs)
+    commits = list(dict.fromkeys(str(r["commit"]) for r in runs if r.get("status") == "ok" and r.get("commit")))
     command = ["coloco", "sweep", str(args.spec)]
     if args.jobs is not None:
         command += ["--jobs", str(args.jobs)]
@@ -114,6 +121,7 @@ def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepRes
         "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"), "executed": result.executed,
         "skipped": result.skipped, "failed": result.failed, "crashed": result.crashed, "rows": len(result.rows),
         "wall_s": result.wall_s, "wall": f"{result.wall_s:.0f} s", "out": str(out), "machine": machine(),
+        "commits": commits or [result.commit], "worker_s": worker_s, "rerun_s": worker_s / max(capacity, 1),
     }  # fmt: skip
 
 

@@ -138,7 +138,8 @@ def _overview(info: dict[str, Any] | None, kind: str | None) -> dict[str, str]:
     commits = info.get("commits") or [info.get("commit", "unknown")]
     runs = (f"{info.get('rows', '')} rows, {info.get('executed', '')} run" if kind == "sweep"
             else f"{info.get('trials', '')} trials")  # fmt: skip
-    wall = float(info.get("wall_s_total", info.get("wall_s", 0.0)))
+    # studies: the invocations that built the folder; sweeps: their runs' worker time over --jobs
+    wall = float(info.get("wall_s_total", info.get("rerun_s", info.get("wall_s", 0.0))))
     return {"commit": ", ".join(f"`{str(c)[:12]}`" for c in commits), "wall": f"{wall:.0f} s", "runs": runs,
             "date": str(info.get("date", "")), "machine": machine_text(info.get("machine")),
             "wall_s": f"{wall}"}  # fmt: skip
@@ -171,8 +172,10 @@ def rerun_text(rows: list[dict[str, str]]) -> str:
     """One line: the wall time a rerun of every section takes, from the sections' recorded wall times."""
     walls = [float(r["wall_s"]) for r in rows if r.get("wall_s")]
     missing = [r["section"] for r in rows if not r.get("wall_s")]
-    text = (f"A full rerun of the {len(walls)} sections that ran took {sum(walls) / 60:.0f} min of wall time "
-            "on the machine of each section (the commands one after another, each with the `--jobs` it names).")
+    text = (f"A full rerun of the {len(walls)} sections that ran takes about {sum(walls) / 60:.0f} min of wall time "
+            "on the machine of each section (the commands one after another, each with the `--jobs` it names; "
+            "a study's time is that of the invocations that built it, a sweep's the worker time of its runs over "
+            "its `--jobs`).")
     return text + (f" Not run yet: {'; '.join(missing)}." if missing else "")
 
 

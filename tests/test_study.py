@@ -295,7 +295,7 @@ def test_rerun_time_sums_the_sections_that_ran_and_names_the_others() -> None:
 
     rows = [{"section": "a", "wall_s": "60.0"}, {"section": "b", "wall_s": "120.0"}, {"section": "c", "wall_s": ""}]
     text = rerun_text(rows)
-    assert "2 sections that ran took 3 min" in text and text.endswith("Not run yet: c.")
+    assert "2 sections that ran takes about 3 min" in text and text.endswith("Not run yet: c.")
 
 
 def test_a_case_may_widen_its_own_bracket(tmp_path: Path) -> None:

@@ -9,6 +9,7 @@ import dataclasses
 import io
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -306,6 +307,24 @@ def test_resume_skips_finished_runs_and_redoes_only_a_missing_one(tiny: tuple[Pa
     third = run_sweep(spec, out, InlineExecutor(), log=quiet())
     assert (third.skipped, third.executed) == (3, 1)
     assert [r["key"] for r in third.rows if r["status"] == "ok" and not r["resumed"]] == [redo["key"]]
+
+
+def test_sweep_json_keeps_the_runs_worker_time_and_commits_across_a_resume(tiny: tuple[Path, Path, int],
+                                                                          tmp_path: Path) -> None:  # fmt: skip
+    spec_path, first_out, _ = tiny
+    out = tmp_path / "copy"
+    shutil.copytree(first_out, out)
+    first = json.loads((out / "sweep.json").read_text())
+    runs = {r["key"]: r for r in read_csv(out / "results.csv") if r["status"] == "ok"}
+    worker_s = sum(float(r["wall_s"]) for r in runs.values())
+    assert first["worker_s"] == pytest.approx(worker_s) and first["rerun_s"] == pytest.approx(worker_s / 2)
+    assert first["commits"] == sorted({r["commit"] for r in runs.values()})
+    assert coloco_main(["sweep", str(spec_path), "--jobs", "1", "--out", str(out), "--quiet", "--no-figures"]) == 1
+    again = json.loads((out / "sweep.json").read_text())
+    assert (again["executed"], again["skipped"], again["failed"]) == (0, 4, 2)  # the 2 invalid rows: nothing to run
+    assert again["worker_s"] == pytest.approx(worker_s)  # the resumed runs keep their recorded time
+    assert again["rerun_s"] == pytest.approx(worker_s)  # … over --jobs 1
+    assert again["wall_s"] < first["wall_s"]
 
 
 def test_runs_start_seed_by_seed_so_a_cut_off_sweep_holds_whole_seeds(tmp_path: Path) -> None:
