@@ -20,6 +20,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter, NullLocator
 
 from coloco.deploy.sweep_spec import FigureSpec, SweepSpec, default_figures
@@ -33,8 +36,8 @@ RUN_COLUMNS = (
 )  # fmt: skip
 #: Per-point columns after the axis columns, in order.
 POINT_COLUMNS = (
-    "runs", "failed", "success_rate", "final_error_mean_m", "final_error_max_m", "arrived", "arrival_mean_s",
-    "tracking_rms_mean_m", "dropped_mean",
+    "runs", "failed", "success_rate", "success_ci_low", "success_ci_high", "final_error_mean_m", "final_error_max_m",
+    "arrived", "arrival_mean_s", "tracking_rms_mean_m", "dropped_mean",
 )  # fmt: skip
 #: Metrics of the figures: (aggregate column, axis title, scale, log y).
 FIGURE_METRICS = (
@@ -66,6 +69,18 @@ def write_results_csv(path: Path, spec: SweepSpec, rows: list[dict[str, Any]]) -
                         *(cell(r.get(c)) for c in RUN_COLUMNS)])  # fmt: skip
 
 
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float | None, float | None]:
+    """The Wilson score interval of a success rate (95 % for the default z): (low, high), or
+    (None, None) for no runs. Unlike the normal approximation it stays inside [0, 1] and is not
+    empty at 0 % or 100 % (10 of 10 successes: 0.72 … 1)."""
+    if n == 0:
+        return None, None
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
 def aggregate(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
     """The :data:`POINT_COLUMNS` of a group of runs."""
     rows = list(rows)
@@ -78,10 +93,14 @@ def aggregate(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
     def mean(v: list[float]) -> float | None:
         return statistics.fmean(v) if v else None
 
+    successes = sum(bool(r.get("converged")) for r in rows)
+    low, high = wilson_interval(successes, len(rows))
     return {
         "runs": len(rows),
         "failed": len(rows) - len(ran),
-        "success_rate": sum(bool(r.get("converged")) for r in rows) / len(rows) if rows else None,
+        "success_rate": successes / len(rows) if rows else None,
+        "success_ci_low": low,
+        "success_ci_high": high,
         "final_error_mean_m": mean(errors),
         "final_error_max_m": max(errors) if errors else None,
         "arrived": len(arrivals),
@@ -112,7 +131,8 @@ def write_figures(out: Path, spec: SweepSpec, rows: list[dict[str, Any]]) -> lis
     """Every figure of the spec (or one per numeric axis); returns the files written."""
     written = []
     for fig_spec in default_figures(spec):
-        path = plot_figure(out, spec, fig_spec, rows)
+        plot = plot_outcomes if fig_spec.kind == "outcomes" else plot_figure
+        path = plot(out, spec, fig_spec, rows)
         if path is not None:
             written.append(path)
     return written
@@ -192,6 +212,59 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     return path
 
 
+#: Outcome classes of :func:`outcome_class`, in legend order, with their colours.
+OUTCOME_COLORS = {"success": "#2ca02c", "off target": "#ff7f0e", "fell or diverged": "#d62728",
+                  "error": "#7f7f7f"}  # fmt: skip
+
+
+def outcome_class(row: dict[str, Any]) -> str:
+    """A run's outcome as one of :data:`OUTCOME_COLORS`: it converged; it completed off target; it fell
+    (full order) or diverged (reduced order); or it did not run (error, crash)."""
+    if row["status"] != "ok":
+        return "error"
+    if row.get("converged"):
+        return "success"
+    outcome = str(row.get("outcome", ""))
+    return "fell or diverged" if outcome.startswith(("fell", "diverged")) else "off target"
+
+
+def plot_outcomes(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dict[str, Any]]) -> Path | None:
+    """One row of cells per grid point (its success count on the right), one column per seed, each
+    cell coloured by :func:`outcome_class`. None if no run is in the figure's blocks."""
+    use = [r for r in rows if not fig_spec.blocks or r["block"] in fig_spec.blocks]
+    if not use:
+        return None
+    points_ = _ordered(r["point"] for r in use)
+    seeds = _ordered(r["seed"] for r in use)
+    classes = list(OUTCOME_COLORS)
+    grid = np.full((len(points_), len(seeds)), np.nan)
+    for r in use:
+        grid[points_.index(r["point"]), seeds.index(r["seed"])] = classes.index(outcome_class(r))
+    labels = {r["point"]: ", ".join(f"{a}={v}" for a, v in r["axes"].items()) for r in use}
+    width = min(16.0, 3.0 + 0.14 * len(seeds))
+    fig, ax = plt.subplots(figsize=(width, 1.2 + 0.32 * len(points_)))
+    cmap = ListedColormap(list(OUTCOME_COLORS.values()))
+    ax.pcolormesh(np.arange(len(seeds) + 1) - 0.5, np.arange(len(points_) + 1) - 0.5, np.ma.masked_invalid(grid),
+                  cmap=cmap, vmin=-0.5, vmax=len(classes) - 0.5, edgecolors="white", linewidth=0.5)  # fmt: skip
+    ax.invert_yaxis()  # the first grid point on top
+    ax.set_yticks(range(len(points_)), [labels[p] for p in points_], fontsize=8)
+    step = max(1, len(seeds) // 25)
+    ax.set_xticks(range(0, len(seeds), step), [str(s) for s in seeds[::step]], fontsize=7)
+    ax.set_xlabel("seed")
+    for i, p in enumerate(points_):
+        mine = [r for r in use if r["point"] == p]
+        ok = sum(outcome_class(r) == "success" for r in mine)
+        ax.text(len(seeds) - 0.5 + 0.3, i, f"{ok}/{len(mine)}", va="center", fontsize=8)
+    handles = [Patch(color=c, label=k) for k, c in OUTCOME_COLORS.items()]
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.3 if len(points_) < 6 else -0.15),
+              ncol=len(handles), fontsize=8, frameon=False)  # fmt: skip
+    ax.set_title(fig_spec.title or f"{spec.name}: outcome of every run", fontsize=10)
+    path = out / f"{fig_spec.name or 'fig-outcomes'}.png"
+    fig.savefig(path, dpi=110, bbox_inches="tight")  # the labels, counts and legend sit outside the axes
+    plt.close(fig)
+    return path
+
+
 def _plain_log_labels(ax: Any) -> None:
     """Log-axis labels as 0.5, 2, 10 (not 5 × 10⁻¹); minor ticks labelled only within one decade."""
     ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:.3g}"))
@@ -213,6 +286,14 @@ def _ordered(items: Iterable[Any]) -> list[Any]:
 
 
 # -- markdown ------------------------------------------------------------------------------------
+def _success(p: dict[str, Any]) -> str:
+    """``"90% (60–98)"``: the success rate and, over more than one run, its 95 % Wilson interval in %."""
+    rate = _num(p["success_rate"], ".0%")
+    if p["runs"] < 2 or p["success_ci_low"] is None:
+        return rate
+    return f"{rate} ({100 * p['success_ci_low']:.0f}–{100 * p['success_ci_high']:.0f})"
+
+
 def _mm(v: float | None) -> str:
     return "" if v is None else f"{v * 1e3:.3g}"
 
@@ -242,7 +323,8 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
         f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall; "
         f"the runs took {sum(r.get('wall_s') or 0.0 for r in _unique(rows)):.0f} s of worker time in all",
-        "- success = converged (every agent within the scenario's tolerance of its target at the end); "
+        "- success = converged (every agent within the scenario's tolerance of its target at the end; in "
+        "brackets the 95 % Wilson interval of the rate, in %, over more than one run); "
         "arrival = first time from which all agents stay within it; COM tracking RMS = RMS distance of the "
         "COMs from the reference line (docs/SWEEPS.md)",
         "",
@@ -252,7 +334,7 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
     text += markdown_table(
         [*axes, "runs", "success", "final err. mean / max (mm)", "arrival mean (s)", "tracking RMS (mm)", "dropped"],
         ([*(p["axes"].get(a, "") for a in axes), str(p["runs"]) + (f" ({p['failed']} failed)" if p["failed"] else ""),
-          _num(p["success_rate"], ".0%"), f"{_mm(p['final_error_mean_m'])} / {_mm(p['final_error_max_m'])}",
+          _success(p), f"{_mm(p['final_error_mean_m'])} / {_mm(p['final_error_max_m'])}",
           _num(p["arrival_mean_s"]) + (f" ({p['arrived']}/{p['runs']})" if p["arrived"] < p["runs"] else ""),
           _mm(p["tracking_rms_mean_m"]), _num(p["dropped_mean"], ".0f")] for p in table),
     )  # fmt: skip

@@ -67,10 +67,13 @@ class Axis:
 
 @dataclass(frozen=True)
 class FigureSpec:
-    """A figure: metrics versus the numeric axis ``x``.
+    """A figure: metrics versus the numeric axis ``x``, or (``kind: outcomes``) every run's outcome.
 
     Attributes:
-        x: a numeric axis.
+        kind: ``metrics`` (success rate, final error, arrival, tracking versus ``x``) or ``outcomes``
+            (one cell per grid point × seed, coloured by outcome: which seeds fail, and whether the
+            same ones fail across grid points; ``x``, ``lines``, ``log_x`` do not apply).
+        x: a numeric axis (``metrics``).
         lines: axes whose value combinations are the lines (default: every other axis that varies).
         columns: an axis with one column of panels per value (optional).
         name: file stem (default ``fig-<x>``).
@@ -79,7 +82,8 @@ class FigureSpec:
         blocks: indices of the grid blocks whose rows are used (default: every block with ``x``).
     """
 
-    x: str
+    x: str = ""
+    kind: Literal["metrics", "outcomes"] = "metrics"
     lines: tuple[str, ...] = ()
     columns: str | None = None
     name: str | None = None
@@ -431,6 +435,12 @@ def _label(value: Any) -> str:
 
 def _check_figure(spec: SweepSpec, fig: FigureSpec, where: str) -> None:
     axes = spec.axes
+    if fig.kind == "outcomes":
+        for i, b in enumerate(fig.blocks):
+            require(0 <= b < len(spec.blocks), spec.file, f"{where}.blocks[{i}]",
+                    f"no grid block {b} (the grid has {len(spec.blocks)})")  # fmt: skip
+        return
+    require(bool(fig.x), spec.file, f"{where}.x", "a metrics figure needs a numeric axis x")
     require(fig.x in axes, spec.file, f"{where}.x", f"{fig.x!r} is not an axis of the grid (axes: {', '.join(axes)})")
     require(all(a.numeric for a in spec.axis(fig.x)), spec.file, f"{where}.x", f"axis {fig.x!r} has non-numeric values")
     for i, name in enumerate(fig.lines):

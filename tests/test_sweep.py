@@ -28,6 +28,7 @@ from coloco.deploy.sweep_executors import DaskExecutor, InlineExecutor, LocalPoo
 from coloco.deploy.sweep_grid import expand, grid_points
 from coloco.deploy.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
 from coloco.deploy.sweep_net import template_profile
+from coloco.deploy.sweep_report import outcome_class, wilson_interval, write_report
 from coloco.deploy.sweep_run import execute_run
 from coloco.deploy.sweep_spec import load_spec
 from coloco.errors import ConfigError
@@ -225,6 +226,46 @@ def test_tracking_rms_is_zero_on_the_reference_and_the_offset_beside_it() -> Non
     shifted = ref.copy()
     shifted[:, :, 1] += 0.003
     assert tracking_rms_m(scenario, shifted, dt) == pytest.approx(0.003)
+
+
+# -- the report ----------------------------------------------------------------------------------
+def test_wilson_interval_matches_its_closed_form_values() -> None:
+    assert wilson_interval(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)  # all succeeded: not [1, 1]
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)  # symmetric about 1/2
+    assert wilson_interval(1, 1) == pytest.approx((0.2065, 1.0), abs=1e-4)
+    assert wilson_interval(0, 0) == (None, None)
+    low, high = wilson_interval(37, 100)
+    assert low < 0.37 < high and high - low < 0.2
+
+
+def test_outcome_map_figure_and_the_success_interval_in_the_table(tmp_path: Path) -> None:
+    spec = load_spec(write_spec(tmp_path, {"seeds": [1, 2, 3], "grid": {"deployment": ["leader", "homogeneous"]},
+                                           "figures": [{"kind": "outcomes", "name": "fig-map"}]}))  # fmt: skip
+    runs = expand(spec, tmp_path)
+    fates = [{"converged": True, "outcome": "completed"}, {"converged": False, "outcome": "completed"},
+             {"converged": False, "outcome": "fell at t = 2 s (agent 1: ...)"}]  # fmt: skip
+    rows = []
+    for i, r in enumerate(runs):
+        fate = fates[i % 3] if r.point.labels()["deployment"] == "leader" else fates[0]
+        rows.append({"key": r.key, "label": r.label, "point": r.point.label, "block": r.point.block,
+                     "axes": r.point.labels(), "values": {}, "seed": r.seed, "status": "ok", **fate})  # fmt: skip
+    rows[-1] = {**rows[-1], "status": "crash", "converged": False}
+    assert [outcome_class(r) for r in rows] == ["success", "off target", "fell or diverged", "success", "success",
+                                                "error"]  # fmt: skip
+    figures = write_report(tmp_path / "out", spec, rows, {})
+    assert [f.name for f in figures] == ["fig-map.png"] and figures[0].stat().st_size > 5000
+    table = (tmp_path / "out" / "results.md").read_text()
+    assert "| leader | 3 | 33% (6–79) |" in table and "| homogeneous | 3 (1 failed) | 67% (21–94) |" in table
+    assert "![fig-map](fig-map.png)" in table
+
+
+def test_an_outcomes_figure_needs_no_axis_but_a_metrics_figure_does(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"figures\[0\]\.x: a metrics figure needs a numeric axis x"):
+        load_spec(write_spec(tmp_path, {"grid": {"net.delay_ms": [0, 10]}, "figures": [{"name": "f"}]}))
+    with pytest.raises(ConfigError, match=r"figures\[0\]\.blocks\[0\]: no grid block 3"):
+        load_spec(write_spec(tmp_path, {"grid": {"net.delay_ms": [0, 10]}, "figures": [{"kind": "outcomes",
+                                                                                         "blocks": [3]}]}))  # fmt: skip
 
 
 # -- a tiny sweep --------------------------------------------------------------------------------

@@ -22,3 +22,5 @@ overrides:
 grid:
   scenario: {n2: ../scenarios/full-n2.yaml, n3: ../scenarios/full-n3.yaml}
   controller: [supervisory, individual]
+figures:
+  - {kind: outcomes, name: fig-outcomes, title: "terrain: every run's outcome (one ground profile per seed)"}
