@@ -356,15 +356,15 @@ def test_sweep_json_keeps_the_runs_worker_time_and_commits_across_a_resume(tiny:
     out = tmp_path / "copy"
     shutil.copytree(first_out, out)
     first = json.loads((out / "sweep.json").read_text())
-    runs = {r["key"]: r for r in read_csv(out / "results.csv") if r["status"] == "ok"}
-    worker_s = sum(float(r["wall_s"]) for r in runs.values())
-    assert first["worker_s"] == pytest.approx(worker_s) and first["rerun_s"] == pytest.approx(worker_s / 2)
-    assert first["commits"] == sorted({r["commit"] for r in runs.values()})
+    assert first["worker_s"] > 0 and first["rerun_s"] == pytest.approx(first["worker_s"] / 2)  # --jobs 2
     assert coloco_main(["sweep", str(spec_path), "--jobs", "1", "--out", str(out), "--quiet", "--no-figures"]) == 1
     again = json.loads((out / "sweep.json").read_text())
     assert (again["executed"], again["skipped"], again["failed"]) == (0, 4, 2)  # the 2 invalid rows: nothing to run
-    assert again["worker_s"] == pytest.approx(worker_s)  # the resumed runs keep their recorded time
-    assert again["rerun_s"] == pytest.approx(worker_s)  # … over --jobs 1
+    summaries = [json.loads(f.read_text())["sweep"] for f in (out / "runs").glob("*/summary.json")]
+    assert len(summaries) == 4
+    worker_s = sum(s["wall_s"] for s in summaries)  # what the runs recorded (another test may redo one)
+    assert again["worker_s"] == pytest.approx(worker_s) and again["rerun_s"] == pytest.approx(worker_s)  # --jobs 1
+    assert sorted(again["commits"]) == sorted({s["commit"] for s in summaries})
     assert again["wall_s"] < first["wall_s"]
 
 
