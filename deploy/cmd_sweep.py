@@ -4,10 +4,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
 import io
 import json
 import shlex
+import signal
 import sys
 import time
 from pathlib import Path
@@ -75,17 +77,30 @@ def main(args: argparse.Namespace) -> int:
             last[0] = time.monotonic()
             write_results_csv(out / "results.csv", spec, rows)
 
+    previous = signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops the sweep as Ctrl-C does
     try:
         result = run_sweep(spec, out, executor, force=args.force, log=log, on_rows=refresh)
+        if result.interrupted:
+            print(f"coloco sweep {spec.name}: interrupted; waiting for the runs in flight to end (their folders "
+                  "are resumed next time), then writing the tables of the finished runs", file=sys.stderr, flush=True)
     finally:
-        executor.shutdown()
+        signal.signal(signal.SIGTERM, previous)
+        with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: do not wait
+            executor.shutdown()
     info = _info(args, spec, out, result, executor.capacity)
     figures = write_report(out, spec, result.rows, info, figures=not args.no_figures)
     (out / "sweep.json").write_text(json.dumps(info, indent=2) + "\n")
     print(f"{spec.name}: {len(result.rows)} rows; {result.executed} runs executed, {result.skipped} already done, "
           f"{result.failed} failed, {result.crashed} crashed; {info['wall']} wall")  # fmt: skip
     print(f"  wrote {out}/results.csv, points.csv, results.md" + (f" and {len(figures)} figures" if figures else ""))
+    if result.interrupted:
+        print(f"  INTERRUPTED: {info['finished_runs']} of {info['total_runs']} runs finished; the same command resumes")
+        return 130
     return 0 if result.failed + result.crashed == 0 else 1
+
+
+def _interrupt(signum: int, _frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def start(args: argparse.Namespace, out: Path) -> Executor | None:
@@ -122,6 +137,7 @@ def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepRes
         "skipped": result.skipped, "failed": result.failed, "crashed": result.crashed, "rows": len(result.rows),
         "wall_s": result.wall_s, "wall": f"{result.wall_s:.0f} s", "out": str(out), "machine": machine(),
         "commits": commits or [result.commit], "worker_s": worker_s, "rerun_s": worker_s / max(capacity, 1),
+        "interrupted": result.interrupted, "finished_runs": len(runs), "total_runs": len({r.key for r in result.runs}),
     }  # fmt: skip
 
 

@@ -6,7 +6,8 @@ their finished summary, runs the others seed by seed (:func:`seed_major`), at mo
 ``executor.capacity`` at a time, and turns every run — finished, skipped, failed or crashed — into
 one row. A run that fails is a row with its error; a worker that dies makes the runs it was
 running re-run one at a time, and the one that dies again alone is a row with status ``crash``.
-Nothing a run does ends the sweep.
+Nothing a run does ends the sweep; Ctrl-C (KeyboardInterrupt) does, returning the rows finished so
+far with ``interrupted`` set.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ class SweepResult:
     wall_s: float = 0.0
     commit: str = "unknown"
     runs: list[RunSpec] = field(default_factory=list)
+    interrupted: bool = False  # stopped by Ctrl-C (or SIGTERM): ``rows`` holds the runs finished until then
 
 
 def current_commit() -> str:
@@ -197,35 +199,47 @@ def run_sweep(
     quarantine: deque[RunSpec] = deque()
     inflight: dict[cf.Future[dict[str, Any]], tuple[RunSpec, bool]] = {}
     try:
-        while todo or quarantine or inflight:
-            if quarantine:  # after a worker died: its runs one at a time, to find the culprit
-                if not inflight:
-                    s = quarantine.popleft()
-                    inflight[executor.submit(s)] = (s, True)
-            else:
-                while todo and len(inflight) < executor.capacity:
-                    s = todo.popleft()
-                    inflight[executor.submit(s)] = (s, False)
-            finished, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
-            broken = False
-            for fut in finished:
-                s, alone = inflight.pop(fut)
-                try:
-                    outcome = fut.result()
-                except BaseException as exc:  # the worker died, not the run (execute_run never raises)
-                    if isinstance(exc, KeyboardInterrupt):
-                        raise
-                    broken = True
-                    if alone:
-                        record(s, {"key": s.key, "status": "crash", "error": f"worker died: {type(exc).__name__}: "
-                                   f"{exc}".splitlines()[0]})  # fmt: skip
-                    else:
-                        quarantine.append(s)
-                    continue
-                record(s, outcome)
-            if broken:
-                executor.recover()
+        _loop(todo, quarantine, inflight, executor, record)
+    except KeyboardInterrupt:  # finished runs are in their folders and rows; the caller reports them
+        result.interrupted = True
+        for fut in inflight:
+            fut.cancel()
     finally:
         result.rows = [r for r in rows if r is not None]
         result.wall_s = time.monotonic() - wall0
     return result
+
+
+def _loop(todo: deque[RunSpec], quarantine: deque[RunSpec],
+          inflight: dict[cf.Future[dict[str, Any]], tuple[RunSpec, bool]], executor: Executor,
+          record: Callable[[RunSpec, dict[str, Any]], None]) -> None:  # fmt: skip
+    """Keep ``executor.capacity`` runs in flight until none is left; a worker that dies makes its runs
+    re-run one at a time (``quarantine``), and the one that dies alone is recorded as a crash."""
+    while todo or quarantine or inflight:
+        if quarantine:  # after a worker died: its runs one at a time, to find the culprit
+            if not inflight:
+                s = quarantine.popleft()
+                inflight[executor.submit(s)] = (s, True)
+        else:
+            while todo and len(inflight) < executor.capacity:
+                s = todo.popleft()
+                inflight[executor.submit(s)] = (s, False)
+        finished, _ = cf.wait(list(inflight), return_when=cf.FIRST_COMPLETED)
+        broken = False
+        for fut in finished:
+            s, alone = inflight.pop(fut)
+            try:
+                outcome = fut.result()
+            except BaseException as exc:  # the worker died, not the run (execute_run never raises)
+                if isinstance(exc, KeyboardInterrupt):
+                    raise
+                broken = True
+                if alone:
+                    record(s, {"key": s.key, "status": "crash", "error": f"worker died: {type(exc).__name__}: "
+                               f"{exc}".splitlines()[0]})  # fmt: skip
+                else:
+                    quarantine.append(s)
+                continue
+            record(s, outcome)
+        if broken:
+            executor.recover()

@@ -323,6 +323,8 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
         f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall; "
         f"the runs took {sum(r.get('wall_s') or 0.0 for r in _unique(rows)):.0f} s of worker time in all",
+        *([f"- **interrupted** with {info.get('finished_runs')} of {info.get('total_runs')} runs finished: the "
+           "tables hold those; the same command resumes the rest"] if info.get("interrupted") else []),
         "- success = converged (every agent within the scenario's tolerance of its target at the end; in "
         "brackets the 95 % Wilson interval of the rate, in %, over more than one run); "
         "arrival = first time from which all agents stay within it; COM tracking RMS = RMS distance of the "

@@ -9,7 +9,9 @@ import dataclasses
 import io
 import json
 import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -376,6 +378,38 @@ def test_runs_start_seed_by_seed_so_a_cut_off_sweep_holds_whole_seeds(tmp_path: 
     assert [r.seed for r in ordered] == [7, 7, 3, 3, 5, 5]
     assert [r.point.label for r in ordered[:2]] == [runs[0].point.label, runs[3].point.label]
     assert sorted(r.key for r in ordered) == sorted(r.key for r in runs)
+
+
+def test_sigterm_stops_the_sweep_with_the_tables_of_the_finished_runs_and_the_rerun_resumes(tmp_path: Path) -> None:
+    spec = write_spec(tmp_path, {"seeds": [0, 1, 2, 3], "keep_logs": False, "grid": {"net.delay_ms": [0, 10]}})
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "coloco", "sweep", str(spec), "--jobs", "1", "--out", str(out), "--no-figures"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:  # progress: one line per finished run
+            if line.startswith("[1/8]"):
+                break
+        workers = procfs.children(proc.pid)
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, stderr
+    assert "interrupted; waiting for the runs in flight" in stderr
+    assert "INTERRUPTED:" in stdout and "of 8 runs finished; the same command resumes" in stdout
+    finished = read_csv(out / "results.csv")
+    assert 1 <= len(finished) < 8 and all(r["status"] == "ok" for r in finished)
+    assert "**interrupted** with" in (out / "results.md").read_text()
+    assert json.loads((out / "sweep.json").read_text())["interrupted"] is True
+    assert procfs.wait_gone(workers, timeout=10) == []  # the pool's workers ended with the sweep
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    resumed = re.search(r"(\d+) rows \(\d+ runs\) already finished", again.stderr)
+    assert resumed and int(resumed.group(1)) >= len(finished)  # (the run in flight at the signal may have ended)
+    assert len(read_csv(out / "results.csv")) == 8
 
 
 def test_a_run_that_raises_is_an_error_result_not_an_exception(tmp_path: Path) -> None:
