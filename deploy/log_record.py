@@ -66,7 +66,12 @@ def record_from_log(path: str | Path, scenario: Scenario, planner: str | None = 
 
 def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderRecord, Array, list[str | None], int]:
     """A full-order run rebuilt from its log: the per-tick record (from ``diag/agent/*`` and
-    ``truth/full``), each agent's last measured model COM (N, 2), fall reasons, domains walked."""
+    ``truth/full``), each agent's last measured model COM (N, 2), fall reasons, domains walked.
+
+    An agent's first diagnostic is sent at tick 1 (its first state arrives one tick after the world's
+    first step); the ticks before hold its first measured and desired COM, not zeros (a zero row
+    read as a COM at the origin: a spurious 1 m sample in the COM paths and the tracking RMS).
+    """
     from coloco.deploy.fullorder import FullOrderRecord  # PyBullet only where needed
 
     n = scenario.n_agents
@@ -85,9 +90,15 @@ def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderR
     n_bars = len(truths[0].bar_forces) // 6 if truths else 0
     record = FullOrderRecord.allocate(T, n, n_bars, 1e-3)
     final = np.full((n, 2), np.nan)
+    first = np.full(n, T)  # each agent's first tick with a diagnostic
     for tick, m in diags:
         record.store(tick, m.agent - 1, m, m.com, m.com_ref)
         final[m.agent - 1] = m.com[:2]
+        first[m.agent - 1] = min(first[m.agent - 1], tick)
+    for i, k in enumerate(first):  # before its first state arrives (tick 0) an agent stands at its first COM
+        if 0 < k < T:
+            record.com[:k, i] = record.com[k, i]
+            record.com_ref[:k, i] = record.com_ref[k, i]
     for tau_env, m in _decoded(path, ["cmd/agent/*"]):
         if isinstance(m, TorqueCommand):
             record.tau[tau_env.tick, m.agent - 1] = m.tau
