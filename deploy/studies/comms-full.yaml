@@ -3,8 +3,9 @@
 # at 1 kHz): one-way delay with normal jitter (std 20 %) and loss (Bernoulli, or Gilbert-Elliott bursts of
 # 4) on the wireless links (agents <-> supervisor, agent <-> agent; the onboard simhost <-> agent links stay
 # ideal), N = 2 with and without the unknown 20 kg payload, leader vs homogeneous deployment, latency
-# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload); and N = 3 (bent line)
-# with prediction at 0 and 100 ms, without and with 20 % loss. 34 runs, 20-40 min on 2 cores.
+# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload):
+# delay 0, 10, 20, 50, 100 ms; loss 5, 20, 40 % (Bernoulli) and 20 % in bursts. And N = 3 (bent line) with
+# prediction at 0 and 100 ms, without and with 20 % loss. 54 runs, about 1 h on 2 cores.
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
@@ -23,18 +24,24 @@ grid:
     comms:
       predict: {predict_stale: true}
       plain: {predict_stale: false}
-    net.delay_ms: [0, 20, 100]
+    net.delay_ms: [0, 10, 20, 50, 100]
   - scenario: {n2-payload20: ../scenarios/full-n2-payload20.yaml}
     deployment: [leader, homogeneous]
     comms:
       predict: {predict_stale: true}
-    net.delay_ms: [0, 20, 100]
+    net.delay_ms: [0, 10, 20, 50, 100]
   - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
     deployment: [leader, homogeneous]
     comms:
       predict: {predict_stale: true}
     net.loss_model: [bernoulli, gilbert_elliott]
     net.loss: [0.2]
+  - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+    net.loss_model: [bernoulli]
+    net.loss: [0.05, 0.4]
   - scenario: {n3: ../scenarios/full-n3.yaml}
     deployment: [leader, homogeneous]
     comms:
