@@ -17,7 +17,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from coloco.deploy.cmd_sweep import add_run_options, start
+from coloco.deploy.cmd_sweep import add_run_options, start, stoppable
 from coloco.deploy.study_bisect import Bisection, run_study, summary_text
 from coloco.deploy.study_spec import BisectSpec, load_study, trial_run
 from coloco.deploy.sweep import current_commit
@@ -77,10 +77,11 @@ def main(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"coloco study {spec.name}: {len(spec.cases)} cases, {executor.capacity} trials at a time, into {out}/",
               file=sys.stderr, flush=True)  # fmt: skip
-    try:
+    with stoppable(executor):
         result = run_study(spec, out, executor, force=args.force, log=io.StringIO() if args.quiet else None)
-    finally:
-        executor.shutdown()
+        if result.interrupted:
+            print(f"coloco study {spec.name}: interrupted; waiting for the trials in flight to end (their folders "
+                  "are resumed next time), then writing what finished", file=sys.stderr, flush=True)  # fmt: skip
     from coloco.deploy.study_report import write_study
 
     command = ["coloco", "study", str(args.spec)] + (["--quick"] if args.quick else []) + _out_arg(args)
@@ -92,6 +93,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"  {case.label}: {summary_text(result.bisections[case.label], unit)}")
     print(f"{spec.name}: {len(result.trials)} trials ({result.executed} run, {result.resumed} reused, "
           f"{result.failed} failed to run); {result.wall_s:.0f} s wall; wrote {out}/results.md")  # fmt: skip
+    if result.interrupted:
+        print("  INTERRUPTED: the cases marked 'running' are not done; the same command resumes them")
+        return 130
     return 0 if result.failed == 0 else 1
 
 

@@ -12,6 +12,7 @@ import shlex
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -77,16 +78,11 @@ def main(args: argparse.Namespace) -> int:
             last[0] = time.monotonic()
             write_results_csv(out / "results.csv", spec, rows)
 
-    previous = signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM stops the sweep as Ctrl-C does
-    try:
+    with stoppable(executor):
         result = run_sweep(spec, out, executor, force=args.force, log=log, on_rows=refresh)
         if result.interrupted:
             print(f"coloco sweep {spec.name}: interrupted; waiting for the runs in flight to end (their folders "
                   "are resumed next time), then writing the tables of the finished runs", file=sys.stderr, flush=True)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-        with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: do not wait
-            executor.shutdown()
     info = _info(args, spec, out, result, executor.capacity)
     figures = write_report(out, spec, result.rows, info, figures=not args.no_figures)
     (out / "sweep.json").write_text(json.dumps(info, indent=2) + "\n")
@@ -97,6 +93,20 @@ def main(args: argparse.Namespace) -> int:
         print(f"  INTERRUPTED: {info['finished_runs']} of {info['total_runs']} runs finished; the same command resumes")
         return 130
     return 0 if result.failed + result.crashed == 0 else 1
+
+
+@contextlib.contextmanager
+def stoppable(executor: Executor) -> Iterator[None]:
+    """Inside: SIGTERM raises KeyboardInterrupt as Ctrl-C does (the sweep or study stops and writes what
+    finished). On leaving: the executor is shut down, waiting for the runs in flight unless a second
+    Ctrl-C says not to."""
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        with contextlib.suppress(KeyboardInterrupt):
+            executor.shutdown()
 
 
 def _interrupt(signum: int, _frame: Any) -> None:

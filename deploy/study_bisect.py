@@ -109,6 +109,7 @@ class StudyResult:
     commit: str = "unknown"
     shared: int = 0
     runs: dict[str, RunSpec] = field(default_factory=dict)
+    interrupted: bool = False  # stopped by Ctrl-C (or SIGTERM): the cases not done are still "running"
 
 
 def trial_record(run: RunSpec, outcome: dict[str, Any], order: int, resumed: bool) -> dict[str, Any]:
@@ -179,7 +180,11 @@ class _Progress:
 
 
 def summary_text(b: Bisection, unit: str = "") -> str:
-    """``23 kg (fails at 24 kg)``, ``≥ 70 kg``, ``< 0 kg``."""
+    """``23 kg (fails at 24 kg)``, ``≥ 70 kg``, ``< 0 kg``; a bisection cut off: ``running: …``."""
+    if b.verdict == "running":
+        known = [f"carried {b.carried:g}{unit}" if b.carried is not None else "",
+                 f"fails at {b.failing:g}{unit}" if b.failing is not None else ""]  # fmt: skip
+        return "running: " + (", ".join(k for k in known if k) or "nothing finished")
     if b.verdict == "≥ hi":
         return f"≥ {b.carried:g}{unit}"
     if b.verdict == "< lo":
@@ -270,6 +275,10 @@ def run_study(spec: BisectSpec, out: Path, executor: Executor, *, force: bool = 
                     finish(case, case_run, outcome, False)
             if broken:
                 executor.recover()
+    except KeyboardInterrupt:  # the finished trials are recorded; the caller writes them out
+        result.interrupted = True
+        for fut in inflight:
+            fut.cancel()
     finally:
         result.wall_s = time.monotonic() - wall0
     return result

@@ -88,7 +88,10 @@ def _num(v: float | None, unit: str = "") -> str:
 
 
 def carried_text(s: dict[str, Any], unit: str) -> str:
-    """The case's answer: ``23 kg``, ``≥ 70 kg`` or ``< 0 kg`` (nothing tried succeeded)."""
+    """The case's answer: ``23 kg``, ``≥ 70 kg`` or ``< 0 kg`` (nothing tried succeeded); a case whose
+    bisection was cut off: ``≥ 23 kg so far`` (or ``running``)."""
+    if s["verdict"] == "running":
+        return f"≥ {_num(s['carried'], unit)} so far" if s["carried"] is not None else "running"
     if s["verdict"] == "≥ hi":
         return f"≥ {_num(s['carried'], unit)}"
     if s["verdict"] == "< lo":

@@ -8,6 +8,9 @@ from __future__ import annotations
 import io
 import json
 import math
+import signal
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -306,3 +309,31 @@ def test_a_case_may_widen_its_own_bracket(tmp_path: Path) -> None:
     bad = write_spec(tmp_path, cases=[{"label": "a", "scenario": str(FULL_N3), "hi": spec.lo}])
     with pytest.raises(ConfigError, match=r"cases\[0\]\.hi"):
         load_study(bad)
+
+
+def test_sigterm_stops_a_study_with_what_finished_and_the_rerun_completes_it(tmp_path: Path) -> None:
+    """A bisection cut off by SIGTERM after its first trial: exit 130, the case marked running, and the
+    same command finishes it, reusing that trial."""
+    path = write_spec(tmp_path, overrides={"domains": 3}, lo=0, hi=200, resolution=50)
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "coloco", "study", str(path), "--jobs", "1", "--out", str(out), "--no-figures"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        for line in proc.stderr:  # a line per trial started and finished
+            if line.startswith("[1/"):
+                break
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, stderr
+    assert "INTERRUPTED: the cases marked 'running' are not done" in stdout and "N=2: running" in stdout
+    data = json.loads((out / "results.json").read_text())
+    assert data["cases"][0]["verdict"] == "running" and 1 <= len(data["trials"]) < 4
+    again = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    done = json.loads((out / "results.json").read_text())
+    assert done["cases"][0]["verdict"] != "running" and done["study"]["resumed"] >= 1
