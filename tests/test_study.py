@@ -8,7 +8,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +15,7 @@ from typing import Any
 
 import pytest
 import yaml
+from cli_stop import sigterm_after_first_result
 
 from coloco.cli import main as coloco_main
 from coloco.deploy.results_doc import results_doc
@@ -317,19 +317,9 @@ def test_sigterm_stops_a_study_with_what_finished_and_the_rerun_completes_it(tmp
     path = write_spec(tmp_path, overrides={"domains": 3}, lo=0, hi=200, resolution=50)
     out = tmp_path / "out"
     command = [sys.executable, "-m", "coloco", "study", str(path), "--jobs", "1", "--out", str(out), "--no-figures"]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert proc.stderr is not None
-        for line in proc.stderr:  # a line per trial started and finished
-            if line.startswith("[1/"):
-                break
-        proc.send_signal(signal.SIGTERM)
-        stdout, stderr = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130, stderr
+    stopped = sigterm_after_first_result(command)
+    stdout = stopped.stdout
+    assert stopped.returncode == 130, stopped.stderr
     assert "INTERRUPTED: the cases marked 'running' are not done" in stdout and "N=2: running" in stdout
     data = json.loads((out / "results.json").read_text())
     assert data["cases"][0]["verdict"] == "running" and 1 <= len(data["trials"]) < 4

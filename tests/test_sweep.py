@@ -11,7 +11,6 @@ import json
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 import procfs
 import pytest
 import yaml
+from cli_stop import sigterm_after_first_result
 
 from coloco.bus.profile_loader import parse_profile
 from coloco.cli import main as coloco_main
@@ -384,20 +384,9 @@ def test_sigterm_stops_the_sweep_with_the_tables_of_the_finished_runs_and_the_re
     spec = write_spec(tmp_path, {"seeds": [0, 1, 2, 3], "keep_logs": False, "grid": {"net.delay_ms": [0, 10]}})
     out = tmp_path / "out"
     command = [sys.executable, "-m", "coloco", "sweep", str(spec), "--jobs", "1", "--out", str(out), "--no-figures"]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert proc.stderr is not None
-        for line in proc.stderr:  # progress: one line per finished run
-            if line.startswith("[1/8]"):
-                break
-        workers = procfs.children(proc.pid)
-        proc.send_signal(signal.SIGTERM)
-        stdout, stderr = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130, stderr
+    stopped = sigterm_after_first_result(command)
+    stdout, stderr, workers = stopped.stdout, stopped.stderr, stopped.children
+    assert stopped.returncode == 130, stderr
     assert "interrupted; waiting for the runs in flight" in stderr
     assert "INTERRUPTED:" in stdout and "of 8 runs finished; the same command resumes" in stdout
     finished = read_csv(out / "results.csv")
