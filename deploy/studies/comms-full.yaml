@@ -48,3 +48,11 @@ grid:
       predict: {predict_stale: true}
     net.delay_ms: [0, 100]
     net.loss: [0, 0.2]
+
+figures:
+  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1], columns: scenario, lines: [deployment, comms], log_x: true,
+     title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
+  - {name: fig-loss, x: net.loss, blocks: [2, 3], columns: scenario, lines: [deployment, net.loss_model],
+     title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
+  - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
+     title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
