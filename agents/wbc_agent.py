@@ -69,6 +69,7 @@ class WBCAgentRole(FollowingAgentRole):
         self._plan_sample = -1
         self._domain_start_state: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
         self.predict_delay = True
+        self.rebuild_late = self.scenario.comms.late_plan == "rebuild"
         self._model = self.agent.dynamics.model
         self._v_prev: np.ndarray | None = None
 
@@ -85,8 +86,8 @@ class WBCAgentRole(FollowingAgentRole):
         domain = min(tick // self.ticks_per_domain + 1, self.scenario.domains)
         if domain != self.domain:
             self._start_domain(domain, q, v)
-        elif self._late_plan_for(domain):
-            self._start_domain(domain, q, v, late=True)
+        elif self._late_plan_for(domain) and (self.rebuild_late or self._plan_sample < 0):
+            self._start_domain(domain, q, v, late=True)  # ('keep' still takes a plan for a domain that had none)
         q_ctl, v_ctl, t_ctl = self._predicted(q, v, t)
         diag = self.agent.step(q_ctl, v_ctl, t_ctl, measured=(q, v, t))
         dyn = self.agent.dynamics

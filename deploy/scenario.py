@@ -140,11 +140,18 @@ class CommsSpec:
             full-order world, where predicting 30 ms ahead with the LIP from measured robot states
             leaves a gap between plan and robot (final error 45 mm vs 1.4 mm, docs/COSIM.md);
             full-order agents instead rebuild their references when a late plan arrives.
+        late_plan: what a full-order agent does with a plan for the current domain that arrives
+            after the domain started: ``rebuild`` its references and swing-foot targets at once, from
+            the state measured at the domain start (default); or ``keep`` walking the domain on the
+            previous plan (which covers it: the horizon is two domains), using the new one from the
+            next domain on (a domain no plan covered at its start takes the late plan at once). The
+            reduced-order agents apply every plan's COPs as they arrive.
     """
 
     com_period_ms: int = 10
     predict_stale: bool = True
     plan_lead_ms: int | None = None
+    late_plan: Literal["rebuild", "keep"] = "rebuild"
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",

@@ -111,3 +111,21 @@ def test_diagnostics_carry_outputs_and_rates_consistent_over_ticks(short_full) -
     scale = np.median(np.abs(mid))
     assert scale > 1e-4  # the rates are not trivially zero (≈ 1 mm/s here)
     assert np.median(err) < 0.1 * scale
+
+
+def test_late_plan_keep_walks_each_domain_on_the_previous_plan(short_full, tmp_path: Path) -> None:
+    """Over 20 ms links every plan arrives after its domain started: by default the agents rebuild their
+    references then; with ``comms.late_plan: keep`` only domain 1, which no plan covered, takes its
+    late plan, and every later domain is walked on the plan made one domain earlier."""
+    rebuilt, out = short_full
+    data = yaml.safe_load((out.parent / "full-n2-short.yaml").read_text())
+    data["comms"] = {**(data.get("comms") or {}), "late_plan": "keep"}
+    path = tmp_path / "keep.yaml"
+    path.write_text(yaml.safe_dump(data))
+    kept, _ = launch(path, LaunchOptions(transport="memory", out=tmp_path / "run", net=ROOT / "deploy/net/lossy.yaml",
+                                         seed=2, plots=False))  # fmt: skip
+    for i in (1, 2):
+        assert rebuilt["roles"][f"agent/{i}"]["late_rebuilds"] >= 3
+        assert kept["roles"][f"agent/{i}"]["late_rebuilds"] == 1  # domain 1
+        assert kept["roles"][f"agent/{i}"]["domains_without_plan"] == 1
+    assert kept["ticks"] == rebuilt["ticks"]
