@@ -136,8 +136,8 @@ def _overview(info: dict[str, Any] | None, kind: str | None) -> dict[str, str]:
     if info is None:
         return {"commit": "", "wall": "", "runs": "not run", "date": "", "machine": "", "wall_s": ""}
     commits = info.get("commits") or [info.get("commit", "unknown")]
-    runs = (f"{info.get('rows', '')} rows, {info.get('executed', '')} run" if kind == "sweep"
-            else f"{info.get('trials', '')} trials")  # fmt: skip
+    runs = (f"{info.get('rows', '')} rows, {info.get('finished_runs', info.get('executed', ''))} runs"
+            if kind == "sweep" else f"{info.get('trials', '')} trials")  # a resumed sweep executes none
     # studies: the invocations that built the folder; sweeps: their runs' worker time over --jobs
     wall = float(info.get("wall_s_total", info.get("rerun_s", info.get("wall_s", 0.0))))
     return {"commit": ", ".join(f"`{str(c)[:12]}`" for c in commits), "wall": f"{wall:.0f} s", "runs": runs,

@@ -258,7 +258,7 @@ def test_results_doc_from_fabricated_folders(tmp_path: Path) -> None:
     assert "![fig-t](../studies/t/fig-t.png)" in text and "![fig](../sweeps/s/fig-x.png)" in text
     assert "| 1 | 2 |" in text and "secret run table" not in text
     assert "Hand-written commentary on s." in text and "The intro." in text
-    assert "| The sweep | `coloco sweep s.yaml` | `1234567890ab` | 42 s | 3 rows, 2 run |" in text
+    assert "| The sweep | `coloco sweep s.yaml` | `1234567890ab` | 42 s | 3 rows, 2 runs |" in text
     assert "| Not yet | `coloco study m.yaml` |  |  | not run |" in text
     assert f"| {len(result.trials)} trials |" in text
 
