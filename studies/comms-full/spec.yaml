@@ -3,8 +3,10 @@
 # at 1 kHz): one-way delay with normal jitter (std 20 %) and loss (Bernoulli, or Gilbert-Elliott bursts of
 # 4) on the wireless links (agents <-> supervisor, agent <-> agent; the onboard simhost <-> agent links stay
 # ideal), N = 2 with and without the unknown 20 kg payload, leader vs homogeneous deployment, latency
-# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload); and N = 3 (bent line)
-# with prediction at 0 and 100 ms, without and with 20 % loss. 34 runs, 20-40 min on 2 cores.
+# compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload):
+# delay 0, 10, 20, 50, 100 ms; loss 5, 20, 40 % (Bernoulli) and 20 % in bursts; the leader with its plan made
+# 30 ms ahead ('lead30'). And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
+# 64 runs, about 1.5 h on 2 cores.
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
@@ -23,21 +25,41 @@ grid:
     comms:
       predict: {predict_stale: true}
       plain: {predict_stale: false}
-    net.delay_ms: [0, 20, 100]
+    net.delay_ms: [0, 10, 20, 50, 100]
   - scenario: {n2-payload20: ../scenarios/full-n2-payload20.yaml}
     deployment: [leader, homogeneous]
     comms:
       predict: {predict_stale: true}
-    net.delay_ms: [0, 20, 100]
+    net.delay_ms: [0, 10, 20, 50, 100]
   - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
     deployment: [leader, homogeneous]
     comms:
       predict: {predict_stale: true}
     net.loss_model: [bernoulli, gilbert_elliott]
     net.loss: [0.2]
+  - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader, homogeneous]
+    comms:
+      predict: {predict_stale: true}
+    net.loss_model: [bernoulli]
+    net.loss: [0.05, 0.4]
   - scenario: {n3: ../scenarios/full-n3.yaml}
     deployment: [leader, homogeneous]
     comms:
       predict: {predict_stale: true}
     net.delay_ms: [0, 100]
     net.loss: [0, 0.2]
+  # the plan made 30 ms ahead of each domain (the reduced world's default lead; 0 in the full-order world)
+  - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader]
+    comms:
+      lead30: {predict_stale: true, plan_lead_ms: 30}
+    net.delay_ms: [0, 10, 20, 50, 100]
+
+figures:
+  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5], columns: scenario, lines: [deployment, comms], log_x: true,
+     title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
+  - {name: fig-loss, x: net.loss, blocks: [2, 3], columns: scenario, lines: [deployment, net.loss_model],
+     title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
+  - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
+     title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
