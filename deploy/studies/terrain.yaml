@@ -3,7 +3,7 @@
 # on 0.25 m cells from x = 0.6 m, unknown to every controller; N = 2 and N = 3 with 0.5 kg bars, 100
 # domains; the supervisory MPC and the individual-MPC baseline. Each seed is one ground profile (the
 # terrain's seed follows the run's seed). Paper: 100 profiles, 100 % success with the supervisory MPC,
-# the baseline always fails. This file lists profiles 1-48 (so far; the paper has 100: set seeds to
+# the baseline always fails. This file lists profiles 1-53 (so far; the paper has 100: set seeds to
 # 1-100 and rerun, the finished runs are reused). Runs start seed by seed, so a sweep cut off part-way
 # holds whole profiles; 100 profiles x 2 teams x 2 controllers take about 8 core-hours here.
 # Run:  coloco sweep deploy/studies/terrain.yaml --jobs 2 --out studies/terrain      (format: docs/SWEEPS.md)
@@ -14,7 +14,7 @@ description: >-
   controllers), 100 domains, N = 2 and N = 3 with 0.5 kg bars: supervisory MPC vs the individual-MPC
   baseline. One ground profile per seed.
 scenario: ../scenarios/full-n2.yaml
-seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48]
+seeds: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50, 51, 52, 53]
 keep_logs: false
 keep_trajectories: false
 overrides:
