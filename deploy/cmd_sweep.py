@@ -20,7 +20,7 @@ from coloco.deploy.study_report import machine
 from coloco.deploy.sweep import SweepResult, current_commit, run_sweep
 from coloco.deploy.sweep_executors import EXECUTORS, Executor, ExecutorUnavailableError, make_executor
 from coloco.deploy.sweep_grid import expand
-from coloco.deploy.sweep_report import write_report, write_results_csv
+from coloco.deploy.sweep_report import unique_runs, worker_seconds, write_report, write_results_csv
 from coloco.deploy.sweep_run import finished_summary
 from coloco.deploy.sweep_spec import SweepSpec, load_spec
 
@@ -131,8 +131,8 @@ def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepRes
     runs were made with, their worker time and ``rerun_s`` = worker time / ``capacity``, the wall
     time a rerun from scratch would take at this capacity (a resumed invocation's own wall time says
     nothing about that)."""
-    runs = list({r["key"]: r for r in result.rows}.values())
-    worker_s = sum(float(r.get("wall_s") or 0.0) for r in runs)
+    runs = unique_runs(result.rows)
+    worker_s = worker_seconds(result.rows)
     commits = list(dict.fromkeys(str(r["commit"]) for r in runs if r.get("status") == "ok" and r.get("commit")))
     command = ["coloco", "sweep", str(args.spec)]
     if args.jobs is not None:

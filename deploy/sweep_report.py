@@ -276,9 +276,14 @@ def _plain_log_labels(ax: Any) -> None:
     ax.yaxis.set_minor_formatter(FuncFormatter(minor))
 
 
-def _unique(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def unique_runs(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per run key (rows of different grid points can share a run)."""
     return list({r["key"]: r for r in rows}.values())
+
+
+def worker_seconds(rows: list[dict[str, Any]]) -> float:
+    """The worker time (s) of the runs behind ``rows``, each run once, resumed ones included."""
+    return sum(float(r.get("wall_s") or 0.0) for r in unique_runs(rows))
 
 
 def _ordered(items: Iterable[Any]) -> list[Any]:
@@ -322,7 +327,7 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         f"- {len(rows)} rows ({len(table)} grid points × {len(spec.seeds)} seeds {list(spec.seeds)}); "
         f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
         f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall; "
-        f"the runs took {sum(r.get('wall_s') or 0.0 for r in _unique(rows)):.0f} s of worker time in all",
+        f"the runs took {worker_seconds(rows):.0f} s of worker time in all",
         *([f"- **interrupted** with {info.get('finished_runs')} of {info.get('total_runs')} runs finished: the "
            "tables hold those; the same command resumes the rest"] if info.get("interrupted") else []),
         "- success = converged (every agent within the scenario's tolerance of its target at the end; in "

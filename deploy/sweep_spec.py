@@ -435,10 +435,10 @@ def _label(value: Any) -> str:
 
 def _check_figure(spec: SweepSpec, fig: FigureSpec, where: str) -> None:
     axes = spec.axes
+    for i, b in enumerate(fig.blocks):
+        require(0 <= b < len(spec.blocks), spec.file, f"{where}.blocks[{i}]",
+                f"no grid block {b} (the grid has {len(spec.blocks)})")  # fmt: skip
     if fig.kind == "outcomes":
-        for i, b in enumerate(fig.blocks):
-            require(0 <= b < len(spec.blocks), spec.file, f"{where}.blocks[{i}]",
-                    f"no grid block {b} (the grid has {len(spec.blocks)})")  # fmt: skip
         return
     require(bool(fig.x), spec.file, f"{where}.x", "a metrics figure needs a numeric axis x")
     require(fig.x in axes, spec.file, f"{where}.x", f"{fig.x!r} is not an axis of the grid (axes: {', '.join(axes)})")
@@ -446,8 +446,6 @@ def _check_figure(spec: SweepSpec, fig: FigureSpec, where: str) -> None:
     for i, name in enumerate(fig.lines):
         require(name in axes and name != fig.x, spec.file, f"{where}.lines[{i}]", f"{name!r} is not another axis")
     for i, b in enumerate(fig.blocks):
-        require(0 <= b < len(spec.blocks), spec.file, f"{where}.blocks[{i}]",
-                f"no grid block {b} (the grid has {len(spec.blocks)})")  # fmt: skip
         require(any(a.path == fig.x for a in spec.blocks[b]), spec.file, f"{where}.blocks[{i}]",
                 f"grid block {b} has no axis {fig.x!r}")  # fmt: skip
     if fig.columns is not None:
