@@ -328,6 +328,9 @@ class ZenohRoleRunner(_Participant):
             self.put_control(control.FAIL, control.Fail(tick, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
             self.failed = True
             self.closed = True
+            # The others' messages of this tick could only be announced by go tick + 1, which this
+            # role will never take: like an abort at ``tick``, they are not counted as unannounced.
+            self.aborted_at = tick
             return
         for s in sent:
             self.put(s.envelope.key, s.raw)

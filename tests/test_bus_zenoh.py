@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import msgpack
+import numpy as np
 import pytest
 import toy_roles as toy
 import zenoh
@@ -26,8 +27,10 @@ from coloco.bus import control
 from coloco.bus.envelope import Envelope
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
-from coloco.bus.zenoh_bus import Timeouts
-from coloco.bus.zenoh_config import client_config, client_endpoints, open_session
+from coloco.bus.role import Publish
+from coloco.bus.scheduler import Outbox, announce
+from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
+from coloco.bus.zenoh_config import client_config, client_endpoints, open_hub, open_session
 from coloco.deploy.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec, run_in_process
 
 TIMEOUTS = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0)
@@ -370,3 +373,52 @@ def test_killed_recorder_is_reported_and_the_roles_still_close(live_run, tmp_pat
     assert result.failure is not None and result.failure.role == "_recorder", result.report()
     assert set(result.summaries) == {"simhost", "agent/1", "sleeper"}
     assert_reaped(list(pids.values()))
+
+
+class _FailsAtTick(toy.Agent):
+    def __init__(self, fail_at: int):
+        super().__init__("agent/1")
+        self.fail_at = fail_at
+
+    def on_tick(self, tick: int, inbox):
+        if tick == self.fail_at:
+            raise RuntimeError(f"fails at tick {tick}")
+        return super().on_tick(tick, inbox)
+
+
+def test_a_failed_role_does_not_count_the_others_last_messages_as_unannounced() -> None:
+    """The others' messages of the tick a role fails at arrive after its failure, never announced.
+
+    Over processes they reach the failed role before or after it closes, as the scheduler has it
+    (a CI run caught "simhost seq 399 was never announced"); either way they are not rejections.
+    """
+    rid = run_id()
+    session, _listen = open_hub()
+    try:
+        runner = ZenohRoleRunner(session, rid, _FailsAtTick(fail_at=1), toy.ToyLinks(), TIMEOUTS)
+        world = Outbox(rid, "simhost")
+        roster = (("simhost", ("answer/*/*",)), ("agent/1", ("state/world",)))
+        state = [Publish("state/world", toy.ToyState(tick=t, value=t, pos=np.zeros(3))) for t in range(3)]
+        sent0 = world.publish(0, state[:1])
+        runner.on_data("state/world", sent0[0].raw)
+        runner.start(control.Go(0, (), roster))
+        runner.execute(control.Go(0, ()))
+        assert not runner.failed
+        runner.start(control.Go(1, tuple(announce(sent0))))
+        runner.execute(control.Go(1, ()))
+        assert runner.failed and runner.ticks == 1
+        runner.on_data("state/world", world.publish(1, state[1:2])[0].raw)  # the world's tick 1, after the failure
+        bye = runner.bye()
+        assert bye.rejections == () and runner.reports == 0
+        # A message of an earlier tick that was never announced still is one.
+        late = ZenohRoleRunner(session, rid + "b", _FailsAtTick(fail_at=1), toy.ToyLinks(), TIMEOUTS)
+        other = Outbox(rid + "b", "simhost")
+        late.start(control.Go(0, (), roster))
+        late.on_data("state/world", other.publish(0, state[:1])[0].raw)
+        late.execute(control.Go(0, ()))
+        late.start(control.Go(1, ()))  # go 1 does not announce it
+        late.execute(control.Go(1, ()))
+        assert late.failed
+        assert [(k, r) for k, r, _n in late.bye().rejections] == [("state/world", "unannounced")]
+    finally:
+        session.close()
