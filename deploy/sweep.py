@@ -47,13 +47,22 @@ def current_commit() -> str:
     return code_commit()
 
 
+def shown_path(path: str) -> str:
+    """``path`` relative to the working directory if it lies below it (as the run folders are), else as is:
+    a committed table then names files of the checkout, not of the machine that ran it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return path
+
+
 def row(spec: RunSpec, result: dict[str, Any], resumed: bool = False) -> dict[str, Any]:
     """One results row of run ``spec`` from the worker's result (or a resumed summary)."""
     out: dict[str, Any] = {
         "key": spec.key, "label": spec.label, "point": spec.point.label, "block": spec.point.block,
         "axes": spec.point.labels(), "values": {p: v.value for p, v in spec.point.choices}, "seed": spec.seed,
-        "status": result["status"], "resumed": resumed, "scenario_file": spec.scenario_file,
-        "scenario": spec.scenario.get("name", ""), "folder": spec.run_dir, "commit": spec.commit,
+        "status": result["status"], "resumed": resumed, "scenario_file": shown_path(spec.scenario_file),
+        "scenario_name": spec.scenario.get("name", ""), "folder": spec.run_dir, "commit": spec.commit,
         "error": result.get("error", ""), "wall_s": result.get("wall_s"),
     }  # fmt: skip
     summary = result.get("summary")

@@ -31,8 +31,7 @@ from coloco.deploy.sweep_spec import FigureSpec, SweepSpec, default_figures
 RUN_COLUMNS = (
     "seed", "status", "converged", "max_final_error_m", "arrival_s", "tracking_rms_m", "qp_failures", "sent",
     "dropped", "wireless_delay_p50_ms", "cop_clipped_ticks", "state_age_max_ms", "uncovered_samples_max", "outcome",
-    "scenario",
-    "scenario_file", "commit", "wall_s", "resumed", "error", "folder",
+    "scenario_name", "scenario_file", "commit", "wall_s", "resumed", "error", "folder",
 )  # fmt: skip
 #: Per-point columns after the axis columns, in order.
 POINT_COLUMNS = (

@@ -30,7 +30,7 @@ from coloco.deploy.sweep_executors import DaskExecutor, InlineExecutor, LocalPoo
 from coloco.deploy.sweep_grid import expand, grid_points
 from coloco.deploy.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
 from coloco.deploy.sweep_net import template_profile
-from coloco.deploy.sweep_report import outcome_class, wilson_interval, write_report
+from coloco.deploy.sweep_report import outcome_class, wilson_interval, write_report, write_results_csv
 from coloco.deploy.sweep_run import execute_run
 from coloco.deploy.sweep_spec import load_spec
 from coloco.errors import ConfigError
@@ -305,6 +305,9 @@ def test_tiny_sweep_writes_one_row_per_run_with_axes_seed_metrics_and_commit(tin
         assert 0 < float(r["tracking_rms_m"]) < 0.01
         assert r["qp_failures"] == "0" and r["dropped"] == "0"
         assert len(r["commit"].split("+")[0]) == 40
+        assert r["scenario_name"] == "short-n2"
+        assert Path(r["scenario_file"]).resolve() == SHORT.resolve()
+        assert not Path(r["scenario_file"]).is_absolute() or not SHORT.resolve().is_relative_to(Path.cwd())
         summary = json.loads((Path(r["folder"]) / "summary.json").read_text())
         assert summary["sweep"]["key"] == r["key"]
         assert (Path(r["folder"]) / "log.mcap").exists() and not (Path(r["folder"]) / "trajectory.csv").exists()
@@ -483,3 +486,14 @@ def test_the_study_specs_load_and_expand_to_their_documented_sizes() -> None:
     assert all(r.error is None for r in runs)
     quick = expand(load_spec(STUDIES / "comms-reduced-quick.yaml"), Path("unused"))
     assert 3 <= len({r.key for r in quick}) <= 8 and all(r.error is None for r in quick)
+
+
+def test_results_columns_are_unique_with_a_scenario_axis(tmp_path: Path) -> None:
+    """The grid's ``scenario`` axis (n2, n3, …) and the run's scenario name are two columns."""
+    spec = load_spec(write_spec(tmp_path, {"grid": {"scenario": {"short": str(SHORT)}}}))
+    assert "scenario" in spec.axes
+    write_results_csv(tmp_path / "results.csv", spec, [])
+    with (tmp_path / "results.csv").open() as fh:
+        header = next(csv.reader(fh))
+    assert len(header) == len(set(header)), header
+    assert {"scenario", "scenario_name", "scenario_file"} <= set(header)
