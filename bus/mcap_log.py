@@ -277,9 +277,11 @@ def collect_metadata(
     return meta
 
 
-#: Folders of a checkout that hold outputs and prose, not code: a study writing its results into the
-#: committed ``studies/`` (or a regenerated ``docs/RESULTS.md``) does not make the code dirty.
-NOT_CODE = ("studies", "docs")
+#: Folders of a checkout that hold outputs, prose and study specs, not code: a study writing its results
+#: into the committed ``studies/`` (or a regenerated ``docs/RESULTS.md``) does not make the code dirty,
+#: nor does extending a study's seeds in ``deploy/studies/`` to resume it (a sweep or study copies its
+#: spec into its output folder, and every run its scenario and profile into its own).
+NOT_CODE = ("studies", "docs", "deploy/studies")
 
 
 def _git_state(repo: Path) -> tuple[str, str]:

@@ -201,7 +201,8 @@ def test_git_dirty_means_changed_code_not_changed_study_outputs(tmp_path):
         subprocess.run(["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@localhost", *args],
                        check=True, capture_output=True)  # fmt: skip
 
-    for name in ("agents/a.py", "studies/s/results.csv", "docs/RESULTS.md"):
+    for name in ("agents/a.py", "studies/s/results.csv", "docs/RESULTS.md", "deploy/studies/s.yaml",
+                 "deploy/scenarios/s.yaml"):
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text("0\n")
     git("init", "-q")
@@ -211,7 +212,11 @@ def test_git_dirty_means_changed_code_not_changed_study_outputs(tmp_path):
     (tmp_path / "studies/s/results.csv").write_text("1\n")
     (tmp_path / "docs/RESULTS.md").write_text("1\n")
     (tmp_path / "studies/s/new-run.json").write_text("{}")
+    (tmp_path / "deploy/studies/s.yaml").write_text("1\n")  # more seeds for a study
     assert collect_metadata("r", repo=tmp_path)["git_dirty"] == "false"
+    (tmp_path / "deploy/scenarios/s.yaml").write_text("1\n")  # a scenario is what a run runs
+    assert collect_metadata("r", repo=tmp_path)["git_dirty"] == "true"
+    git("checkout", "deploy/scenarios/s.yaml")
     (tmp_path / "agents/a.py").write_text("1\n")
     assert collect_metadata("r", repo=tmp_path)["git_dirty"] == "true"
 
