@@ -1,10 +1,12 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Run-log sub-commands: ``coloco inspect``, ``coloco export``, ``coloco repair``.
+"""Run-log sub-commands: ``coloco inspect``, ``coloco export``, ``coloco repair``, ``coloco predictions``.
 
 - ``coloco inspect LOG [--json]`` — channels, per-link sent/delivered/dropped/delays, rejections,
   events; says so when the log was not closed (a killed run).
 - ``coloco export LOG --format json --out OUT`` — an MCAP with JSON messages for Foxglove.
 - ``coloco repair LOG --out OUT`` — rewrite a truncated log as a closed, indexed MCAP.
+- ``coloco predictions LOG [--json]`` — how well the leader's planner knew the team's state at
+  each planning event, per predictor (:mod:`coloco.deploy.prediction_check`).
 
 Exit status 0 on success (also for a truncated log that could be read), 2 for a missing or
 non-MCAP input (via :class:`~coloco.errors.ConfigError`).
@@ -20,10 +22,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from coloco.bus.log_reader import export_json, inspect, repair
+from coloco.errors import ConfigError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``inspect``, ``export`` and ``repair`` sub-commands."""
+    """Add the ``inspect``, ``export``, ``repair`` and ``predictions`` sub-commands."""
     p = subparsers.add_parser("inspect", help="summarise a run log: channels, link fates and delays, rejections",
                               description="Summarise a run log (complete or truncated).")
     p.add_argument("log", metavar="LOG", type=Path, help="run log (.mcap)")
@@ -42,6 +45,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("log", metavar="LOG", type=Path, help="run log (.mcap)")
     p.add_argument("--out", metavar="OUT", type=Path, required=True, help="output file (.mcap)")
     p.set_defaults(func=run_repair)
+
+    p = subparsers.add_parser("predictions", help="the leader's stale-state predictions against the robots' states",
+                              description="At every planning event of a leader-deployment log: the error of the "
+                                          "state the plan started from, and of other predictors from the same "
+                                          "held reports, against each agent's own state at the domain start.")
+    p.add_argument("log", metavar="LOG", type=Path, help="run log (.mcap)")
+    p.add_argument("--json", action="store_true", help="print the statistics as JSON")
+    p.add_argument("--max-gap-ms", type=float, default=2.0,
+                   help="skip events without an agent report this close before the domain start (default 2)")
+    p.set_defaults(func=run_predictions)
+
+
+def run_predictions(args: argparse.Namespace, out: TextIO | None = None) -> int:
+    """``coloco predictions``: the predictor comparison (a table, or JSON with ``--json``)."""
+    from coloco.deploy.prediction_check import check_predictions, format_check  # the planner stack, on demand
+
+    out = out or sys.stdout
+    if not args.log.is_file():
+        raise ConfigError(str(args.log), "LOG", "no such file")
+    check = check_predictions(args.log, args.max_gap_ms)
+    if args.json:
+        json.dump(check.summary(), out, indent=2)
+        out.write("\n")
+    else:
+        out.write(format_check(check, args.log))
+    return 0
 
 
 def run_inspect(args: argparse.Namespace, out: TextIO | None = None) -> int:

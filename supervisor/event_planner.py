@@ -133,6 +133,11 @@ class EventPlanner:
         self.events.append(EventRecord(k, tick, "solved", plan.event_ms, plan.solve_ms, age_ms))
         return plan
 
+    def predict_to(self, target: float) -> tuple[Array, Array]:
+        """The held states predicted to time ``target`` (s) as :meth:`plan` predicts them with
+        ``predict_stale`` (before any velocity projection): COM positions and velocities (N, 2)."""
+        return self._predict(self.com.copy(), self.com_vel.copy(), target)
+
     def _u_prev(self, k: int, com: Array) -> Array:
         p = self.last_plan
         if p is not None and 0 <= k - 1 - p.sample < p.horizon:
