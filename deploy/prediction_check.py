@@ -16,7 +16,8 @@ the tick it was sent):
   - ``held``: the newest report as it is (the plain scheme);
   - ``lip``: the planner's LIP prediction with the previous plan's COPs
     (:meth:`~coloco.supervisor.event_planner.EventPlanner.predict_to`);
-  - ``const_acc``: each agent's last two held reports extrapolated with their constant acceleration.
+  - ``const_acc``: each agent's last two held reports extrapolated with their constant acceleration
+    (``comms.predict_model: const_acc``).
 
 Errors are Euclidean in the world x-y plane, per agent and event; positions in m, velocities in
 m/s, ages in ms (t_k minus the held state's time).
@@ -25,7 +26,6 @@ m/s, ages in ms (t_k minus the held state's time).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -111,42 +111,41 @@ def check_predictions(path: str | Path, max_gap_ms: float = 2.0) -> PredictionCh
     reports, plans = read_log(path, n)
     if not plans:
         raise ConfigError(str(path), "plan/supervisor", "the log holds no plans")
-    predicting = dataclasses.replace(scenario.comms, predict_stale=True)
-    planner = make_event_planner(dataclasses.replace(scenario, comms=predicting))
+    planners = {model: make_event_planner(dataclasses.replace(scenario, comms=dataclasses.replace(
+        scenario.comms, predict_stale=True, predict_model=model))) for model in ("lip", "const_acc")}  # fmt: skip
     own = {i: sorted((r for r in reports if r.agent == i), key=lambda r: r.t) for i in range(n)}
     arrivals = sorted((r for r in reports if r.delivered is not None), key=lambda r: int(r.delivered or 0))
     out = PredictionCheck(0, 0, [], {p: [] for p in PREDICTORS}, {p: [] for p in PREDICTORS})
-    held: dict[int, list[Report]] = {i: [] for i in range(n)}  # the two newest held reports, oldest first
+    newest: dict[int, Report] = {}
     previous: Plan | None = None
     a = 0
     for tick, plan in sorted(plans, key=lambda tp: tp[0]):
         while a < len(arrivals) and int(arrivals[a].delivered or 0) <= tick:
             r = arrivals[a]
             a += 1
-            if not held[r.agent] or r.t > held[r.agent][-1].t:
-                held[r.agent] = [*held[r.agent][-1:], r]
+            for planner in planners.values():
+                planner.observe(r.agent, r.t, r.com, r.vel)
+            if r.agent not in newest or r.t > newest[r.agent].t:
+                newest[r.agent] = r
         target = plan.sample * plan.sample_time
         truth = [_truth(own[i], target, max_gap_ms * 1e-3) for i in range(n)]
-        if plan.sample == 0 or any(t is None for t in truth) or any(not held[i] for i in range(n)):
+        if plan.sample == 0 or any(t is None for t in truth) or len(newest) < n:
             out.skipped += plan.sample != 0
             previous = plan
             continue
         out.events += 1
-        newest = [held[i][-1] for i in range(n)]
-        for i, r in enumerate(newest):
-            planner.observe(i, r.t, r.com, r.vel)
-        planner.last_plan = previous
-        lip_com, lip_vel = planner.predict_to(target)
         guesses = {
             "planned": (plan.states[0][: 2 * n].reshape(n, 2), plan.states[0][2 * n :].reshape(n, 2)),
-            "held": (np.array([r.com for r in newest]), np.array([r.vel for r in newest])),
-            "lip": (lip_com, lip_vel),
-            "const_acc": _constant_acceleration([held[i] for i in range(n)], target),
+            "held": (np.array([newest[i].com for i in range(n)]), np.array([newest[i].vel for i in range(n)])),
         }
+        for model, planner in planners.items():
+            planner.last_plan = previous
+            guesses[model] = planner.predict_to(target)
         for i in range(n):
             true_com, true_vel = truth[i]  # type: ignore[misc]
             out.ages_ms.append(1e3 * (target - newest[i].t))
-            for name, (com, vel) in guesses.items():
+            for name in PREDICTORS:
+                com, vel = guesses[name]
                 out.position_m[name].append(float(np.linalg.norm(com[i] - true_com)))
                 out.velocity_mps[name].append(float(np.linalg.norm(vel[i] - true_vel)))
         previous = plan
@@ -174,19 +173,6 @@ def _truth(reports: list[Report], t: float, max_gap: float) -> tuple[Array, Arra
     com = h00 * r0.com + h10 * h * r0.vel + h01 * r1.com + h11 * h * r1.vel
     vel = (d00 * r0.com + d01 * r1.com) / h + d10 * r0.vel + d11 * r1.vel
     return com, vel
-
-
-def _constant_acceleration(held: Iterable[list[Report]], t: float) -> tuple[Array, Array]:
-    """Each agent's newest report carried to ``t`` with the acceleration between its last two reports
-    (with one report held: constant velocity)."""
-    com, vel = [], []
-    for pair in held:
-        r = pair[-1]
-        acc = (r.vel - pair[0].vel) / (r.t - pair[0].t) if len(pair) == 2 and r.t > pair[0].t else np.zeros(2)
-        tau = t - r.t
-        com.append(r.com + r.vel * tau + 0.5 * acc * tau * tau)
-        vel.append(r.vel + acc * tau)
-    return np.array(com), np.array(vel)
 
 
 def format_check(check: PredictionCheck, log: Path) -> str:

@@ -146,12 +146,16 @@ class CommsSpec:
             previous plan (which covers it: the horizon is two domains), using the new one from the
             next domain on (a domain no plan covered at its start takes the late plan at once). The
             reduced-order agents apply every plan's COPs as they arrive.
+        predict_model: how ``predict_stale`` carries a stale state to the event time: ``lip``, the
+            planner's LIP network with the planned COPs (default; exact in the reduced-order world),
+            or ``const_acc``, each agent's last two states' acceleration held constant.
     """
 
     com_period_ms: int = 10
     predict_stale: bool = True
     plan_lead_ms: int | None = None
     late_plan: Literal["rebuild", "keep"] = "rebuild"
+    predict_model: Literal["lip", "const_acc"] = "lip"
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",

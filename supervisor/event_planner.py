@@ -11,6 +11,9 @@ a domain — it assembles the network state and solves the MPC:
 - ``predict_stale=True`` (a mitigation, measured in the studies): the states are first
   predicted to the event time — each agent alone (its LIP, its planned COPs) to the newest
   state's time, then the whole interconnected network, with the last plan's COPs;
+- ``predict_model="const_acc"`` (with ``predict_stale``): each agent's newest state is instead
+  carried to the event time alone, with the acceleration between its last two states (held
+  constant; none if they are more than :data:`MAX_ACC_SPAN_S` apart): no model, no COPs;
 - full-order worlds (``project_velocities``): the measured COM velocities are first replaced by
   the nearest ones that keep the link lengths (:meth:`InterconnectedLIP.project_velocities`);
 - ``lead_ticks = L > 0`` (latency compensation): the event for domain start t_k is solved at
@@ -27,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +41,9 @@ from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
 
 Array = NDArray[np.float64]
+PredictModel = Literal["lip", "const_acc"]
+#: Longest span (s) between two states from which ``const_acc`` takes an acceleration.
+MAX_ACC_SPAN_S = 0.05
 
 
 @dataclass
@@ -66,6 +73,7 @@ class EventPlanner:
         network: LIPNetwork | None = None,
         lead_ticks: int = 0,
         project_velocities: bool = False,
+        predict_model: PredictModel = "lip",
     ):
         self.planner = planner
         self.n = len(starts)
@@ -78,6 +86,9 @@ class EventPlanner:
         if project_velocities and not isinstance(network, InterconnectedLIP):
             raise ValueError("projecting velocities onto the links needs the interconnected network model")
         self.project_velocities = project_velocities
+        if predict_model not in ("lip", "const_acc"):
+            raise ValueError(f"predict_model must be 'lip' or 'const_acc', got {predict_model!r}")
+        self.predict_model = predict_model
         self.predict_stale = predict_stale or lead_ticks > 0
         self.lead_ticks = lead_ticks
         self._network = network
@@ -85,12 +96,16 @@ class EventPlanner:
         self.state_time = np.zeros(self.n)
         self.com = np.asarray(starts, float).copy()
         self.com_vel = np.zeros((self.n, 2))
+        self.prev_time = np.full(self.n, -np.inf)  # the state held before the newest (const_acc)
+        self.prev_vel = np.zeros((self.n, 2))
         self.last_plan: Plan | None = None
         self.events: list[EventRecord] = []
 
     def observe(self, agent: int, t: float, com: Array, com_vel: Array) -> None:
         """Take agent ``agent``'s (0-based) COM state at time ``t`` if newer than what is held."""
         if t >= self.state_time[agent]:
+            if t > self.state_time[agent]:
+                self.prev_time[agent], self.prev_vel[agent] = self.state_time[agent], self.com_vel[agent]
             self.state_time[agent] = t
             self.com[agent] = com
             self.com_vel[agent] = com_vel
@@ -156,6 +171,8 @@ class EventPlanner:
     def _predict(self, com: Array, vel: Array, target: float) -> tuple[Array, Array]:
         """States predicted to time ``target``: each agent alone to the newest state's time, then the
         network (or, without a network model, each agent alone) to ``target``; COPs from the plan."""
+        if self.predict_model == "const_acc":
+            return self._extrapolate(com, vel, target)
         newest = float(self.state_time.max())
         fallback = com.ravel().copy()
         for i in np.flatnonzero(self.state_time < newest - 0.5 * self.dt):
@@ -169,6 +186,15 @@ class EventPlanner:
         x = self._flow(self._network, np.concatenate([com.ravel(), vel.ravel()]),
                        lambda t: self._planned_cop(t, fallback), newest, target)  # fmt: skip
         return x[: 2 * self.n].reshape(self.n, 2), x[2 * self.n :].reshape(self.n, 2)
+
+    def _extrapolate(self, com: Array, vel: Array, target: float) -> tuple[Array, Array]:
+        """Each agent's state carried to ``target`` with the constant acceleration of its last two states."""
+        span = self.state_time - self.prev_time
+        ok = (span > 0) & (span <= MAX_ACC_SPAN_S)
+        acc = np.zeros((self.n, 2))
+        acc[ok] = (vel[ok] - self.prev_vel[ok]) / span[ok, None]
+        tau = (target - self.state_time)[:, None]
+        return com + vel * tau + 0.5 * acc * tau * tau, vel + acc * tau
 
     def _alone(self, i: int, com: Array, vel: Array, t0: float, t1: float, fallback: Array) -> tuple[Array, Array]:
         """Agent i's state carried from t0 to t1 by its own LIP with its planned COPs."""

@@ -24,7 +24,8 @@ def make_event_planner(scenario: Scenario) -> EventPlanner:
     return EventPlanner(scenario.planner(), scenario.initial_state()[: 2 * scenario.n_agents].reshape(-1, 2),
                         ticks, scenario.gait.samples_per_domain, n_samples, TICK_S, scenario.comms.predict_stale,
                         network, scenario.plan_lead_ms(),
-                        project_velocities=network is not None and scenario.world == "pybullet")  # fmt: skip
+                        project_velocities=network is not None and scenario.world == "pybullet",
+                        predict_model=scenario.comms.predict_model)  # fmt: skip
 
 
 def event_message(planner: str, events: EventPlanner) -> Publish:
