@@ -5,8 +5,10 @@
 # ideal), N = 2 with and without the unknown 20 kg payload, leader vs homogeneous deployment, latency
 # compensation on (predict_stale; the pybullet default lead of 0 ms) vs the plain scheme (without payload):
 # delay 0, 10, 20, 50, 100 ms; loss 5, 20, 40 % (Bernoulli) and 20 % in bursts; the leader with its plan made
-# 30 ms ahead ('lead30'). And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
-# 64 runs, about 1.5 h on 2 cores.
+# 30 ms ahead ('lead30'); the leader with only its uplink (states) or only its downlink (plans) delayed by
+# 20, 50, 100 ms; the stale states carried forward with constant acceleration ('const_acc') instead of the
+# LIP. And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
+# 82 runs, about 1.7 h on 2 cores.
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
@@ -55,11 +57,33 @@ grid:
     comms:
       lead30: {predict_stale: true, plan_lead_ms: 30}
     net.delay_ms: [0, 10, 20, 50, 100]
+  # one direction delayed at a time (the other ideal): is it the states' age or the plans' lateness?
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [leader]
+    comms:
+      predict: {predict_stale: true}
+    net.links:
+      uplink: [{from: "agent/*", to: supervisor}]
+      downlink: [{from: supervisor, to: "agent/*"}]
+    net.delay_ms: [20, 50, 100]
+  # the stale states carried forward with each robot's last two reports' acceleration instead of the LIP
+  - scenario: {n2: ../scenarios/full-n2.yaml, n2-payload20: ../scenarios/full-n2-payload20.yaml}
+    deployment: [leader]
+    comms:
+      const_acc: {predict_stale: true, predict_model: const_acc}
+    net.delay_ms: [0, 10, 20, 50, 100]
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [homogeneous]
+    comms:
+      const_acc: {predict_stale: true, predict_model: const_acc}
+    net.delay_ms: [50, 100]
 
 figures:
-  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5], columns: scenario, lines: [deployment, comms], log_x: true,
+  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8], columns: scenario, lines: [deployment, comms], log_x: true,
      title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
   - {name: fig-loss, x: net.loss, blocks: [2, 3], columns: scenario, lines: [deployment, net.loss_model],
      title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
+  - {name: fig-split, x: net.delay_ms, blocks: [6], lines: [net.links], log_x: true,
+     title: "comms-full, N = 2 leader: only the states (uplink) or only the plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
