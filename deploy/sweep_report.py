@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import math
 import statistics
+import textwrap
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -202,7 +203,8 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     ncol = max(1, min(len(labels), int(fig.get_figwidth() / entry_in)))
     fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=", ".join(line_axes) or None,
                title_fontsize=8)  # fmt: skip
-    fig.suptitle(fig_spec.title or f"{spec.name}: versus {x}", fontsize=10)
+    width_chars = int(fig.get_figwidth() * 12)  # ≈ characters of a 10 pt title per inch
+    fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars), fontsize=10)
     legend_rows = math.ceil(len(labels) / ncol) if labels else 0
     fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.97))
     path = out / f"{fig_spec.name or 'fig-' + x.replace('.', '_')}.png"

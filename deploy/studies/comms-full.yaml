@@ -84,6 +84,6 @@ figures:
   - {name: fig-loss, x: net.loss, blocks: [2, 3], columns: scenario, lines: [deployment, net.loss_model],
      title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
   - {name: fig-split, x: net.delay_ms, blocks: [6], lines: [net.links], log_x: true,
-     title: "comms-full, N = 2 leader: only the states (uplink) or only the plans (downlink) delayed"}
+     title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
