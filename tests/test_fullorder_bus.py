@@ -14,6 +14,7 @@ from coloco.cli import main
 from coloco.deploy.fullorder import fullorder_scenario, robot_params
 from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.log_record import fullorder_from_log
+from coloco.deploy.prediction_check import check_predictions
 from coloco.deploy.replay import replay
 from coloco.deploy.scenario import load_scenario
 from coloco.deploy.sweep_metrics import tracking_rms_m
@@ -129,3 +130,13 @@ def test_late_plan_keep_walks_each_domain_on_the_previous_plan(short_full, tmp_p
         assert kept["roles"][f"agent/{i}"]["late_rebuilds"] == 1  # domain 1
         assert kept["roles"][f"agent/{i}"]["domains_without_plan"] == 1
     assert kept["ticks"] == rebuilt["ticks"]
+
+
+def test_the_prediction_check_reads_a_full_order_log(short_full) -> None:
+    """The plan's first state is the LIP prediction, its velocities projected onto the links."""
+    _summary, out = short_full
+    check = check_predictions(out / "log.mcap")
+    assert check.events == 3 and min(check.ages_ms) >= 5  # domains 2-4, over the 20 ms lossy links
+    np.testing.assert_allclose(check.position_m["planned"], check.position_m["lip"], atol=1e-12)
+    assert np.median(check.position_m["lip"]) < np.median(check.position_m["held"])
+    assert all(np.isfinite(check.velocity_mps[name]).all() for name in check.velocity_mps)
