@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from coloco.bus.log_reader import export_json, inspect, repair
-from coloco.errors import ConfigError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,9 +61,7 @@ def run_predictions(args: argparse.Namespace, out: TextIO | None = None) -> int:
     from coloco.deploy.prediction_check import check_predictions, format_check  # the planner stack, on demand
 
     out = out or sys.stdout
-    if not args.log.is_file():
-        raise ConfigError(str(args.log), "LOG", "no such file")
-    check = check_predictions(args.log, args.max_gap_ms)
+    check = check_predictions(args.log, args.max_gap_ms)  # a missing or non-MCAP log: ConfigError
     if args.json:
         json.dump(check.summary(), out, indent=2)
         out.write("\n")

@@ -116,34 +116,34 @@ def check_predictions(path: str | Path, max_gap_ms: float = 2.0) -> PredictionCh
     own = {i: sorted((r for r in reports if r.agent == i), key=lambda r: r.t) for i in range(n)}
     arrivals = sorted((r for r in reports if r.delivered is not None), key=lambda r: int(r.delivered or 0))
     out = PredictionCheck(0, 0, [], {p: [] for p in PREDICTORS}, {p: [] for p in PREDICTORS})
-    newest: dict[int, Report] = {}
+    held = planners["lip"]  # its held states: the newest report per agent, as the run's planner kept them
+    heard: set[int] = set()
     previous: Plan | None = None
     a = 0
     for tick, plan in sorted(plans, key=lambda tp: tp[0]):
         while a < len(arrivals) and int(arrivals[a].delivered or 0) <= tick:
             r = arrivals[a]
             a += 1
+            heard.add(r.agent)
             for planner in planners.values():
                 planner.observe(r.agent, r.t, r.com, r.vel)
-            if r.agent not in newest or r.t > newest[r.agent].t:
-                newest[r.agent] = r
         target = plan.sample * plan.sample_time
         truth = [_truth(own[i], target, max_gap_ms * 1e-3) for i in range(n)]
-        if plan.sample == 0 or any(t is None for t in truth) or len(newest) < n:
+        if plan.sample == 0 or any(t is None for t in truth) or len(heard) < n:
             out.skipped += plan.sample != 0
             previous = plan
             continue
         out.events += 1
         guesses = {
             "planned": (plan.states[0][: 2 * n].reshape(n, 2), plan.states[0][2 * n :].reshape(n, 2)),
-            "held": (np.array([newest[i].com for i in range(n)]), np.array([newest[i].vel for i in range(n)])),
+            "held": (held.com.copy(), held.com_vel.copy()),
         }
         for model, planner in planners.items():
             planner.last_plan = previous
             guesses[model] = planner.predict_to(target)
         for i in range(n):
             true_com, true_vel = truth[i]  # type: ignore[misc]
-            out.ages_ms.append(1e3 * (target - newest[i].t))
+            out.ages_ms.append(1e3 * (target - held.state_time[i]))
             for name in PREDICTORS:
                 com, vel = guesses[name]
                 out.position_m[name].append(float(np.linalg.norm(com[i] - true_com)))
