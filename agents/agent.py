@@ -1,44 +1,76 @@
 # SPDX-License-Identifier: Apache-2.0
-"""One legged agent's low-level control: references from the supervisor's plan + the QP controller.
+"""One legged agent's low-level control: plans in, references, the QP controller, torques out.
 
-:class:`LocomotionAgent` is what a role process (or the one-process loop of
-:mod:`coloco.deploy.fullorder`) holds per robot. Its inputs are the robot's own state ``(q, v)``
-(Pinocchio convention, :mod:`coloco.agents.dynamics`), the time ``t`` (s) and, at each domain
-start, the supervisor's plan; its outputs are joint torques (N·m, canonical order) and per-tick
-diagnostics. It never sees the other agents' full states.
+:class:`LocomotionAgent` is what both full-order loops hold per robot — the bus role
+(:mod:`coloco.agents.wbc_agent`) and the one-process loop of :mod:`coloco.deploy.fullorder` —
+and its :meth:`~LocomotionAgent.tick` is the one per-robot step they share: plan book, domain
+schedule, the late-plan rule, the optional one-tick prediction and the QP. Its inputs are the
+robot's own state ``(q, v)`` (Pinocchio convention, :mod:`coloco.agents.dynamics`), the time
+``t`` (s) and the plans put into its :attr:`~LocomotionAgent.book`; its outputs are joint torques
+(N·m, canonical order) and per-tick diagnostics. It never sees the other agents' full states.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from coloco.agents.dynamics import AgentDynamics
+from coloco.agents.plan_book import PlanBook, plan_samples
 from coloco.agents.references import DomainReference, MeasuredPose, ReferenceGenerator, ReferenceSettings
 from coloco.agents.wbc import TickDiagnostics, WbcGains, WbcSettings, WholeBodyController
 from coloco.models.gait import AgentGait
 from coloco.models.robot import RobotDescription
+from coloco.models.timing import Timing
 
 Array = NDArray[np.float64]
+LatePlan = Literal["rebuild", "keep"]
 
 
 @dataclass(frozen=True)
-class ComState:
-    """The reduced-order state an agent reports to the supervisor: COM x-y position (m) and
-    velocity (m/s), world frame, from its own kinematic model."""
+class MeasuredCom:
+    """The reduced-order state an agent measures and reports to the planners: COM x-y position (m)
+    and velocity (m/s), world frame, from its own kinematic model."""
 
     position: Array
     velocity: Array
 
 
+@dataclass(frozen=True)
+class StepSettings:
+    """How :meth:`LocomotionAgent.tick` follows plans.
+
+    Attributes:
+        timing: the walk's ticks (dt, samples, domains).
+        n_agents: team size (rows of a plan's states).
+        walk_domains: domains of the gait schedule; settle domains continue the last one.
+        late_plan: ``rebuild`` the current domain's references when a plan for its start arrives
+            after it started, or ``keep`` the previous plan for it (a domain no plan covered takes
+            the late plan at once).
+        predict_delay: control the state one tick ahead (when the torques will act behind the bus).
+    """
+
+    timing: Timing
+    n_agents: int
+    walk_domains: int
+    late_plan: LatePlan
+    predict_delay: bool
+
+
 class LocomotionAgent:
-    """References + whole-body QP for agent ``index`` of a team (see the module docstring)."""
+    """References + whole-body QP for agent ``index`` (0-based) of a team (see the module docstring).
+
+    Without ``step_settings`` only :meth:`start_domain` and :meth:`step` are usable (no schedule).
+    """
 
     def __init__(self, index: int, gait: AgentGait, description: RobotDescription | None = None,
                  gains: WbcGains | None = None, settings: WbcSettings | None = None,
-                 reference_settings: ReferenceSettings | None = None):  # fmt: skip
+                 reference_settings: ReferenceSettings | None = None,
+                 step_settings: StepSettings | None = None):  # fmt: skip
         self.index = index
         self.gait = gait
         self.dynamics = AgentDynamics(description)
@@ -46,16 +78,88 @@ class LocomotionAgent:
         self.controller = WholeBodyController(self.description, gains, settings, self.dynamics)
         self.references = ReferenceGenerator(self.description, gait, reference_settings)
         self.reference: DomainReference | None = None
+        self.step_settings = step_settings
+        self.book = PlanBook()
+        self.domain = 0
+        self.domains_without_plan = 0
+        self.late_rebuilds = 0
+        self._plan_sample = -1
+        self._domain_start_state: tuple[Array, Array] = (np.zeros(0), np.zeros(0))
+        self._v_prev: Array | None = None
 
-    def measure(self, q: ArrayLike, v: ArrayLike, with_load: bool = True) -> ComState:
+    def measure(self, q: ArrayLike, v: ArrayLike, with_load: bool = True) -> MeasuredCom:
         """COM x-y position and velocity at state ``(q, v)``: what the agent tracks and reports — with
         ``wbc.load_com_shift`` the COM of robot + estimated end-effector load — or, if not
         ``with_load``, the robot's own COM (its kinematic model, which is exact: the simulator
         loads the same description)."""
         self.dynamics.update(np.asarray(q, float), np.asarray(v, float))
         shift = self.controller.com_shift() if with_load else 0.0
-        return ComState(self.dynamics.com[:2] + shift, self.dynamics.com_velocity[:2].copy())
+        return MeasuredCom(self.dynamics.com[:2] + shift, self.dynamics.com_velocity[:2].copy())
 
+    # -- the per-robot step of both loops --------------------------------------------------------
+    def tick(self, tick: int, q: Array, v: Array, t: float) -> TickDiagnostics:
+        """One control tick on the state ``(q, v)`` measured at tick ``tick``, time ``t`` (s).
+
+        At each domain start the references are built from the newest plan in :attr:`book` covering
+        the domain's first sample (without one the agent holds its measured COM); a plan for the
+        current domain that arrived after it started is taken as :attr:`StepSettings.late_plan` says.
+        """
+        s = self._settings()
+        domain = min(tick // s.timing.ticks_per_domain + 1, s.walk_domains)
+        if domain != self.domain:
+            self._start_planned_domain(domain, q, v)
+        elif self._late_plan_for(domain) and (s.late_plan == "rebuild" or self._plan_sample < 0):
+            # ('keep' still takes a late plan for a domain that had none)
+            self._start_planned_domain(domain, q, v, late=True)
+        if not s.predict_delay:
+            return self.step(q, v, t)
+        q_ctl, v_ctl, t_ctl = self._predicted(q, v, t)
+        return self.step(q_ctl, v_ctl, t_ctl, measured=(q, v, t))
+
+    def _settings(self) -> StepSettings:
+        if self.step_settings is None:
+            raise RuntimeError(f"agent {self.index}: tick() needs step_settings")
+        return self.step_settings
+
+    def _predicted(self, q: Array, v: Array, t: float) -> tuple[Array, Array, float]:
+        """The state one tick ahead, when the torques will act (onboard-link delay compensation):
+        ``q ⊕ v dt`` on the configuration manifold, ``v + v̇ dt`` with v̇ the finite difference of
+        the last two measured velocities."""
+        dt = self._settings().timing.dt
+        v_prev, self._v_prev = self._v_prev, v
+        acc = (v - v_prev) / dt if v_prev is not None else np.zeros_like(v)
+        return pin.integrate(self.dynamics.model, q, v * dt), v + acc * dt, t + dt
+
+    def _late_plan_for(self, domain: int) -> bool:
+        """Has a plan for this domain's start arrived after the domain's references were built?"""
+        plan = self.book.covering((domain - 1) * self._settings().timing.samples_per_domain)
+        return plan is not None and plan.sample > self._plan_sample
+
+    def _start_planned_domain(self, domain: int, q: Array, v: Array, late: bool = False) -> None:
+        """Build the domain's references from the newest plan covering its start, the first sample
+        being the COM measured at the domain start (continuity). A plan that arrives after the domain
+        started rebuilds them as if it had arrived in time — from the state measured at the domain
+        start, so the swing feet and the COM up to now are unchanged (a late plan is used late)."""
+        if late:
+            q, v = self._domain_start_state
+        else:
+            self._domain_start_state = (q.copy(), v.copy())
+        s = self._settings()
+        n_g = s.timing.samples_per_domain
+        k = (domain - 1) * n_g
+        plan = self.book.covering(k)
+        if plan is None:
+            self.domains_without_plan += 1
+        else:
+            self.late_rebuilds += late
+        com = self.measure(q, v)
+        times, pos, vel = plan_samples(plan, self.index, s.n_agents, k, n_g, s.timing.sample_time,
+                                       com.position, com.velocity)  # fmt: skip
+        self.start_domain(domain, (domain - 1) * s.timing.ticks_per_domain * s.timing.dt, times, pos, vel, q, v)
+        self.domain = domain
+        self._plan_sample = plan.sample if plan is not None else -1
+
+    # -- the cores ------------------------------------------------------------------------------
     def start_domain(self, domain: int, t0: float, plan_times: ArrayLike, plan_positions: ArrayLike,
                      plan_velocities: ArrayLike, q: ArrayLike, v: ArrayLike) -> DomainReference:  # fmt: skip
         """Rebuild the references for ``domain`` starting at ``t0`` (s) from this agent's part of the

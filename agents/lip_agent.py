@@ -15,21 +15,22 @@ from typing import Any
 
 import numpy as np
 
-from coloco.agents.plan_follower import FollowingAgentRole
+from coloco.agents.plan_follower import FollowingAgentRole, PlanFollower
 from coloco.bus.protocol import AgentState, CopCommand, cmd_key
 from coloco.bus.role import Delivery, Publish
-from coloco.deploy.scenario import Scenario
 
 
 class LIPAgentRole(FollowingAgentRole):
-    """Agent ``index`` (1-based) of a reduced-order team."""
+    """Agent ``follower.index`` (1-based) of a reduced-order team; ``start`` its start COM x-y (m), the
+    COP it holds until a plan covers a sample."""
 
     state_type = AgentState
 
-    def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
-        super().__init__(scenario, index, dt)
+    def __init__(self, follower: PlanFollower, start: tuple[float, float], subscriptions: Sequence[str]):
+        super().__init__(follower, subscriptions)
+        index = follower.index
         self.own = slice(2 * (index - 1), 2 * index)
-        self.cop = np.asarray(scenario.agents[index - 1].start, float).copy()
+        self.cop = np.asarray(start, float).copy()
         self.sent_cop: np.ndarray | None = None
         self.uncovered_samples = 0
         self._last_uncovered = -1

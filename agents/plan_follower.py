@@ -1,76 +1,57 @@
 # SPDX-License-Identifier: Apache-2.0
-"""What every agent role does with plans, whatever its world: the part shared by the
+"""What every agent role does with plans on the bus, whatever its world: the part shared by the
 reduced-order COP follower and the full-order whole-body controller.
 
-- keeps the two newest plans (by event sample; an older plan than the newest held — reordered
-  or duplicated — is ignored and counted; a late plan is used late);
-- answers "which plan covers sample s" with the newest one that does;
+- puts the plans it receives into its :class:`~coloco.agents.plan_book.PlanBook` (the full-order
+  agent's is its :class:`~coloco.agents.agent.LocomotionAgent`'s own);
 - in the homogeneous deployment (Remark 4) runs its own planner at every event on its own
   state and the other agents' reported states, publishing the plan and the event for the log;
-- reports its COM state every ``com_period_ms``, one tick before the period boundary so that on
+- reports its COM state every ``com_period`` ticks, one tick before the period boundary so that on
   an ideal link it reaches the planners at the boundary.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, PlanMessage, agent_role, com_key, sent_by_agent
+from coloco.agents.plan_book import HeldPlan, PlanBook
+from coloco.bus.protocol import ComState, PlanMessage, agent_role, com_key, sent_by_agent
 from coloco.bus.role import Delivery, Publish, Role
-from coloco.deploy.scenario import Scenario
-from coloco.supervisor.role import event_message, make_event_planner, plan_message
+from coloco.supervisor.event_planner import EventPlanner
+from coloco.supervisor.role import event_message, plan_message
 
 Array = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class HeldPlan:
-    """A plan as an agent holds it: event sample, predicted states (N_h + 1, 4N), COPs (N_h, 2N)."""
-
-    sample: int
-    states: Array
-    cops: Array
-
-    def covers(self, sample: int) -> bool:
-        return 0 <= sample - self.sample < len(self.cops)
-
-
 class PlanFollower:
-    """Plan bookkeeping of agent ``index`` (1-based)."""
+    """Plan bookkeeping of agent ``index`` (1-based) of ``n_agents``; ``events`` is its own planner in the
+    homogeneous deployment (None: it follows the supervisor's plans)."""
 
-    def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
-        if not 1 <= index <= scenario.n_agents:
-            raise ValueError(f"agent index {index} outside 1 … {scenario.n_agents}")
-        self.scenario = scenario
+    def __init__(self, index: int, n_agents: int, ticks_per_sample: int, com_period: int,
+                 events: EventPlanner | None = None, book: PlanBook | None = None):  # fmt: skip
+        if not 1 <= index <= n_agents:
+            raise ValueError(f"agent index {index} outside 1 … {n_agents}")
         self.index = index
+        self.n_agents = n_agents
         self.name = agent_role(index)
-        self.dt = dt
-        self.ticks_per_sample = round(scenario.gait.sample_time / dt)
-        self.com_period = scenario.comms.com_period_ms
-        self.homogeneous = scenario.deployment == "homogeneous"
-        self.events = make_event_planner(scenario) if self.homogeneous else None
-        self.plans: list[HeldPlan] = []
-        self.plans_received = 0
-        self.stale_plans = 0
-
-    def subscriptions(self) -> list[str]:
-        """The planning keys: the supervisor's plans, or (homogeneous) every agent's COM reports."""
-        return ["com/agent/*"] if self.homogeneous else [PLAN_SUPERVISOR]
+        self.ticks_per_sample = ticks_per_sample
+        self.com_period = com_period
+        self.homogeneous = events is not None
+        self.events = events
+        self.book = book if book is not None else PlanBook()
 
     def take(self, inbox: Sequence[Delivery]) -> None:
         """Absorb the plans and (homogeneous) the other agents' COM states of a tick's inbox."""
-        n = self.scenario.n_agents
         for d in inbox:
             m = d.message
             if isinstance(m, PlanMessage) and not self.homogeneous:
-                self._hold(m.sample, m.states, m.cops)
+                self.book.hold(m.sample, m.states, m.cops)
             elif (isinstance(m, ComState) and self.events is not None and m.agent != self.index
-                  and sent_by_agent(d.envelope.sender, m.agent, n)):  # fmt: skip
+                  and sent_by_agent(d.envelope.sender, m.agent, self.n_agents)):  # fmt: skip
                 self.events.observe(m.agent - 1, m.t, m.com, m.com_vel)
 
     def plan_if_event(self, tick: int, own: tuple[float, Array, Array] | None = None) -> list[Publish]:
@@ -89,17 +70,14 @@ class PlanFollower:
         plan = self.events.plan(tick)
         out = [event_message(self.name, self.events)]
         if plan is not None:
-            self._hold(plan.sample, plan.states, plan.cops)
+            self.book.hold(plan.sample, plan.states, plan.cops)
             age = self.events.events[-1].state_age_ms
-            out.append(Publish(f"plan/{self.name}", plan_message(self.name, plan, self.scenario.n_agents, age)))
+            out.append(Publish(f"plan/{self.name}", plan_message(self.name, plan, self.n_agents, age)))
         return out
 
     def covering(self, sample: int) -> HeldPlan | None:
         """The newest plan held that covers ``sample``, if any."""
-        for p in reversed(self.plans):
-            if p.covers(sample):
-                return p
-        return None
+        return self.book.covering(sample)
 
     def report_due(self, tick: int) -> bool:
         """Is a COM report due at this tick (every ``com_period`` ticks)?"""
@@ -111,15 +89,8 @@ class PlanFollower:
             return []
         return [Publish(com_key(self.index), ComState(agent=self.index, t=t, com=com, com_vel=com_vel))]
 
-    def _hold(self, sample: int, states: Array, cops: Array) -> None:
-        self.plans_received += 1
-        if self.plans and sample <= self.plans[-1].sample:
-            self.stale_plans += 1
-            return
-        self.plans = [*self.plans[-1:], HeldPlan(sample, np.asarray(states, float), np.asarray(cops, float))]
-
     def summary(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"plans_received": self.plans_received, "stale_plans": self.stale_plans}
+        out: dict[str, Any] = {"plans_received": self.book.received, "stale_plans": self.book.stale}
         if self.events is not None:
             out["planner"] = self.events.summary()
         return out
@@ -132,19 +103,20 @@ class FollowingAgentRole(Role):
     #: Message type of the world's state messages for this agent (``tick`` and ``agent`` fields).
     state_type: type = object
 
-    def __init__(self, scenario: Scenario, index: int, dt: float = 1e-3):
-        self.follower = PlanFollower(scenario, index, dt)
-        self.name = self.follower.name
-        self.index = index
+    def __init__(self, follower: PlanFollower, subscriptions: Sequence[str]):
+        self.follower = follower
+        self.name = follower.name
+        self.index = follower.index
+        self._subscriptions = list(subscriptions)
         self.state: Any = None
 
     @property
-    def events(self):
+    def events(self) -> EventPlanner | None:
         """The agent's own planner (homogeneous deployment) or None."""
         return self.follower.events
 
     def subscriptions(self) -> Sequence[str]:
-        return [f"state/{self.name}", *self.follower.subscriptions()]
+        return self._subscriptions
 
     def absorb(self, inbox: Sequence[Delivery]) -> None:
         """Take the tick's inbox: the newest own state, plans, (homogeneous) the others' COM states."""

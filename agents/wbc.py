@@ -115,8 +115,8 @@ class WbcSettings:
     max_normal_force: float = 1000.0
     torque_scale: float = 1.0
     max_iter: int = 60
-    ee_relative_to_com: bool = False
-    load_filter_time: float = 0.0
+    ee_relative_to_com: bool = True
+    load_filter_time: float = 0.2
     load_com_shift: bool = False
     load_in_qp: bool = True
     actuation_delay_ticks: int = 0

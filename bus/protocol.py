@@ -4,24 +4,15 @@
 All positions and velocities are in the world frame, x-y(-z) order, SI units; times are
 simulated seconds; ``tick`` counts 1 ms ticks. Keys are relative to ``coloco/<run_id>/``.
 
-=========================  ==================  ===============================================
-key                        sender → receivers  message
-=========================  ==================  ===============================================
-``state/agent/<i>``        simhost → agent i   :class:`AgentState` (onboard link)
-``cmd/agent/<i>``          agent i → simhost   :class:`CopCommand` (onboard link)
-``com/agent/<i>``          agent i → supervisor :class:`ComState` (wireless; also to the other
-                           (and agents, in       agents in the homogeneous deployment)
-                           homogeneous mode)
-``plan/supervisor``        supervisor → agents :class:`PlanMessage` (wireless)
-``plan/agent/<i>``         agent i → (log)     :class:`PlanMessage` of agent i's own planner
-                                               (homogeneous deployment)
-``event/<planner>``        planner → (log)     :class:`PlannerEvent`, every MPC event, solved or not
-``truth/world``            simhost → (log)     :class:`WorldTruth`, the full network state
-``status/world``           simhost → all       :class:`WorldStatus` at the end of the run
-=========================  ==================  ===============================================
+Which key carries which message, from which role to which, over which link, is written once, in
+:data:`TOPICS` (the table at the end of this module); the roles subscribe to their rows of it
+(:func:`subscriptions`).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -238,3 +229,88 @@ class FullTruth(Message):
     com: np.ndarray = array_field((-1,), max_elements=3 * MAX_AGENTS, unit="m")
     fallen: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)  # 1.0 = fallen
     bar_forces: np.ndarray = array_field((-1,), max_elements=6 * MAX_AGENTS, unit="N")
+
+
+# -- the topic table: every key, its message type, sender, receivers and link ---------------------
+
+#: Link classes: ``onboard`` (world ↔ its own robot's controller), ``wireless`` (between robots and the
+#: supervisor), ``log`` (no subscriber: for the recorder, which gets every message).
+Link = Literal["onboard", "wireless", "log"]
+World = Literal["lip", "pybullet"]
+Deployment = Literal["leader", "homogeneous"]
+BOTH_WORLDS: tuple[World, ...] = ("lip", "pybullet")
+BOTH_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous")
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One row of :data:`TOPICS`.
+
+    ``key`` and the role names may hold ``<i>`` (an agent's number) or ``<planner>`` (``supervisor``
+    or ``agent/<i>``); a receiver ``agent/<i>`` is the agent of the same number as in the key, ``agent/*``
+    every agent. The recorder receives every key and is not listed.
+    """
+
+    key: str
+    message: type[Message]
+    sender: str
+    receivers: tuple[str, ...]
+    link: Link
+    worlds: tuple[World, ...] = BOTH_WORLDS
+    deployments: tuple[Deployment, ...] = BOTH_DEPLOYMENTS
+
+
+TOPICS: tuple[Topic, ...] = (
+    Topic("state/agent/<i>", AgentState, "simhost", ("agent/<i>",), "onboard", ("lip",)),
+    Topic("state/agent/<i>", FullState, "simhost", ("agent/<i>",), "onboard", ("pybullet",)),
+    Topic("cmd/agent/<i>", CopCommand, "agent/<i>", ("simhost",), "onboard", ("lip",)),
+    Topic("cmd/agent/<i>", TorqueCommand, "agent/<i>", ("simhost",), "onboard", ("pybullet",)),
+    Topic("com/agent/<i>", ComState, "agent/<i>", ("supervisor",), "wireless", deployments=("leader",)),
+    Topic("com/agent/<i>", ComState, "agent/<i>", ("agent/*",), "wireless", deployments=("homogeneous",)),
+    Topic(PLAN_SUPERVISOR, PlanMessage, "supervisor", ("agent/*",), "wireless", deployments=("leader",)),
+    Topic("plan/agent/<i>", PlanMessage, "agent/<i>", (), "log", deployments=("homogeneous",)),
+    Topic("event/<planner>", PlannerEvent, "<planner>", (), "log"),
+    Topic("diag/agent/<i>", AgentDiagnostics, "agent/<i>", (), "log", ("pybullet",)),
+    Topic(TRUTH_WORLD, WorldTruth, "simhost", (), "log", ("lip",)),
+    Topic(TRUTH_FULL, FullTruth, "simhost", (), "log", ("pybullet",)),
+    Topic(STATUS_WORLD, WorldStatus, "simhost", (), "log"),
+)
+
+
+def topics(world: World, deployment: Deployment) -> list[Topic]:
+    """The rows of :data:`TOPICS` that a run of this world and deployment uses."""
+    return [t for t in TOPICS if world in t.worlds and deployment in t.deployments]
+
+
+def subscriptions(role: str, world: World, deployment: Deployment) -> list[str]:
+    """The key expressions role ``role`` (``simhost``, ``supervisor``, ``agent/<i>``) subscribes to, in
+    table order: the keys whose receivers name it."""
+    i = agent_number(role)
+    out: list[str] = []
+    for t in topics(world, deployment):
+        if role in t.receivers or (i and "agent/*" in t.receivers):
+            out.append(t.key.replace("<i>", "*"))
+        elif i and "agent/<i>" in t.receivers:
+            out.append(t.key.replace("<i>", str(i)))
+    return out
+
+
+def topic_of(key: str, world: World, deployment: Deployment) -> Topic | None:
+    """The row a concrete key (``cmd/agent/2``, ``event/supervisor``, …) belongs to, if any."""
+    for t in topics(world, deployment):
+        head, _, tail = t.key.partition("<")
+        if tail == "":
+            if key == t.key:
+                return t
+        elif key.startswith(head) and _fills(t.key, key):
+            return t
+    return None
+
+
+def _fills(pattern: str, key: str) -> bool:
+    """Does ``key`` fill ``pattern``'s ``<i>`` (a number ≥ 1) or ``<planner>`` (a planner's role name)?"""
+    head = pattern.partition("<")[0]
+    rest = key[len(head) :]
+    if pattern.endswith("<i>"):
+        return rest.isdigit() and int(rest) >= 1
+    return rest == "supervisor" or agent_number(rest) >= 1

@@ -29,11 +29,10 @@ def main(args: argparse.Namespace) -> int:
     out = args.out or args.log.parent
     out.mkdir(parents=True, exist_ok=True)
     if scenario.world == "pybullet":
-        from coloco.deploy.fullorder import fullorder_scenario, robot_params
+        from coloco.deploy.assemble import full_order
         from coloco.deploy.plots_full import plot_fullorder
-        from coloco.models.robot import RobotDescription
 
-        full = fullorder_scenario(scenario, RobotDescription(robot_params(scenario)))
+        full, _desc = full_order(scenario)
         record, _final, _fell, _domains = fullorder_from_log(args.log, full)
         written = plot_fullorder(full, record, out)
     else:

@@ -33,18 +33,16 @@ def main(args: argparse.Namespace) -> int:
     from coloco.bus.log_reader import iter_sent
     from coloco.bus.messages import decode_message
     from coloco.bus.protocol import FullState
-    from coloco.deploy.fullorder import fullorder_scenario, robot_params, world_config
+    from coloco.deploy.assemble import full_order, world_config
     from coloco.deploy.replay import scenario_from_log
     from coloco.errors import ConfigError
-    from coloco.models.robot import RobotDescription
     from coloco.simhost.pybullet_world import PyBulletWorld
     from coloco.simhost.render import save_png, snapshot, write_gif
 
     scenario = scenario_from_log(args.log)
     if scenario.world != "pybullet":
         raise ConfigError(str(args.log), "world", "rendering needs a full-order (world: pybullet) log")
-    desc = RobotDescription(robot_params(scenario))
-    full = fullorder_scenario(scenario, desc)
+    full, desc = full_order(scenario)
     every = max(1, round(1000.0 / args.fps))
     frames_states: dict[int, dict[int, FullState]] = {}
     for env, _raw, _fates in iter_sent(args.log, keys=["state/agent/*"]):

@@ -1,20 +1,19 @@
 # SPDX-License-Identifier: Apache-2.0
 """The full-order closed loop in one process: N 22-DOF agents in PyBullet, bars, payloads, terrain.
 
-Per 1 ms tick every agent's :class:`~coloco.agents.agent.LocomotionAgent` reads its own state,
-solves its QP (19) and applies its torques; then the world steps. At every domain start
-(every n_g T_s = 0.32 s) the planner — the supervisory MPC over the interconnected LIP
-network, or the individual baseline — plans from the measured reduced-order state: each
-agent's COM x-y position and velocity from its own kinematic model (payloads and bars are
-unknown to every controller). Each agent then rebuilds its references from its part of the plan
-(:mod:`coloco.agents.references`). This is the paper's idealised loop (no communication delay).
+At every domain start (every n_g T_s = 0.32 s) the planner — the supervisory MPC over the
+interconnected LIP network, or the individual baseline; one per agent in the homogeneous
+deployment — plans from the measured reduced-order state: each agent's COM x-y position and
+velocity from its own kinematic model (payloads and bars are unknown to every controller), the
+velocities projected onto the links. The plan goes straight into each agent's plan book. Then, per
+1 ms tick, every agent runs the same per-robot step as the bus agents
+(:meth:`~coloco.agents.agent.LocomotionAgent.tick`: references from the newest plan covering the
+domain, the QP (19)) and the world applies its torques and steps. This is the paper's idealised
+loop: no communication delay, the torques act at once (no one-tick prediction). A domain no plan
+covers (the first event failed) is walked holding the measured COM, as on the bus.
 
-Footholds: the team's walks use a :class:`~coloco.models.gait.FootLayout` derived from the
-robot's nominal stance (:func:`robot_foot_layout`: the mean |x| and |y| of the foot-sphere centres
-relative to the COM, 0.340 × 0.1925 m for the default agent), not the reduced-order default
-0.30 × 0.15 m, so the footholds are where the robot's feet actually stand. The default agent's
-COM sits 0.45 mm ahead of the centre of its feet; the layout is symmetric, so the first
-footholds are 0.45 mm off the initial feet (negligible).
+Footholds: the team's walks use the robot's nominal stance
+(:func:`coloco.deploy.assemble.robot_foot_layout`).
 
 Success: no agent fell and every agent's final COM x-y is within ``tolerance_m`` (5 cm) of its
 target (the centre of its stop-domain footholds). The final COM is the robot's own (payload and
@@ -32,16 +31,14 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from coloco.agents.agent import LocomotionAgent
-from coloco.agents.references import ReferenceSettings
-from coloco.agents.wbc import WbcGains, WbcSettings
-from coloco.deploy.scenario import FeetSpec, Scenario
-from coloco.models.gait import FootLayout
-from coloco.models.robot import RobotDescription, RobotParams
-from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
-from coloco.simhost.terrain import TerrainConfig
+from coloco.deploy.assemble import agent_controller, full_order, timing, world_config
+from coloco.deploy.scenario import Scenario
+from coloco.simhost.falls import FallWatch
+from coloco.simhost.pybullet_world import PyBulletWorld
 from coloco.stats import summary_stats
-from coloco.supervisor.mpc import Plan, PlanningError
+from coloco.supervisor.event_planner import EventRecord, summarize_events
+from coloco.supervisor.individual import IndividualMPC
+from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
 
 Array = NDArray[np.float64]
 
@@ -54,51 +51,6 @@ JOINT_GROUPS: dict[str, tuple[int, ...]] = {
 }
 #: Default success tolerance on the final COM x-y error (m).
 TOLERANCE_M = 0.05
-
-
-def robot_foot_layout(description: RobotDescription) -> FootLayout:
-    """The foot layout of the robot's nominal stance: mean |x| and |y| of the feet relative to the COM (m)."""
-    offsets = np.array([description.nominal_offsets[f][:2] for f in description.foot_frames])
-    return FootLayout(float(np.mean(np.abs(offsets[:, 0]))), float(np.mean(np.abs(offsets[:, 1]))))
-
-
-def robot_params(scenario: Scenario) -> RobotParams:
-    """The agents' parameters: defaults with the scenario's ``robot`` overrides."""
-    r = scenario.robot
-    return RobotParams(gear_ratio=r.gear_ratio, motor_torque_limit=r.motor_torque_limit)
-
-
-def fullorder_scenario(scenario: Scenario, description: RobotDescription) -> Scenario:
-    """``scenario`` with its foot layout replaced by the robot's (:func:`robot_foot_layout`)."""
-    layout = robot_foot_layout(description)
-    return dataclasses.replace(scenario, feet=FeetSpec(layout.half_length, layout.half_width))
-
-
-def world_config(scenario: Scenario, description: RobotDescription) -> WorldConfig:
-    """The PyBullet world of ``scenario``: torso origins placed so that each COM starts at its start."""
-    torso = description.nominal_offsets[description.torso_frame][:2]
-    starts = tuple((a.start[0] + float(torso[0]), a.start[1] + float(torso[1])) for a in scenario.agents)
-    payloads = tuple(a.payload_kg for a in scenario.agents)
-    t = scenario.terrain
-    seed = t.seed if t.seed is not None else scenario.seed
-    terrain = TerrainConfig(kind=t.kind, cell_length=t.cell_m, heights=tuple(h / 100.0 for h in t.heights_cm),
-                            seed=seed, start_x=t.start_x, length=t.length_m)  # fmt: skip
-    return WorldConfig(starts=starts, payloads=payloads if any(payloads) else (), bars=scenario.bars.enabled,
-                       bar_mass=scenario.bars.mass_kg, terrain=terrain, foot_friction=scenario.robot.foot_friction,
-                       params=description.params)  # fmt: skip
-
-
-def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, ReferenceSettings]:
-    """Gains, QP settings and reference settings of the scenario's ``wbc`` section."""
-    w = scenario.wbc
-    gains = WbcGains(w.com, w.torso, w.end_effector, w.wrist, w.swing_foot)
-    settings = WbcSettings(defect_weight=w.defect_weight, friction=scenario.mpc.friction,
-                           min_normal_force=w.min_normal_force, ee_relative_to_com=w.ee_relative_to_com,
-                           load_filter_time=w.load_filter_time_s, load_com_shift=w.load_com_shift,
-                           load_in_qp=w.load_in_qp)  # fmt: skip
-    refs = ReferenceSettings(swing_apex=w.swing_apex_m, touchdown_offset=w.touchdown_offset_m,
-                             com_height=scenario.lip.height)  # fmt: skip
-    return gains, settings, refs
 
 
 class ControllerTick(Protocol):
@@ -139,7 +91,7 @@ class FullOrderRecord:
     fallback: NDArray[np.bool_]  # (T, N)
     bar_forces: Array  # (T, n_bars, 2, 3) forces of each bar on its two end effectors
     ticks: int = 0
-    events: list[dict[str, Any]] = field(default_factory=list)
+    events: list[EventRecord] = field(default_factory=list)
     #: Per domain: the measured network state x (4N,) (before :meth:`InterconnectedLIP.project_velocities`)
     #: and the leader's (or agent 0's) plan, if that event was solved.
     measured_states: list[Array] = field(default_factory=list)
@@ -187,20 +139,6 @@ class FullOrderResult:
     summary: dict[str, Any]
 
 
-def _plan_samples(plan: Plan, i: int, n: int, k: int, n_g: int, T_s: float) -> tuple[Array, Array, Array]:
-    """Agent ``i``'s planned COM samples covering samples k … k + n_g: times from sample k (s), x-y, velocities.
-
-    A plan made at an earlier event (the current one failed) is read from its sample k on; samples
-    it does not cover hold its last state with zero velocity.
-    """
-    j = np.clip(np.arange(k, k + n_g + 1) - plan.sample, 0, plan.horizon)
-    states = plan.states[j]
-    pos = states[:, 2 * i : 2 * i + 2]
-    vel = states[:, 2 * n + 2 * i : 2 * n + 2 * i + 2].copy()
-    vel[np.arange(k, k + n_g + 1) - plan.sample > plan.horizon] = 0.0
-    return np.arange(n_g + 1) * T_s, pos, vel
-
-
 def run_fullorder(
     scenario: Scenario,
     *,
@@ -211,60 +149,43 @@ def run_fullorder(
 ) -> FullOrderResult:
     """Simulate ``scenario`` in PyBullet (its ``domains`` plus ``settle_domains``, or only the first
     ``domains`` if given) and summarise; ``progress(done, total)`` after each domain."""
-    desc = RobotDescription(robot_params(scenario))
-    scenario = fullorder_scenario(scenario, desc)
-    team = scenario.team()
+    scenario, desc = full_order(scenario)
     n = scenario.n_agents
-    n_g, T_s = scenario.gait.samples_per_domain, scenario.gait.sample_time
+    tm = timing(scenario)
+    n_g = tm.samples_per_domain
     world = PyBulletWorld(world_config(scenario, desc))
     try:
-        dt = world.config.time_step
-        ticks_per_domain = round(n_g * T_s / dt)
-        total_domains = scenario.domains + scenario.settle_domains
-        n_domains = total_domains if domains is None else min(domains, total_domains)
-        gains, settings, ref_settings = controller_parts(scenario)
-        agents = [LocomotionAgent(i, team.agents[i], desc, gains, settings, ref_settings) for i in range(n)]
+        n_domains = tm.domains if domains is None else min(domains, tm.domains)
+        agents = [agent_controller(scenario, desc, i, behind_bus=False) for i in range(n)]
         homogeneous = scenario.deployment == "homogeneous"
         planners = [scenario.planner() for _ in range(n if homogeneous else 1)]
-        plans: list[Plan | None] = [None] * len(planners)
         network = planners[0].model if scenario.controller == "supervisory" else None
-        record = FullOrderRecord.allocate(n_domains * ticks_per_domain, n, len(world.bars), dt)
-        fell: list[str | None] = [None] * n
+        record = FullOrderRecord.allocate(n_domains * tm.ticks_per_domain, n, len(world.bars), tm.dt)
+        falls = FallWatch(world, fall_check_ticks)
+        last: Plan | None = None  # the leader's (or agent 1's) newest plan
         u_prev: Array | None = None
         wall0 = time.perf_counter()
         states = [world.state(i) for i in range(n)]
         tick = 0
         for d in range(1, n_domains + 1):
             k = (d - 1) * n_g
-            t0 = tick * dt
             com = [agents[i].measure(*states[i]) for i in range(n)]
             x = np.concatenate([np.concatenate([c.position for c in com]), np.concatenate([c.velocity for c in com])])
             if u_prev is None:
                 u_prev = x[: 2 * n].copy()
             record.measured_states.append(x)
             x_plan = x if network is None else network.project_velocities(x)
-            for p, planner in enumerate(planners):
-                try:
-                    plans[p] = planner.solve(k, x_plan, u_prev)
-                    record.events.append({"domain": d, "sample": k, "planner": p, "status": "solved",
-                                          "event_ms": plans[p].event_ms, "solve_ms": plans[p].solve_ms})  # fmt: skip
-                except PlanningError as exc:
-                    record.events.append({"domain": d, "sample": k, "planner": p, "status": exc.status,
-                                          "event_ms": float("nan"), "solve_ms": float("nan")})  # fmt: skip
-            record.plans.append(plans[0] if plans[0] is not None and plans[0].sample == k else None)
-            for i, agent in enumerate(agents):
-                plan = plans[i if homogeneous else 0]
-                if plan is None:
-                    raise RuntimeError(f"domain {d}: no plan available (the first supervisory MPC event failed)")
-                times, pos, vel = _plan_samples(plan, i, n, k, n_g, T_s)
-                pos, vel = pos.copy(), vel.copy()
-                pos[0], vel[0] = com[i].position, com[i].velocity  # continuity with the measured COM
-                agent.start_domain(d, t0, times, pos, vel, *states[i])
-            for _ in range(ticks_per_domain):
-                t = tick * dt
+            solved = [_plan(planner, k, tick, x_plan, u_prev, record.events) for planner in planners]
+            for p, plan in enumerate(solved):
+                for agent in agents if not homogeneous else [agents[p]]:
+                    if plan is not None:
+                        agent.book.hold(plan.sample, plan.states, plan.cops)
+            last = solved[0] or last
+            record.plans.append(solved[0])
+            for _ in range(tm.ticks_per_domain):
+                t = tick * tm.dt
                 for i, agent in enumerate(agents):
-                    q, v = states[i]
-                    diag = agent.step(q, v, t)
+                    diag = agent.tick(tick, *states[i], t)
                     world.apply_torques(i, diag.tau)
                     record.store(tick, i, diag, agent.dynamics.com, agent.reference.position[:3])  # type: ignore[union-attr]
                     record.tau[tick, i] = diag.tau
@@ -277,36 +198,44 @@ def run_fullorder(
                     record.bar_forces[tick] = world.bar_forces()
                 tick += 1
                 record.ticks = tick
-                if tick % fall_check_ticks == 0:
-                    for i in range(n):
-                        fell[i] = fell[i] or world.fall_reason(i)
-                    if any(fell):
-                        break
-            # COPs of the last sample of this domain: the linearisation point of the next event.
-            last = plans[0]
-            if last is not None:
-                j = min(max(k + n_g - 1 - last.sample, 0), last.horizon - 1)
-                u_prev = last.cops[j].copy()
+                if falls.after_tick(tick):
+                    break
+            if last is not None:  # COPs of the last sample of this domain: the linearisation point of the next event
+                u_prev = last.cops[min(max(k + n_g - 1 - last.sample, 0), last.horizon - 1)].copy()
             if progress is not None:
                 progress(d, n_domains)
-            if any(fell):
-                who = ", ".join(f"agent {i}: {r}" for i, r in enumerate(fell) if r)
-                record.outcome = f"fell at t = {tick * dt:.3f} s ({who})"
+            if any(falls.fell):
+                record.outcome = falls.outcome(tick * tm.dt)
                 break
         wall = time.perf_counter() - wall0
         final = np.array([agents[i].measure(*states[i], with_load=False).position for i in range(n)])
         saturation = [world.saturation_counts(i) for i in range(n)]
-        summary = summarize(scenario, record, team.targets(), final, fell, wall, tolerance_m, n_domains, saturation,
-                            [a.qp_failures for a in agents])  # fmt: skip
+        summary = summarize(scenario, record, scenario.team().targets(), final, falls.fell, wall, tolerance_m,
+                            n_domains, saturation, [a.qp_failures for a in agents],
+                            summarize_events(record.events))  # fmt: skip
         return FullOrderResult(scenario, record.trimmed(), summary)
     finally:
         world.close()
 
 
+def _plan(planner: SupervisoryMPC | IndividualMPC, k: int, tick: int, x: Array, u_prev: Array,
+          events: list[EventRecord]) -> Plan | None:  # fmt: skip
+    """The plan of event sample ``k`` from the measured state ``x`` (fresh: age 0), or None if the QP failed;
+    the event is appended to ``events``."""
+    try:
+        plan = planner.solve(k, x, u_prev)
+    except PlanningError as exc:
+        events.append(EventRecord(k, tick, exc.status, float("nan"), float("nan"), 0.0))
+        return None
+    events.append(EventRecord(k, tick, "solved", plan.event_ms, plan.solve_ms, 0.0))
+    return plan
+
+
 def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final: Array, fell: list[str | None],
               wall_s: float, tolerance_m: float, n_domains: int, saturation: list[NDArray[np.int64]],
-              qp_failures: list[int]) -> dict[str, Any]:  # fmt: skip
-    """The run's figures (see :func:`run_fullorder`); lengths in m, torques in N·m, times in ms/s."""
+              qp_failures: list[int], planner: dict[str, Any]) -> dict[str, Any]:  # fmt: skip
+    """The run's figures (see :func:`run_fullorder`); lengths in m, torques in N·m, times in ms/s.
+    ``planner``: the planners' events as :func:`~coloco.supervisor.event_planner.summarize_events` gives them."""
     n = record.ticks
     errors = np.linalg.norm(final - targets, axis=1)
     fell_flags = [r is not None for r in fell]
@@ -316,7 +245,6 @@ def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final
     com_err = np.linalg.norm(record.y[:n, :, :3], axis=2) if n else np.zeros((1, scenario.n_agents))
     progress = np.linalg.norm(final - record.com[0, :, :2], axis=1) if n else np.zeros(scenario.n_agents)
     bar_force = np.linalg.norm(record.bar_forces[:n], axis=-1)
-    events = record.events
     sim_s = n * record.dt
     return {
         "scenario": scenario.name,
@@ -345,8 +273,8 @@ def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final
         "qp_solve_ms": summary_stats(record.solve_ms[:n]),
         "model_ms": summary_stats(record.model_ms[:n]),
         "world_step_ms": summary_stats(record.world_ms[:n]),
-        "event_ms": summary_stats([e["event_ms"] for e in events]),
-        "plan_failures": sum(e["status"] != "solved" for e in events),
+        "event_ms": planner["event_ms"],
+        "plan_failures": planner["qp_failures"],
         "qp_failures": int(sum(qp_failures)),
         "sim_s": sim_s,
         "wall_s": wall_s,

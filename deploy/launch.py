@@ -26,13 +26,15 @@ from coloco.bus.log_reader import inspect
 from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
-from coloco.deploy.cosim import build_roles, role_specs, total_ticks
+from coloco.deploy.assemble import build_roles, full_order, total_ticks
+from coloco.deploy.cosim import role_specs
 from coloco.deploy.log_record import fullorder_from_log, record_from_log
 from coloco.deploy.plots import plot_paths
 from coloco.deploy.processes import LinksSpec, RecorderSpec, run_processes
 from coloco.deploy.scenario import Scenario, load_scenario, network_profile_path
 from coloco.deploy.schema import load_yaml
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+from coloco.supervisor.event_planner import summarize_events
 
 Transport = Literal["processes", "memory"]
 
@@ -116,11 +118,9 @@ def _write_figures(scenario: Scenario, log_path: Path, out: Path, plots: bool) -
     """The trajectory (reduced order) and the figures, from the log."""
     if scenario.world == "pybullet":
         if plots:
-            from coloco.deploy.fullorder import fullorder_scenario, robot_params
             from coloco.deploy.plots_full import plot_fullorder
-            from coloco.models.robot import RobotDescription
 
-            full = fullorder_scenario(scenario, RobotDescription(robot_params(scenario)))
+            full, _desc = full_order(scenario)
             record, *_ = fullorder_from_log(log_path, full)
             if record.ticks > 1:
                 plot_fullorder(full, record, out)
@@ -171,13 +171,11 @@ def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, m
 
 def _fullorder_summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float) -> dict[str, Any]:
     """The full-order figures (:func:`coloco.deploy.fullorder.summarize`) from the log and role summaries."""
-    from coloco.deploy.fullorder import TOLERANCE_M, fullorder_scenario, robot_params
+    from coloco.deploy.fullorder import TOLERANCE_M
     from coloco.deploy.fullorder import summarize as summarize_full
     from coloco.deploy.sweep_metrics import position_metrics
-    from coloco.models.robot import RobotDescription
 
-    desc = RobotDescription(robot_params(scenario))
-    full = fullorder_scenario(scenario, desc)
+    full, _desc = full_order(scenario)
     record, final, fell, domains = fullorder_from_log(log_path, full)
     roles = result.summaries
     world = roles.get("simhost", {})
@@ -185,11 +183,10 @@ def _fullorder_summary(scenario: Scenario, result: RunResult, log_path: Path, wa
         fell[i] = reason or fell[i]
     saturation = [np.array([v]) for v in world.get("saturated_joint_ticks", [0] * full.n_agents)]
     qp_failures = [roles.get(f"agent/{i + 1}", {}).get("qp_failures", 0) for i in range(full.n_agents)]
+    # The planner's events: the leader's, or agent 1's own planner's (homogeneous deployment).
+    planner = roles.get("supervisor") or roles.get("agent/1", {}).get("planner") or summarize_events([])
     out = summarize_full(full, record, full.team().targets(), final, fell, wall, TOLERANCE_M, domains,
-                         saturation, qp_failures)  # fmt: skip
-    planner = roles.get("supervisor") or roles.get("agent/1", {}).get("planner", {})
-    out["event_ms"] = planner.get("event_ms", out["event_ms"])
-    out["plan_failures"] = planner.get("qp_failures", out["plan_failures"])
+                         saturation, qp_failures, planner)  # fmt: skip
     out["success"] = bool(out["success"] and result.ok)
     out["converged"] = out["success"]
     positions = np.concatenate([record.com[:, :, :2], final[None]]) if record.ticks else final[None]

@@ -28,7 +28,7 @@ from coloco.bus.protocol import (
     WorldTruth,
 )
 from coloco.deploy.scenario import Scenario
-from coloco.deploy.trajectory import PlanEvent, ReducedRecord
+from coloco.simhost.lip_record import PlanEvent, ReducedRecord
 
 Array = NDArray[np.float64]
 

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from coloco.deploy.scenario import Scenario
-from coloco.deploy.trajectory import ReducedRecord
+from coloco.simhost.lip_record import ReducedRecord
 
 
 def plot_paths(scenario: Scenario, record: ReducedRecord, out_dir: Path) -> list[Path]:

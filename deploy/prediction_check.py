@@ -36,11 +36,11 @@ from numpy.typing import NDArray
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.messages import decode_message
 from coloco.bus.protocol import PLAN_SUPERVISOR
+from coloco.deploy.assemble import make_event_planner
 from coloco.deploy.replay import scenario_from_log
 from coloco.errors import ConfigError
 from coloco.stats import summary_stats
 from coloco.supervisor.mpc import Plan
-from coloco.supervisor.role import make_event_planner
 
 Array = NDArray[np.float64]
 PREDICTORS = ("planned", "held", "lip", "const_acc")

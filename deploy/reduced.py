@@ -24,10 +24,10 @@ import numpy as np
 from coloco.agents.lip_agent import LIPAgentRole
 from coloco.bus.memory import MemoryBus
 from coloco.bus.role import IdealLinks, LinkModel
-from coloco.deploy.cosim import build_roles, total_ticks
+from coloco.deploy.assemble import build_roles, total_ticks
 from coloco.deploy.scenario import Scenario
-from coloco.deploy.trajectory import PlanEvent, ReducedRecord
 from coloco.models.lip import CoincidentNeighboursError
+from coloco.simhost.lip_record import PlanEvent, ReducedRecord
 from coloco.simhost.lip_role import LIPWorldRole
 from coloco.simhost.lip_world import LIPWorld
 from coloco.supervisor.mpc import Plan, PlanningError

@@ -24,7 +24,7 @@ from coloco.bus.envelope import Envelope
 from coloco.bus.log_reader import LogReader, iter_sent
 from coloco.bus.messages import REGISTRY, decode_message
 from coloco.bus.role import Delivery
-from coloco.deploy.cosim import build_role
+from coloco.deploy.assemble import build_role
 from coloco.deploy.scenario import Scenario, parse_scenario
 from coloco.errors import ConfigError
 

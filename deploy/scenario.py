@@ -98,15 +98,16 @@ class FeetSpec:
 
 @dataclass(frozen=True)
 class MPCSpec:
-    """Supervisory MPC settings (see :class:`coloco.supervisor.mpc.MPCSettings`)."""
+    """Supervisory MPC settings: :class:`coloco.supervisor.mpc.MPCSettings` (which holds the defaults) and
+    the planner network's link hold."""
 
-    horizon_domains: int = 2
-    state_weight: float = 1.0
-    terminal_weight: float = 1e3
-    input_weight: float = 1e-10
-    friction: float = 0.6
-    discretization: Literal["euler", "rk4", "zoh"] = "zoh"
-    substeps: int = 1
+    horizon_domains: int = MPCSettings.horizon_domains
+    state_weight: float = MPCSettings.state_weight
+    terminal_weight: float = MPCSettings.terminal_weight
+    input_weight: float = MPCSettings.input_weight
+    friction: float = MPCSettings.friction
+    discretization: Literal["euler", "rk4", "zoh"] = MPCSettings.discretization
+    substeps: int = MPCSettings.substeps
     #: ω_h (rad/s) of the planner's link hold: its network pulls each link back to its length at the
     #: start (InterconnectedLIP ``link_hold``; docs/EQUATIONS.md). 0 = the paper's network.
     link_hold: float = 0.0

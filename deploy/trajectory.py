@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -19,47 +18,10 @@ from numpy.typing import NDArray
 
 from coloco.deploy.scenario import Scenario
 from coloco.models.support import distance_outside
+from coloco.simhost.lip_record import ReducedRecord
 from coloco.stats import summary_stats
 
 Array = NDArray[np.float64]
-
-
-@dataclass
-class PlanEvent:
-    """One supervisory MPC event: when, how long, how it ended."""
-
-    sample: int
-    tick: int
-    status: str
-    event_ms: float
-    solve_ms: float
-    cost: float = float("nan")
-    iterations: int = 0
-
-
-@dataclass
-class ReducedRecord:
-    """Per-tick trajectory of a reduced-order run (tick = ``dt`` seconds).
-
-    Attributes:
-        dt: tick length (s).
-        states: network states at ticks 0 … T, (T + 1, 4N), m and m/s, world frame.
-        cops: COPs applied over each tick, (T, 2N), m, world frame.
-        multipliers: λ over each tick, (T, N − 1), N/m.
-        events: the MPC events in order.
-        outcome: ``completed`` or the reason the run stopped early.
-    """
-
-    dt: float
-    states: list[Array] = field(default_factory=list)
-    cops: list[Array] = field(default_factory=list)
-    multipliers: list[Array] = field(default_factory=list)
-    events: list[PlanEvent] = field(default_factory=list)
-    outcome: str = "completed"
-
-    def arrays(self) -> tuple[Array, Array, Array]:
-        """States (T + 1, 4N), COPs (T, 2N), multipliers (T, N − 1) as arrays."""
-        return np.array(self.states), np.array(self.cops), np.array(self.multipliers)
 
 
 def summarize(scenario: Scenario, record: ReducedRecord) -> dict[str, Any]:

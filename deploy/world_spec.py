@@ -2,8 +2,11 @@
 """Scenario sections of the full-order world (``world: pybullet``): bars, terrain, robot, whole-body controller.
 
 Frozen dataclasses validated like the rest of a scenario (:mod:`coloco.deploy.schema`); every
-key has a default, so reduced-order scenarios need none of them. docs/CONTROLLER.md explains
-the controller keys.
+key has a default, so reduced-order scenarios need none of them. The robot and controller keys
+take their defaults from the settings they map onto (:class:`~coloco.models.robot.RobotParams`,
+:class:`~coloco.agents.wbc.WbcGains`, :class:`~coloco.agents.wbc.WbcSettings`,
+:class:`~coloco.agents.references.ReferenceSettings`, :class:`~coloco.simhost.pybullet_world.WorldConfig`),
+which hold the only values. docs/CONTROLLER.md explains the controller keys.
 """
 
 from __future__ import annotations
@@ -11,7 +14,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from coloco.agents.references import ReferenceSettings as _Refs
+from coloco.agents.wbc import WbcGains as _Gains
+from coloco.agents.wbc import WbcSettings as _Wbc
 from coloco.deploy.schema import require
+from coloco.models.robot import RobotParams as _Robot
+from coloco.simhost.pybullet_world import WorldConfig as _World
 
 
 @dataclass(frozen=True)
@@ -53,11 +61,11 @@ class RobotSpec:
     """Full-order agent parameters that scenarios may change (see :class:`coloco.models.robot.RobotParams`)."""
 
     #: Leg gearbox ratio: leg joint torque limit = motor limit × ratio (17.5 → 87.5 N·m, an assumption).
-    gear_ratio: float = 17.5
+    gear_ratio: float = _Robot.gear_ratio
     #: Leg motor torque limit before the gearbox (N·m; the paper's ±5).
-    motor_torque_limit: float = 5.0
+    motor_torque_limit: float = _Robot.motor_torque_limit
     #: Foot–ground friction coefficient of the simulated world (the controllers assume ``mpc.friction``).
-    foot_friction: float = 0.6
+    foot_friction: float = _World.foot_friction
 
     def validate(self, file: str, path: str) -> None:
         ranges = (("gear_ratio", 1.0, 200.0), ("motor_torque_limit", 0.1, 100.0), ("foot_friction", 0.05, 5.0))
@@ -74,24 +82,24 @@ class WbcSpec:
     :class:`coloco.agents.references.ReferenceSettings` for the meaning of each key.
     """
 
-    com: tuple[float, float] = (400.0, 40.0)
-    torso: tuple[float, float] = (400.0, 40.0)
-    end_effector: tuple[float, float] = (400.0, 40.0)
-    wrist: tuple[float, float] = (400.0, 40.0)
-    swing_foot: tuple[float, float] = (1500.0, 80.0)
-    defect_weight: float = 1e7
-    min_normal_force: float = 0.0
-    swing_apex_m: float = 0.08
-    touchdown_offset_m: float = 0.0
+    com: tuple[float, float] = _Gains.com
+    torso: tuple[float, float] = _Gains.torso
+    end_effector: tuple[float, float] = _Gains.end_effector
+    wrist: tuple[float, float] = _Gains.wrist
+    swing_foot: tuple[float, float] = _Gains.swing_foot
+    defect_weight: float = _Wbc.defect_weight
+    min_normal_force: float = _Wbc.min_normal_force
+    swing_apex_m: float = _Refs.swing_apex
+    touchdown_offset_m: float = _Refs.touchdown_offset
     #: Track the end effector relative to the COM rather than in the world (WbcSettings.ee_relative_to_com).
-    ee_relative_to_com: bool = True
+    ee_relative_to_com: bool = _Wbc.ee_relative_to_com
     #: Time constant (s) of the proprioceptive end-effector load estimate; 0 = none (WbcSettings.load_filter_time).
-    load_filter_time_s: float = 0.2
+    load_filter_time_s: float = _Wbc.load_filter_time
     #: With an estimate: track and report the COM of robot + load instead of the robot's (WbcSettings.load_com_shift;
     #: off by default, docs/CONTROLLER.md "End-effector load estimate").
-    load_com_shift: bool = False
+    load_com_shift: bool = _Wbc.load_com_shift
     #: With an estimate: put the load in the QP's dynamics (WbcSettings.load_in_qp).
-    load_in_qp: bool = True
+    load_in_qp: bool = _Wbc.load_in_qp
 
     def validate(self, file: str, path: str) -> None:
         for name in ("com", "torso", "end_effector", "wrist", "swing_foot"):

@@ -26,10 +26,11 @@ from coloco.bus.protocol import (
     state_key,
 )
 from coloco.bus.role import Delivery, Publish
-from coloco.deploy.scenario import Scenario
-from coloco.deploy.trajectory import ReducedRecord
-from coloco.models.lip import CoincidentNeighboursError
+from coloco.models.gait import TeamGait
+from coloco.models.lip import CoincidentNeighboursError, InterconnectedLIP
 from coloco.models.support import closest_point_on_hull, convex_hull
+from coloco.models.timing import Timing
+from coloco.simhost.lip_record import ReducedRecord
 from coloco.simhost.lip_world import LIPWorld
 from coloco.simhost.world_role import WorldRole
 
@@ -38,22 +39,22 @@ DIVERGENCE_M = 100.0
 
 
 class LIPWorldRole(WorldRole):
-    """The reduced-order world: owns the clock, integrates the interconnected LIP network."""
+    """The reduced-order world: owns the clock, integrates the interconnected LIP ``network`` from ``x0``
+    (4N,) over ``timing``; ``team`` gives each agent's support polygons."""
 
-    def __init__(self, scenario: Scenario, dt: float = 1e-3, keep_record: bool = True, name: str = "simhost"):
-        super().__init__(name)
-        self.scenario = scenario
-        self.n = scenario.n_agents
-        self.world = LIPWorld(scenario.network_model(), scenario.initial_state(), dt)
+    def __init__(self, network: InterconnectedLIP, x0: np.ndarray, team: TeamGait, timing: Timing,
+                 subscriptions: Sequence[str], keep_record: bool = True, name: str = "simhost"):  # fmt: skip
+        super().__init__(subscriptions, name)
+        self.n = len(team.agents)
+        self.world = LIPWorld(network, x0, timing.dt)
         self.cops = self.world.x[: 2 * self.n].reshape(self.n, 2).copy()  # COPs under the COMs: no force
-        samples = (scenario.domains + scenario.settle_domains) * scenario.gait.samples_per_domain
-        self.total_ticks = samples * round(scenario.gait.sample_time / dt)
-        self.record = ReducedRecord(dt=dt, states=[self.world.x.copy()]) if keep_record else None
+        self.total_ticks = timing.total_ticks
+        self.record = ReducedRecord(dt=timing.dt, states=[self.world.x.copy()]) if keep_record else None
         self.clipped_ticks = 0
         self.max_commanded_violation = 0.0
-        self._team = scenario.team()
+        self._team = team
         self._hulls: dict[int, list[np.ndarray]] = {}
-        self._ticks_per_sample = round(scenario.gait.sample_time / dt)
+        self._ticks_per_sample = timing.ticks_per_sample
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         for d in inbox:

@@ -25,25 +25,21 @@ from coloco.bus.protocol import (
     state_key,
 )
 from coloco.bus.role import Delivery, Publish
-from coloco.deploy.fullorder import fullorder_scenario, robot_params, world_config
-from coloco.deploy.scenario import Scenario
-from coloco.models.robot import RobotDescription
+from coloco.models.timing import Timing
 from coloco.simhost.pybullet_world import PyBulletWorld
 from coloco.simhost.world_role import WorldRole
 
 
 class PyBulletWorldRole(WorldRole):
-    """N 22-DOF robots, bars, payloads and terrain in PyBullet; owns the clock."""
+    """N 22-DOF robots, bars, payloads and terrain in PyBullet (``world``, owned from now on); owns the clock."""
 
-    def __init__(self, scenario: Scenario, fall_check_ticks: int = 10, name: str = "simhost"):
-        super().__init__(name)
-        desc = RobotDescription(robot_params(scenario))
-        self.scenario = fullorder_scenario(scenario, desc)
-        self.n = scenario.n_agents
-        self.world = PyBulletWorld(world_config(self.scenario, desc))
-        self.tau = np.zeros((self.n, len(desc.joint_names)))
-        samples = (scenario.domains + scenario.settle_domains) * scenario.gait.samples_per_domain
-        self.total_ticks = samples * round(scenario.gait.sample_time / self.world.config.time_step)
+    def __init__(self, world: PyBulletWorld, timing: Timing, subscriptions: Sequence[str],
+                 fall_check_ticks: int = 10, name: str = "simhost"):  # fmt: skip
+        super().__init__(subscriptions, name)
+        self.n = world.n_robots
+        self.world = world
+        self.tau = np.zeros((self.n, len(world.description.joint_names)))
+        self.total_ticks = timing.total_ticks
         self.fall_check_ticks = fall_check_ticks
         self.fell: list[str | None] = [None] * self.n
 

@@ -13,14 +13,15 @@ from coloco.bus.role import Publish, Role
 class WorldRole(Role):
     """Base of the world roles (``simhost``): outcome bookkeeping and the end of the run."""
 
-    def __init__(self, name: str = "simhost"):
+    def __init__(self, subscriptions: Sequence[str], name: str = "simhost"):
         self.name = name
+        self._subscriptions = list(subscriptions)
         self.outcome = "running"
         self.rejected_commands = 0
         self._finished = False
 
     def subscriptions(self) -> Sequence[str]:
-        return ["cmd/agent/*"]
+        return self._subscriptions
 
     @property
     def finished(self) -> bool:

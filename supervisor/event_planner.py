@@ -216,15 +216,17 @@ class EventPlanner:
         return x
     def summary(self) -> dict:
         """Event counts and timing statistics (JSON-serialisable)."""
-        solved = [e for e in self.events if e.status == "solved"]
+        return summarize_events(self.events)
 
-        return {
-            "events": len(self.events),
-            "qp_failures": len(self.events) - len(solved),
-            "event_ms": summary_stats([e.event_ms for e in solved]),
-            "solve_ms": summary_stats([e.solve_ms for e in solved]),
-            "state_age_ms": summary_stats([e.state_age_ms for e in self.events]),
-            "failures": [
-                {"sample": e.sample, "tick": e.tick, "status": e.status} for e in self.events if e.status != "solved"
-            ],
-        }
+
+def summarize_events(events: list[EventRecord]) -> dict:
+    """Event counts and timing statistics of planning events (JSON-serialisable; wall ms of solved ones)."""
+    solved = [e for e in events if e.status == "solved"]
+    return {
+        "events": len(events),
+        "qp_failures": len(events) - len(solved),
+        "event_ms": summary_stats([e.event_ms for e in solved]),
+        "solve_ms": summary_stats([e.solve_ms for e in solved]),
+        "state_age_ms": summary_stats([e.state_age_ms for e in events]),
+        "failures": [{"sample": e.sample, "tick": e.tick, "status": e.status} for e in events if e.status != "solved"],
+    }

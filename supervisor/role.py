@@ -8,24 +8,8 @@ from typing import Any
 
 from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, PlanMessage, PlannerEvent, event_key, sent_by_agent
 from coloco.bus.role import Delivery, Publish, Role
-from coloco.deploy.scenario import Scenario
 from coloco.supervisor.event_planner import EventPlanner
 from coloco.supervisor.mpc import Plan
-
-TICK_S = 1e-3
-
-
-def make_event_planner(scenario: Scenario) -> EventPlanner:
-    """An :class:`EventPlanner` for ``scenario`` (leader or homogeneous agent alike), configured by its
-    ``comms`` section; it predicts with the model its controller plans with."""
-    ticks = round(scenario.gait.sample_time / TICK_S)
-    n_samples = (scenario.domains + scenario.settle_domains) * scenario.gait.samples_per_domain
-    network = scenario.network_model(for_planner=True) if scenario.controller == "supervisory" else None
-    return EventPlanner(scenario.planner(), scenario.initial_state()[: 2 * scenario.n_agents].reshape(-1, 2),
-                        ticks, scenario.gait.samples_per_domain, n_samples, TICK_S, scenario.comms.predict_stale,
-                        network, scenario.plan_lead_ms(),
-                        project_velocities=network is not None and scenario.world == "pybullet",
-                        predict_model=scenario.comms.predict_model)  # fmt: skip
 
 
 def event_message(planner: str, events: EventPlanner) -> Publish:
@@ -44,20 +28,21 @@ def plan_message(planner: str, plan: Plan, n_agents: int, state_age_ms: float) -
 
 
 class SupervisorRole(Role):
-    """Receives the agents' COM states, plans at every domain start, publishes the plan."""
+    """Receives the agents' COM states, plans at every domain start (``events``), publishes the plan."""
 
-    def __init__(self, scenario: Scenario, name: str = "supervisor"):
+    def __init__(self, events: EventPlanner, n_agents: int, subscriptions: Sequence[str], name: str = "supervisor"):
         self.name = name
-        self.scenario = scenario
-        self.events = make_event_planner(scenario)
+        self.n_agents = n_agents
+        self.events = events
+        self._subscriptions = list(subscriptions)
 
     def subscriptions(self) -> Sequence[str]:
-        return ["com/agent/*"]
+        return self._subscriptions
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         for d in inbox:
             m = d.message
-            if isinstance(m, ComState) and sent_by_agent(d.envelope.sender, m.agent, self.scenario.n_agents):
+            if isinstance(m, ComState) and sent_by_agent(d.envelope.sender, m.agent, self.n_agents):
                 self.events.observe(m.agent - 1, m.t, m.com, m.com_vel)
         if not self.events.is_event(tick):
             return []
@@ -65,7 +50,7 @@ class SupervisorRole(Role):
         out = [event_message(self.name, self.events)]
         if plan is not None:
             age = self.events.events[-1].state_age_ms
-            out.append(Publish(PLAN_SUPERVISOR, plan_message(self.name, plan, self.scenario.n_agents, age)))
+            out.append(Publish(PLAN_SUPERVISOR, plan_message(self.name, plan, self.n_agents, age)))
         return out
 
     def summary(self) -> dict[str, Any]:

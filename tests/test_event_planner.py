@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import yaml
 
+from coloco.deploy.assemble import make_event_planner
 from coloco.deploy.scenario import load_scenario, parse_scenario
 from coloco.errors import ConfigError
 from coloco.supervisor.event_planner import MAX_ACC_SPAN_S, EventPlanner
-from coloco.supervisor.role import make_event_planner
 
 ROOT = Path(__file__).resolve().parents[1]
 FULL_N2 = ROOT / "deploy/scenarios/full-n2.yaml"

@@ -8,12 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from coloco.deploy.fullorder import (
-    JOINT_GROUPS,
-    robot_foot_layout,
-    run_fullorder,
-    world_config,
-)
+from coloco.deploy.assemble import robot_foot_layout, world_config
+from coloco.deploy.fullorder import JOINT_GROUPS, run_fullorder
 from coloco.deploy.scenario import parse_scenario
 from coloco.errors import ConfigError
 from coloco.models.lip import InterconnectedLIP

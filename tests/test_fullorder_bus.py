@@ -11,14 +11,13 @@ import pytest
 import yaml
 
 from coloco.cli import main
-from coloco.deploy.fullorder import fullorder_scenario, robot_params
+from coloco.deploy.assemble import full_order
 from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.log_record import fullorder_from_log
 from coloco.deploy.prediction_check import check_predictions
 from coloco.deploy.replay import replay
 from coloco.deploy.scenario import load_scenario
 from coloco.deploy.sweep_metrics import tracking_rms_m
-from coloco.models.robot import RobotDescription
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,7 +54,7 @@ def test_short_full_order_walk_over_the_bus(short_full) -> None:
 def test_the_record_from_the_log_starts_at_the_agents_first_com_not_at_the_origin(short_full) -> None:
     summary, out = short_full
     scenario = load_scenario(out.parent / "full-n2-short.yaml")
-    full = fullorder_scenario(scenario, RobotDescription(robot_params(scenario)))
+    full, _desc = full_order(scenario)
     record, _final, _fell, _domains = fullorder_from_log(out / "log.mcap", full)
     np.testing.assert_array_equal(record.com[0], record.com[1])  # tick 0: no diagnostic yet, held back
     assert np.abs(record.com[0, :, :2] - [[0.0, 0.0], [0.0, 1.0]]).max() < 0.02  # the starts

@@ -19,7 +19,7 @@ import pytest
 from coloco.agents.dynamics import ROW_COM, AgentDynamics, foot_rows
 from coloco.agents.references import DomainReference, MeasuredPose, ReferenceGenerator
 from coloco.agents.wbc import EndEffectorLoadEstimator, WbcSettings, WholeBodyController
-from coloco.deploy.fullorder import robot_foot_layout
+from coloco.deploy.assemble import robot_foot_layout
 from coloco.models.gait import AgentGait, GaitSchedule
 from coloco.models.robot import RobotDescription
 from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig

@@ -1,0 +1,188 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The composition root: the one place that reads a :class:`~coloco.deploy.scenario.Scenario` and
+builds what runs it — planners, agents' controllers, worlds and the role shells with their rows of
+the topic table (:data:`coloco.bus.protocol.TOPICS`). Everything below deploy/ takes plain values.
+
+Reduced-order world (``world: lip``): ``simhost`` (:class:`~coloco.simhost.lip_role.LIPWorldRole`,
+the clock), ``supervisor`` (:class:`~coloco.supervisor.role.SupervisorRole`, leader deployment
+only) and ``agent/1 … agent/N`` (:class:`~coloco.agents.lip_agent.LIPAgentRole`). Full-order
+world (``world: pybullet``): :class:`~coloco.simhost.pybullet_role.PyBulletWorldRole`, the same
+supervisor, and :class:`~coloco.agents.wbc_agent.WBCAgentRole`; the one-process loop
+(:mod:`coloco.deploy.fullorder`) builds its world and agents here too.
+
+Full-order footholds: the team's walks use a :class:`~coloco.models.gait.FootLayout` derived from
+the robot's nominal stance (:func:`robot_foot_layout`), not the reduced-order default.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from coloco.agents.lip_agent import LIPAgentRole
+from coloco.agents.plan_follower import PlanFollower
+from coloco.bus.protocol import agent_number, agent_role, subscriptions
+from coloco.bus.role import Role
+from coloco.deploy.scenario import FeetSpec, Scenario
+from coloco.models.gait import FootLayout
+from coloco.models.robot import RobotDescription, RobotParams
+from coloco.models.timing import Timing
+from coloco.simhost.lip_role import LIPWorldRole
+from coloco.supervisor.event_planner import EventPlanner
+from coloco.supervisor.role import SupervisorRole
+
+if TYPE_CHECKING:  # the full-order parts (Pinocchio, PIQP, PyBullet) are imported only when built
+    from coloco.agents.agent import LocomotionAgent
+    from coloco.agents.references import ReferenceSettings
+    from coloco.agents.wbc import WbcGains, WbcSettings
+    from coloco.simhost.pybullet_world import WorldConfig
+
+
+# -- timing ---------------------------------------------------------------------------------------
+def timing(scenario: Scenario) -> Timing:
+    """The scenario's ticks: 1 ms ticks over its domains and settle domains."""
+    g = scenario.gait
+    return Timing.of_walk(g.sample_time, g.samples_per_domain, scenario.domains + scenario.settle_domains)
+
+
+def total_ticks(scenario: Scenario) -> int:
+    """Ticks of the whole walk (domains + settle domains)."""
+    return timing(scenario).total_ticks
+
+
+# -- planners -------------------------------------------------------------------------------------
+def make_event_planner(scenario: Scenario) -> EventPlanner:
+    """An :class:`EventPlanner` for ``scenario`` (leader or homogeneous agent alike), configured by its
+    ``comms`` section; it predicts with the model its controller plans with."""
+    tm = timing(scenario)
+    network = scenario.network_model(for_planner=True) if scenario.controller == "supervisory" else None
+    return EventPlanner(scenario.planner(), scenario.initial_state()[: 2 * scenario.n_agents].reshape(-1, 2),
+                        tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples, tm.dt,
+                        scenario.comms.predict_stale, network, scenario.plan_lead_ms(),
+                        project_velocities=network is not None and scenario.world == "pybullet",
+                        predict_model=scenario.comms.predict_model)  # fmt: skip
+
+
+# -- the full-order robot, world and controller ---------------------------------------------------
+def robot_foot_layout(description: RobotDescription) -> FootLayout:
+    """The foot layout of the robot's nominal stance: mean |x| and |y| of the feet relative to the COM (m)."""
+    offsets = np.array([description.nominal_offsets[f][:2] for f in description.foot_frames])
+    return FootLayout(float(np.mean(np.abs(offsets[:, 0]))), float(np.mean(np.abs(offsets[:, 1]))))
+
+
+def robot_params(scenario: Scenario) -> RobotParams:
+    """The agents' parameters: defaults with the scenario's ``robot`` overrides."""
+    r = scenario.robot
+    return RobotParams(gear_ratio=r.gear_ratio, motor_torque_limit=r.motor_torque_limit)
+
+
+def fullorder_scenario(scenario: Scenario, description: RobotDescription) -> Scenario:
+    """``scenario`` with its foot layout replaced by the robot's (:func:`robot_foot_layout`)."""
+    layout = robot_foot_layout(description)
+    return dataclasses.replace(scenario, feet=FeetSpec(layout.half_length, layout.half_width))
+
+
+def full_order(scenario: Scenario) -> tuple[Scenario, RobotDescription]:
+    """The scenario a full-order run simulates (:func:`fullorder_scenario`) and its robot description."""
+    desc = RobotDescription(robot_params(scenario))
+    return fullorder_scenario(scenario, desc), desc
+
+
+def world_config(scenario: Scenario, description: RobotDescription) -> WorldConfig:
+    """The PyBullet world of ``scenario``: torso origins placed so that each COM starts at its start."""
+    from coloco.simhost.pybullet_world import WorldConfig
+    from coloco.simhost.terrain import TerrainConfig
+
+    torso = description.nominal_offsets[description.torso_frame][:2]
+    starts = tuple((a.start[0] + float(torso[0]), a.start[1] + float(torso[1])) for a in scenario.agents)
+    payloads = tuple(a.payload_kg for a in scenario.agents)
+    t = scenario.terrain
+    seed = t.seed if t.seed is not None else scenario.seed
+    terrain = TerrainConfig(kind=t.kind, cell_length=t.cell_m, heights=tuple(h / 100.0 for h in t.heights_cm),
+                            seed=seed, start_x=t.start_x, length=t.length_m)  # fmt: skip
+    return WorldConfig(starts=starts, payloads=payloads if any(payloads) else (), bars=scenario.bars.enabled,
+                       bar_mass=scenario.bars.mass_kg, terrain=terrain, foot_friction=scenario.robot.foot_friction,
+                       params=description.params)  # fmt: skip
+
+
+def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, ReferenceSettings]:
+    """Gains, QP settings and reference settings of the scenario's ``wbc`` section."""
+    from coloco.agents.references import ReferenceSettings
+    from coloco.agents.wbc import WbcGains, WbcSettings
+
+    w = scenario.wbc
+    gains = WbcGains(w.com, w.torso, w.end_effector, w.wrist, w.swing_foot)
+    settings = WbcSettings(defect_weight=w.defect_weight, friction=scenario.mpc.friction,
+                           min_normal_force=w.min_normal_force, ee_relative_to_com=w.ee_relative_to_com,
+                           load_filter_time=w.load_filter_time_s, load_com_shift=w.load_com_shift,
+                           load_in_qp=w.load_in_qp)  # fmt: skip
+    refs = ReferenceSettings(swing_apex=w.swing_apex_m, touchdown_offset=w.touchdown_offset_m,
+                             com_height=scenario.lip.height)  # fmt: skip
+    return gains, settings, refs
+
+
+def agent_controller(full: Scenario, description: RobotDescription, i: int, *, behind_bus: bool) -> LocomotionAgent:
+    """Agent i's (0-based) controller in the full-order scenario ``full`` (:func:`full_order`). Behind the
+    bus (``behind_bus``) the torques act from the tick after the state they were computed from, so the
+    agent controls the state predicted one tick ahead; in the one-process loop they act at once."""
+    from coloco.agents.agent import LocomotionAgent, StepSettings
+
+    gains, settings, refs = controller_parts(full)
+    settings = dataclasses.replace(settings, actuation_delay_ticks=1 if behind_bus else 0)
+    step = StepSettings(timing(full), full.n_agents, full.domains, full.comms.late_plan, predict_delay=behind_bus)
+    return LocomotionAgent(i, full.team().agents[i], description, gains, settings, refs, step)
+
+
+# -- role shells ----------------------------------------------------------------------------------
+def role_names(scenario: Scenario) -> list[str]:
+    """Names of the scenario's roles in canonical order: world, supervisor (leader only), agents."""
+    names = ["simhost"] + (["supervisor"] if scenario.deployment == "leader" else [])
+    return names + [agent_role(i) for i in range(1, scenario.n_agents + 1)]
+
+
+def build_role(scenario: Scenario, name: str, keep_record: bool = True) -> Role:
+    """The role called ``name`` of ``scenario`` (imports of the full-order world happen only when used).
+    ``keep_record``: the reduced-order world keeps its in-memory record."""
+    subs = subscriptions(name, scenario.world, scenario.deployment)
+    if name == "simhost":
+        return _pybullet_world_role(scenario, subs) if scenario.world == "pybullet" else \
+            LIPWorldRole(scenario.network_model(), scenario.initial_state(), scenario.team(), timing(scenario), subs,
+                         keep_record)  # fmt: skip
+    if name == "supervisor" and scenario.deployment == "leader":
+        return SupervisorRole(make_event_planner(scenario), scenario.n_agents, subs)
+    index = agent_number(name)
+    if 1 <= index <= scenario.n_agents:
+        if scenario.world == "pybullet":
+            return _wbc_agent_role(scenario, index, subs)
+        return LIPAgentRole(_follower(scenario, index), scenario.agents[index - 1].start, subs)
+    raise ValueError(f"scenario {scenario.source} has no role {name!r}")
+
+
+def build_roles(scenario: Scenario) -> list[Role]:
+    """Every role of ``scenario`` in canonical order."""
+    return [build_role(scenario, n) for n in role_names(scenario)]
+
+
+def _follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> PlanFollower:
+    events = make_event_planner(scenario) if scenario.deployment == "homogeneous" else None
+    book = agent.book if agent is not None else None
+    return PlanFollower(index, scenario.n_agents, timing(scenario).ticks_per_sample, scenario.comms.com_period_ms,
+                        events, book)  # fmt: skip
+
+
+def _pybullet_world_role(scenario: Scenario, subs: list[str]) -> Role:
+    from coloco.simhost.pybullet_role import PyBulletWorldRole
+    from coloco.simhost.pybullet_world import PyBulletWorld
+
+    full, desc = full_order(scenario)
+    return PyBulletWorldRole(PyBulletWorld(world_config(full, desc)), timing(full), subs)
+
+
+def _wbc_agent_role(scenario: Scenario, index: int, subs: list[str]) -> Role:
+    from coloco.agents.wbc_agent import WBCAgentRole
+
+    full, desc = full_order(scenario)
+    agent = agent_controller(full, desc, index - 1, behind_bus=True)
+    return WBCAgentRole(_follower(full, index, agent), agent, subs)
