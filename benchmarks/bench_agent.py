@@ -16,6 +16,7 @@ Timings depend on the machine and on what else runs on it; the figures are wall-
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -46,7 +47,9 @@ def bench_tick_alone(ticks: int) -> dict[str, dict[str, dict[str, float]]]:
     """Agent tick on a fixed state: standing (domain 1) and trotting (domain 2), with the shipped
     settings (EE-load estimate on: its cost is in the Pinocchio column) and without the estimate."""
     out = {}
-    for label, settings in (("shipped", shipped_settings()), ("no load estimate", WbcSettings())):
+    shipped = shipped_settings()
+    no_estimate = dataclasses.replace(shipped, load_filter_time=0.0)
+    for label, settings in (("shipped", shipped), ("no load estimate", no_estimate)):
         for case, parts in _tick_alone(ticks, settings).items():
             out[f"{case}, {label}"] = parts
     return out

@@ -248,7 +248,7 @@ class Topic:
 
     ``key`` and the role names may hold ``<i>`` (an agent's number) or ``<planner>`` (``supervisor``
     or ``agent/<i>``); a receiver ``agent/<i>`` is the agent of the same number as in the key, ``agent/*``
-    every agent. The recorder receives every key and is not listed.
+    every agent (a role never receives its own messages). The recorder receives every key and is not listed.
     """
 
     key: str

@@ -9,23 +9,34 @@ A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
+from types import ModuleType
 
 from coloco import __version__
+from coloco.deploy import (
+    cmd_full,
+    cmd_launch,
+    cmd_log,
+    cmd_plot,
+    cmd_reduced,
+    cmd_render,
+    cmd_replay,
+    cmd_study,
+    cmd_sweep,
+)
 from coloco.errors import ConfigError
 
 #: Modules that register sub-commands, in the order ``--help`` lists them.
-COMMAND_MODULES: tuple[str, ...] = (
-    "coloco.deploy.cmd_reduced",
-    "coloco.deploy.cmd_launch",
-    "coloco.deploy.cmd_replay",
-    "coloco.deploy.cmd_full",
-    "coloco.deploy.cmd_plot",
-    "coloco.deploy.cmd_render",
-    "coloco.deploy.cmd_log",
-    "coloco.deploy.cmd_sweep",
-    "coloco.deploy.cmd_study",
+COMMAND_MODULES: tuple[ModuleType, ...] = (
+    cmd_reduced,
+    cmd_launch,
+    cmd_replay,
+    cmd_full,
+    cmd_plot,
+    cmd_render,
+    cmd_log,
+    cmd_sweep,
+    cmd_study,
 )
 
 
@@ -37,8 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"coloco {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    for module in COMMAND_MODULES:
+        module.register(sub)
     return parser
 
 

@@ -26,6 +26,7 @@ from coloco.bus.protocol import (
 )
 from coloco.bus.role import Delivery, Publish
 from coloco.models.timing import Timing
+from coloco.simhost.falls import FallWatch
 from coloco.simhost.pybullet_world import PyBulletWorld
 from coloco.simhost.world_role import WorldRole
 
@@ -40,8 +41,7 @@ class PyBulletWorldRole(WorldRole):
         self.world = world
         self.tau = np.zeros((self.n, len(world.description.joint_names)))
         self.total_ticks = timing.total_ticks
-        self.fall_check_ticks = fall_check_ticks
-        self.fell: list[str | None] = [None] * self.n
+        self.falls = FallWatch(world, fall_check_ticks)
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         for d in inbox:
@@ -60,23 +60,20 @@ class PyBulletWorldRole(WorldRole):
         for i in range(self.n):
             q, v = w.state(i)
             out.append(Publish(state_key(i + 1), FullState(agent=i + 1, tick=tick + 1, t=t, q=q, v=v)))
-        if (tick + 1) % self.fall_check_ticks == 0:
-            for i in range(self.n):
-                self.fell[i] = self.fell[i] or w.fall_reason(i)
+        fallen_any = self.falls.after_tick(tick + 1)
         coms = np.array([w.com(i, with_payload=True) for i in range(self.n)])
         bars = w.bar_forces().ravel() if w.bars else np.zeros(0)
-        fallen = np.array([1.0 if f else 0.0 for f in self.fell])
+        fallen = np.array([1.0 if f else 0.0 for f in self.falls.fell])
         out.append(Publish(TRUTH_FULL, FullTruth(tick=tick + 1, t=t, com=coms.ravel(), fallen=fallen, bar_forces=bars)))
-        if any(self.fell):
-            who = ", ".join(f"agent {i + 1}: {r}" for i, r in enumerate(self.fell) if r)
-            out.append(self.finish(tick + 1, f"fell at t = {t:.3f} s ({who})"))
+        if fallen_any:
+            out.append(self.finish(tick + 1, self.falls.outcome(t)))
         elif tick + 1 >= self.total_ticks:
             out.append(self.finish(tick + 1, "completed"))
         return out
 
     def summary(self) -> dict[str, Any]:
         saturated = [int(self.world.saturation_counts(i).sum()) for i in range(self.n)]
-        return {"outcome": self.outcome, "fell": [f or "" for f in self.fell],
+        return {"outcome": self.outcome, "fell": [f or "" for f in self.falls.fell],
                 "rejected_commands": self.rejected_commands, "saturated_joint_ticks": saturated}  # fmt: skip
 
     def close(self) -> None:

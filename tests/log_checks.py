@@ -46,3 +46,30 @@ def rejections(path: Path) -> list[dict]:
     """The log's rejection records: {receiver, tick, key, reason, detail, size, head}."""
     reader = LogReader(path)
     return [msgpack.unpackb(m.data) for m in reader.messages() if m.topic == REJECTED_TOPIC]
+
+
+def topic_violations(path: Path, world: str, deployment: str, roles: list[str]) -> list[str]:
+    """Logged messages that break the topic table (:data:`coloco.bus.protocol.TOPICS`): a key with no
+    row, another message type or sender than its row's, or receivers other than the row's subscribers
+    among ``roles``. Also the rows of this world and deployment that no logged message used."""
+    from coloco.bus.keyexpr import matches
+    from coloco.bus.protocol import subscriptions, topic_of, topics
+
+    subs = {r: subscriptions(r, world, deployment) for r in roles}  # type: ignore[arg-type]
+    problems: list[str] = []
+    used: set[int] = set()
+    for env, _raw, fates in iter_sent(path):
+        row = topic_of(env.key, world, deployment)  # type: ignore[arg-type]
+        if row is None:
+            problems.append(f"{env.key}: no row")
+            continue
+        used.add(id(row))
+        number = env.key.rpartition("/")[2]
+        sender = row.sender.replace("<i>", number).replace("<planner>", env.key.partition("/")[2])
+        if env.type != row.message.TYPE or env.sender != sender:
+            problems.append(f"{env.key}: {env.type} from {env.sender}, the table says {row.message.TYPE} from {sender}")
+        expected = {r for r in roles if r != env.sender and any(matches(s, env.key) for s in subs[r])}
+        if set(fates) != expected:
+            problems.append(f"{env.key}: received by {sorted(fates)}, the table says {sorted(expected)}")
+    unused = [t.key for t in topics(world, deployment) if id(t) not in used]  # type: ignore[arg-type]
+    return problems + [f"{k}: row never used" for k in unused]

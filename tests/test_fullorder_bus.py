@@ -70,6 +70,14 @@ def test_plot_command_draws_the_figures_from_the_log(short_full, tmp_path: Path,
     assert {p.name for p in tmp_path.iterdir()} == {"outputs.png", "torques.png", "delta.png", "com_paths.png"}
 
 
+def test_a_full_order_run_logs_only_what_the_topic_table_says(short_full) -> None:
+    from log_checks import topic_violations
+
+    _, out = short_full
+    roles = ["simhost", "supervisor", "agent/1", "agent/2"]
+    assert topic_violations(out / "log.mcap", "pybullet", "leader", roles) == []
+
+
 @pytest.mark.parametrize("component", ["supervisor", "agent/2"])
 def test_full_order_components_replay_exactly(short_full, component: str) -> None:
     _, out = short_full

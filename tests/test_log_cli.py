@@ -13,6 +13,7 @@ from mcap.reader import make_reader
 from coloco import cli
 from coloco.bus.envelope import Envelope
 from coloco.bus.mcap_log import RunLog
+from coloco.deploy import cmd_log
 
 LINK_FIELDS = {"from", "to", "key", "sent", "delivered", "dropped", "duplicated", "delay_ms"}
 
@@ -20,14 +21,14 @@ LINK_FIELDS = {"from", "to", "key", "sent", "delivered", "dropped", "duplicated"
 @pytest.fixture(autouse=True)
 def only_log_commands(monkeypatch):
     """Run the real ``coloco`` entry point with just this module's sub-commands registered."""
-    monkeypatch.setattr(cli, "COMMAND_MODULES", ("coloco.deploy.cmd_log",))
+    monkeypatch.setattr(cli, "COMMAND_MODULES", (cmd_log,))
 
 
 def test_cmd_log_is_registered():
     import importlib
 
     importlib.reload(cli)  # the module's own tuple, not the fixture's
-    assert "coloco.deploy.cmd_log" in cli.COMMAND_MODULES
+    assert cmd_log in cli.COMMAND_MODULES
 
 
 @pytest.fixture
