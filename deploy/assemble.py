@@ -3,11 +3,11 @@
 builds what runs it — planners, agents' controllers, worlds and the role shells with their rows of
 the topic table (:data:`coloco.bus.protocol.TOPICS`). Everything below deploy/ takes plain values.
 
-Reduced-order world (``world: lip``): ``simhost`` (:class:`~coloco.simhost.lip_role.LIPWorldRole`,
-the clock), ``supervisor`` (:class:`~coloco.supervisor.role.SupervisorRole`, leader deployment
-only) and ``agent/1 … agent/N`` (:class:`~coloco.agents.lip_agent.LIPAgentRole`). Full-order
-world (``world: pybullet``): :class:`~coloco.simhost.pybullet_role.PyBulletWorldRole`, the same
-supervisor, and :class:`~coloco.agents.wbc_agent.WBCAgentRole`; the one-process loop
+Reduced-order world (``world: lip``): ``simhost`` (:class:`~coloco.simhost.lip_world_role.LIPWorldRole`,
+the clock), ``supervisor`` (:class:`~coloco.supervisor.supervisor_role.SupervisorRole`, leader deployment
+only) and ``agent/1 … agent/N`` (:class:`~coloco.agents.lip_agent_role.LIPAgentRole`). Full-order
+world (``world: pybullet``): :class:`~coloco.simhost.pybullet_world_role.PyBulletWorldRole`, the same
+supervisor, and :class:`~coloco.agents.wbc_agent_role.WBCAgentRole`; the one-process loop
 (:mod:`coloco.deploy.fullorder`) builds its world and agents here too.
 
 Full-order footholds: the team's walks use a :class:`~coloco.models.gait.FootLayout` derived from
@@ -21,17 +21,18 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from coloco.agents.lip_agent import LIPAgentRole
-from coloco.agents.plan_follower import PlanFollower
+from coloco.agents.agent_role import PlanFollower
+from coloco.agents.lip_agent_role import LIPAgentRole
 from coloco.bus.protocol import agent_number, agent_role, subscriptions
 from coloco.bus.role import Role
 from coloco.deploy.scenario import FeetSpec, Scenario
 from coloco.models.gait import FootLayout
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.models.timing import Timing
-from coloco.simhost.lip_role import LIPWorldRole
+from coloco.simhost.lip_team import LIPTeamWorld
+from coloco.simhost.lip_world_role import LIPWorldRole
 from coloco.supervisor.event_planner import EventPlanner
-from coloco.supervisor.role import SupervisorRole
+from coloco.supervisor.supervisor_role import SupervisorRole
 
 if TYPE_CHECKING:  # the full-order parts (Pinocchio, PIQP, PyBullet) are imported only when built
     from coloco.agents.agent import LocomotionAgent
@@ -147,9 +148,12 @@ def build_role(scenario: Scenario, name: str, keep_record: bool = True) -> Role:
     ``keep_record``: the reduced-order world keeps its in-memory record."""
     subs = subscriptions(name, scenario.world, scenario.deployment)
     if name == "simhost":
-        return _pybullet_world_role(scenario, subs) if scenario.world == "pybullet" else \
-            LIPWorldRole(scenario.network_model(), scenario.initial_state(), scenario.team(), timing(scenario), subs,
-                         keep_record)  # fmt: skip
+        if scenario.world == "pybullet":
+            return _pybullet_world_role(scenario, subs)
+        tm = timing(scenario)
+        world = LIPTeamWorld(scenario.network_model(), scenario.initial_state(), scenario.team(),
+                             tm.ticks_per_sample, tm.dt)  # fmt: skip
+        return LIPWorldRole(world, tm.total_ticks, subs, keep_record)
     if name == "supervisor" and scenario.deployment == "leader":
         return SupervisorRole(make_event_planner(scenario), scenario.n_agents, subs)
     index = agent_number(name)
@@ -173,15 +177,15 @@ def _follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = No
 
 
 def _pybullet_world_role(scenario: Scenario, subs: list[str]) -> Role:
-    from coloco.simhost.pybullet_role import PyBulletWorldRole
     from coloco.simhost.pybullet_world import PyBulletWorld
+    from coloco.simhost.pybullet_world_role import PyBulletWorldRole
 
     full, desc = full_order(scenario)
     return PyBulletWorldRole(PyBulletWorld(world_config(full, desc)), timing(full), subs)
 
 
 def _wbc_agent_role(scenario: Scenario, index: int, subs: list[str]) -> Role:
-    from coloco.agents.wbc_agent import WBCAgentRole
+    from coloco.agents.wbc_agent_role import WBCAgentRole
 
     full, desc = full_order(scenario)
     agent = agent_controller(full, desc, index - 1, behind_bus=True)

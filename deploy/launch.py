@@ -26,7 +26,7 @@ from coloco.bus.log_reader import inspect
 from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
-from coloco.deploy.assemble import build_roles, full_order, total_ticks
+from coloco.deploy.assemble import build_roles, full_order, timing, total_ticks
 from coloco.deploy.cosim import role_specs
 from coloco.deploy.log_record import fullorder_from_log, record_from_log
 from coloco.deploy.plots import plot_paths
@@ -34,6 +34,7 @@ from coloco.deploy.processes import LinksSpec, RecorderSpec, run_processes
 from coloco.deploy.scenario import Scenario, load_scenario, network_profile_path
 from coloco.deploy.schema import load_yaml
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+from coloco.models.timing import TICK_S
 from coloco.supervisor.event_planner import summarize_events
 
 Transport = Literal["processes", "memory"]
@@ -90,7 +91,7 @@ def launch(scenario_path: Path, options: LaunchOptions,
     max_ticks = total_ticks(scenario) + options.extra_ticks
     say = progress or (lambda _msg: None)
     say(f"{run_id}: {scenario.n_agents} agents, {scenario.world} world, {options.transport}, "
-        f"network {profile_source}, {max_ticks * 1e-3:.2f} s simulated")  # fmt: skip
+        f"network {profile_source}, {max_ticks * TICK_S:.2f} s simulated")  # fmt: skip
     wall0 = time.perf_counter()
     ticker = _Ticker(scenario, max_ticks, say) if progress is not None else None
     if options.transport == "memory":
@@ -135,8 +136,9 @@ class _Ticker:
     """Progress in simulated time, at most twice a wall second: ``t = 1.28 / 6.40 s, domain 5/20``."""
 
     def __init__(self, scenario: Scenario, max_ticks: int, say: Callable[[str], None]):
-        self.ticks_per_domain = round(scenario.gait.sample_time * 1000) * scenario.gait.samples_per_domain
-        self.domains = scenario.domains + scenario.settle_domains
+        tm = timing(scenario)
+        self.ticks_per_domain = tm.ticks_per_domain
+        self.domains = tm.domains
         self.max_ticks = max_ticks
         self.say = say
         self.last = 0.0
@@ -151,7 +153,7 @@ class _Ticker:
 
     def _show(self, end: str) -> None:
         domain = min(self.ticks // self.ticks_per_domain + 1, self.domains)
-        self.say(f"{end}  t = {self.ticks * 1e-3:.2f} / {self.max_ticks * 1e-3:.2f} s simulated, "
+        self.say(f"{end}  t = {self.ticks * TICK_S:.2f} / {self.max_ticks * TICK_S:.2f} s simulated, "
                  f"domain {domain}/{self.domains}")  # fmt: skip
 
     def done(self) -> None:
@@ -203,7 +205,7 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
     ticking = result.wall_s if result.wall_s > 0 else wall
     summary["wall_s"] = wall  # the whole launch: start-up, ticking, shutdown
     summary["ticking_wall_s"] = ticking
-    summary["rtf"] = result.ticks * 1e-3 / ticking if ticking > 0 else None  # over the ticking phase
+    summary["rtf"] = result.ticks * TICK_S / ticking if ticking > 0 else None  # over the ticking phase
     try:
         if scenario.world == "pybullet":
             summary.update(_fullorder_summary(scenario, result, log_path, ticking))
@@ -222,5 +224,5 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
         summary["converged"] = False
     summary["roles"] = result.summaries
     summary["wall_s"] = wall
-    summary["rtf"] = result.ticks * 1e-3 / ticking if ticking > 0 else None
+    summary["rtf"] = result.ticks * TICK_S / ticking if ticking > 0 else None
     return summary

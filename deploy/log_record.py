@@ -27,7 +27,9 @@ from coloco.bus.protocol import (
     WorldStatus,
     WorldTruth,
 )
+from coloco.deploy.assemble import timing
 from coloco.deploy.scenario import Scenario
+from coloco.models.timing import TICK_S
 from coloco.simhost.lip_record import PlanEvent, ReducedRecord
 
 Array = NDArray[np.float64]
@@ -105,7 +107,7 @@ def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderR
     fell: list[str | None] = [None] * n
     for m in truths:
         if m.tick - 1 < T:
-            record.t[m.tick - 1] = (m.tick - 1) * 1e-3
+            record.t[m.tick - 1] = (m.tick - 1) * TICK_S
             if n_bars:
                 record.bar_forces[m.tick - 1] = np.asarray(m.bar_forces).reshape(n_bars, 2, 3)
         for i, f in enumerate(m.fallen):
@@ -113,5 +115,4 @@ def fullorder_from_log(path: str | Path, scenario: Scenario) -> tuple[FullOrderR
                 fell[i] = f"fell by t = {m.t:.3f} s"
     record.ticks = T
     record.outcome = outcome
-    ticks_per_domain = round(scenario.gait.sample_time * 1000) * scenario.gait.samples_per_domain
-    return record.trimmed(), final, fell, -(-len(truths) // ticks_per_domain)
+    return record.trimmed(), final, fell, -(-len(truths) // timing(scenario).ticks_per_domain)

@@ -21,20 +21,18 @@ from collections.abc import Callable
 
 import numpy as np
 
-from coloco.agents.lip_agent import LIPAgentRole
+from coloco.agents.lip_agent_role import LIPAgentRole
 from coloco.bus.memory import MemoryBus
 from coloco.bus.role import IdealLinks, LinkModel
 from coloco.deploy.assemble import build_roles, total_ticks
 from coloco.deploy.scenario import Scenario
 from coloco.models.lip import CoincidentNeighboursError
 from coloco.simhost.lip_record import PlanEvent, ReducedRecord
-from coloco.simhost.lip_role import LIPWorldRole
+from coloco.simhost.lip_team import DIVERGENCE_M
 from coloco.simhost.lip_world import LIPWorld
+from coloco.simhost.lip_world_role import LIPWorldRole
 from coloco.supervisor.mpc import Plan, PlanningError
-from coloco.supervisor.role import SupervisorRole
-
-#: Any |r| beyond this (m) counts as divergence.
-DIVERGENCE_M = 100.0
+from coloco.supervisor.supervisor_role import SupervisorRole
 
 
 def run_reduced(

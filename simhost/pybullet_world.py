@@ -231,6 +231,10 @@ class PyBulletWorld:
         robot.clipped = np.abs(tau) > self._limits
         return robot.command.copy()
 
+    def apply(self, i: int, command: ArrayLike) -> None:
+        """:meth:`apply_torques` (the :class:`~coloco.simhost.world.World` interface)."""
+        self.apply_torques(i, command)
+
     def step(self) -> None:
         """Advance one time step: re-send every held command, then step PyBullet."""
         c = self.client

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from coloco.agents.plan_follower import HeldPlan, PlanFollower
+from coloco.agents.agent_role import HeldPlan, PlanFollower
 from coloco.bus.role import Role
 from coloco.deploy.cosim import make_role
 

@@ -53,7 +53,7 @@ class PyBulletWorldRole(WorldRole):
                 self.rejected_commands += 1
         w = self.world
         for i in range(self.n):
-            w.apply_torques(i, self.tau[i])
+            w.apply(i, self.tau[i])
         w.step()
         t = w.time
         out = []

@@ -1,0 +1,93 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The reduced-order world of a team behind :class:`~coloco.simhost.world.World`: the interconnected
+LIP network (:class:`~coloco.simhost.lip_world.LIPWorld`) with each agent's held COP.
+
+A COP outside the agent's scheduled support polygon is physically impossible, so each step applies
+its nearest point of the polygon instead (counted, like a torque limit).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from coloco.models.gait import TeamGait
+from coloco.models.lip import InterconnectedLIP
+from coloco.models.support import closest_point_on_hull, convex_hull
+from coloco.simhost.lip_world import LIPWorld
+
+Array = NDArray[np.float64]
+
+#: Any |r| beyond this (m) counts as divergence.
+DIVERGENCE_M = 100.0
+
+
+class LIPTeamWorld:
+    """The team's LIP network from ``x0`` (4N,), ticks of ``dt`` s, supports from ``team``'s schedule
+    (``ticks_per_sample`` ticks per MPC sample)."""
+
+    def __init__(self, network: InterconnectedLIP, x0: Array, team: TeamGait, ticks_per_sample: int, dt: float):
+        self.lip = LIPWorld(network, x0, dt)
+        self.n = len(team.agents)
+        self.cops = self.lip.x[: 2 * self.n].reshape(self.n, 2).copy()  # COPs under the COMs: no force
+        #: The COPs (2N,) and multipliers λ (N − 1,) of the last step.
+        self.applied = np.zeros(2 * self.n)
+        self.multipliers = np.zeros(max(self.n - 1, 0))
+        self.clipped_ticks = 0
+        self.max_commanded_violation = 0.0
+        self._team = team
+        self._ticks_per_sample = ticks_per_sample
+        self._hulls: dict[int, list[Array]] = {}
+
+    @property
+    def n_robots(self) -> int:
+        return self.n
+
+    @property
+    def time(self) -> float:
+        return self.lip.time
+
+    @property
+    def x(self) -> Array:
+        """The network state (4N,): positions then velocities, m and m/s."""
+        return self.lip.x
+
+    def apply(self, i: int, command: ArrayLike) -> None:
+        self.cops[i] = command
+
+    def step(self) -> None:
+        """One tick with the held COPs moved onto the current supports; raises
+        :class:`~coloco.models.lip.CoincidentNeighboursError` if two neighbours coincide."""
+        u = self._feasible(self.lip.tick).ravel()
+        lam = self.lip.multipliers(u)
+        self.lip.step(u)
+        self.applied, self.multipliers = u, lam
+
+    def state(self, i: int) -> tuple[Array, Array]:
+        r, rd = self.lip.model.unpack(self.lip.x)
+        return r[i], rd[i]
+
+    def fall_reason(self, i: int) -> str | None:
+        r, rd = self.state(i)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(rd))) or np.max(np.abs(r)) > DIVERGENCE_M:
+            return "diverged"
+        return None
+
+    def _feasible(self, tick: int) -> Array:
+        """The held COPs, each moved onto its agent's current support polygon if outside it."""
+        domain = self._team.schedule.domain(tick // self._ticks_per_sample)
+        hulls = self._hulls.get(domain)
+        if hulls is None:
+            hulls = self._hulls[domain] = [convex_hull(V[active]) for V, active in
+                                           (a.support(domain) for a in self._team.agents)]  # fmt: skip
+        u = self.cops.copy()
+        clipped = False
+        for i, hull in enumerate(hulls):
+            c = closest_point_on_hull(u[i], hull)
+            gap = float(np.linalg.norm(c - u[i]))
+            if gap > 1e-9:
+                clipped = True
+                self.max_commanded_violation = max(self.max_commanded_violation, gap)
+                u[i] = c
+        self.clipped_ticks += clipped
+        return u
