@@ -2,7 +2,7 @@
 """The ``agent/<i>`` role of reduced-order runs: applies its part of the newest plan.
 
 Each tick the agent takes its own state from the world (onboard), updates its plans
-(:class:`~coloco.agents.agent_role.PlanFollower`) and sends the world the COP of the sample in
+(:class:`~coloco.agents.plan_follower.PlanFollower`) and sends the world the COP of the sample in
 which the command will take effect (one tick later on the onboard link), from the newest plan
 covering that sample, whenever it changes. A sample no plan covers holds the last COP (counted;
 the world clips it to the current support).
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from coloco.agents.agent_role import FollowingAgentRole, PlanFollower
+from coloco.agents.plan_follower import FollowingAgentRole, PlanFollower
 from coloco.bus.protocol import AgentState, CopCommand, cmd_key
 from coloco.bus.role import Delivery, Publish
 

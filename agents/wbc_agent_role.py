@@ -2,7 +2,7 @@
 """The ``agent/<i>`` role of full-order runs: a :class:`~coloco.agents.agent.LocomotionAgent` behind the bus.
 
 Each tick the agent takes its own full state from the world (onboard link) and its plans
-(:class:`~coloco.agents.agent_role.PlanFollower`, into the agent's plan book), runs the
+(:class:`~coloco.agents.plan_follower.PlanFollower`, into the agent's plan book), runs the
 per-robot step (:meth:`LocomotionAgent.tick`) and sends the torques (applied by the world from
 the next tick) with the tick's diagnostics; every ``com_period`` ticks it reports its COM x-y
 state from its own kinematic model. In the homogeneous deployment it plans first, on the COM it
@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from coloco.agents.agent import LocomotionAgent
-from coloco.agents.agent_role import FollowingAgentRole, PlanFollower
+from coloco.agents.plan_follower import FollowingAgentRole, PlanFollower
 from coloco.bus.protocol import AgentDiagnostics, FullState, TorqueCommand, cmd_key, diag_key
 from coloco.bus.role import Delivery, Publish
 

@@ -21,8 +21,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from coloco.agents.agent_role import PlanFollower
 from coloco.agents.lip_agent_role import LIPAgentRole
+from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import agent_number, agent_role, subscriptions
 from coloco.bus.role import Role
 from coloco.deploy.scenario import FeetSpec, Scenario

@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from coloco.agents.agent_role import HeldPlan, PlanFollower
+from coloco.agents.plan_book import HeldPlan
+from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.role import Role
 from coloco.deploy.cosim import make_role
 

@@ -23,7 +23,7 @@ from live_launch import LiveLaunch, capturing
 from log_checks import content, rejections, seq_gaps
 from mcap.reader import make_reader
 
-from coloco.agents.agent_role import PlanFollower
+from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.envelope import DecodeError
 from coloco.bus.log_reader import inspect, iter_sent
 from coloco.bus.messages import decode_message

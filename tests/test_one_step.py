@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from coloco.agents.agent import LocomotionAgent
-from coloco.agents.agent_role import PlanFollower
+from coloco.agents.plan_follower import PlanFollower
 from coloco.agents.wbc_agent_role import WBCAgentRole
 from coloco.bus.envelope import Envelope
 from coloco.bus.messages import Message
