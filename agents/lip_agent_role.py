@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from coloco.agents.plan_follower import FollowingAgentRole, PlanFollower
+from coloco.agents.agent_role import FollowingAgentRole
+from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import AgentState, CopCommand, cmd_key
 from coloco.bus.role import Delivery, Publish
 

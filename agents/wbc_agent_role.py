@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from coloco.agents.agent import LocomotionAgent
-from coloco.agents.plan_follower import FollowingAgentRole, PlanFollower
+from coloco.agents.agent_role import FollowingAgentRole
+from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import AgentDiagnostics, FullState, TorqueCommand, cmd_key, diag_key
 from coloco.bus.role import Delivery, Publish
 
