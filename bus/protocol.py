@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""coloco's domain messages and the keys they travel on (docs/PROTOCOL.md lists them all).
+"""coloco's domain messages and the keys they travel on.
 
 All positions and velocities are in the world frame, x-y(-z) order, SI units; times are
 simulated seconds; ``tick`` counts 1 ms ticks. Keys are relative to ``coloco/<run_id>/``.
