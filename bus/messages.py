@@ -16,6 +16,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, ClassVar, TypeVar, get_type_hints
 
 import numpy as np
@@ -29,6 +31,27 @@ M = TypeVar("M", bound="Message")
 
 #: Largest array accepted by default (elements).
 DEFAULT_MAX_ELEMENTS = 4096
+
+
+@dataclasses.dataclass(frozen=True)
+class Tolerance:
+    """How closely a replayed float field must match the recorded one: ``|replayed − recorded| ≤ abs_tol``.
+
+    Attributes:
+        abs_tol: the bound, in ``unit``; 0 where the value cannot depend on floating-point paths.
+        unit: the field's unit.
+        modulo: a subspace the comparison leaves out, resolved by the replay (``"bars"``: COP shifts
+            along the bars, which move no COM and change only the bar forces; docs/LOGS.md).
+    """
+
+    abs_tol: float
+    unit: str
+    modulo: str = ""
+
+
+def bounds(**fields: Tolerance) -> Mapping[str, Tolerance]:
+    """A message type's ``REPLAY_TOLERANCE``, read-only: ``bounds(com=Tolerance(1e-9, "m"), ...)``."""
+    return MappingProxyType(fields)
 
 
 def array_field(shape: tuple[int, ...], max_elements: int = DEFAULT_MAX_ELEMENTS, unit: str = "") -> Any:
@@ -52,6 +75,11 @@ class Message:
     VERSION: ClassVar[int] = 1
     #: Fields holding wall-clock measurements: they can never repeat, so replay does not compare them.
     WALL_CLOCK: ClassVar[frozenset[str]] = frozenset()
+    #: Replay bounds of the float fields not in ``WALL_CLOCK`` (every one is listed; docs/LOGS.md says why).
+    REPLAY_TOLERANCE: ClassVar[Mapping[str, Tolerance]] = MappingProxyType({})
+    #: Integer fields that count a solver's work: they follow the floating-point path, not the behaviour,
+    #: so replay reports them and compares them only when asked for an exact replay.
+    SOLVER_PATH: ClassVar[frozenset[str]] = frozenset()
 
     def to_body(self) -> dict[str, Any]:
         """The msgpack-native body (arrays become nested lists)."""

@@ -25,10 +25,36 @@ from __future__ import annotations
 
 import numpy as np
 
-from coloco.bus.messages import Message, array_field, message
+from coloco.bus.messages import Message, Tolerance, array_field, bounds, message
 
 #: Largest team a message admits (arrays are capped accordingly).
 MAX_AGENTS = 64
+
+# -- replay bounds (docs/LOGS.md, "What replay promises across machines") ----------------------------
+# A replay on another CPU, or with another numpy, OpenBLAS or PIQP build, takes other floating-point
+# paths: BLAS and SIMD kernels round sums in another order (≈ 1e-16 relative per operation), and the
+# QP solvers stop anywhere inside their tolerances (PIQP eps_abs 1e-8). Each bound is ≥ 8× the largest
+# difference measured across the code paths this machine has (PIQP's generic, AVX2 and AVX-512 builds,
+# OpenBLAS kernels) and ≤ 3 % of the smallest real change of behaviour measured (a planner weight
+# changed by 10 %, a controller gain by 1 %).
+
+#: A value that is a function of the tick (times, ages): equal on every machine.
+OF_THE_TICK_S = Tolerance(0.0, "s")
+OF_THE_TICK_MS = Tolerance(0.0, "ms")
+#: Positions and velocities integrated by a world or computed without a solver: rounding only.
+INTEGRATED_M = Tolerance(1e-9, "m")
+INTEGRATED_M_S = Tolerance(1e-9, "m/s")
+#: The supervisory MPC's predicted states: PIQP stops within eps_abs = 1e-8 (measured spread 3e-9;
+#: the terminal weight 900 instead of 1000 moves them by 3e-5).
+PLANNED_STATE = Tolerance(1e-7, "m, m/s")
+#: Its COPs, without their component along the bars: opposite COP shifts of two linked agents along
+#: their bar move no COM (the bar force cancels them), so only R = 1e-10 I decides that component,
+#: far below the solver's accuracy; it is reported, never compared (docs/SUPERVISOR.md).
+PLANNED_COP = Tolerance(1e-7, "m", modulo="bars")
+#: The whole-body QP's torques and contact forces (measured spread 2.5e-5 N·m and 5e-5 N; the COM
+#: gain 404 instead of 400 moves them by 7e-3 N·m and 2.4e-2 N).
+WBC_TORQUE = Tolerance(2e-4, "N·m")
+WBC_FORCE = Tolerance(5e-4, "N")
 
 
 def state_key(agent: int) -> str:
@@ -70,6 +96,7 @@ class AgentState(Message):
     """Agent i's reduced-order state as the world measures it (onboard sensing)."""
 
     TYPE = "coloco/AgentState"
+    REPLAY_TOLERANCE = bounds(t=OF_THE_TICK_S, com=INTEGRATED_M, com_vel=INTEGRATED_M_S)
     VERSION = 1
     agent: int
     tick: int  # the state is at time tick · 1 ms
@@ -83,6 +110,7 @@ class ComState(Message):
     """Agent i's COM state as it reports it to the planners (wireless)."""
 
     TYPE = "coloco/ComState"
+    REPLAY_TOLERANCE = bounds(t=OF_THE_TICK_S, com=INTEGRATED_M, com_vel=INTEGRATED_M_S)
     VERSION = 1
     agent: int
     t: float  # s, time of the state (not of sending)
@@ -95,6 +123,7 @@ class CopCommand(Message):
     """The COP agent i asks the world to apply from now on (held until the next command)."""
 
     TYPE = "coloco/CopCommand"
+    REPLAY_TOLERANCE = bounds(cop=INTEGRATED_M)  # a row of a received plan, sampled: no arithmetic
     VERSION = 1
     agent: int
     sample: int  # the MPC sample this COP belongs to
@@ -114,6 +143,8 @@ class PlanMessage(Message):
     TYPE = "coloco/Plan"
     VERSION = 1
     WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
+    REPLAY_TOLERANCE = bounds(sample_time=OF_THE_TICK_S, state_age_ms=OF_THE_TICK_MS,
+                              states=PLANNED_STATE, cops=PLANNED_COP)  # fmt: skip
     planner: str  # role name of the planner
     sample: int  # event sample k
     sample_time: float  # T_s, s
@@ -133,6 +164,7 @@ class PlannerEvent(Message):
     TYPE = "coloco/PlannerEvent"
     VERSION = 1
     WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
+    REPLAY_TOLERANCE = bounds(state_age_ms=OF_THE_TICK_MS)
     planner: str
     sample: int
     status: str  # "solved" or PIQP's status name
@@ -150,6 +182,8 @@ class WorldTruth(Message):
     """The reduced-order world's full state after a tick (for the log: ground truth)."""
 
     TYPE = "coloco/WorldTruth"
+    REPLAY_TOLERANCE = bounds(t=OF_THE_TICK_S, x=Tolerance(1e-9, "m, m/s"), cops=INTEGRATED_M,
+                              multipliers=Tolerance(1e-7, "N/m"))  # fmt: skip
     VERSION = 1
     tick: int
     t: float
@@ -183,6 +217,7 @@ class FullState(Message):
     16 joints], v = [linear, angular in the LOCAL base frame, 16 joint rates])."""
 
     TYPE = "coloco/FullState"
+    REPLAY_TOLERANCE = bounds(t=OF_THE_TICK_S, q=Tolerance(1e-9, "m, -, rad"), v=Tolerance(1e-9, "m/s, rad/s"))
     VERSION = 1
     agent: int
     tick: int
@@ -196,6 +231,7 @@ class TorqueCommand(Message):
     """Joint torques agent i asks the world to apply (canonical joint order, N·m), held until replaced."""
 
     TYPE = "coloco/TorqueCommand"
+    REPLAY_TOLERANCE = bounds(tau=WBC_TORQUE)
     VERSION = 1
     agent: int
     tick: int  # tick of the state the torques were computed from
@@ -209,6 +245,10 @@ class AgentDiagnostics(Message):
     TYPE = "coloco/AgentDiagnostics"
     VERSION = 2  # 2: ydot
     WALL_CLOCK = frozenset({"solve_ms", "model_ms", "tick_ms"})
+    SOLVER_PATH = frozenset({"iterations"})
+    REPLAY_TOLERANCE = bounds(delta_norm=Tolerance(1e-6, "output acceleration"), y=Tolerance(1e-9, "m, rad"),
+                              ydot=Tolerance(1e-9, "m/s, rad/s"), com=INTEGRATED_M, com_ref=INTEGRATED_M,
+                              forces=WBC_FORCE)  # fmt: skip
     agent: int
     tick: int
     domain: int
@@ -232,6 +272,8 @@ class FullTruth(Message):
     fall state, every bar's pivot forces (B × 2 × 3)."""
 
     TYPE = "coloco/FullTruth"
+    REPLAY_TOLERANCE = bounds(t=OF_THE_TICK_S, com=INTEGRATED_M, fallen=Tolerance(0.0, "-"),
+                              bar_forces=Tolerance(1e-6, "N"))  # fmt: skip
     VERSION = 1
     tick: int
     t: float

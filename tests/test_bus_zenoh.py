@@ -131,6 +131,7 @@ def zenoh_reference(tmp_path_factory) -> tuple[RunResult, list, list]:
     return result, sent, rejected
 
 
+@pytest.mark.slow
 def test_processes_give_the_memory_bus_messages_and_delivery_ticks(memory_reference, zenoh_reference) -> None:
     mem, mem_rows = memory_reference
     zen, zen_rows, rejected = zenoh_reference
@@ -151,6 +152,7 @@ def test_run_in_process_takes_the_same_specs(zenoh_reference, tmp_path) -> None:
     assert result.ok and closed and rows == zenoh_reference[1]
 
 
+@pytest.mark.slow
 def test_two_process_runs_are_identical(zenoh_reference, tmp_path) -> None:
     log = tmp_path / "log.rec"
     with ProcessRun(run_id(), toy_specs(), LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
@@ -171,6 +173,7 @@ def _forged_state(rid: str, **fields) -> bytes:
     return Envelope(**env).encode()
 
 
+@pytest.mark.slow
 def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_reference, tmp_path) -> None:
     groups_before = multicast_groups()
     rid = run_id()
@@ -225,6 +228,7 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
     assert result.rejections["_conductor"] == {("_clock/done/simhost", "control"): 1}
 
 
+@pytest.mark.slow
 def test_killed_role_is_reported_and_every_process_reaped(live_run) -> None:
     specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**6}), RoleSpec("toy_roles:make_agent", {"index": 1}),
              RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.001})]
@@ -242,6 +246,7 @@ def test_killed_role_is_reported_and_every_process_reaped(live_run) -> None:
     assert_reaped(list(pids.values()))
 
 
+@pytest.mark.slow
 def test_a_role_that_cannot_be_built_is_named(live_run) -> None:
     specs = [RoleSpec("toy_roles:make_world"), RoleSpec("toy_roles:no_such_factory")]
     result = live_run(run_id(), specs, LINKS, None, max_ticks=10, timeouts=TIMEOUTS).join(timeout=60)
@@ -250,6 +255,7 @@ def test_a_role_that_cannot_be_built_is_named(live_run) -> None:
     assert "AttributeError" in result.failure.reason and result.ticks == 0
 
 
+@pytest.mark.slow
 def test_a_role_exception_is_reported_with_its_tick(live_run) -> None:
     specs = [RoleSpec("toy_roles:make_world", {"fail_at": 7}), RoleSpec("toy_roles:make_agent", {"index": 1})]
     result = live_run(run_id(), specs, LINKS, None, max_ticks=100, timeouts=TIMEOUTS).join(timeout=60)
@@ -284,6 +290,7 @@ def _wait_gone(pids: list[int], timeout: float = 30.0) -> list[int]:
             return alive
 
 
+@pytest.mark.slow
 def test_ctrl_c_ends_the_run_cleanly() -> None:
     proc, pids = _launch(run_id())
     try:
@@ -306,6 +313,7 @@ def test_ctrl_c_ends_the_run_cleanly() -> None:
             proc.wait()
 
 
+@pytest.mark.slow
 def test_children_die_with_their_launcher() -> None:
     proc, pids = _launch(run_id())
     try:
@@ -328,6 +336,7 @@ def _log_rows(path: Path) -> list:
     return [toy.comparable(m.envelope, m.deliveries) for m in iter_sent(path)]
 
 
+@pytest.mark.slow
 def test_real_link_profile_and_run_log_match_the_memory_bus(tmp_path) -> None:
     """ProfileLinks (a pure, seeded netem-like model) built in every process, RunLog in the recorder."""
     from coloco.bus.links import ProfileLinks
@@ -351,6 +360,7 @@ def test_real_link_profile_and_run_log_match_the_memory_bus(tmp_path) -> None:
     assert any(not fate for row in mem_rows for _, fate in row[-1])  # the profile really dropped some
 
 
+@pytest.mark.slow
 def test_the_run_wall_clock_limit_ends_the_run(live_run) -> None:
     specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**9}),
              RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.01})]
@@ -360,6 +370,7 @@ def test_the_run_wall_clock_limit_ends_the_run(live_run) -> None:
     assert 0 < result.ticks < 10**9 and set(result.summaries) == {"simhost", "sleeper"}
 
 
+@pytest.mark.slow
 def test_killed_recorder_is_reported_and_the_roles_still_close(live_run, tmp_path) -> None:
     specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**6}), RoleSpec("toy_roles:make_agent", {"index": 1}),
              RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.001})]

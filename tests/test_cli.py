@@ -18,6 +18,7 @@ def coloco(*args: str, cwd: Path | None = None, timeout: float = 120) -> subproc
                           cwd=cwd, timeout=timeout, check=False)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_help_lists_subcommands_and_each_has_help() -> None:
     out = coloco("--help")
     assert out.returncode == 0
@@ -26,6 +27,7 @@ def test_help_lists_subcommands_and_each_has_help() -> None:
     assert sub.returncode == 0 and "--out" in sub.stdout
 
 
+@pytest.mark.slow
 def test_reduced_writes_summary_trajectory_and_plots(tmp_path: Path) -> None:
     out = coloco("reduced", str(ROOT / "deploy/scenarios/paper-n2.yaml"), "--out", str(tmp_path / "run"))
     assert out.returncode == 0, out.stderr
@@ -41,6 +43,7 @@ def test_reduced_writes_summary_trajectory_and_plots(tmp_path: Path) -> None:
         assert (tmp_path / "run" / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_a_scenario_that_cannot_converge_says_so_with_status_1(tmp_path: Path) -> None:
     text = (ROOT / "deploy/scenarios/coupled-phase-n2.yaml").read_text() + "controller: individual\n"
     (tmp_path / "s.yaml").write_text(text)
@@ -56,6 +59,7 @@ def test_a_scenario_that_cannot_converge_says_so_with_status_1(tmp_path: Path) -
     ("name: x\nagents: [{start: [0, 0]}, {start: [0, 1]}]\nstep: [0.05, 0]\ndomains: 10\nlip: {mass: -1}\n",
      "lip.mass"),
 ])  # fmt: skip
+@pytest.mark.slow
 def test_bad_scenario_is_one_line_with_status_2(tmp_path: Path, text: str, field: str) -> None:
     (tmp_path / "bad.yaml").write_text(text)
     out = coloco("reduced", str(tmp_path / "bad.yaml"), "--out", str(tmp_path / "run"))

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 """The reduced-order co-simulation: roles over the in-memory bus and as processes over Zenoh,
-emulated links, the log as the record of the run, and replay."""
+emulated links and the log as the record of the run (replay: tests/test_replay.py)."""
 
 from __future__ import annotations
 
@@ -13,14 +13,13 @@ import numpy as np
 import pytest
 
 from coloco.bus.links import ProfileLinks, load_profile
-from coloco.bus.log_reader import inspect, iter_sent
+from coloco.bus.log_reader import iter_sent
 from coloco.bus.memory import MemoryBus
-from coloco.deploy import replay as replay_module
 from coloco.deploy.cosim import build_roles, total_ticks
 from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.log_record import record_from_log
 from coloco.deploy.reduced import run_reduced, run_reduced_bus
-from coloco.deploy.replay import replay, wall_clock_fields
+from coloco.deploy.replay import wall_clock_fields
 from coloco.deploy.scenario import CommsSpec, load_scenario
 from coloco.deploy.trajectory import summarize
 
@@ -40,6 +39,7 @@ def log_content(path: Path) -> list[tuple]:
     return out
 
 
+@pytest.mark.slow
 def test_bus_loop_stays_within_millimetres_of_the_direct_loop() -> None:
     """Over the bus the plan is made 30 ms ahead from predicted states and takes effect 2 ticks
     after it is sent; the zero-latency loop plans at the domain start from the exact state."""
@@ -53,6 +53,7 @@ def test_bus_loop_stays_within_millimetres_of_the_direct_loop() -> None:
     assert summarize(scenario, bus)["converged"]
 
 
+@pytest.mark.slow
 def test_launch_in_process_equals_coloco_reduced_and_the_log_holds_the_whole_run(tmp_path: Path) -> None:
     scenario = load_scenario(SHORT)
     summary, out = launch(SHORT, LaunchOptions(transport="memory", out=tmp_path / "run", plots=False))
@@ -76,6 +77,7 @@ def agent_roles_after_run(scenario) -> list:
     return [r for r in roles if r.name.startswith("agent/")]
 
 
+@pytest.mark.slow
 def test_homogeneous_agents_plan_the_first_domain_at_tick_0_as_the_leader_does() -> None:
     """Before the world's first state arrives, each agent plans domain 1 from the scenario's starts:
     no agent walks a domain without a plan (it used to miss domain 1: 4-5 uncovered samples)."""
@@ -90,6 +92,7 @@ def test_homogeneous_agents_plan_the_first_domain_at_tick_0_as_the_leader_does()
     assert max(a.uncovered_samples for a in led) == 1  # tick 0's command, before the leader's plan arrives
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper-n2", "paper-n3"])
 def test_paper_scenarios_converge_with_20_ms_and_5_percent_loss(name: str) -> None:
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
@@ -97,6 +100,7 @@ def test_paper_scenarios_converge_with_20_ms_and_5_percent_loss(name: str) -> No
     assert s["converged"], s["final_error_m"]
 
 
+@pytest.mark.slow
 def test_plain_scheme_diverges_at_20_ms_and_latency_compensation_fixes_it() -> None:
     base = load_scenario(SCENARIOS / "paper-n2.yaml")
     links = ProfileLinks(load_profile(NET / "lossy.yaml"))
@@ -105,6 +109,7 @@ def test_plain_scheme_diverges_at_20_ms_and_latency_compensation_fixes_it() -> N
     assert summarize(base, run_reduced_bus(base, links))["converged"]
 
 
+@pytest.mark.slow
 def test_malformed_payloads_are_counted_and_change_nothing() -> None:
     scenario = load_scenario(SHORT)
     clean_roles = build_roles(scenario)
@@ -123,29 +128,6 @@ def test_malformed_payloads_are_counted_and_change_nothing() -> None:
     np.testing.assert_array_equal(np.array(roles[0].record.states), np.array(clean_roles[0].record.states))
 
 
-def test_replay_of_the_committed_fixture_reproduces_every_component() -> None:
-    log = FIXTURES / "short-n2-lossy.mcap"
-    summary = inspect(log)
-    assert any(ln["dropped"] > 0 for ln in summary["links"])  # the fixture really has losses
-    for component in ("simhost", "supervisor", "agent/1", "agent/2"):
-        r = replay(log, component)
-        assert r.ok, r.mismatch
-        assert r.outputs_compared > 0 and r.inputs > 0
-
-
-def test_replay_names_the_first_mismatch(monkeypatch: pytest.MonkeyPatch) -> None:
-    original = replay_module.build_role
-
-    def perturbed(scenario, name):
-        s = dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc, terminal_weight=900.0))
-        return original(s, name)
-
-    monkeypatch.setattr(replay_module, "build_role", perturbed)
-    r = replay(FIXTURES / "short-n2-lossy.mcap", "supervisor")
-    assert not r.ok
-    assert r.mismatch.startswith("tick 0: plan/supervisor#0")
-
-
 @pytest.fixture()
 def copy_of_short(tmp_path: Path) -> Path:
     dst = tmp_path / "short-n2.yaml"
@@ -153,6 +135,7 @@ def copy_of_short(tmp_path: Path) -> Path:
     return dst
 
 
+@pytest.mark.slow
 def test_processes_give_the_memory_bus_messages_byte_for_byte_and_repeat_exactly(tmp_path: Path, copy_of_short) -> None:
     opts = {"net": NET / "lossy.yaml", "seed": 5, "plots": False}
     memory, m_out = launch(copy_of_short, LaunchOptions(transport="memory", out=tmp_path / "m", **opts))

@@ -98,6 +98,7 @@ def assert_log_holds_every_message_before(log: Path, reference: list, tick: int)
     assert rejections(log) == [] and summary["rejected"] == {}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("role", ["agent/1", "supervisor"])
 def test_a_killed_role_ends_the_run_at_its_tick_and_the_log_holds_everything_before(live, reference, tmp_path,
                                                                                      role) -> None:  # fmt: skip
@@ -112,6 +113,7 @@ def test_a_killed_role_ends_the_run_at_its_tick_and_the_log_holds_everything_bef
     assert procfs.wait_gone(launch_.pids.values(), 30.0) == []
 
 
+@pytest.mark.slow
 def test_a_frozen_role_is_found_by_its_session_lease_and_ends_the_run(live, reference, tmp_path) -> None:
     launch_ = live(tmp_path / "run")
     before, after = signal_at(launch_, "agent/2", signal.SIGSTOP)
@@ -126,6 +128,7 @@ def coloco(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "coloco", *args], capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_a_killed_recorder_leaves_a_log_read_to_its_last_chunk_and_repaired(live, reference, tmp_path) -> None:
     launch_ = live(tmp_path / "run")
     before, after = signal_at(launch_, "_recorder", signal.SIGKILL, tick=600)
@@ -158,6 +161,7 @@ def test_a_killed_recorder_leaves_a_log_read_to_its_last_chunk_and_repaired(live
     assert content(fixed) == kept
 
 
+@pytest.mark.slow
 def test_the_children_of_a_killed_launcher_do_not_outlive_it(tmp_path) -> None:
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "coloco", "launch", str(SHORT), "--out", str(out), "--no-plots",
@@ -238,6 +242,7 @@ def poison_agent_1(specs: list[FactorySpec]) -> list[FactorySpec]:
     return out
 
 
+@pytest.mark.slow
 def test_nan_from_a_controller_stops_at_the_sender_over_processes(live, tmp_path) -> None:
     launch_ = live(tmp_path / "run", transform=poison_agent_1)
     summary, out = launch_.join()

@@ -84,6 +84,7 @@ def test_full_order_keys_are_validated() -> None:
     assert sc.terrain.heights_cm == (-1.0, 1.0) and sc.robot.gear_ratio == 20.0
 
 
+@pytest.mark.slow
 def test_two_agents_with_a_bar_walk_eight_domains() -> None:
     result = run_fullorder(scenario())
     s = result.summary

@@ -4,13 +4,16 @@ as roles; summary, figures and replay from the log."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from coloco.bus.protocol import WBC_TORQUE, TorqueCommand
 from coloco.cli import main
+from coloco.deploy import replay as replay_module
 from coloco.deploy.fullorder import fullorder_scenario, robot_params
 from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.log_record import fullorder_from_log
@@ -21,6 +24,7 @@ from coloco.deploy.sweep_metrics import tracking_rms_m
 from coloco.models.robot import RobotDescription
 
 ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow  # every test shares a full-order walk
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +78,24 @@ def test_plot_command_draws_the_figures_from_the_log(short_full, tmp_path: Path,
 @pytest.mark.parametrize("component", ["supervisor", "agent/2"])
 def test_full_order_components_replay_exactly(short_full, component: str) -> None:
     _, out = short_full
-    r = replay(out / "log.mcap", component)
+    r = replay(out / "log.mcap", component, exact=True)
     assert r.ok, r.mismatch
+    assert r.verdict == "identical"
     assert r.outputs_compared >= 8  # supervisor: a plan and an event per domain; agent: 2 per tick
+
+
+def test_replay_catches_a_controller_gain_changed_by_one_percent(short_full, monkeypatch) -> None:
+    _, out = short_full
+    original = replay_module.build_role
+
+    def stiffer(scenario, name):
+        return original(dataclasses.replace(scenario, wbc=dataclasses.replace(scenario.wbc, com=(404.0, 40.0))), name)
+
+    monkeypatch.setattr(replay_module, "build_role", stiffer)
+    r = replay(out / "log.mcap", "agent/2")
+    tau = r.ledger.rows[(TorqueCommand.TYPE, "tau")]
+    assert not r.ok and f"cmd/agent/2#{tau.first_exceeded_tick - 1}.tau: " in r.mismatch
+    assert 0 < tau.first_exceeded_tick < 10 and tau.max_abs > 10 * WBC_TORQUE.abs_tol
 
 
 def test_render_draws_snapshots_and_a_gif_from_the_log(short_full, tmp_path: Path, capsys) -> None:

@@ -92,6 +92,7 @@ def by_key(counts: dict[tuple[str, str], int]) -> Counter[str]:
     return out
 
 
+@pytest.mark.slow
 def test_memory_bus_fuzz_is_counted_exactly_and_changes_nothing(reference, tmp_path) -> None:
     payloads = Fuzzer(RUN_ID, reference.traffic, reference.roster, reference.result.ticks, seed=1).many(N_PAYLOADS)
     assert set(Counter(f.kind for f in payloads)) == set(Fuzzer.KINDS)
@@ -128,6 +129,7 @@ def with_gate(path: Path, at_tick: int) -> callable:
     return transform
 
 
+@pytest.mark.slow
 def test_a_foreign_zenoh_session_fuzzing_a_process_run_is_counted_and_changes_nothing(reference, tmp_path) -> None:
     gate = tmp_path / "fuzzing-done"
     options = LaunchOptions(out=tmp_path / "run", net=LOSSY, seed=SEED, plots=False)

@@ -43,6 +43,7 @@ def hub_port(endpoints: tuple[str, ...]) -> int:
     return int(endpoint.rpartition(":")[2])
 
 
+@pytest.mark.slow
 def test_two_runs_at_once_stay_apart_and_closed(tmp_path) -> None:
     solo = {}
     for seed in SEEDS:  # the same runs alone (in-memory bus: the same messages as processes, test_cosim.py)
@@ -189,6 +190,7 @@ def serve_elsewhere(run_id: str, index: int, spec: RoleSpec, roles_file: Path) -
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_a_role_served_from_another_host_by_files_gives_the_same_run(tmp_path, toy_reference) -> None:
     """The split deployment on one machine: the hub listens where its file says, agent/2 is served by a
     separate process (what another host runs) that connects where the roles' file says."""
@@ -220,6 +222,7 @@ def test_a_role_served_from_another_host_by_files_gives_the_same_run(tmp_path, t
     assert set(result.summaries) == {"simhost", "supervisor", "agent/1", "agent/2"}
 
 
+@pytest.mark.slow
 def test_the_hub_access_control_drops_what_its_rules_do_not_allow(tmp_path, toy_reference) -> None:
     """The ACL of deploy/multihost/hub-tls-acl.yaml with a subject this machine can tell apart without
     certificates: roles reach the hub over a Unix socket (allowed), a foreign session over TCP (not)."""

@@ -198,6 +198,7 @@ def _runs(flags: np.ndarray, value: bool) -> list[int]:
     return runs
 
 
+@pytest.mark.slow
 def test_gilbert_elliott_burst_and_gap_lengths() -> None:
     p, r, n = 0.02, 0.3, 100_000
     ge = GilbertElliottLoss(p, r)
@@ -260,6 +261,7 @@ def _in_order() -> dict[tuple[str, str, str, int], list[int]]:
 _REFERENCE = _in_order()
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None)
 @given(order_seed=st.integers(0, 2**32 - 1))
 def test_call_order_does_not_matter(order_seed: int) -> None:
@@ -375,6 +377,7 @@ _rule = st.fixed_dictionaries(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=80, deadline=None)
 @given(rules=st.lists(_rule, max_size=5), seed=st.integers(0, 2**64 - 1), name=st.text(max_size=10))
 def test_to_dict_round_trips_through_yaml_and_json(rules: list[dict], seed: int, name: str) -> None:

@@ -261,6 +261,7 @@ def _chunk_spans(path: Path) -> list[tuple[int, int]]:
     return spans
 
 
+@pytest.mark.slow
 def test_truncated_copies_read_to_their_last_complete_chunk_and_repair(tmp_path, small_chunk_log):
     full = small_chunk_log.read_bytes()
     spans = _chunk_spans(small_chunk_log)
@@ -326,6 +327,7 @@ _KILLED_WRITER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_writer_killed_with_sigkill_leaves_a_readable_log(tmp_path):
     path = tmp_path / "killed.mcap"
     proc = subprocess.Popen([sys.executable, "-c", _KILLED_WRITER, str(path)], stderr=subprocess.PIPE)
@@ -441,6 +443,7 @@ def _rss_bytes() -> int:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
+@pytest.mark.slow
 def test_writer_memory_holds_no_per_message_data(tmp_path):
     """200k messages of 600 bytes (120 MB of data): resident memory barely moves, and over the last
     20k messages the traced Python allocations neither peak high nor keep anything per message."""

@@ -28,6 +28,7 @@ def lossy_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out / "log.mcap"
 
 
+@pytest.mark.slow
 def test_the_lip_predicts_the_reduced_world_exactly_and_reproduces_the_plans_first_state(lossy_log: Path) -> None:
     check = check_predictions(lossy_log)
     assert check.events >= 15 and check.skipped == 0
@@ -44,6 +45,7 @@ def test_the_lip_predicts_the_reduced_world_exactly_and_reproduces_the_plans_fir
     assert all(name in text for name in PREDICTORS) and "planning events" in text
 
 
+@pytest.mark.slow
 def test_the_command_prints_json_statistics(lossy_log: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert coloco_main(["predictions", str(lossy_log), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
@@ -63,6 +65,7 @@ def test_the_truth_is_the_hermite_curve_through_the_reports_around_the_event() -
     assert com[0] == pytest.approx(0.02**3)
 
 
+@pytest.mark.slow
 def test_a_homogeneous_log_is_refused_by_name(tmp_path: Path) -> None:
     scenario = tmp_path / "homogeneous.yaml"
     scenario.write_text(SHORT.read_text() + "\ndeployment: homogeneous\n")

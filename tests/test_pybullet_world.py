@@ -60,6 +60,7 @@ def world_mass(world: PyBulletWorld, i: int) -> float:
 
 
 # -- standing ---------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_robot_dropped_in_the_nominal_stance_stands_for_one_second(make_world) -> None:
     world = make_world()
     q, v = world.state(0)
@@ -77,6 +78,7 @@ def test_a_robot_dropped_in_the_nominal_stance_stands_for_one_second(make_world)
     assert com[2] == pytest.approx(0.5, abs=0.03)
 
 
+@pytest.mark.slow
 def test_the_world_is_deterministic(make_world) -> None:
     pair = {"starts": ((0.0, 0.0), (0.0, 1.0)), "bar_mass": 0.5}
     a, b = make_world(**pair), make_world(**pair)
@@ -112,6 +114,7 @@ def test_set_state_and_state_round_trip(make_world) -> None:
 
 
 # -- masses, bars, payloads -------------------------------------------------------------------
+@pytest.mark.slow
 def test_masses_of_agents_payloads_and_bars(make_world) -> None:
     world = make_world(starts=((0.0, 0.0), (0.0, 1.0), (0.0, 2.0)), payloads=(0.0, 12.0, 0.0), bar_mass=0.0)
     assert [world_mass(world, i) for i in range(3)] == pytest.approx([35.0, 47.0, 35.0], abs=1e-9)
@@ -129,6 +132,7 @@ def test_masses_of_agents_payloads_and_bars(make_world) -> None:
     np.testing.assert_allclose(world.com(1), DESC.center_of_mass(q), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_a_bar_holds_to_a_millimetre_and_loads_each_end_with_half_its_weight(make_world) -> None:
     bar_mass = 0.5
     world = make_world(starts=((0.0, 0.0), (0.0, 1.0)), bar_mass=bar_mass)
@@ -171,6 +175,7 @@ def _ground_force_balance(world: PyBulletWorld, steps: int, push: np.ndarray | N
     return np.mean(forces[a + 1 : b + 1], axis=0), predicted
 
 
+@pytest.mark.slow
 def test_a_payload_adds_its_weight_to_the_ground_force(make_world) -> None:
     plain, plain_predicted = _ground_force_balance(make_world(), 2000)
     loaded, loaded_predicted = _ground_force_balance(make_world(payloads=(10.0,)), 2000)
@@ -180,6 +185,7 @@ def test_a_payload_adds_its_weight_to_the_ground_force(make_world) -> None:
     assert loaded[2] - plain[2] == pytest.approx(10.0 * G, abs=1.5)
 
 
+@pytest.mark.slow
 def test_friction_opposes_a_steady_push(make_world) -> None:
     """Contact force signs: a 20 N push along +x is balanced by friction at the feet."""
     push = np.array([20.0, 0.0, 0.0])
@@ -218,6 +224,7 @@ def test_torques_are_clipped_to_the_limits_and_counted(make_world) -> None:
 
 
 # -- falls ------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_fall_detection_flags_a_robot_knocked_over(make_world) -> None:
     world = make_world(starts=((0.0, 0.0), (0.0, 2.0)), bars=False)
     hold(world, 200)

@@ -21,6 +21,7 @@ def run(scenario: Scenario) -> dict:
     return summarize(scenario, run_reduced(scenario))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", REDUCED)
 def test_shipped_scenario_converges_within_1_cm(name: str) -> None:
     s = run(load_scenario(SCENARIOS / f"{name}.yaml"))
@@ -32,12 +33,14 @@ def test_shipped_scenario_converges_within_1_cm(name: str) -> None:
     assert s["events"] == load_scenario(SCENARIOS / f"{name}.yaml").domains
 
 
+@pytest.mark.slow
 def test_coupling_scenarios_load_the_bars_and_paper_scenarios_barely_do() -> None:
     paper = run(load_scenario(SCENARIOS / "paper-n2.yaml"))
     phased = run(load_scenario(SCENARIOS / "coupled-phase-n2.yaml"))
     assert phased["max_abs_multiplier"] > 100 * max(paper["max_abs_multiplier"], 1e-3)
 
 
+@pytest.mark.slow
 def test_homogeneous_deployment_gives_the_leaders_trajectory() -> None:
     leader = load_scenario(SCENARIOS / "coupled-phase-n2.yaml")
     homogeneous = dataclasses.replace(leader, deployment="homogeneous")
@@ -46,6 +49,7 @@ def test_homogeneous_deployment_gives_the_leaders_trajectory() -> None:
     assert len(b.events) == 2 * len(a.events)  # every agent solved every event
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["coupled-phase-n2", "coupled-steps-n3", "coupled-n4"])
 def test_individual_baseline_fails_where_the_coupling_is_loaded(name: str) -> None:
     base = load_scenario(SCENARIOS / f"{name}.yaml")
@@ -54,6 +58,7 @@ def test_individual_baseline_fails_where_the_coupling_is_loaded(name: str) -> No
     assert max(s["final_error_m"]) > 0.1
 
 
+@pytest.mark.slow
 def test_euler_prediction_diverges_against_the_continuous_plant() -> None:
     base = load_scenario(SCENARIOS / "paper-n2.yaml")
     s = run(dataclasses.replace(base, mpc=MPCSpec(discretization="euler")))
@@ -61,6 +66,7 @@ def test_euler_prediction_diverges_against_the_continuous_plant() -> None:
     assert s["qp_failures"] > 0 or max(s["final_error_m"]) > 0.05
 
 
+@pytest.mark.slow
 def test_one_domain_horizon_diverges_with_elongated_feet_and_says_so() -> None:
     """FIELD-NOTES: N_h = n_g (the paper's setting) cannot hold the COM across the diagonal."""
     base = load_scenario(SCENARIOS / "paper-n2.yaml")

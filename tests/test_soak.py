@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import procfs
+import pytest
 import yaml
 from live_launch import LiveLaunch, capturing
 from log_checks import content, seq_gaps
@@ -28,6 +29,7 @@ def ticking_window(sampler: procfs.RssSampler, ticks: int) -> tuple[float, float
     return start, end
 
 
+@pytest.mark.slow
 def test_n16_chain_as_processes_keeps_every_message_and_flat_memory(tmp_path) -> None:
     data = yaml.safe_load(CHAIN.read_text())
     data["domains"] = DOMAINS

@@ -278,6 +278,7 @@ def test_shipped_registry_lists_every_section() -> None:
 
 
 # -- one real quick study ------------------------------------------------------------------------
+@pytest.mark.slow
 def test_quick_full_order_study_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """N = 2, 3 domains, payload 200 kg (100 kg on each torso: falls) then 0 kg: two real co-simulation trials."""
     path = write_spec(tmp_path, overrides={"domains": 3}, lo=0, hi=200, resolution=200)
@@ -311,6 +312,7 @@ def test_a_case_may_widen_its_own_bracket(tmp_path: Path) -> None:
         load_study(bad)
 
 
+@pytest.mark.slow
 def test_sigterm_stops_a_study_with_what_finished_and_the_rerun_completes_it(tmp_path: Path) -> None:
     """A bisection cut off by SIGTERM after its first trial: exit 130, the case marked running, and the
     same command finishes it, reusing that trial."""

@@ -289,6 +289,7 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, int]:
     return spec, out, status
 
 
+@pytest.mark.slow
 def test_tiny_sweep_writes_one_row_per_run_with_axes_seed_metrics_and_commit(tiny: tuple[Path, Path, int]) -> None:
     spec, out, status = tiny
     assert status == 1  # a run failed (the impossible override); the others ran
@@ -338,6 +339,7 @@ def test_the_template_delays_the_wireless_links_and_leaves_the_onboard_ones(tiny
         assert float(r["state_age_max_ms"]) >= want  # the planner's inputs are at least one delay old
 
 
+@pytest.mark.slow
 def test_resume_skips_finished_runs_and_redoes_only_a_missing_one(tiny: tuple[Path, Path, int]) -> None:
     spec_path, out, _ = tiny
     spec = load_spec(spec_path)
@@ -383,6 +385,7 @@ def test_runs_start_seed_by_seed_so_a_cut_off_sweep_holds_whole_seeds(tmp_path: 
     assert sorted(r.key for r in ordered) == sorted(r.key for r in runs)
 
 
+@pytest.mark.slow
 def test_sigterm_stops_the_sweep_with_the_tables_of_the_finished_runs_and_the_rerun_resumes(tmp_path: Path) -> None:
     spec = write_spec(tmp_path, {"seeds": [0, 1, 2, 3], "keep_logs": False, "grid": {"net.delay_ms": [0, 10]}})
     out = tmp_path / "out"
@@ -420,6 +423,7 @@ def crash_if_homogeneous(spec: Any) -> dict[str, Any]:
     return execute_run(spec)
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_is_a_crash_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
     spec = load_spec(write_spec(tmp_path, {"keep_logs": False, "grid": {"deployment": ["homogeneous", "leader"]}}))
     result = run_sweep(spec, tmp_path / "out", LocalPoolExecutor(2, worker=crash_if_homogeneous), log=quiet())
@@ -436,6 +440,7 @@ def dask_processes() -> list[int]:
     return [*nannies, *(w for n in nannies for w in procfs.children(n))]
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_runs_the_sweep_like_the_local_pool_on_loopback_only(tmp_path: Path) -> None:
     spec = load_spec(write_spec(tmp_path, {"keep_logs": False, "grid": {"net.delay_ms": [0, 20]}}))
     pool = LocalPoolExecutor(2)
@@ -460,6 +465,7 @@ def test_dask_local_cluster_runs_the_sweep_like_the_local_pool_on_loopback_only(
     assert procfs.wait_gone(set(procfs.children(os.getpid())) - before, timeout=10) == []  # the cluster is gone
 
 
+@pytest.mark.slow
 def test_a_run_that_kills_its_dask_worker_is_a_crash_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
     cloudpickle = pytest.importorskip("cloudpickle")  # a dependency of dask.distributed
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test module
@@ -477,6 +483,7 @@ def test_a_run_that_kills_its_dask_worker_is_a_crash_row_and_the_sweep_goes_on(t
 
 
 # -- the shipped studies -------------------------------------------------------------------------
+@pytest.mark.slow
 def test_the_study_specs_load_and_expand_to_their_documented_sizes() -> None:
     full = load_spec(STUDIES / "comms-reduced.yaml")
     runs = expand(full, Path("unused"))
