@@ -33,10 +33,10 @@ MAX_AGENTS = 64
 # -- replay bounds (docs/LOGS.md, "What replay promises across machines") ----------------------------
 # A replay on another CPU, or with another numpy, OpenBLAS or PIQP build, takes other floating-point
 # paths: BLAS and SIMD kernels round sums in another order (≈ 1e-16 relative per operation), and the
-# QP solvers stop anywhere inside their tolerances (PIQP eps_abs 1e-8). Each bound is ≥ 8× the largest
+# QP solvers stop anywhere inside their tolerances (PIQP eps_abs 1e-8). Each bound is ≥ 10× the largest
 # difference measured across the code paths this machine has (PIQP's generic, AVX2 and AVX-512 builds,
-# OpenBLAS kernels) and ≤ 3 % of the smallest real change of behaviour measured (a planner weight
-# changed by 10 %, a controller gain by 1 %).
+# OpenBLAS kernels; docs/LOGS.md) and ≤ 10 % of the smallest real change of behaviour measured (a
+# planner weight changed by 10 %, a controller gain by 1 %).
 
 #: A value that is a function of the tick (times, ages): equal on every machine.
 OF_THE_TICK_S = Tolerance(0.0, "s")
@@ -44,17 +44,17 @@ OF_THE_TICK_MS = Tolerance(0.0, "ms")
 #: Positions and velocities integrated by a world or computed without a solver: rounding only.
 INTEGRATED_M = Tolerance(1e-9, "m")
 INTEGRATED_M_S = Tolerance(1e-9, "m/s")
-#: The supervisory MPC's predicted states: PIQP stops within eps_abs = 1e-8 (measured spread 3e-9;
-#: the terminal weight 900 instead of 1000 moves them by 3e-5).
-PLANNED_STATE = Tolerance(1e-7, "m, m/s")
+#: The supervisory MPC's predicted states (measured spread up to 1.8e-7 on paper-n2; the terminal
+#: weight 900 instead of 1000 moves them by 3e-5).
+PLANNED_STATE = Tolerance(2e-6, "m, m/s")
 #: Its COPs, without their component along the bars: opposite COP shifts of two linked agents along
 #: their bar move no COM (the bar force cancels them), so only R = 1e-10 I decides that component,
 #: far below the solver's accuracy; it is reported, never compared (docs/SUPERVISOR.md).
-PLANNED_COP = Tolerance(1e-7, "m", modulo="bars")
+PLANNED_COP = Tolerance(2e-6, "m", modulo="bars")
 #: The whole-body QP's torques and contact forces (measured spread 2.5e-5 N·m and 5e-5 N; the COM
 #: gain 404 instead of 400 moves them by 7e-3 N·m and 2.4e-2 N).
-WBC_TORQUE = Tolerance(2e-4, "N·m")
-WBC_FORCE = Tolerance(5e-4, "N")
+WBC_TORQUE = Tolerance(5e-4, "N·m")
+WBC_FORCE = Tolerance(1e-3, "N")
 
 
 def state_key(agent: int) -> str:

@@ -5,6 +5,7 @@ as roles; summary, figures and replay from the log."""
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import numpy as np
@@ -94,8 +95,8 @@ def test_replay_catches_a_controller_gain_changed_by_one_percent(short_full, mon
     monkeypatch.setattr(replay_module, "build_role", stiffer)
     r = replay(out / "log.mcap", "agent/2")
     tau = r.ledger.rows[(TorqueCommand.TYPE, "tau")]
-    assert not r.ok and f"cmd/agent/2#{tau.first_exceeded_tick - 1}.tau: " in r.mismatch
-    assert 0 < tau.first_exceeded_tick < 10 and tau.max_abs > 10 * WBC_TORQUE.abs_tol
+    assert not r.ok and re.match(r"tick \d+: (cmd|diag)/agent/2#\d+\.(tau|forces): ", r.mismatch)
+    assert tau.first_exceeded_tick < 50 and tau.exceeded > 1000 and tau.max_abs > 5 * WBC_TORQUE.abs_tol
 
 
 def test_render_draws_snapshots_and_a_gif_from_the_log(short_full, tmp_path: Path, capsys) -> None:

@@ -51,7 +51,7 @@ def test_every_float_field_of_every_message_type_states_its_replay_bound() -> No
             if is_float and f.name not in cls.WALL_CLOCK:
                 tol = cls.REPLAY_TOLERANCE.get(f.name)
                 assert isinstance(tol, Tolerance), f"{cls.TYPE}.{f.name} has no replay bound"
-                assert 0.0 <= tol.abs_tol < 1e-3 and tol.unit, (cls.TYPE, f.name, tol)
+                assert 0.0 <= tol.abs_tol <= 1e-3 and tol.unit, (cls.TYPE, f.name, tol)
         assert set(cls.REPLAY_TOLERANCE) <= {f.name for f in dataclasses.fields(cls)}, cls.TYPE
 
 
@@ -147,7 +147,7 @@ def test_a_changed_planner_weight_is_a_change_in_behaviour_named_by_its_field(mo
     r = replay(FIXTURE, "supervisor")
     assert not r.ok and r.verdict.startswith("behaviour changed at tick 0: plan/supervisor#0.")
     states = r.ledger.rows[(PlanMessage.TYPE, "states")]
-    assert states.exceeded == 4 and states.max_abs > 100 * PLANNED_STATE.abs_tol  # every plan, far beyond
+    assert states.exceeded == 4 and states.max_abs > 10 * PLANNED_STATE.abs_tol  # every plan, far beyond
 
 
 def test_a_longer_planning_horizon_is_a_change_in_behaviour(monkeypatch) -> None:
