@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from coloco.bus import protocol as _protocol  # noqa: F401  (registers the domain message types)
 from coloco.bus.messages import REGISTRY, Message, Tolerance
 
 Array = NDArray[np.float64]
@@ -136,3 +137,16 @@ class DeviationLedger:
 
 def _numeric(value: Any) -> bool:
     return isinstance(value, (list, float, int)) and not isinstance(value, bool)
+
+
+def bounds_table() -> list[str]:
+    """Every coloco message type's replay bounds as Markdown table lines (docs/LOGS.md holds this table)."""
+    lines = ["| message type | field: bound (unit) |", "| --- | --- |"]
+    for type_name, cls in sorted(REGISTRY.items()):
+        if not type_name.startswith("coloco/"):
+            continue
+        cells = [f"`{name}`: {tol.abs_tol:g} {tol.unit}" + (" (without the shifts along the bars)"
+                 if tol.modulo == "bars" else "") for name, tol in cls.REPLAY_TOLERANCE.items()]  # fmt: skip
+        cells += [f"`{name}`: reported only" for name in sorted(cls.SOLVER_PATH)]
+        lines.append(f"| `{type_name}` | {'; '.join(cells) or 'integers and strings only: exact'} |")
+    return lines

@@ -20,7 +20,7 @@ from coloco.cli import main
 from coloco.deploy import replay as replay_module
 from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.replay import bar_projector, replay
-from coloco.deploy.replay_compare import LEFT_OUT, DeviationLedger
+from coloco.deploy.replay_compare import LEFT_OUT, DeviationLedger, bounds_table
 from coloco.deploy.scenario import load_scenario
 from coloco.models.lip import InterconnectedLIP
 
@@ -53,6 +53,11 @@ def test_every_float_field_of_every_message_type_states_its_replay_bound() -> No
                 assert isinstance(tol, Tolerance), f"{cls.TYPE}.{f.name} has no replay bound"
                 assert 0.0 <= tol.abs_tol <= 1e-3 and tol.unit, (cls.TYPE, f.name, tol)
         assert set(cls.REPLAY_TOLERANCE) <= {f.name for f in dataclasses.fields(cls)}, cls.TYPE
+
+
+def test_docs_list_the_bounds_the_code_states() -> None:
+    text = (HERE.parent / "docs/LOGS.md").read_text()
+    assert "\n".join(bounds_table()) in text
 
 
 def test_the_bar_projector_leaves_out_exactly_the_cop_shifts_that_move_no_com() -> None:
