@@ -2,7 +2,7 @@
 """One legged agent's low-level control: plans in, references, the QP controller, torques out.
 
 :class:`LocomotionAgent` is what both full-order loops hold per robot — the bus role
-(:mod:`coloco.agents.wbc_agent_role`) and the one-process loop of :mod:`coloco.deploy.fullorder` —
+(:mod:`coloco.agents.wbc_agent_role`) and the one-process loop of :mod:`coloco.deploy.run.fullorder` —
 and its :meth:`~LocomotionAgent.tick` is the one per-robot step they share: plan book, domain
 schedule, the late-plan rule, the optional one-tick prediction and the QP. Its inputs are the
 robot's own state ``(q, v)`` (Pinocchio convention, :mod:`coloco.agents.dynamics`), the time

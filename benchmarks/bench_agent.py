@@ -26,8 +26,8 @@ import numpy as np
 from coloco.agents.references import MeasuredPose, ReferenceGenerator
 from coloco.agents.wbc import WbcSettings, WholeBodyController
 from coloco.deploy.assemble import controller_parts, robot_foot_layout
-from coloco.deploy.fullorder import run_fullorder
-from coloco.deploy.scenario import load_scenario, parse_scenario
+from coloco.deploy.config.scenario import load_scenario, parse_scenario
+from coloco.deploy.run.fullorder import run_fullorder
 from coloco.models.gait import AgentGait, GaitSchedule
 from coloco.models.robot import RobotDescription
 

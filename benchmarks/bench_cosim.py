@@ -23,9 +23,9 @@ from pathlib import Path
 import yaml
 
 from coloco.bus.memory import MemoryBus
-from coloco.deploy.cosim import build_roles, total_ticks
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.scenario import load_scenario
+from coloco.deploy.config.scenario import load_scenario
+from coloco.deploy.run.cosim import build_roles, total_ticks
+from coloco.deploy.run.launch import LaunchOptions, launch
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"lip": {2: "paper-n2", 3: "paper-n3", 4: "coupled-n4"},

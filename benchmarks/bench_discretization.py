@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from coloco.deploy.reduced import run_reduced
-from coloco.deploy.scenario import MPCSpec, load_scenario
-from coloco.deploy.trajectory import summarize
+from coloco.deploy.config.scenario import MPCSpec, load_scenario
+from coloco.deploy.records.trajectory import summarize
+from coloco.deploy.run.reduced import run_reduced
 
 ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("euler", "rk4", "zoh")

@@ -32,8 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import procfs
 from live_launch import LiveLaunch, capturing
 
-from coloco.deploy.launch import LaunchOptions
-from coloco.deploy.processes import FactorySpec, RoleSpec
+from coloco.deploy.run.launch import LaunchOptions
+from coloco.deploy.run.processes import FactorySpec, RoleSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ROOT / "tests/fixtures/short-n2.yaml"

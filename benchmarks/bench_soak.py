@@ -30,7 +30,7 @@ import procfs
 from live_launch import LiveLaunch, capturing
 from log_checks import seq_gaps
 
-from coloco.deploy.launch import LaunchOptions
+from coloco.deploy.run.launch import LaunchOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"full-n4": ROOT / "deploy/scenarios/full-n4.yaml", "chain-n16": ROOT / "deploy/scenarios/chain-n16.yaml"}

@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-from coloco.deploy.reduced import run_reduced
-from coloco.deploy.scenario import AgentSpec, Scenario
+from coloco.deploy.config.scenario import AgentSpec, Scenario
+from coloco.deploy.run.reduced import run_reduced
 
 PAPER_SOLVE_MS = {2: 0.35, 3: 0.59}
 

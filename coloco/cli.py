@@ -13,7 +13,7 @@ import sys
 from types import ModuleType
 
 from coloco import __version__
-from coloco.deploy import (
+from coloco.deploy.cli import (
     cmd_full,
     cmd_launch,
     cmd_log,

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The composition root: the one place that reads a :class:`~coloco.deploy.scenario.Scenario` and
+"""The composition root: the one place that reads a :class:`~coloco.deploy.config.scenario.Scenario` and
 builds what runs it — planners, agents' controllers, worlds and the role shells with their rows of
 the topic table (:data:`coloco.bus.protocol.TOPICS`). Everything below deploy/ takes plain values.
 
@@ -8,7 +8,7 @@ the clock), ``supervisor`` (:class:`~coloco.supervisor.supervisor_role.Superviso
 only) and ``agent/1 … agent/N`` (:class:`~coloco.agents.lip_agent_role.LIPAgentRole`). Full-order
 world (``world: pybullet``): :class:`~coloco.simhost.pybullet_world_role.PyBulletWorldRole`, the same
 supervisor, and :class:`~coloco.agents.wbc_agent_role.WBCAgentRole`; the one-process loop
-(:mod:`coloco.deploy.fullorder`) builds its world and agents here too.
+(:mod:`coloco.deploy.run.fullorder`) builds its world and agents here too.
 
 Full-order footholds: the team's walks use a :class:`~coloco.models.gait.FootLayout` derived from
 the robot's nominal stance (:func:`robot_foot_layout`), not the reduced-order default.
@@ -25,7 +25,7 @@ from coloco.agents.lip_agent_role import LIPAgentRole
 from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import agent_number, agent_role, subscriptions
 from coloco.bus.role import Role
-from coloco.deploy.scenario import FeetSpec, Scenario
+from coloco.deploy.config.scenario import FeetSpec, Scenario
 from coloco.models.gait import FootLayout
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.models.timing import Timing

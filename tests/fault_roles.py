@@ -11,7 +11,7 @@ import numpy as np
 from coloco.agents.plan_book import HeldPlan
 from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.role import Role
-from coloco.deploy.cosim import make_role
+from coloco.deploy.run.cosim import make_role
 
 
 def poisoned(covering: Callable[[int], HeldPlan | None], from_sample: int) -> Callable[[int], HeldPlan | None]:

@@ -8,7 +8,7 @@ import signal
 import sys
 
 from coloco.bus.zenoh_bus import Timeouts
-from coloco.deploy.processes import LinksSpec, ProcessRun, RoleSpec
+from coloco.deploy.run.processes import LinksSpec, ProcessRun, RoleSpec
 
 if __name__ == "__main__":
     # A shell that starts the test run in the background (`cmd &`) ignores SIGINT for it, and an ignored

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""``coloco.deploy.launch.launch`` in a thread, with its :class:`ProcessRun` in reach: PIDs, role names
+"""``coloco.deploy.run.launch.launch`` in a thread, with its :class:`ProcessRun` in reach: PIDs, role names
 and the conductor's tick while the run is live, so a test (or benchmark) can act on it.
 
 While :func:`capturing` is active, ``launch``'s call of ``run_processes`` goes through a stand-in
@@ -23,11 +23,11 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-import coloco.deploy.launch as launch_module
+import coloco.deploy.run.launch as launch_module
 from coloco.bus.result import RunResult
 from coloco.bus.zenoh_bus import Timeouts
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.processes import FactorySpec, ProcessRun
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.processes import FactorySpec, ProcessRun
 
 #: Tight but safe limits for tests on a loaded 2-core machine: a frozen process is found by the
 #: Zenoh lease (3 s) long before ``tick_s``; a frozen child is killed ``kill_grace_s`` after the end.

@@ -11,7 +11,7 @@ import msgpack
 
 from coloco.bus.log_layout import REJECTED_TOPIC
 from coloco.bus.log_reader import LogReader, iter_sent
-from coloco.deploy.replay import wall_clock_fields
+from coloco.deploy.run.replay import wall_clock_fields
 
 Row = tuple[str, str, int, int, str, bytes, tuple[tuple[str, tuple[int, ...]], ...]]
 

@@ -56,7 +56,7 @@ def main(argv: list[str]) -> None:
     import piqp
 
     assert piqp.SparseSolver.__module__ == f"piqp.{MODULES[build]}", piqp.SparseSolver.__module__
-    from coloco.deploy.replay import replay
+    from coloco.deploy.run.replay import replay
 
     out = {}
     for c in components:

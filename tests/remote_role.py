@@ -10,7 +10,7 @@ import sys
 
 from coloco.bus.zenoh_bus import Timeouts
 from coloco.bus.zenoh_files import endpoints_from_files
-from coloco.deploy.processes import LinksSpec, RoleSpec, serve_remote
+from coloco.deploy.run.processes import LinksSpec, RoleSpec, serve_remote
 
 if __name__ == "__main__":
     args = json.loads(sys.argv[1])

@@ -31,7 +31,7 @@ from coloco.bus.role import Publish
 from coloco.bus.scheduler import Outbox, announce
 from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
 from coloco.bus.zenoh_config import client_config, client_endpoints, open_hub, open_session
-from coloco.deploy.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec, run_in_process
+from coloco.deploy.run.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec, run_in_process
 
 TIMEOUTS = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0)
 LINKS = LinksSpec("toy_roles:ToyLinks")

@@ -15,13 +15,13 @@ import pytest
 from coloco.bus.links import ProfileLinks, load_profile
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.memory import MemoryBus
-from coloco.deploy.cosim import build_roles, total_ticks
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.log_record import record_from_log
-from coloco.deploy.reduced import run_reduced, run_reduced_bus
-from coloco.deploy.replay import wall_clock_fields
-from coloco.deploy.scenario import CommsSpec, load_scenario
-from coloco.deploy.trajectory import summarize
+from coloco.deploy.config.scenario import CommsSpec, load_scenario
+from coloco.deploy.records.log_record import record_from_log
+from coloco.deploy.records.trajectory import summarize
+from coloco.deploy.run.cosim import build_roles, total_ticks
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.reduced import run_reduced, run_reduced_bus
+from coloco.deploy.run.replay import wall_clock_fields
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "deploy/scenarios"

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from coloco.deploy.assemble import make_event_planner
-from coloco.deploy.scenario import load_scenario, parse_scenario
+from coloco.deploy.config.scenario import load_scenario, parse_scenario
 from coloco.errors import ConfigError
 from coloco.supervisor.event_planner import MAX_ACC_SPAN_S, EventPlanner
 

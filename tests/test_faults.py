@@ -27,8 +27,8 @@ from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.envelope import DecodeError
 from coloco.bus.log_reader import inspect, iter_sent
 from coloco.bus.messages import decode_message
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.processes import FactorySpec, RoleSpec
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.processes import FactorySpec, RoleSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = Path(__file__).resolve().parent / "fixtures" / "short-n2.yaml"

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from coloco.deploy.assemble import robot_foot_layout, world_config
-from coloco.deploy.fullorder import JOINT_GROUPS, run_fullorder
-from coloco.deploy.scenario import parse_scenario
+from coloco.deploy.config.scenario import parse_scenario
+from coloco.deploy.run.fullorder import JOINT_GROUPS, run_fullorder
 from coloco.errors import ConfigError
 from coloco.models.lip import InterconnectedLIP
 from coloco.models.robot import RobotDescription, RobotParams

@@ -14,14 +14,14 @@ import yaml
 
 from coloco.bus.protocol import WBC_TORQUE, TorqueCommand
 from coloco.cli import main
-from coloco.deploy import replay as replay_module
 from coloco.deploy.assemble import full_order
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.log_record import fullorder_from_log
-from coloco.deploy.prediction_check import check_predictions
-from coloco.deploy.replay import replay
-from coloco.deploy.scenario import load_scenario
-from coloco.deploy.sweep_metrics import tracking_rms_m
+from coloco.deploy.config.scenario import load_scenario
+from coloco.deploy.records.log_record import fullorder_from_log
+from coloco.deploy.run import replay as replay_module
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.prediction_check import check_predictions
+from coloco.deploy.run.replay import replay
+from coloco.deploy.sweeps.sweep_metrics import tracking_rms_m
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow  # every test shares a full-order walk

@@ -27,10 +27,10 @@ from coloco.bus.result import RunResult
 from coloco.bus.scheduler import MAX_REPORTED
 from coloco.bus.zenoh_bus import Timeouts
 from coloco.bus.zenoh_config import client_config, client_endpoints, open_session
-from coloco.deploy.cosim import build_roles, total_ticks
-from coloco.deploy.launch import LaunchOptions
-from coloco.deploy.processes import FactorySpec, RoleSpec
-from coloco.deploy.scenario import load_scenario
+from coloco.deploy.config.scenario import load_scenario
+from coloco.deploy.run.cosim import build_roles, total_ticks
+from coloco.deploy.run.launch import LaunchOptions
+from coloco.deploy.run.processes import FactorySpec, RoleSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = Path(__file__).resolve().parent / "fixtures" / "short-n2.yaml"

@@ -28,8 +28,8 @@ from coloco.bus.memory import MemoryBus
 from coloco.bus.zenoh_bus import Timeouts
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, free_tcp_port, hub_config, open_session
 from coloco.bus.zenoh_files import endpoints_from_files, read_zenoh_file
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec
 from coloco.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]

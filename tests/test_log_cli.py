@@ -13,7 +13,7 @@ from mcap.reader import make_reader
 from coloco import cli
 from coloco.bus.envelope import Envelope
 from coloco.bus.mcap_log import RunLog
-from coloco.deploy import cmd_log
+from coloco.deploy.cli import cmd_log
 
 LINK_FIELDS = {"from", "to", "key", "sent", "delivered", "dropped", "duplicated", "delay_ms"}
 

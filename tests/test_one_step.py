@@ -18,8 +18,8 @@ from coloco.bus.messages import Message
 from coloco.bus.protocol import PLAN_SUPERVISOR, FullState, PlanMessage, TorqueCommand, state_key, subscriptions
 from coloco.bus.role import Delivery
 from coloco.deploy.assemble import agent_controller, full_order, timing
-from coloco.deploy.fullorder import run_fullorder
-from coloco.deploy.scenario import parse_scenario
+from coloco.deploy.config.scenario import parse_scenario
+from coloco.deploy.run.fullorder import run_fullorder
 
 DOMAINS = 2
 

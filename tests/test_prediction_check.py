@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from coloco.cli import main as coloco_main
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.prediction_check import PREDICTORS, Report, _truth, check_predictions, format_check
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.prediction_check import PREDICTORS, Report, _truth, check_predictions, format_check
 from coloco.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coloco.deploy.reduced import run_reduced
-from coloco.deploy.scenario import MPCSpec, Scenario, load_scenario
-from coloco.deploy.trajectory import summarize
+from coloco.deploy.config.scenario import MPCSpec, Scenario, load_scenario
+from coloco.deploy.records.trajectory import summarize
+from coloco.deploy.run.reduced import run_reduced
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "deploy" / "scenarios"
 REDUCED = ["paper-n2", "paper-n3", "coupled-phase-n2", "coupled-steps-n3", "coupled-n4"]

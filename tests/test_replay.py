@@ -17,11 +17,11 @@ import pytest
 from coloco.bus.messages import REGISTRY, Tolerance
 from coloco.bus.protocol import PLANNED_STATE, AgentDiagnostics, PlanMessage
 from coloco.cli import main
-from coloco.deploy import replay as replay_module
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.replay import bar_projector, replay
-from coloco.deploy.replay_compare import LEFT_OUT, DeviationLedger, bounds_table
-from coloco.deploy.scenario import load_scenario
+from coloco.deploy.config.scenario import load_scenario
+from coloco.deploy.run import replay as replay_module
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.replay import bar_projector, replay
+from coloco.deploy.run.replay_compare import LEFT_OUT, DeviationLedger, bounds_table
 from coloco.models.lip import InterconnectedLIP
 
 HERE = Path(__file__).resolve().parent

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from coloco.deploy.scenario import load_scenario
+from coloco.deploy.config.scenario import load_scenario
 from coloco.errors import ConfigError
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "deploy" / "scenarios"

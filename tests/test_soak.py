@@ -14,7 +14,7 @@ import yaml
 from live_launch import LiveLaunch, capturing
 from log_checks import content, seq_gaps
 
-from coloco.deploy.launch import LaunchOptions, launch
+from coloco.deploy.run.launch import LaunchOptions, launch
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAIN = ROOT / "deploy/scenarios/chain-n16.yaml"

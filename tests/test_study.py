@@ -18,13 +18,13 @@ import yaml
 from cli_stop import sigterm_after_first_result
 
 from coloco.cli import main as coloco_main
-from coloco.deploy.results_doc import results_doc
-from coloco.deploy.study_bisect import Bisection, run_study
-from coloco.deploy.study_report import write_study
-from coloco.deploy.study_spec import load_study, trial_run
-from coloco.deploy.sweep_executors import InlineExecutor
-from coloco.deploy.sweep_run import SUMMARY
-from coloco.deploy.sweep_spec import RunSpec
+from coloco.deploy.sweeps.results_doc import results_doc
+from coloco.deploy.sweeps.study_bisect import Bisection, run_study
+from coloco.deploy.sweeps.study_report import write_study
+from coloco.deploy.sweeps.study_spec import load_study, trial_run
+from coloco.deploy.sweeps.sweep_executors import InlineExecutor
+from coloco.deploy.sweeps.sweep_run import SUMMARY
+from coloco.deploy.sweeps.sweep_spec import RunSpec
 from coloco.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -295,7 +295,7 @@ def test_quick_full_order_study_end_to_end(tmp_path: Path, capsys: pytest.Captur
 
 
 def test_rerun_time_sums_the_sections_that_ran_and_names_the_others() -> None:
-    from coloco.deploy.results_doc import rerun_text
+    from coloco.deploy.sweeps.results_doc import rerun_text
 
     rows = [{"section": "a", "wall_s": "60.0"}, {"section": "b", "wall_s": "120.0"}, {"section": "c", "wall_s": ""}]
     text = rerun_text(rows)

@@ -24,15 +24,15 @@ from cli_stop import sigterm_after_first_result
 
 from coloco.bus.profile_loader import parse_profile
 from coloco.cli import main as coloco_main
-from coloco.deploy.scenario import load_scenario
-from coloco.deploy.sweep import run_sweep, seed_major
-from coloco.deploy.sweep_executors import DaskExecutor, InlineExecutor, LocalPoolExecutor
-from coloco.deploy.sweep_grid import expand, grid_points
-from coloco.deploy.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
-from coloco.deploy.sweep_net import template_profile
-from coloco.deploy.sweep_report import outcome_class, wilson_interval, write_report, write_results_csv
-from coloco.deploy.sweep_run import execute_run
-from coloco.deploy.sweep_spec import load_spec
+from coloco.deploy.config.scenario import load_scenario
+from coloco.deploy.sweeps.sweep import run_sweep, seed_major
+from coloco.deploy.sweeps.sweep_executors import DaskExecutor, InlineExecutor, LocalPoolExecutor
+from coloco.deploy.sweeps.sweep_grid import expand, grid_points
+from coloco.deploy.sweeps.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
+from coloco.deploy.sweeps.sweep_net import template_profile
+from coloco.deploy.sweeps.sweep_report import outcome_class, wilson_interval, write_report, write_results_csv
+from coloco.deploy.sweeps.sweep_run import execute_run
+from coloco.deploy.sweeps.sweep_spec import load_spec
 from coloco.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -151,8 +151,8 @@ def test_grid_expansion_counts_blocks_times_seeds_and_keys_ignore_axis_order_and
 def test_run_keys_are_the_same_in_another_process(tmp_path: Path) -> None:
     spec_path = write_spec(tmp_path, {"seeds": [3], "grid": {"net.loss": [0.1, 0.2], "net.loss_model": ["bernoulli"]}})
     keys = [r.key for r in expand(load_spec(spec_path), tmp_path)]
-    code = ("import sys; from pathlib import Path; from coloco.deploy.sweep_grid import expand; "
-            "from coloco.deploy.sweep_spec import load_spec; "
+    code = ("import sys; from pathlib import Path; from coloco.deploy.sweeps.sweep_grid import expand; "
+            "from coloco.deploy.sweeps.sweep_spec import load_spec; "
             "print(' '.join(r.key for r in expand(load_spec(sys.argv[1]), Path('.'))))")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code, str(spec_path)], capture_output=True, text=True, check=True)
     assert out.stdout.split() == keys

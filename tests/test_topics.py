@@ -12,8 +12,8 @@ from log_checks import topic_violations
 
 from coloco.bus.protocol import TOPICS, subscriptions, topic_of
 from coloco.deploy.assemble import build_roles, role_names
-from coloco.deploy.launch import LaunchOptions, launch
-from coloco.deploy.scenario import load_scenario
+from coloco.deploy.config.scenario import load_scenario
+from coloco.deploy.run.launch import LaunchOptions, launch
 
 ROOT = Path(__file__).resolve().parents[1]
 

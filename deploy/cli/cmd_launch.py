@@ -1,0 +1,111 @@
+# SPDX-License-Identifier: Apache-2.0
+"""``coloco launch SCENARIO [--net PROFILE] [--out DIR]``: the co-simulation, one process per role."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.stats import median_p99
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "launch",
+        help="run a scenario as a co-simulation (processes over Zenoh, or in-process)",
+        description="Start every role of the scenario (simhost, supervisor, agents, recorder), run it in "
+        "lockstep with the network profile's emulated links, and write runs/<run_id>/ (log.mcap, "
+        "summary.json, trajectory.csv, plots). Exit status 0 if the run converged, 1 if not, 2 on bad input.",
+    )
+    p.add_argument("scenario", type=Path, help="scenario YAML file")
+    p.add_argument("--net", type=Path, default=None, help="network profile YAML (overrides the scenario's)")
+    p.add_argument("--out", type=Path, default=None, help="write the run into this folder itself")
+    p.add_argument("--runs-dir", type=Path, default=Path("runs"), help="parent of runs/<run_id>/ (default: runs)")
+    p.add_argument("--seed", type=int, default=None, help="override the network profile's seed")
+    p.add_argument("--in-process", action="store_true", help="all roles in this process (in-memory bus)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="print only the summary")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    options = LaunchOptions(
+        transport="memory" if args.in_process else "processes",
+        out=args.out,
+        runs_dir=args.runs_dir,
+        net=args.net,
+        seed=args.seed,
+        plots=not args.no_plots,
+    )
+
+    tty = sys.stderr.isatty()
+    last_line = [0.0]
+
+    def progress(msg: str) -> None:
+        if not msg.startswith(("\r", "\n")):
+            print(msg, file=sys.stderr, flush=True)
+        elif tty:  # the simulated-time progress line, rewritten in place
+            print(msg, end="", file=sys.stderr, flush=True)
+        elif msg.startswith("\r") and time.monotonic() - last_line[0] >= 10.0:  # logs: a line every 10 s
+            last_line[0] = time.monotonic()
+            print(msg[1:], file=sys.stderr, flush=True)
+
+    summary, out = launch(args.scenario, options, None if args.quiet else progress)
+    print(format_launch_summary(summary, out))
+    return 0 if summary.get("converged") else 1
+
+
+def _fullorder_lines(s: dict[str, Any]) -> list[str]:
+    errs = ", ".join(f"{e * 1000:.1f}" for e in s["final_error_m"])
+    fell = [i + 1 for i, f in enumerate(s["fell"]) if f]
+    peaks = ", ".join(f"{k} {v:.1f}" for k, v in s["peak_torque_nm"].items())
+    tick = s["agent_tick_ms"]
+    ev = s["event_ms"]
+    return [
+        f"  {'SUCCESS' if s['success'] else 'FAILURE'}: final error per agent (mm) {errs} (tolerance "
+        f"{s['tolerance_m'] * 1000:.0f} mm); fell: {fell or 'none'}",
+        f"  peak torques (N·m): {peaks}; peak ‖δ‖ {s['peak_delta_norm']:.3g}; COM RMS error (mm) "
+        + ", ".join(f"{e * 1000:.1f}" for e in s["com_rms_error_m"]),
+        f"  agent tick {median_p99(tick)} ms median / p99; MPC event {median_p99(ev)} ms; "
+        f"{s['qp_failures']} QP fallbacks, {s['plan_failures']} plan failures",
+    ]  # fmt: skip
+
+
+def format_launch_summary(s: dict[str, Any], out: Path) -> str:
+    """The run's verdict, its figures and its per-link traffic."""
+    lines = []
+    verdict = "CONVERGED" if s.get("converged") else "NOT CONVERGED"
+    lines.append(f"{s['run_id']}: {verdict}; outcome {s.get('outcome', '?')}; {s['ticks']} ticks "
+                 f"({s['ticks'] * 1e-3:.2f} s simulated) in {s['wall_s']:.1f} s wall, "
+                 f"RTF {s['rtf'] or 0:.2f}")  # fmt: skip
+    if "failure" in s:
+        f = s["failure"]
+        lines.append(f"  FAILED: role {f['role'] or '?'} at tick {f['tick']}: {f['reason']}")
+    if "peak_torque_nm" in s:
+        lines += _fullorder_lines(s)
+    elif "final_error_m" in s:
+        errs = ", ".join(f"{e * 1000:.1f}" for e in s["final_error_m"])
+        lines.append(f"  final error per agent (mm): {errs}; max constraint drift {s['max_constraint_drift']:.1e} m²; "
+                     f"max COP violation {s['max_cop_violation_m']:.1e} m; {s['qp_failures']} QP failures")  # fmt: skip
+        ev = s["event_ms"]
+        if ev["count"]:
+            lines.append(f"  MPC event {median_p99(ev)} ms median / p99 over {ev['count']} events")
+    if s.get("links"):
+        lines.append(f"  {'link':<34} {'sent':>7} {'deliv':>7} {'drop':>6} {'dup':>5}   delay ms min/p50/p99/max")
+        for ln in s["links"]:
+            d = ln["delay_ms"]
+            delay = "/".join("-" if d[k] is None else f"{d[k]:g}" for k in ("min", "p50", "p99", "max"))
+            name = f"{ln['from']} → {ln['to']} {ln['key']}"
+            lines.append(f"  {name:<34} {ln['sent']:>7} {ln['delivered']:>7} {ln['dropped']:>6} "
+                         f"{ln.get('duplicated', 0):>5}   {delay}")  # fmt: skip
+    if s.get("rejected"):
+        lines.append(f"  rejected payloads: {s['rejected']}")
+    if not s.get("log_readable", True):
+        lines.append(f"  log unreadable: {s.get('log_error')}")
+    files = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
+    lines.append(f"  wrote {out}/: {', '.join(files)}")
+    return "\n".join(lines)

@@ -1,0 +1,276 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Scenario files: what a run simulates, as validated frozen dataclasses.
+
+A scenario names the agents (start COM positions, optional per-agent step, gait phase and
+yaw), the step per trot step, the number of domains and, optionally, every model and planner
+parameter; everything not given takes the paper's value (or the documented coloco default
+where the paper's diverges, docs/SUPERVISOR.md). docs/SCENARIOS.md lists every key.
+
+Example (the paper's N = 3 reduced-order scenario)::
+
+    name: paper-n3
+    agents:
+      - {start: [0.2, 1.0]}
+      - {start: [0.0, 0.0]}
+      - {start: [-0.5, -1.0]}
+    step: [0.03, 0.0]     # step length per trot step, m
+    domains: 20           # m_d
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from coloco.deploy.config.schema import build, load_yaml, require
+from coloco.deploy.config.world_spec import BarSpec, RobotSpec, TerrainSpec, WbcSpec
+from coloco.errors import ConfigError
+from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
+from coloco.models.lip import InterconnectedLIP
+from coloco.supervisor.individual import IndividualMPC
+from coloco.supervisor.mpc import MPCSettings, SupervisoryMPC
+
+Vec2 = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One agent: start COM (x, y) in m (world), optional own step (m), phase (0 / 1), yaw (rad)."""
+
+    start: Vec2
+    step: Vec2 | None = None
+    phase: int = 0
+    yaw: float = 0.0
+    payload_kg: float = 0.0
+
+    def validate(self, file: str, path: str) -> None:
+        require(self.phase in (0, 1), file, f"{path}.phase", f"must be 0 or 1, got {self.phase}")
+        require(self.payload_kg >= 0, file, f"{path}.payload_kg", f"must be ≥ 0, got {self.payload_kg}")
+
+
+@dataclass(frozen=True)
+class LipSpec:
+    """Reduced-order model: agent mass (kg), COM height ℓ (m), gravity (m/s²)."""
+
+    mass: float = 35.0
+    height: float = 0.5
+    g: float = 9.81
+
+    def validate(self, file: str, path: str) -> None:
+        for name in ("mass", "height", "g"):
+            v = getattr(self, name)
+            require(v > 0, file, f"{path}.{name}" if path else name, f"must be positive, got {v}")
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    """Timing: sample time T_s (s) and samples per domain n_g."""
+
+    sample_time: float = 0.08
+    samples_per_domain: int = 4
+
+    def validate(self, file: str, path: str) -> None:
+        require(self.sample_time > 0, file, f"{path}.sample_time", f"must be positive, got {self.sample_time}")
+        require(self.samples_per_domain >= 1, file, f"{path}.samples_per_domain",
+                f"must be ≥ 1, got {self.samples_per_domain}")  # fmt: skip
+        ticks = self.sample_time * 1000.0
+        require(abs(ticks - round(ticks)) < 1e-9, file, f"{path}.sample_time",
+                f"must be a whole number of 1 ms ticks, got {self.sample_time}")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FeetSpec:
+    """Nominal foot layout around the COM: half length and half width (m), heading frame."""
+
+    half_length: float = 0.30
+    half_width: float = 0.15
+
+    def validate(self, file: str, path: str) -> None:
+        for name in ("half_length", "half_width"):
+            v = getattr(self, name)
+            require(0 < v <= 1.0, file, f"{path}.{name}", f"must be in (0, 1] m, got {v}")
+
+
+@dataclass(frozen=True)
+class MPCSpec:
+    """Supervisory MPC settings: :class:`coloco.supervisor.mpc.MPCSettings` (which holds the defaults) and
+    the planner network's link hold."""
+
+    horizon_domains: int = MPCSettings.horizon_domains
+    state_weight: float = MPCSettings.state_weight
+    terminal_weight: float = MPCSettings.terminal_weight
+    input_weight: float = MPCSettings.input_weight
+    friction: float = MPCSettings.friction
+    discretization: Literal["euler", "rk4", "zoh"] = MPCSettings.discretization
+    substeps: int = MPCSettings.substeps
+    #: ω_h (rad/s) of the planner's link hold: its network pulls each link back to its length at the
+    #: start (InterconnectedLIP ``link_hold``; docs/EQUATIONS.md). 0 = the paper's network.
+    link_hold: float = 0.0
+
+    def validate(self, file: str, path: str) -> None:
+        require(self.horizon_domains >= 1, file, f"{path}.horizon_domains", f"must be ≥ 1, got {self.horizon_domains}")
+        require(0 <= self.link_hold <= 100, file, f"{path}.link_hold",
+                f"must be in [0, 100] rad/s, got {self.link_hold}")  # fmt: skip
+        require(self.substeps >= 1, file, f"{path}.substeps", f"must be ≥ 1, got {self.substeps}")
+        for name in ("state_weight", "terminal_weight", "input_weight", "friction"):
+            v = getattr(self, name)
+            require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
+
+    def settings(self) -> MPCSettings:
+        return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class CommsSpec:
+    """What the agents send over the wireless links and how the planners treat stale states.
+
+    Attributes:
+        com_period_ms: every agent reports its COM state every this many ms (1 tick = 1 ms).
+        predict_stale: planners predict the received states to the event time.
+        plan_lead_ms: planners solve each domain's event this many ms before the domain starts,
+            predicting the states to it, so that the plan arrives in time. Implies prediction.
+            ``{predict_stale: false, plan_lead_ms: 0}`` is the paper's plain scheme (plan at the
+            domain start from the latest states as they are); it diverges once the links between
+            the agents and the supervisor delay by ~20 ms (docs/COSIM.md). Default (None): 30 ms
+            in the reduced-order world, where the model predicts the plant exactly; 0 in the
+            full-order world, where predicting 30 ms ahead with the LIP from measured robot states
+            leaves a gap between plan and robot (final error 45 mm vs 1.4 mm, docs/COSIM.md);
+            full-order agents instead rebuild their references when a late plan arrives.
+        late_plan: what a full-order agent does with a plan for the current domain that arrives
+            after the domain started: ``rebuild`` its references and swing-foot targets at once, from
+            the state measured at the domain start (default); or ``keep`` walking the domain on the
+            previous plan (which covers it: the horizon is two domains), using the new one from the
+            next domain on (a domain no plan covered at its start takes the late plan at once). The
+            reduced-order agents apply every plan's COPs as they arrive.
+        predict_model: how ``predict_stale`` carries a stale state to the event time: ``lip``, the
+            planner's LIP network with the planned COPs (default; exact in the reduced-order world),
+            or ``const_acc``, each agent's last two states' acceleration held constant.
+    """
+
+    com_period_ms: int = 10
+    predict_stale: bool = True
+    plan_lead_ms: int | None = None
+    late_plan: Literal["rebuild", "keep"] = "rebuild"
+    predict_model: Literal["lip", "const_acc"] = "lip"
+
+    def validate(self, file: str, path: str) -> None:
+        require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",
+                f"must be 1 … 10000 ms, got {self.com_period_ms}")  # fmt: skip
+        require(self.plan_lead_ms is None or self.plan_lead_ms >= 0, file, f"{path}.plan_lead_ms",
+                f"must be ≥ 0 ms, got {self.plan_lead_ms}")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario file (docs/SCENARIOS.md)."""
+
+    name: str
+    agents: tuple[AgentSpec, ...]
+    step: Vec2
+    domains: int
+    description: str = ""
+    world: Literal["lip", "pybullet"] = "lip"
+    controller: Literal["supervisory", "individual"] = "supervisory"
+    deployment: Literal["leader", "homogeneous"] = "leader"
+    seed: int = 0
+    tolerance_m: float = 0.01
+    settle_domains: int = 0
+    lip: LipSpec = field(default_factory=LipSpec)
+    gait: GaitSpec = field(default_factory=GaitSpec)
+    feet: FeetSpec = field(default_factory=FeetSpec)
+    mpc: MPCSpec = field(default_factory=MPCSpec)
+    comms: CommsSpec = field(default_factory=CommsSpec)
+    network: str | None = None
+    #: Full-order world only (``world: pybullet``): bars, terrain, robot and controller parameters.
+    bars: BarSpec = field(default_factory=BarSpec)
+    terrain: TerrainSpec = field(default_factory=TerrainSpec)
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    wbc: WbcSpec = field(default_factory=WbcSpec)
+    source: str = field(default="<scenario>", compare=False)
+
+    def validate(self, file: str, path: str) -> None:
+        require(bool(self.name.strip()), file, "name", "must not be empty")
+        require(len(self.agents) >= 2, file, "agents", f"needs at least 2 agents, got {len(self.agents)}")
+        require(self.domains >= 3, file, "domains", f"needs at least 3 (start, trot, stop), got {self.domains}")
+        require(self.tolerance_m > 0, file, "tolerance_m", f"must be positive, got {self.tolerance_m}")
+        require(self.settle_domains >= 0, file, "settle_domains", f"must be ≥ 0, got {self.settle_domains}")
+        domain_ms = round(self.gait.sample_time * 1000) * self.gait.samples_per_domain
+        require(self.plan_lead_ms() < domain_ms, file, "comms.plan_lead_ms",
+                f"must be shorter than a domain ({domain_ms} ms), got {self.comms.plan_lead_ms}")  # fmt: skip
+        for i in range(len(self.agents) - 1):
+            gap = math.dist(self.agents[i].start, self.agents[i + 1].start)
+            require(gap > 1e-6, file, f"agents[{i + 1}].start",
+                    f"coincides with agents[{i}].start: adjacent agents must not share a COM (Theorem 1)")  # fmt: skip
+
+    # -- what the scenario builds ---------------------------------------------------------------
+    def plan_lead_ms(self) -> int:
+        """The planners' lead (ms): ``comms.plan_lead_ms``, or the world's default (30 lip, 0 pybullet)."""
+        lead = self.comms.plan_lead_ms
+        return lead if lead is not None else (30 if self.world == "lip" else 0)
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.agents)
+
+    def team(self) -> TeamGait:
+        """The agents' walks."""
+        layout = FootLayout(self.feet.half_length, self.feet.half_width)
+        return TeamGait(tuple(
+            AgentGait(
+                start=a.start,
+                step=a.step if a.step is not None else self.step,
+                schedule=GaitSchedule(self.domains, self.gait.samples_per_domain, self.gait.sample_time, a.phase),
+                layout=layout,
+                yaw=a.yaw,
+            )
+            for a in self.agents
+        ))  # fmt: skip
+
+    def network_model(self, for_planner: bool = False) -> InterconnectedLIP:
+        """The interconnected LIP network of the team: the plant of reduced-order runs, or with
+        ``for_planner`` the planners' model, whose links ``mpc.link_hold`` pulls back to their start lengths."""
+        lip = (self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
+        if not for_planner or self.mpc.link_hold == 0.0:
+            return InterconnectedLIP(*lip)
+        starts = np.array([a.start for a in self.agents], float)
+        lengths = np.linalg.norm(starts[:-1] - starts[1:], axis=1)
+        return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=self.mpc.link_hold)
+
+    def planner(self) -> SupervisoryMPC | IndividualMPC:
+        """A fresh planner of the scenario's controller kind."""
+        team, settings = self.team(), self.mpc.settings()
+        if self.controller == "individual":
+            return IndividualMPC(team, settings, self.lip.mass, self.lip.height, self.lip.g)
+        return SupervisoryMPC(self.network_model(for_planner=True), team, settings)
+
+    def initial_state(self) -> np.ndarray:
+        """Network state at rest at the start positions (4N,)."""
+        starts = np.array([a.start for a in self.agents], float)
+        return np.concatenate([starts.ravel(), np.zeros(2 * self.n_agents)])
+
+
+def parse_scenario(data: dict[str, Any], file: str = "<scenario>") -> Scenario:
+    """Validate a parsed scenario mapping (``source`` is set from ``file``, not from the data)."""
+    if "source" in data:
+        raise ConfigError(file, "source", "unknown key (it is set by coloco)")
+    return dataclasses.replace(build(Scenario, data, file), source=file)
+
+
+def network_profile_path(scenario: Scenario) -> Path | None:
+    """The scenario's ``network`` profile file, relative to the scenario file's folder if not absolute."""
+    if scenario.network is None:
+        return None
+    p = Path(scenario.network)
+    if not p.is_absolute() and scenario.source != "<scenario>":
+        p = Path(scenario.source).parent / p
+    return p
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file; every problem is a one-line ConfigError."""
+    return parse_scenario(load_yaml(path), str(path))

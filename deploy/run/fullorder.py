@@ -1,0 +1,282 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The full-order closed loop in one process: N 22-DOF agents in PyBullet, bars, payloads, terrain.
+
+At every domain start (every n_g T_s = 0.32 s) the planner — the supervisory MPC over the
+interconnected LIP network, or the individual baseline; one per agent in the homogeneous
+deployment — plans from the measured reduced-order state: each agent's COM x-y position and
+velocity from its own kinematic model (payloads and bars are unknown to every controller), the
+velocities projected onto the links. The plan goes straight into each agent's plan book. Then, per
+1 ms tick, every agent runs the same per-robot step as the bus agents
+(:meth:`~coloco.agents.agent.LocomotionAgent.tick`: references from the newest plan covering the
+domain, the QP (19)) and the world applies its torques and steps. This is the paper's idealised
+loop: no communication delay, the torques act at once (no one-tick prediction). A domain no plan
+covers (the first event failed) is walked holding the measured COM, as on the bus.
+
+Footholds: the team's walks use the robot's nominal stance
+(:func:`coloco.deploy.assemble.robot_foot_layout`).
+
+Success: no agent fell and every agent's final COM x-y is within ``tolerance_m`` (5 cm) of its
+target (the centre of its stop-domain footholds). The final COM is the robot's own (payload and
+estimated end-effector load excluded), as the bus runs measure it (:mod:`coloco.deploy.records.log_record`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from coloco.deploy.assemble import agent_controller, full_order, timing, world_config
+from coloco.deploy.config.scenario import Scenario
+from coloco.simhost.falls import FallWatch
+from coloco.simhost.pybullet_world import PyBulletWorld
+from coloco.stats import summary_stats
+from coloco.supervisor.event_planner import EventRecord, summarize_events
+from coloco.supervisor.individual import IndividualMPC
+from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
+
+Array = NDArray[np.float64]
+
+#: Joint groups of the summary's peak torques, canonical joint indices.
+JOINT_GROUPS: dict[str, tuple[int, ...]] = {
+    "hip_roll": (0, 3, 6, 9),
+    "hip_pitch": (1, 4, 7, 10),
+    "knee": (2, 5, 8, 11),
+    "arm": (12, 13, 14, 15),
+}
+#: Default success tolerance on the final COM x-y error (m).
+TOLERANCE_M = 0.05
+
+
+class ControllerTick(Protocol):
+    """What one controller tick reports (:class:`~coloco.agents.wbc.TickDiagnostics`, or its logged
+    :class:`~coloco.bus.protocol.AgentDiagnostics`)."""
+
+    y: Array
+    forces: Array
+    delta_norm: float
+    tick_ms: float
+    solve_ms: float
+    model_ms: float
+    iterations: int
+    fallback: bool
+
+
+@dataclass
+class FullOrderRecord:
+    """Per-tick record of a full-order run, arrays (ticks, N, …); SI units, world frame.
+
+    ``y`` uses the task-row layout of :mod:`coloco.agents.dynamics` (22 rows; stance-foot rows 0).
+    Only the first ``ticks`` rows are filled.
+    """
+
+    dt: float
+    t: Array
+    com: Array  # (T, N, 3) measured model COM
+    com_ref: Array  # (T, N, 3) desired COM h_d
+    y: Array  # (T, N, 22)
+    tau: Array  # (T, N, 16)
+    forces: Array  # (T, N, 4, 3) QP contact forces
+    delta_norm: Array  # (T, N)
+    tick_ms: Array  # (T, N)
+    solve_ms: Array  # (T, N)
+    model_ms: Array  # (T, N) Pinocchio part of tick_ms
+    world_ms: Array  # (T,) world step + state reads of all robots
+    iterations: Array  # (T, N)
+    fallback: NDArray[np.bool_]  # (T, N)
+    bar_forces: Array  # (T, n_bars, 2, 3) forces of each bar on its two end effectors
+    ticks: int = 0
+    events: list[EventRecord] = field(default_factory=list)
+    #: Per domain: the measured network state x (4N,) (before :meth:`InterconnectedLIP.project_velocities`)
+    #: and the leader's (or agent 0's) plan, if that event was solved.
+    measured_states: list[Array] = field(default_factory=list)
+    plans: list[Plan | None] = field(default_factory=list)
+    outcome: str = "completed"
+
+    @classmethod
+    def allocate(cls, n_ticks: int, n_agents: int, n_bars: int, dt: float) -> FullOrderRecord:
+        T, N = n_ticks, n_agents
+        return cls(
+            dt=dt, t=np.zeros(T), com=np.zeros((T, N, 3)), com_ref=np.zeros((T, N, 3)), y=np.zeros((T, N, 22)),
+            tau=np.zeros((T, N, 16)), forces=np.zeros((T, N, 4, 3)), delta_norm=np.zeros((T, N)),
+            tick_ms=np.zeros((T, N)), solve_ms=np.zeros((T, N)), model_ms=np.zeros((T, N)), world_ms=np.zeros(T),
+            iterations=np.zeros((T, N), dtype=np.int32),
+            fallback=np.zeros((T, N), dtype=bool), bar_forces=np.zeros((T, n_bars, 2, 3)),
+        )  # fmt: skip
+
+    def store(self, tick: int, i: int, d: ControllerTick, com: Array, com_ref: Array) -> None:
+        """Agent ``i``'s controller tick ``d`` at ``tick``, with its measured and desired COM (3,) m."""
+        self.com[tick, i] = com
+        self.com_ref[tick, i] = com_ref
+        self.y[tick, i, : len(d.y)] = d.y
+        self.forces[tick, i] = np.asarray(d.forces).reshape(4, 3)
+        self.delta_norm[tick, i] = d.delta_norm
+        self.tick_ms[tick, i] = d.tick_ms
+        self.solve_ms[tick, i] = d.solve_ms
+        self.model_ms[tick, i] = d.model_ms
+        self.iterations[tick, i] = d.iterations
+        self.fallback[tick, i] = d.fallback
+
+    def trimmed(self) -> FullOrderRecord:
+        """A copy holding only the filled ticks."""
+        n = self.ticks
+        arrays = {f.name: getattr(self, f.name)[:n] for f in dataclasses.fields(self)
+                  if isinstance(getattr(self, f.name), np.ndarray)}  # fmt: skip
+        return dataclasses.replace(self, **arrays)
+
+
+@dataclass
+class FullOrderResult:
+    """A full-order run: the scenario actually simulated, its record and summary."""
+
+    scenario: Scenario
+    record: FullOrderRecord
+    summary: dict[str, Any]
+
+
+def run_fullorder(
+    scenario: Scenario,
+    *,
+    domains: int | None = None,
+    tolerance_m: float = TOLERANCE_M,
+    fall_check_ticks: int = 10,
+    progress: Callable[[int, int], None] | None = None,
+) -> FullOrderResult:
+    """Simulate ``scenario`` in PyBullet (its ``domains`` plus ``settle_domains``, or only the first
+    ``domains`` if given) and summarise; ``progress(done, total)`` after each domain."""
+    scenario, desc = full_order(scenario)
+    n = scenario.n_agents
+    tm = timing(scenario)
+    n_g = tm.samples_per_domain
+    world = PyBulletWorld(world_config(scenario, desc))
+    try:
+        n_domains = tm.domains if domains is None else min(domains, tm.domains)
+        agents = [agent_controller(scenario, desc, i, behind_bus=False) for i in range(n)]
+        homogeneous = scenario.deployment == "homogeneous"
+        planners = [scenario.planner() for _ in range(n if homogeneous else 1)]
+        network = planners[0].model if scenario.controller == "supervisory" else None
+        record = FullOrderRecord.allocate(n_domains * tm.ticks_per_domain, n, len(world.bars), tm.dt)
+        falls = FallWatch(world, fall_check_ticks)
+        last: Plan | None = None  # the leader's (or agent 1's) newest plan
+        u_prev: Array | None = None
+        wall0 = time.perf_counter()
+        states = [world.state(i) for i in range(n)]
+        tick = 0
+        for d in range(1, n_domains + 1):
+            k = (d - 1) * n_g
+            com = [agents[i].measure(*states[i]) for i in range(n)]
+            x = np.concatenate([np.concatenate([c.position for c in com]), np.concatenate([c.velocity for c in com])])
+            if u_prev is None:
+                u_prev = x[: 2 * n].copy()
+            record.measured_states.append(x)
+            x_plan = x if network is None else network.project_velocities(x)
+            solved = [_plan(planner, k, tick, x_plan, u_prev, record.events) for planner in planners]
+            for p, plan in enumerate(solved):
+                for agent in agents if not homogeneous else [agents[p]]:
+                    if plan is not None:
+                        agent.book.hold(plan.sample, plan.states, plan.cops)
+            last = solved[0] or last
+            record.plans.append(solved[0])
+            for _ in range(tm.ticks_per_domain):
+                t = tick * tm.dt
+                for i, agent in enumerate(agents):
+                    diag = agent.tick(tick, *states[i], t)
+                    world.apply_torques(i, diag.tau)
+                    record.store(tick, i, diag, agent.dynamics.com, agent.reference.position[:3])  # type: ignore[union-attr]
+                    record.tau[tick, i] = diag.tau
+                t_world = time.perf_counter()
+                world.step()
+                states = [world.state(i) for i in range(n)]
+                record.world_ms[tick] = (time.perf_counter() - t_world) * 1e3
+                record.t[tick] = t
+                if world.bars:
+                    record.bar_forces[tick] = world.bar_forces()
+                tick += 1
+                record.ticks = tick
+                if falls.after_tick(tick):
+                    break
+            if last is not None:  # COPs of the last sample of this domain: the linearisation point of the next event
+                u_prev = last.cops[min(max(k + n_g - 1 - last.sample, 0), last.horizon - 1)].copy()
+            if progress is not None:
+                progress(d, n_domains)
+            if any(falls.fell):
+                record.outcome = falls.outcome(tick * tm.dt)
+                break
+        wall = time.perf_counter() - wall0
+        final = np.array([agents[i].measure(*states[i], with_load=False).position for i in range(n)])
+        saturation = [world.saturation_counts(i) for i in range(n)]
+        summary = summarize(scenario, record, scenario.team().targets(), final, falls.fell, wall, tolerance_m,
+                            n_domains, saturation, [a.qp_failures for a in agents],
+                            summarize_events(record.events))  # fmt: skip
+        return FullOrderResult(scenario, record.trimmed(), summary)
+    finally:
+        world.close()
+
+
+def _plan(planner: SupervisoryMPC | IndividualMPC, k: int, tick: int, x: Array, u_prev: Array,
+          events: list[EventRecord]) -> Plan | None:  # fmt: skip
+    """The plan of event sample ``k`` from the measured state ``x`` (fresh: age 0), or None if the QP failed;
+    the event is appended to ``events``."""
+    try:
+        plan = planner.solve(k, x, u_prev)
+    except PlanningError as exc:
+        events.append(EventRecord(k, tick, exc.status, float("nan"), float("nan"), 0.0))
+        return None
+    events.append(EventRecord(k, tick, "solved", plan.event_ms, plan.solve_ms, 0.0))
+    return plan
+
+
+def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final: Array, fell: list[str | None],
+              wall_s: float, tolerance_m: float, n_domains: int, saturation: list[NDArray[np.int64]],
+              qp_failures: list[int], planner: dict[str, Any]) -> dict[str, Any]:  # fmt: skip
+    """The run's figures (see :func:`run_fullorder`); lengths in m, torques in N·m, times in ms/s.
+    ``planner``: the planners' events as :func:`~coloco.supervisor.event_planner.summarize_events` gives them."""
+    n = record.ticks
+    errors = np.linalg.norm(final - targets, axis=1)
+    fell_flags = [r is not None for r in fell]
+    walked_all = n_domains == scenario.domains + scenario.settle_domains
+    tau = np.abs(record.tau[:n])
+    peak = {name: float(tau[:, :, list(idx)].max()) if n else 0.0 for name, idx in JOINT_GROUPS.items()}
+    com_err = np.linalg.norm(record.y[:n, :, :3], axis=2) if n else np.zeros((1, scenario.n_agents))
+    progress = np.linalg.norm(final - record.com[0, :, :2], axis=1) if n else np.zeros(scenario.n_agents)
+    bar_force = np.linalg.norm(record.bar_forces[:n], axis=-1)
+    sim_s = n * record.dt
+    return {
+        "scenario": scenario.name,
+        "n_agents": scenario.n_agents,
+        "controller": scenario.controller,
+        "deployment": scenario.deployment,
+        "domains": n_domains,
+        "outcome": record.outcome,
+        "success": bool(walked_all and not any(fell_flags) and np.all(errors <= tolerance_m)),
+        "tolerance_m": tolerance_m,
+        "fell": fell_flags,
+        "fall_reasons": [r or "" for r in fell],
+        "targets_m": targets.tolist(),
+        "final_com_m": final.tolist(),
+        "final_error_m": errors.tolist(),
+        "progress_m": progress.tolist(),
+        "peak_torque_nm": peak,
+        "torque_limits_nm": {"leg": scenario.robot.gear_ratio * scenario.robot.motor_torque_limit},
+        "saturated_joint_ticks": [int(s.sum()) for s in saturation],
+        "peak_delta_norm": float(np.nanmax(record.delta_norm[:n])) if n else 0.0,
+        "median_delta_norm": float(np.nanmedian(record.delta_norm[:n])) if n else 0.0,
+        "com_rms_error_m": np.sqrt(np.mean(com_err**2, axis=0)).tolist(),
+        "com_max_error_m": com_err.max(axis=0).tolist(),
+        "peak_bar_force_n": float(bar_force.max()) if bar_force.size else 0.0,
+        "agent_tick_ms": summary_stats(record.tick_ms[:n]),
+        "qp_solve_ms": summary_stats(record.solve_ms[:n]),
+        "model_ms": summary_stats(record.model_ms[:n]),
+        "world_step_ms": summary_stats(record.world_ms[:n]),
+        "event_ms": planner["event_ms"],
+        "plan_failures": planner["qp_failures"],
+        "qp_failures": int(sum(qp_failures)),
+        "sim_s": sim_s,
+        "wall_s": wall_s,
+        "rtf": sim_s / wall_s if wall_s > 0 else float("nan"),
+    }
