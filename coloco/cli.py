@@ -24,6 +24,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "coloco.deploy.cmd_plot",
     "coloco.deploy.cmd_render",
     "coloco.deploy.cmd_log",
+    "coloco.deploy.cmd_view",
     "coloco.deploy.cmd_sweep",
     "coloco.deploy.cmd_study",
 )

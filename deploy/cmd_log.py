@@ -3,7 +3,9 @@
 
 - ``coloco inspect LOG [--json]`` — channels, per-link sent/delivered/dropped/delays, rejections,
   events; says so when the log was not closed (a killed run).
-- ``coloco export LOG --format json --out OUT`` — an MCAP with JSON messages for Foxglove.
+- ``coloco export LOG --format json --out OUT`` — an MCAP with the run's messages as JSON.
+- ``coloco export LOG --format foxglove --out OUT`` — the run's 3-D scene, series and events in
+  Foxglove's schemas (:mod:`coloco.deploy.foxglove.export`).
 - ``coloco repair LOG --out OUT`` — rewrite a truncated log as a closed, indexed MCAP.
 - ``coloco predictions LOG [--json]`` — how well the leader's planner knew the team's state at
   each planning event, per predictor (:mod:`coloco.deploy.prediction_check`).
@@ -32,11 +34,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_inspect)
 
-    p = subparsers.add_parser("export", help="convert a run log to JSON messages (for Foxglove)",
-                              description="Write an MCAP whose messages are JSON, with JSON schemas.")
+    p = subparsers.add_parser("export", help="convert a run log for Foxglove: its messages as JSON, or its 3-D scene",
+                              description="json: an MCAP whose messages are the run's, as JSON with JSON schemas. "
+                                          "foxglove: an MCAP of the run's 3-D scene (foxglove.SceneUpdate, "
+                                          "foxglove.FrameTransforms), numeric series and event log (foxglove.Log) "
+                                          "that Foxglove opens with the 3-D panel working.")
     p.add_argument("log", metavar="LOG", type=Path, help="run log (.mcap)")
-    p.add_argument("--format", choices=["json"], default="json", help="message encoding of the output")
+    p.add_argument("--format", choices=["json", "foxglove"], default="json", help="what to write (default json)")
     p.add_argument("--out", metavar="OUT", type=Path, required=True, help="output file (.mcap)")
+    p.add_argument("--scene-hz", type=float, default=50.0, help="foxglove: 3-D scene rate, simulated Hz (default 50)")
+    p.add_argument("--series-hz", type=float, default=1000.0,
+                   help="foxglove: numeric series rate, simulated Hz (default 1000)")
     p.set_defaults(func=run_export)
 
     p = subparsers.add_parser("repair", help="close a truncated run log (keeps every complete chunk)",
@@ -83,10 +91,21 @@ def run_inspect(args: argparse.Namespace, out: TextIO | None = None) -> int:
 
 
 def run_export(args: argparse.Namespace, out: TextIO | None = None) -> int:
-    """``coloco export``: write the JSON-encoded copy."""
+    """``coloco export``: write the JSON-encoded copy, or the Foxglove scene."""
     out = out or sys.stdout
-    counts = export_json(args.log, args.out)
-    out.write(f"wrote {args.out}: {counts['messages']} messages on {counts['channels']} channels as JSON\n")
+    if getattr(args, "format", "json") == "foxglove":
+        from coloco.deploy.foxglove.export import export_foxglove  # foxglove-sdk, on demand
+        from coloco.errors import ConfigError
+
+        try:
+            counts = export_foxglove(args.log, args.out, args.scene_hz, args.series_hz)
+        except ValueError as exc:
+            raise ConfigError(str(args.log), "--scene-hz/--series-hz", str(exc)) from None
+        out.write(f"wrote {args.out}: {counts['messages']} Foxglove messages on {counts['channels']} channels "
+                  f"(open it in Foxglove with deploy/foxglove/layout.json)\n")
+    else:
+        counts = export_json(args.log, args.out)
+        out.write(f"wrote {args.out}: {counts['messages']} messages on {counts['channels']} channels as JSON\n")
     if not counts["source_complete"]:
         out.write(f"note: {args.log} was not closed ({counts['stop_reason']}); exported what it holds\n")
     return 0

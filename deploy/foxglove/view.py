@@ -1,0 +1,128 @@
+# SPDX-License-Identifier: Apache-2.0
+"""``coloco view LOG``: a finished run's scene served over Foxglove's WebSocket protocol.
+
+The scene (:func:`~coloco.deploy.foxglove.log_source.log_emissions`) is built once, every channel
+is advertised before the first message, and the run is played in simulated time — ``speed``
+simulated seconds per wall second, or as fast as the server takes it with ``speed = 0`` — then
+played again from the start after a short pause, until interrupted. The server announces the
+simulated time (the ``time`` capability), so Foxglove's clock is the run's. The static scene
+(terrain, footholds, targets, robot bodies) is sent again whenever a viewer subscribes, so a
+viewer that joins mid-run sees it at once.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import foxglove
+from foxglove.websocket import Capability, ChannelView, Client
+
+from coloco.deploy.foxglove.log_source import log_emissions, log_setup
+from coloco.deploy.foxglove.scene import STATIC_TOPICS, Emission
+from coloco.deploy.foxglove.sink import ContextSink
+
+
+@dataclass(frozen=True)
+class ViewOptions:
+    host: str = "127.0.0.1"
+    port: int = 8765
+    #: Simulated seconds per wall second; 0 = as fast as possible.
+    speed: float = 1.0
+    #: Wall seconds between the end of a pass and the next.
+    pause_s: float = 2.0
+    #: Passes to play (0 = until interrupted).
+    passes: int = 0
+    scene_hz: float = 50.0
+    series_hz: float = 1000.0
+
+
+class _Subscriptions:
+    """Server listener: notes that a viewer subscribed to a static topic (the player re-sends them)."""
+
+    def __init__(self) -> None:
+        self.static_wanted = threading.Event()
+        self.subscribed: set[str] = set()
+        self._lock = threading.Lock()
+
+    def on_subscribe(self, client: Client, channel: ChannelView) -> None:
+        with self._lock:
+            self.subscribed.add(channel.topic)
+        if channel.topic in STATIC_TOPICS:
+            self.static_wanted.set()
+
+    def on_unsubscribe(self, client: Client, channel: ChannelView) -> None:
+        return None
+
+
+class LogViewer:
+    """A WebSocket server playing ``emissions`` (one run's scene) in simulated time."""
+
+    def __init__(self, emissions: Sequence[Emission], options: ViewOptions, name: str = "coloco view"):
+        if options.speed < 0:
+            raise ValueError(f"speed must be ≥ 0, got {options.speed}")
+        self.emissions = list(emissions)
+        self.static = [e for e in self.emissions if e.topic in STATIC_TOPICS]
+        self.options = options
+        self.context = foxglove.Context()
+        self.sink = ContextSink(self.context)
+        for e in self.emissions:  # advertise every channel before the first viewer subscribes
+            self.sink.declare(e)
+        self.listener = _Subscriptions()
+        self.server = foxglove.start_server(name=name, host=options.host, port=options.port,
+                                            capabilities=[Capability.Time], server_listener=self.listener,
+                                            context=self.context)
+        self.passes = 0
+
+    @property
+    def port(self) -> int:
+        return self.server.port
+
+    def play(self, stop: Callable[[], bool] = lambda: False) -> None:
+        """Play passes until ``options.passes`` are done or ``stop()`` is true (Ctrl-C also ends it)."""
+        o = self.options
+        while not stop() and (o.passes == 0 or self.passes < o.passes):
+            self._pass(stop)
+            self.passes += 1
+            end = time.monotonic() + o.pause_s
+            while not stop() and time.monotonic() < end:
+                self._static_if_wanted()
+                time.sleep(0.05)
+
+    def close(self) -> None:
+        self.server.stop()
+        self.sink.close()
+
+    def _pass(self, stop: Callable[[], bool]) -> None:
+        if not self.emissions:
+            return
+        speed, t0_sim, t0_wall = self.options.speed, self.emissions[0].log_time, time.monotonic()
+        last_time = None
+        for e in self.emissions:
+            if stop():
+                return
+            if speed > 0:
+                due = t0_wall + (e.log_time - t0_sim) * 1e-9 / speed
+                while (wait := due - time.monotonic()) > 0:
+                    self._static_if_wanted()
+                    time.sleep(min(wait, 0.05))
+            if e.log_time != last_time:
+                self.server.broadcast_time(e.log_time)
+                last_time = e.log_time
+            self._static_if_wanted()
+            self.sink.emit(e)
+
+    def _static_if_wanted(self) -> None:
+        if self.listener.static_wanted.is_set():
+            self.listener.static_wanted.clear()
+            for e in self.static:
+                self.sink.emit(e)
+
+
+def open_viewer(log: str | Path, options: ViewOptions) -> LogViewer:
+    """A :class:`LogViewer` of the run log ``log`` (its scene built first; the server listening)."""
+    setup = log_setup(log, options.scene_hz, options.series_hz)
+    return LogViewer(list(log_emissions(log, setup)), options, name=f"coloco view {Path(log).name}")
