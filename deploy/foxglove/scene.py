@@ -10,7 +10,7 @@ non-decreasing time. It reads no file and opens no socket, so the same class ser
 Topics (docs/LOGS.md has the full table): ``/tf`` (``foxglove.FrameTransforms``); ``/scene/*``
 (``foxglove.SceneUpdate``: terrain, footholds, targets, robots, bars, com, plan, support, cop);
 ``/events`` (``foxglove.Log``); numeric JSON series ``/agent/<i>/outputs``, ``/agent/<i>/torques``,
-``/bars/forces``, ``/planner/<role>``, ``/links/<from>-<to>/<key>``.
+``/bars/forces``, ``/planner/<role>``, ``/links/<from>_to_<to>/<key>``.
 """
 
 from __future__ import annotations
@@ -61,6 +61,11 @@ class Emission(NamedTuple):
 
 def _tag(role: str) -> str:
     return role.replace("/", "")
+
+
+def link_topic(sender: str, receiver: str, key: str) -> str:
+    """Topic of the fates on one link, e.g. ``/links/agent1_to_supervisor/com/agent/1``."""
+    return f"/links/{_tag(sender)}_to_{_tag(receiver)}/{key}"
 
 
 class SceneBuilder:
@@ -300,7 +305,7 @@ class SceneBuilder:
                                     "dropped_total": float(counts[1])}
             if ticks:
                 body["delay_ms"] = float(min(ticks) - tick)
-            out.append(self._series(f"/links/{_tag(sender)}-{_tag(receiver)}/{key}", tick, series.LINK, body))
+            out.append(self._series(link_topic(sender, receiver, key), tick, series.LINK, body))
         return out
 
     def _hold(self, e: Emission) -> None:

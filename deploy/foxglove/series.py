@@ -2,7 +2,7 @@
 """Plottable numeric series (JSON messages with a JSON schema) and their schemas.
 
 Every series message has ``t`` (simulated s) and numbers whose names are the plot paths, e.g.
-``/agent/1/outputs.y_x`` or ``/links/agent1-supervisor/com/agent/1.delay_ms``.
+``/agent/1/outputs.y_x`` or ``/links/agent1_to_supervisor/com/agent/1.delay_ms``.
 """
 
 from __future__ import annotations
