@@ -87,6 +87,8 @@ class LogViewer:
         while not stop() and (o.passes == 0 or self.passes < o.passes):
             self._pass(stop)
             self.passes += 1
+            if self.passes == o.passes:
+                return
             end = time.monotonic() + o.pause_s
             while not stop() and time.monotonic() < end:
                 self._static_if_wanted()
