@@ -330,3 +330,14 @@ def _panels(node: dict) -> list[dict]:
     if node.get("type") == "panel":
         return [node]
     return [p for item in node.get("items", []) for p in _panels(item["content"])]
+
+
+def test_a_lower_series_rate_thins_dense_series_and_keeps_sparse_ones(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "thin.mcap"
+    assert main(["export", str(REDUCED_LOG), "--format", "foxglove", "--out", str(out), "--series-hz", "100"]) == 0
+    capsys.readouterr()
+    topics = Counter(topic for topic, *_ in _read(out))
+    ticks = inspect(REDUCED_LOG)["ticks"]["last"] + 1
+    assert topics["/links/simhost_to_agent1/state/agent/1"] == ticks // 10  # one state per tick, every 10th kept
+    plans = sum(1 for _ in iter_sent(REDUCED_LOG, keys=["plan/supervisor"]))
+    assert topics["/links/supervisor_to_agent1/plan/supervisor"] == topics["/scene/plan/supervisor"] == plans

@@ -86,6 +86,7 @@ class SceneBuilder:
         self._order = itertools.count()
         self._joints = setup.robot.description.joint_names if setup.robot else ()
         self._frames = 0
+        self._last_sample: dict[str, int] = {}  # series topic -> tick of its last sample
         self.topics: set[str] = set()
 
     # -- what is always there -------------------------------------------------------------------
@@ -156,7 +157,7 @@ class SceneBuilder:
             self._fallen[i] = bool(fallen)
         forces = np.asarray(m.bar_forces, float).reshape(-1, 2, 3)
         magnitudes = np.linalg.norm(forces, axis=2).mean(axis=1) if len(forces) else np.zeros(0)
-        if len(magnitudes) and tick % s.series_period == 0:
+        if len(magnitudes) and self._due("/bars/forces", tick):
             out.append(self._series("/bars/forces", tick, series.bars(len(magnitudes)),
                                     series.numbers((f"bar_{k + 1}", f) for k, f in enumerate(magnitudes))))
         if tick % s.scene_period:
@@ -178,7 +179,7 @@ class SceneBuilder:
         r = np.asarray(m.x, float)[: 2 * n].reshape(n, 2)
         lam = np.asarray(m.multipliers, float)
         forces = np.abs(lam) * np.linalg.norm(r[:-1] - r[1:], axis=1) if len(lam) else np.zeros(0)
-        if len(forces) and tick % s.series_period == 0:
+        if len(forces) and self._due("/bars/forces", tick):
             out.append(self._series("/bars/forces", tick, series.bars(len(forces)),
                                     series.numbers((f"bar_{k + 1}", f) for k, f in enumerate(forces))))
         if tick % s.scene_period:
@@ -210,7 +211,7 @@ class SceneBuilder:
                 self._cops.pop(m.agent, None)
             else:
                 self._cops[m.agent] = cop
-        if tick % self.setup.series_period == 0:
+        if self._due(f"/agent/{m.agent}/outputs", tick):
             y = np.zeros(3)
             y[: min(3, len(m.y))] = np.asarray(m.y, float)[:3]
             out.append(self._series(f"/agent/{m.agent}/outputs", tick, series.OUTPUTS, {
@@ -220,7 +221,7 @@ class SceneBuilder:
         return out
 
     def _torques(self, key: str, tick: int, m: TorqueCommand) -> list[Emission]:
-        if tick % self.setup.series_period or len(m.tau) != len(self._joints):
+        if len(m.tau) != len(self._joints) or not self._due(f"/agent/{m.agent}/torques", tick):
             return []
         schema = series.torques(self._joints)
         return [self._series(f"/agent/{m.agent}/torques", tick, schema, series.numbers(zip(self._joints, m.tau,
@@ -298,15 +299,25 @@ class SceneBuilder:
                 else:
                     out.append(self._log(tick, _LEVEL.Warning, receiver,
                                          f"plan of sample {message.sample} from {sender} was lost"))
-            if tick % self.setup.series_period:
+            topic = link_topic(sender, receiver, key)
+            if not self._due(topic, tick):
                 continue
             body: dict[str, Any] = {"key": key, "sent_tick": float(tick), "dropped": float(not ticks),
                                     "copies": float(len(ticks)), "sent_total": float(counts[0]),
                                     "dropped_total": float(counts[1])}
             if ticks:
                 body["delay_ms"] = float(min(ticks) - tick)
-            out.append(self._series(link_topic(sender, receiver, key), tick, series.LINK, body))
+            out.append(self._series(topic, tick, series.LINK, body))
         return out
+
+    def _due(self, topic: str, tick: int) -> bool:
+        """True if series ``topic`` takes a sample at ``tick``: at most one per ``series_period`` ticks
+        (sparse series, such as a plan link's, keep every sample)."""
+        last = self._last_sample.get(topic)
+        if last is not None and tick - last < self.setup.series_period:
+            return False
+        self._last_sample[topic] = tick
+        return True
 
     def _hold(self, e: Emission) -> None:
         heapq.heappush(self._pending, (e.log_time, next(self._order), e))
