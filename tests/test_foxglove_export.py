@@ -120,6 +120,7 @@ EXPECTED_FULL = {
 }
 
 
+@pytest.mark.slow  # a full-order walk
 def test_every_message_decodes_and_validates_against_foxglove_schemas(full_export: Path) -> None:
     messages = _read(full_export)
     schemas = {topic: name for topic, name, *_ in messages}
@@ -151,6 +152,7 @@ def _world_poses(tfs: list) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return {name: pose(name) for name in parent}
 
 
+@pytest.mark.slow  # a full-order walk
 def test_the_frame_tree_puts_every_link_where_pinocchio_does(full_log: Path, full_export: Path) -> None:
     messages = _read(full_export)
     tf_ticks = defaultdict(dict)  # tick -> agent -> transforms
@@ -177,6 +179,7 @@ def test_the_frame_tree_puts_every_link_where_pinocchio_does(full_log: Path, ful
     assert checked >= 5 * 2 * 4
 
 
+@pytest.mark.slow  # a full-order walk
 def test_bodies_payload_and_terrain_come_from_the_world_geometry(full_log: Path, full_export: Path) -> None:
     messages = _read(full_export)
     robots = next(d for topic, *_, d in messages if topic == "/scene/robots")
@@ -195,6 +198,7 @@ def test_bodies_payload_and_terrain_come_from_the_world_geometry(full_log: Path,
     assert {round(h, 9) for h in profile.heights} <= set(tops) and len(profile.heights) > 0
 
 
+@pytest.mark.slow  # a full-order walk
 def test_bars_join_the_end_effectors_and_carry_the_logged_force(full_log: Path, full_export: Path) -> None:
     messages = _read(full_export)
     tfs = defaultdict(list)
@@ -217,6 +221,7 @@ def test_bars_join_the_end_effectors_and_carry_the_logged_force(full_log: Path, 
     assert len(forces) == len(truth) and max(f["bar_1"] for f in forces) > 1.0  # a 0.5 kg bar weighs 4.9 N
 
 
+@pytest.mark.slow  # a full-order walk
 def test_link_series_and_events_count_the_logged_fates(full_log: Path, full_export: Path) -> None:
     messages = _read(full_export)
     last = {}
@@ -287,6 +292,7 @@ def test_a_plan_arrival_is_held_until_it_happens_and_a_lost_plan_is_reported_at_
     assert not b.finish()
 
 
+@pytest.mark.slow  # a full-order walk
 def test_falls_and_qp_fallbacks_become_log_messages_once_per_episode(full_log: Path) -> None:
     b = SceneBuilder(setup_from_scenario(scenario_from_log(full_log)))
     diag = next(decode_message(env) for env, _r, _f in iter_sent(full_log, keys=["diag/agent/1"]))
@@ -311,6 +317,7 @@ def test_falls_and_qp_fallbacks_become_log_messages_once_per_episode(full_log: P
 # -- the shipped layout ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # a full-order walk
 def test_the_shipped_layout_is_current_installed_and_plots_exported_topics(full_export: Path) -> None:
     assert layout.main(["--check"]) == 0
     shipped = json.loads((files("coloco.deploy.foxglove") / "layout.json").read_text(encoding="utf-8"))

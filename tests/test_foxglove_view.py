@@ -80,6 +80,7 @@ class _Lines:
                 return line
 
 
+@pytest.mark.slow  # a full-order walk, a server process and a Node client
 def test_a_foxglove_client_receives_and_decodes_the_scene(full_log: Path, client_dir: Path) -> None:
     view = subprocess.Popen([sys.executable, "-m", "coloco", "view", str(full_log), "--port", "0", "--speed", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
