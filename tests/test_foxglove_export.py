@@ -348,3 +348,23 @@ def test_a_lower_series_rate_thins_dense_series_and_keeps_sparse_ones(tmp_path: 
     assert topics["/links/simhost_to_agent1/state/agent/1"] == ticks // 10  # one state per tick, every 10th kept
     plans = sum(1 for _ in iter_sent(REDUCED_LOG, keys=["plan/supervisor"]))
     assert topics["/links/supervisor_to_agent1/plan/supervisor"] == topics["/scene/plan/supervisor"] == plans
+
+
+def test_a_run_failure_in_the_launchers_summary_becomes_an_error_event(tmp_path: Path, capsys) -> None:
+    """A killed role is in ``summary.json`` (``coloco launch`` writes it beside the log), not in the log."""
+    log = tmp_path / "run" / "log.mcap"
+    log.parent.mkdir()
+    log.write_bytes(REDUCED_LOG.read_bytes())
+    run_id = inspect(log)["metadata"]["coloco.run"]["run_id"]
+    failure = {"role": "agent/2", "tick": 700, "reason": "was killed by SIGKILL"}
+    summary = log.parent / "summary.json"
+
+    def errors() -> list[tuple[int, str]]:
+        messages = _read(_export(log, tmp_path / f"scene-{len(list(tmp_path.iterdir()))}.mcap", capsys))
+        return [(t // 1_000_000, d.message) for topic, _n, _e, t, _b, d in messages
+                if topic == "/events" and d.level == 4]  # 4 = ERROR
+
+    summary.write_text(json.dumps({"run_id": run_id, "ok": False, "failure": failure}))
+    assert errors() == [(700, "failure: reason=was killed by SIGKILL role=agent/2")]
+    summary.write_text(json.dumps({"run_id": "another-run", "ok": False, "failure": failure}))
+    assert errors() == []
