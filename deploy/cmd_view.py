@@ -44,6 +44,8 @@ def main(args: argparse.Namespace) -> int:
         viewer = open_viewer(args.log, options)
     except ValueError as exc:
         raise ConfigError(str(args.log), "", str(exc)) from None
+    except RuntimeError as exc:  # the SDK's server could not start (e.g. the port is taken)
+        raise ConfigError("coloco view", "--host/--port", f"cannot serve on {args.host}:{args.port}: {exc}") from None
     url = f"ws://{args.host}:{viewer.port}"
     print(f"serving {args.log} on {url} ({len(viewer.emissions)} messages on {len(viewer.sink.channels)} channels)")
     print(f"open it in Foxglove: Open connection → Foxglove WebSocket → {url}; layout: deploy/foxglove/layout.json")

@@ -10,6 +10,7 @@ import json
 import queue
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -134,3 +135,13 @@ def test_view_plays_a_reduced_order_log_once_as_fast_as_possible(capsys) -> None
 def test_view_rejects_a_negative_speed(capsys) -> None:
     assert main(["view", str(REDUCED_LOG), "--speed", "-1"]) == 2
     assert "speed" in capsys.readouterr().err
+
+
+def test_view_says_so_when_the_port_is_taken(capsys) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert main(["view", str(REDUCED_LOG), "--port", str(port), "--passes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert f"cannot serve on 127.0.0.1:{port}" in err and "in use" in err

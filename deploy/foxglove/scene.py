@@ -87,7 +87,6 @@ class SceneBuilder:
         self._joints = setup.robot.description.joint_names if setup.robot else ()
         self._frames = 0
         self._last_sample: dict[str, int] = {}  # series topic -> tick of its last sample
-        self.topics: set[str] = set()
 
     # -- what is always there -------------------------------------------------------------------
     def static(self, tick: int = 0) -> list[Emission]:
@@ -323,7 +322,6 @@ class SceneBuilder:
         heapq.heappush(self._pending, (e.log_time, next(self._order), e))
 
     def _emit(self, topic: str, log_time: int, message: Any, schema: series.SeriesSchema | None = None) -> Emission:
-        self.topics.add(topic)
         return Emission(topic, log_time, message, schema)
 
     def _scene(self, topic: str, log_time: int, entities: list[fm.SceneEntity]) -> Emission:
