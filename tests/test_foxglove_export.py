@@ -326,6 +326,9 @@ def test_the_shipped_layout_is_current_installed_and_plots_exported_topics(full_
         assert f'"panelType": "{panel}"' in text
     values = [p["value"] for p in _panels(shipped["content"]) for p in p.get("config", {}).get("paths", [])]
     topics = {topic: d for topic, *_, d in _read(full_export)}
+    three_d = next(p for p in _panels(shipped["content"]) if p["panelType"] == "ThreeDee")
+    shown = {topic for topic, settings in three_d["config"]["topics"].items() if settings["visible"]}
+    assert {topic for topic in topics if topic.startswith("/scene/")} <= shown
     assert len(values) == 2 * 3 + 2 * 3 + 2 * 2  # y per agent, FL torques per agent, two links per agent
     for value in values:
         topic, field = value.rsplit(".", 1)

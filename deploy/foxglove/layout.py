@@ -15,9 +15,11 @@ from pathlib import Path
 
 import foxglove.layouts as fl
 
-from coloco.deploy.foxglove.scene import EVENTS_TOPIC, link_topic
+from coloco.deploy.foxglove.scene import EVENTS_TOPIC, STATIC_TOPICS, link_topic
 
 LAYOUT_FILE = Path(__file__).resolve().parent / "layout.json"
+#: Every scene topic but the plans (one per planner), shown in the 3-D panel.
+SCENE_TOPICS = (*STATIC_TOPICS, "/scene/bars", "/scene/com", "/scene/com_path", "/scene/support", "/scene/cop")
 #: The paper's Figs. 6–7 torques: the front-left leg.
 TORQUE_JOINTS = ("fl_hip_roll", "fl_hip_pitch", "fl_knee")
 
@@ -31,8 +33,11 @@ def _plot(title: str, series: list[tuple[str, str]]) -> fl.PlotPanel:
 def team_layout(n_agents: int) -> fl.Layout:
     """The layout for a team of ``n_agents`` (leader deployment: the supervisor's wireless links)."""
     agents = range(1, n_agents + 1)
+    shown = fl.BaseRendererSceneUpdateTopicSettings(visible=True)
+    planners = ["supervisor", *(f"agent{i}" for i in agents)]  # leader and homogeneous deployments
     scene = fl.ThreeDeePanel(title="team", config=fl.ThreeDeeConfig(
         follow_tf="world", follow_mode="follow-none",
+        topics={topic: shown for topic in (*SCENE_TOPICS, *(f"/scene/plan/{p}" for p in planners))},
         camera_state=fl.ThreeDeeCameraState(distance=4.5, perspective=True, phi=55.0, theta_offset=35.0,
                                             target=(0.3, 0.5 * (n_agents - 1), 0.3)),
     ))
