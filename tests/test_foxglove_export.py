@@ -28,6 +28,7 @@ from coloco.bus.messages import decode_message
 from coloco.bus.protocol import AgentDiagnostics, FullTruth, PlanMessage
 from coloco.cli import main
 from coloco.deploy.foxglove import layout
+from coloco.deploy.foxglove.log_source import log_emissions, log_setup
 from coloco.deploy.foxglove.scene import SceneBuilder, link_topic
 from coloco.deploy.foxglove.setup import setup_from_scenario
 from coloco.deploy.fullorder import fullorder_scenario, world_config
@@ -371,3 +372,8 @@ def test_a_run_failure_in_the_launchers_summary_becomes_an_error_event(tmp_path:
     assert errors() == [(700, "failure: reason=was killed by SIGKILL role=agent/2")]
     summary.write_text(json.dumps({"run_id": "another-run", "ok": False, "failure": failure}))
     assert errors() == []
+
+
+def test_the_scene_of_a_log_comes_in_time_order() -> None:
+    times = [e.log_time for e in log_emissions(REDUCED_LOG, log_setup(REDUCED_LOG))]
+    assert len(times) > 1000 and times == sorted(times)
