@@ -47,7 +47,7 @@ def main(args: argparse.Namespace) -> int:
     except RuntimeError as exc:  # the SDK's server could not start (e.g. the port is taken)
         raise ConfigError("coloco view", "--host/--port", f"cannot serve on {args.host}:{args.port}: {exc}") from None
     url = f"ws://{args.host}:{viewer.port}"
-    print(f"serving {args.log} on {url} ({len(viewer.emissions)} messages on {len(viewer.sink.channels)} channels)")
+    print(f"serving {args.log} on {url}")
     print(f"open it in Foxglove: Open connection → Foxglove WebSocket → {url}; layout: deploy/foxglove/layout.json")
     print("Ctrl-C to stop", flush=True)
     try:

@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """``coloco view LOG``: a finished run's scene served over Foxglove's WebSocket protocol.
 
-The scene (:func:`~coloco.deploy.foxglove.log_source.log_emissions`) is built once, every channel
-is advertised before the first message, and the run is played in simulated time — ``speed``
-simulated seconds per wall second, or as fast as the server takes it with ``speed = 0`` — then
-played again from the start after a short pause, until interrupted. The server announces the
+The scene (:func:`~coloco.deploy.foxglove.log_source.log_emissions`) is built while the first pass
+plays (a channel is advertised when its first message comes; the static scene comes first) and kept
+for the next passes. The run is played in simulated time — ``speed`` simulated seconds per wall
+second, or as fast as it is built with ``speed = 0`` — then again from the start after a short
+pause, until interrupted. The server announces the
 simulated time (the ``time`` capability), so Foxglove's clock is the run's. The static scene
 (terrain, footholds, targets, robot bodies) is sent again whenever a viewer subscribes, so a
 viewer that joins mid-run sees it at once.
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,16 +62,15 @@ class _Subscriptions:
 class LogViewer:
     """A WebSocket server playing ``emissions`` (one run's scene) in simulated time."""
 
-    def __init__(self, emissions: Sequence[Emission], options: ViewOptions, name: str = "coloco view"):
+    def __init__(self, emissions: Iterable[Emission], options: ViewOptions, name: str = "coloco view"):
         if options.speed < 0:
             raise ValueError(f"speed must be ≥ 0, got {options.speed}")
-        self.emissions = list(emissions)
-        self.static = [e for e in self.emissions if e.topic in STATIC_TOPICS]
+        self._source: Iterator[Emission] | None = iter(emissions)
+        self.emissions: list[Emission] = []  # what the source gave so far (all of it after the first pass)
+        self.static: list[Emission] = []
         self.options = options
         self.context = foxglove.Context()
         self.sink = ContextSink(self.context)
-        for e in self.emissions:  # advertise every channel before the first viewer subscribes
-            self.sink.declare(e)
         self.listener = _Subscriptions()
         self.server = foxglove.start_server(name=name, host=options.host, port=options.port,
                                             capabilities=[Capability.Time], server_listener=self.listener,
@@ -98,14 +98,27 @@ class LogViewer:
         self.server.stop()
         self.sink.close()
 
+    def _replay(self) -> Iterator[Emission]:
+        """The emissions kept so far, then the rest of the source (kept as they come)."""
+        yield from self.emissions
+        while self._source is not None:
+            e = next(self._source, None)
+            if e is None:
+                self._source = None
+                return
+            self.emissions.append(e)
+            if e.topic in STATIC_TOPICS:
+                self.static.append(e)
+            yield e
+
     def _pass(self, stop: Callable[[], bool]) -> None:
-        if not self.emissions:
-            return
-        speed, t0_sim, t0_wall = self.options.speed, self.emissions[0].log_time, time.monotonic()
+        speed, t0_sim, t0_wall = self.options.speed, None, time.monotonic()
         last_time = None
-        for e in self.emissions:
+        for e in self._replay():
             if stop():
                 return
+            if t0_sim is None:
+                t0_sim = e.log_time
             if speed > 0:
                 due = t0_wall + (e.log_time - t0_sim) * 1e-9 / speed
                 while (wait := due - time.monotonic()) > 0:
@@ -125,6 +138,6 @@ class LogViewer:
 
 
 def open_viewer(log: str | Path, options: ViewOptions) -> LogViewer:
-    """A :class:`LogViewer` of the run log ``log`` (its scene built first; the server listening)."""
+    """A :class:`LogViewer` of the run log ``log``, its server listening (the scene is built as it plays)."""
     setup = log_setup(log, options.scene_hz, options.series_hz)
-    return LogViewer(list(log_emissions(log, setup)), options, name=f"coloco view {Path(log).name}")
+    return LogViewer(log_emissions(log, setup), options, name=f"coloco view {Path(log).name}")
