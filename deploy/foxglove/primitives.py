@@ -39,25 +39,6 @@ def quaternion(xyzw: ArrayLike) -> fm.Quaternion:
     return fm.Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
 
 
-def matrix_to_quat(R: Array) -> Array:
-    """Quaternion ``(x, y, z, w)`` of a rotation matrix (3, 3) (Shepperd's method, w ≥ 0)."""
-    R = np.asarray(R, float)
-    t = R[0, 0] + R[1, 1] + R[2, 2]
-    if t > 0.0:
-        s = 2.0 * math.sqrt(1.0 + t)
-        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
-    else:
-        k = int(np.argmax(np.diag(R)))
-        i, j = (k + 1) % 3, (k + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + R[k, k] - R[i, i] - R[j, j], 1e-300))
-        q = [0.0, 0.0, 0.0, (R[j, i] - R[i, j]) / s]
-        q[k] = 0.25 * s
-        q[i] = (R[i, k] + R[k, i]) / s
-        q[j] = (R[j, k] + R[k, j]) / s
-    out = np.array(q)
-    return -out if out[3] < 0 else out
-
-
 def rpy_to_quat(rpy: Sequence[float]) -> Array:
     """Quaternion ``(x, y, z, w)`` of URDF roll-pitch-yaw angles (rad): R = Rz(yaw) Ry(pitch) Rx(roll)."""
     r, p, y = (0.5 * float(a) for a in rpy)

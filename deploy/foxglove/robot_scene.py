@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 from foxglove import messages as fm
 
-from coloco.deploy.foxglove.primitives import RGBA, Array, color, pose, rpy_to_quat, timestamp, vector3
+from coloco.deploy.foxglove.primitives import RGBA, Array, color, pose, quaternion, rpy_to_quat, timestamp, vector3
 from coloco.models.kinematic_tree import Shape
 from coloco.models.robot import _MATERIALS, RobotDescription  # the URDF's own colours
 
@@ -82,7 +82,7 @@ class RobotBody:
         q = np.asarray(q, float)
         stamp = timestamp(tick)
         out = [fm.FrameTransform(timestamp=stamp, parent_frame_id=WORLD, child_frame_id=frame(agent, self.tree.root),
-                                 translation=vector3(q[:3]), rotation=_quat(q[3:7]))]
+                                 translation=vector3(q[:3]), rotation=quaternion(q[3:7]))]
         for j in self.tree.joints:
             if j.kind == "revolute":
                 half = 0.5 * float(q[7 + self._joint_index[j.name]])
@@ -100,8 +100,3 @@ class RobotBody:
         """World position (3,) of every link frame for ``q`` (m)."""
         return self.description.frame_positions(np.asarray(q, float))
 
-
-def _quat(xyzw: Array) -> fm.Quaternion:
-    q = np.asarray(xyzw, float)
-    q = q / np.linalg.norm(q)
-    return fm.Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
