@@ -9,10 +9,8 @@ from pathlib import Path
 
 from mcap.records import Metadata
 
-from coloco.bus.envelope import DecodeError
 from coloco.bus.log_layout import RUN_METADATA
 from coloco.bus.log_reader import LogEvent, LogReader, iter_events, iter_sent
-from coloco.bus.messages import decode_message
 from coloco.deploy.foxglove.scene import Emission, SceneBuilder
 from coloco.deploy.foxglove.setup import SceneSetup, setup_from_scenario
 from coloco.deploy.replay import scenario_from_log
@@ -66,11 +64,7 @@ def log_emissions(path: str | Path, setup: SceneSetup) -> Iterator[Emission]:
         while k < len(events) and events[k].tick <= env.tick:
             yield from builder.on_event(max(events[k].tick, 0), events[k].kind, events[k].detail)
             k += 1
-        try:
-            message = decode_message(env)
-        except DecodeError:
-            continue
-        yield from builder.on_message(env.key, env.tick, message, env.sender, deliveries)
+        yield from builder.on_envelope(env, deliveries)
     for e in events[k:]:
         yield from builder.on_event(max(e.tick, 0), e.kind, e.detail)
     yield from builder.finish()

@@ -3,8 +3,9 @@
 
 :class:`SceneBuilder` keeps the little state a scene needs (each robot's last configuration, the
 COM paths, the current domain, fall and fallback flags, link counters) and turns each logged
-message — given as ``(key, tick, message, sender, deliveries)`` — into :class:`Emission` s, in
-non-decreasing time. It reads no file and opens no socket, so the same class serves a finished log
+message — given as ``(key, tick, message, sender, deliveries)``, or as the envelope a recorder gets
+(:meth:`SceneBuilder.on_envelope`) — into :class:`Emission` s, in non-decreasing time. It reads no
+file and opens no socket, so the same class serves a finished log
 (:mod:`~coloco.deploy.foxglove.log_source`) and, later, a live run fed message by message.
 
 Topics (docs/LOGS.md has the full table): ``/tf`` (``foxglove.FrameTransforms``); ``/scene/*``
@@ -23,7 +24,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from foxglove import messages as fm
 
-from coloco.bus.messages import Message
+from coloco.bus.envelope import DecodeError, Envelope
+from coloco.bus.messages import Message, decode_message
 from coloco.bus.protocol import (
     AgentDiagnostics,
     FullState,
@@ -118,6 +120,15 @@ class SceneBuilder:
         if deliveries is not None:
             out += self._fates(key, tick, sender, deliveries, message)
         return out
+
+    def on_envelope(self, envelope: Envelope, deliveries: Mapping[str, list[int]] | None = None) -> list[Emission]:
+        """:meth:`on_message` for a message as a recorder sees it (the envelope and its fates); a body that
+        does not decode shows nothing (but still releases what is due)."""
+        try:
+            message = decode_message(envelope)
+        except DecodeError:
+            return self.release(envelope.tick)
+        return self.on_message(envelope.key, envelope.tick, message, envelope.sender, deliveries)
 
     def on_event(self, tick: int, kind: str, detail: Mapping[str, Any]) -> list[Emission]:
         """A run event of the log (``_coloco/events``: start, end, role failure, …) as a log message."""
