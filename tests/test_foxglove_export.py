@@ -6,6 +6,7 @@ in the file), Foxglove's published protobuf schemas (``foxglove-schemas-protobuf
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 import json
@@ -377,3 +378,14 @@ def test_a_run_failure_in_the_launchers_summary_becomes_an_error_event(tmp_path:
 def test_the_scene_of_a_log_comes_in_time_order() -> None:
     times = [e.log_time for e in log_emissions(REDUCED_LOG, log_setup(REDUCED_LOG))]
     assert len(times) > 1000 and times == sorted(times)
+
+
+def test_an_envelope_that_does_not_decode_shows_nothing_but_releases_what_is_due() -> None:
+    b = _reduced_builder()
+    sent = list(iter_sent(REDUCED_LOG, keys=["plan/supervisor"]))
+    env, _raw, deliveries = sent[0]
+    assert any(e.topic == "/scene/plan/supervisor" for e in b.on_envelope(env, deliveries))
+    arrival = min(t for ticks in deliveries.values() for t in ticks)
+    broken = dataclasses.replace(sent[1].envelope, tick=arrival, body={"planner": "supervisor"})
+    out = b.on_envelope(broken, {})
+    assert out and all(e.topic == "/events" and "arrived after" in _log(e).message for e in out)
