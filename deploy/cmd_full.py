@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from coloco.deploy.fullorder import FullOrderRecord
 
 from coloco.deploy.scenario import load_scenario
+from coloco.outputs import check_out_dir
 from coloco.stats import median_p99
 
 
@@ -47,7 +48,7 @@ def main(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.controller is not None:
         scenario = dataclasses.replace(scenario, controller=args.controller)
-    out = args.out or Path("runs") / f"{scenario.name}-full"
+    out = check_out_dir(args.out or Path("runs") / f"{scenario.name}-full")
     out.mkdir(parents=True, exist_ok=True)
 
     def progress(done: int, total: int) -> None:

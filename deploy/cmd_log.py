@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from coloco.bus.log_reader import export_json, inspect, repair
+from coloco.outputs import check_out_file
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -85,6 +86,7 @@ def run_inspect(args: argparse.Namespace, out: TextIO | None = None) -> int:
 def run_export(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """``coloco export``: write the JSON-encoded copy."""
     out = out or sys.stdout
+    check_out_file(args.out, inputs=[args.log])
     counts = export_json(args.log, args.out)
     out.write(f"wrote {args.out}: {counts['messages']} messages on {counts['channels']} channels as JSON\n")
     if not counts["source_complete"]:
@@ -95,6 +97,7 @@ def run_export(args: argparse.Namespace, out: TextIO | None = None) -> int:
 def run_repair(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """``coloco repair``: write the closed, indexed copy."""
     out = out or sys.stdout
+    check_out_file(args.out, inputs=[args.log])
     counts = repair(args.log, args.out)
     state = "was already closed" if counts["source_complete"] else f"was not closed ({counts['stop_reason']})"
     out.write(f"{args.log} {state}; wrote {args.out}: {counts['messages']} messages on "

@@ -24,9 +24,10 @@ def main(args: argparse.Namespace) -> int:
     from coloco.deploy.log_record import fullorder_from_log, record_from_log
     from coloco.deploy.plots import plot_paths
     from coloco.deploy.replay import scenario_from_log
+    from coloco.outputs import check_out_dir
 
+    out = check_out_dir(args.out or args.log.parent)
     scenario = scenario_from_log(args.log)
-    out = args.out or args.log.parent
     out.mkdir(parents=True, exist_ok=True)
     if scenario.world == "pybullet":
         from coloco.deploy.fullorder import fullorder_scenario, robot_params

@@ -12,6 +12,7 @@ from coloco.deploy.plots import plot_paths
 from coloco.deploy.reduced import run_reduced, run_reduced_bus
 from coloco.deploy.scenario import load_scenario
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+from coloco.outputs import check_out_dir
 from coloco.stats import median_p99
 
 
@@ -34,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def main(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    out = args.out or Path("runs") / scenario.name
+    out = check_out_dir(args.out or Path("runs") / scenario.name)
     out.mkdir(parents=True, exist_ok=True)
     wall0 = time.perf_counter()
 

@@ -37,9 +37,11 @@ def main(args: argparse.Namespace) -> int:
     from coloco.deploy.replay import scenario_from_log
     from coloco.errors import ConfigError
     from coloco.models.robot import RobotDescription
+    from coloco.outputs import check_out_dir
     from coloco.simhost.pybullet_world import PyBulletWorld
     from coloco.simhost.render import save_png, snapshot, write_gif
 
+    out = check_out_dir(args.out or args.log.parent)
     scenario = scenario_from_log(args.log)
     if scenario.world != "pybullet":
         raise ConfigError(str(args.log), "world", "rendering needs a full-order (world: pybullet) log")
@@ -54,7 +56,6 @@ def main(args: argparse.Namespace) -> int:
     ticks = sorted(t for t, s in frames_states.items() if len(s) == full.n_agents)
     if not ticks:
         raise ConfigError(str(args.log), "state/agent/*", "no complete set of robot states to draw")
-    out = args.out or args.log.parent
     out.mkdir(parents=True, exist_ok=True)
     width, height = args.size
     config = dataclasses.replace(world_config(full, desc), bars=False)

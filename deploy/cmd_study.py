@@ -22,6 +22,7 @@ from coloco.deploy.study_bisect import Bisection, run_study, summary_text
 from coloco.deploy.study_spec import BisectSpec, load_study, trial_run
 from coloco.deploy.sweep import current_commit
 from coloco.deploy.sweep_run import finished_summary
+from coloco.outputs import check_out_dir, check_out_file
 
 #: Registry of docs/RESULTS.md's sections.
 REGISTRY = Path("deploy/studies/report.yaml")
@@ -54,13 +55,13 @@ def main(args: argparse.Namespace) -> int:
     if args.spec == "report" and not Path(args.spec).exists():
         from coloco.deploy.results_doc import write_results_doc
 
-        path = write_results_doc(args.registry, args.out or Path("docs/RESULTS.md"))
+        path = write_results_doc(args.registry, check_out_file(args.out or Path("docs/RESULTS.md")))
         print(f"wrote {path}")
         return 0
     if args.spec == "reduced" and not Path(args.spec).exists():
         from coloco.deploy.study_reduced import run_reduced_study
 
-        out = _out(args, "reduced")
+        out = check_out_dir(_out(args, "reduced"))
         command = ["coloco", "study", "reduced"] + (["--quick"] if args.quick else []) + _out_arg(args)
         info = run_reduced_study(out, shlex.join(command), quick=args.quick, figures=not args.no_figures,
                                  log=io.StringIO() if args.quiet else sys.stderr)  # fmt: skip
@@ -71,6 +72,7 @@ def main(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(dry_run(spec, out))
         return 0
+    check_out_dir(out)
     executor = start(args, out)
     if executor is None:
         return 2

@@ -23,6 +23,7 @@ from coloco.deploy.sweep_grid import expand
 from coloco.deploy.sweep_report import unique_runs, worker_seconds, write_report, write_results_csv
 from coloco.deploy.sweep_run import finished_summary
 from coloco.deploy.sweep_spec import SweepSpec, load_spec
+from coloco.outputs import check_out_dir
 
 #: Shortest wall time between two refreshes of results.csv while the sweep runs, s.
 REFRESH_S = 5.0
@@ -64,6 +65,7 @@ def main(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(dry_run(spec, out))
         return 0
+    check_out_dir(out)
     executor = start(args, out)
     if executor is None:
         return 2

@@ -33,6 +33,7 @@ from coloco.deploy.processes import LinksSpec, RecorderSpec, run_processes
 from coloco.deploy.scenario import Scenario, load_scenario, network_profile_path
 from coloco.deploy.schema import load_yaml
 from coloco.deploy.trajectory import summarize, write_summary, write_trajectory_csv
+from coloco.outputs import check_out_dir
 
 Transport = Literal["processes", "memory"]
 
@@ -69,7 +70,11 @@ def resolve_profile(scenario: Scenario, options: LaunchOptions) -> tuple[Any, st
 def launch(scenario_path: Path, options: LaunchOptions,
            progress: Callable[[str], None] | None = None) -> tuple[dict[str, Any], Path]:  # fmt: skip
     """Run the scenario; returns the summary and the run folder. Bad inputs raise ConfigError
-    before anything starts."""
+    before anything starts, and so does an output folder that cannot be written."""
+    if options.out is not None:
+        check_out_dir(options.out)
+    else:
+        check_out_dir(options.runs_dir, "--runs-dir")
     scenario = load_scenario(scenario_path)
     data = load_yaml(scenario_path)
     profile, profile_source = resolve_profile(scenario, options)
