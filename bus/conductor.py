@@ -31,11 +31,11 @@ import zenoh
 from coloco.bus import control
 from coloco.bus.envelope import DecodeError
 from coloco.bus.keyexpr import KeyExprError, check_expr
-from coloco.bus.result import LinkCounts, RunFailure, RunResult
+from coloco.bus.result import INTERRUPTED, INTERRUPTED_AT_STARTUP, LinkCounts, RunFailure, RunResult
 from coloco.bus.scheduler import Announcement, check_role_name
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts
 
-_SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR = range(5)
+_SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR, _INTERRUPT = range(6)
 
 #: How long a participant that seems gone (token vanished, process exited) may still have its
 #: fail or bye in flight before the conductor decides, s.
@@ -149,6 +149,10 @@ class Conductor:
         """The process of launch index ``index`` could not start its participant."""
         self.q.put((_ERROR, index, text))
 
+    def interrupt(self) -> None:
+        """Stop the run as Ctrl-C does (e.g. a Ctrl-C the launcher held back while it spawned processes)."""
+        self.q.put((_INTERRUPT, None, None))
+
     # -- helpers -----------------------------------------------------------------------------------
     @property
     def roles(self) -> list[str]:
@@ -190,6 +194,8 @@ class Conductor:
         elif kind == _ERROR:
             self.errors[a] = b
             raise self._fail(self.by_index.get(a, self.describe(a)), b)
+        elif kind == _INTERRUPT:
+            raise KeyboardInterrupt
         return True
 
     def _suspect(self, name: str, reason: str) -> None:
@@ -282,8 +288,10 @@ class Conductor:
         result = RunResult(self.run_id)
         start = time.perf_counter()
         last: tuple[Announcement, ...] = ()
+        joined = False
         try:
             self._join()
+            joined = True
             start = time.perf_counter()
             self._ticking = True
             last = self._tick_loop(result)
@@ -292,7 +300,9 @@ class Conductor:
         except _RunFailedError as exc:
             result.failure = exc.failure
         except KeyboardInterrupt:
-            result.failure = RunFailure("", self.tick, "interrupted by the user")
+            reason = INTERRUPTED if joined else (f"{INTERRUPTED_AT_STARTUP} ({len(self.members)} of {self.expected} "
+                                                 "participants had joined)")  # fmt: skip
+            result.failure = RunFailure("", self.tick, reason)
         self._ticking = False
         result.wall_s = time.perf_counter() - start
         if result.failure is not None:
@@ -348,13 +358,14 @@ class Conductor:
         deadline = time.monotonic() + self.timeouts.shutdown_s
 
         def roles_closed() -> bool:
-            # Every launched process has exited or said bye (a late joiner gets the abort on its hello).
+            # Every participant that joined has said bye or is gone. One that had not joined when the run
+            # stopped has nothing to report or record: the launcher ends its process (a late joiner gets the
+            # abort on its hello, and is waited for like the others).
             for i in range(self.expected):
                 member = self.members.get(self.by_index.get(i, ""))
                 if member is None:
-                    if i not in self.exited:
-                        return False
-                elif member.hello.kind == "role" and member.bye is None and not member.gone:
+                    continue
+                if member.hello.kind == "role" and member.bye is None and not member.gone:
                     return False
             return True
 

@@ -33,6 +33,12 @@ class LinkCounts:
         return LinkCounts(*values)
 
 
+#: The reason of a run the user stopped (Ctrl-C, or the launcher's ``interrupt()``) while it ticked.
+INTERRUPTED = "interrupted by the user"
+#: The reason's start when the user stopped it before it ticked (processes starting, participants joining).
+INTERRUPTED_AT_STARTUP = "interrupted by the user during start-up"
+
+
 @dataclass(frozen=True)
 class RunFailure:
     """Why a run ended early.
@@ -53,6 +59,15 @@ class RunFailure:
     def __str__(self) -> str:
         who = self.role or "run"
         return f"{who} failed at tick {self.tick}: {self.reason}"
+
+    @property
+    def interrupted(self) -> str:
+        """``"start-up"`` or ``"run"`` if the user stopped the run then, else ``""``."""
+        if self.role:
+            return ""
+        if self.reason.startswith(INTERRUPTED_AT_STARTUP):
+            return "start-up"
+        return "run" if self.reason == INTERRUPTED else ""
 
 
 @dataclass

@@ -3,7 +3,8 @@
 
 Each sub-command lives in its own module exposing ``register(subparsers)``, which adds an
 argparse parser whose ``func`` default takes the parsed arguments and returns the exit status.
-A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status 2.
+A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status 2; a Ctrl-C that
+the command does not handle itself, the line ``coloco COMMAND: interrupted`` and exit status 130.
 """
 
 from __future__ import annotations
@@ -44,15 +45,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    name = "coloco"
     try:
+        args = build_parser().parse_args(argv)  # imports every sub-command: a Ctrl-C can come in meanwhile
+        name = f"coloco {args.command}"
         return int(args.func(args))
     except ConfigError as exc:
-        print(f"coloco {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"coloco {args.command}: interrupted", file=sys.stderr)
+        print(f"{name}: interrupted", file=sys.stderr)
         return 130
 
 

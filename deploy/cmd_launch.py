@@ -19,7 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run a scenario as a co-simulation (processes over Zenoh, or in-process)",
         description="Start every role of the scenario (simhost, supervisor, agents, recorder), run it in "
         "lockstep with the network profile's emulated links, and write runs/<run_id>/ (log.mcap, "
-        "summary.json, trajectory.csv, plots). Exit status 0 if the run converged, 1 if not, 2 on bad input.",
+        "summary.json, trajectory.csv, plots). Exit status 0 if the run converged, 1 if not, 2 on bad input, "
+        "130 if interrupted (Ctrl-C): the processes are stopped in order and the log is closed, also during "
+        "start-up.",
     )
     p.add_argument("scenario", type=Path, help="scenario YAML file")
     p.add_argument("--net", type=Path, default=None, help="network profile YAML (overrides the scenario's)")
@@ -55,7 +57,15 @@ def main(args: argparse.Namespace) -> int:
             print(msg[1:], file=sys.stderr, flush=True)
 
     summary, out = launch(args.scenario, options, None if args.quiet else progress)
+    if summary.get("interrupted") == "start-up":  # nothing ran: one line, no figures to show
+        print(f"coloco launch: {summary['failure']['reason']}; every process stopped; wrote {out}/: "
+              f"{', '.join(sorted(p.name for p in out.iterdir()))}", file=sys.stderr)  # fmt: skip
+        return 130
     print(format_launch_summary(summary, out))
+    if summary.get("interrupted"):
+        print(f"coloco launch: interrupted by the user at tick {summary['ticks']}; every process stopped",
+              file=sys.stderr)  # fmt: skip
+        return 130
     return 0 if summary.get("converged") else 1
 
 

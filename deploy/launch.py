@@ -5,6 +5,9 @@ One function for both transports: ``transport="processes"`` (one OS process per 
 Zenoh, the launcher hosting the hub and the lockstep conductor) or ``"memory"`` (every role in
 this process over the in-memory bus, same semantics). Either way every message goes to one
 MCAP log, and the summary, trajectory and plots are rebuilt **from that log alone**.
+
+A run stopped before its first tick (Ctrl-C while the processes start, a role that cannot be
+built) still leaves a closed log holding the run's metadata, and a summary saying why.
 """
 
 from __future__ import annotations
@@ -22,10 +25,10 @@ import numpy as np
 import yaml
 
 from coloco.bus.links import IDEAL, ProfileLinks, load_profile
-from coloco.bus.log_reader import inspect
+from coloco.bus.log_reader import inspect, repair
 from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
-from coloco.bus.result import RunResult
+from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
 from coloco.deploy.cosim import build_roles, role_specs, total_ticks
 from coloco.deploy.log_record import fullorder_from_log, record_from_log
 from coloco.deploy.plots import plot_paths
@@ -80,7 +83,6 @@ def launch(scenario_path: Path, options: LaunchOptions,
     profile, profile_source = resolve_profile(scenario, options)
     run_id = new_run_id(scenario.name)
     out = options.out or options.runs_dir / run_id
-    out.mkdir(parents=True, exist_ok=True)
     log_path = out / "log.mcap"
     metadata = collect_metadata(
         run_id,
@@ -91,6 +93,7 @@ def launch(scenario_path: Path, options: LaunchOptions,
         extra={"transport": options.transport, "profile_source": profile_source},
     )
     max_ticks = total_ticks(scenario) + options.extra_ticks
+    out.mkdir(parents=True, exist_ok=True)
     say = progress or (lambda _msg: None)
     say(f"{run_id}: {scenario.n_agents} agents, {scenario.world} world, {options.transport}, "
         f"network {profile_source}, {max_ticks * 1e-3:.2f} s simulated")  # fmt: skip
@@ -99,22 +102,48 @@ def launch(scenario_path: Path, options: LaunchOptions,
     if options.transport == "memory":
         result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks, ticker)
     else:
-        result = run_processes(
-            run_id,
-            role_specs(data, str(scenario_path)),
-            links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
-            recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata}),
-            max_ticks=max_ticks,
-            progress=ticker,
-        )
+        try:
+            result = run_processes(
+                run_id,
+                role_specs(data, str(scenario_path)),
+                links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
+                recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata}),
+                max_ticks=max_ticks,
+                progress=ticker,
+            )
+        except KeyboardInterrupt:  # before run_processes could hold Ctrl-C back: nothing was started
+            result = RunResult(run_id, failure=RunFailure("", 0, f"{INTERRUPTED_AT_STARTUP} (no process started)"))
     wall = time.perf_counter() - wall0
-    if ticker is not None:
+    if ticker is not None and result.ticks:
         ticker.done()
+    if result.ticks == 0:
+        keep_metadata_log(log_path, metadata)
     summary = _summary(scenario, result, log_path, wall)
     write_summary(out / "summary.json", summary)
-    if summary.get("log_readable"):
+    if summary.get("log_readable") and result.ticks:
         _write_figures(scenario, log_path, out, options.plots)
     return summary, out
+
+
+def keep_metadata_log(log_path: Path, metadata: dict[str, str]) -> None:
+    """Leave a closed, readable log at ``log_path`` after a run that never ticked: the recorder's if it
+    closed it, a closed copy of what it wrote if it was stopped first, else a new log holding only
+    ``metadata`` (the recorder never opened one)."""
+    try:
+        if inspect(log_path)["complete"]:
+            return
+        readable = True
+    except Exception:  # missing, or not even a header
+        readable = False
+    if readable:
+        closed = log_path.with_name(log_path.name + ".closing")
+        try:
+            repair(log_path, closed)
+            closed.replace(log_path)
+            return
+        except Exception:
+            closed.unlink(missing_ok=True)
+    RunLog(log_path, metadata).close()
 
 
 def _write_figures(scenario: Scenario, log_path: Path, out: Path, plots: bool) -> None:
@@ -212,8 +241,14 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
     summary["wall_s"] = wall  # the whole launch: start-up, ticking, shutdown
     summary["ticking_wall_s"] = ticking
     summary["rtf"] = result.ticks * 1e-3 / ticking if ticking > 0 else None  # over the ticking phase
+    interrupted = result.failure.interrupted if result.failure is not None else ""
+    if interrupted:
+        summary["interrupted"] = interrupted  # "start-up" or "run"
     try:
-        if scenario.world == "pybullet":
+        if result.ticks == 0:  # nothing ran: no trajectory to summarise
+            summary["outcome"] = "interrupted during start-up" if interrupted else "did not start"
+            summary["converged"] = False
+        elif scenario.world == "pybullet":
             summary.update(_fullorder_summary(scenario, result, log_path, ticking))
         else:
             summary.update(summarize(scenario, record_from_log(log_path, scenario)))

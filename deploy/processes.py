@@ -31,19 +31,20 @@ import ctypes
 import importlib
 import multiprocessing
 import multiprocessing.connection
+import multiprocessing.resource_tracker
 import os
 import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
 
 from coloco.bus.conductor import Conductor
 from coloco.bus.memory import MemoryBus
-from coloco.bus.result import RunFailure, RunResult
+from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, open_hub, open_session
 
@@ -113,25 +114,66 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise SystemExit(128 + signum)
 
 
-def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection) -> None:
-    """Entry point of a spawned child: build the participant, serve it, close the session."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the launcher handles Ctrl-C and stops us cleanly
-    signal.signal(signal.SIGTERM, _terminate)  # unwind: the role and the session get closed
-    _die_with_parent(args.parent_pid)
+@contextlib.contextmanager
+def _spawning() -> Iterator[list[bool]]:
+    """Inside: SIGINT is blocked in this thread, so that a child spawned here starts with it blocked
+    (the mask survives fork and exec) and sees no Ctrl-C until :func:`_child_main` ignores it — in a
+    terminal, Ctrl-C reaches the whole process group, children included, and a Python still starting
+    would print a KeyboardInterrupt traceback. In the main thread a Ctrl-C is also held back: the
+    yielded list gets True, and nothing is raised (the caller stops the run instead)."""
+    held = [False]
+    previous = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
+    main = previous not in (None, signal.SIG_IGN)  # a Ctrl-C this process ignores stays ignored
+
+    def hold(signum: int, frame: FrameType | None) -> None:
+        held[0] = True
+
+    if main:
+        signal.signal(signal.SIGINT, hold)
     try:
-        links = args.links.build()
-        built = args.spec.build()
-    except Exception as exc:  # report why, then exit: the launcher names this child in its report
-        errors.send(f"{args.spec.factory}: {type(exc).__name__}: {exc}")
-        errors.close()
-        sys.exit(3)
-    errors.close()
-    session = open_session(client_config(args.connect, args.overrides))
-    try:
-        serve = serve_recorder if args.kind == "recorder" else serve_role
-        code = serve(session, args.run_id, built, links, args.timeouts, args.index, args.parent_pid)
+        # The resource tracker, which multiprocessing starts on the first spawn, unblocks SIGINT after
+        # starting (it ignores SIGINT itself): start it before SIGINT is blocked here.
+        multiprocessing.resource_tracker.ensure_running()
+        old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            yield held
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a pending Ctrl-C reaches ``hold`` now
     finally:
-        session.close()
+        if main:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection) -> None:
+    """Entry point of a spawned child: build the participant, serve it, close the session.
+
+    The child starts with SIGINT blocked (:func:`_spawning`); it ignores SIGINT from here on: the
+    launcher handles Ctrl-C and stops the run in order. SIGTERM (from the launcher, or the kernel
+    when the launcher dies) unwinds: the role, the recorder's log and the session get closed.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # discards a Ctrl-C pending since the spawn
+    signal.signal(signal.SIGTERM, _terminate)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    _die_with_parent(args.parent_pid)
+    built = None
+    try:
+        try:
+            links = args.links.build()
+            built = args.spec.build()
+        except Exception as exc:  # report why, then exit: the launcher names this child in its report
+            errors.send(f"{args.spec.factory}: {type(exc).__name__}: {exc}")
+            errors.close()
+            sys.exit(3)
+        errors.close()
+        session = open_session(client_config(args.connect, args.overrides))
+        try:
+            serve = serve_recorder if args.kind == "recorder" else serve_role
+            code = serve(session, args.run_id, built, links, args.timeouts, args.index, args.parent_pid)
+        finally:
+            session.close()
+    finally:
+        if args.kind == "recorder" and built is not None:
+            built.close()  # idempotent: closes the log of a recorder stopped before it served (SIGTERM)
     sys.exit(code)
 
 
@@ -202,7 +244,18 @@ class ProcessRun:
         return f"{kind} process #{index} ({spec.factory})"
 
     def start(self) -> None:
-        """Open the hub, start the conductor, spawn the children (the recorder first)."""
+        """Open the hub, start the conductor, spawn the children (the recorder first).
+
+        A Ctrl-C meanwhile is held back until every child is spawned and watched, then stops the run
+        through the conductor (:meth:`wait` reports it as interrupted during start-up)."""
+        with _spawning() as held:
+            self._start()
+        if held[0]:
+            if self.conductor is None:
+                raise KeyboardInterrupt
+            self.conductor.interrupt()
+
+    def _start(self) -> None:
         self._session, listen = open_hub(self.endpoints)
         self.hub_endpoints = listen
         specs = self.specs
@@ -301,8 +354,11 @@ class ProcessRun:
             return
         self._closed = True
         procs = [p for i, p in sorted(self.processes.items(), key=lambda kv: self.specs[kv[0]][0] == "recorder")]
-        silent = self._silent()
-        for i in silent:  # frozen or cut off: it will never say bye, so do not wait for it to leave
+        joined = set(self.conductor.by_index) if self.conductor is not None else set()
+        silent = self._silent() | (set(self.processes) - joined)
+        # Frozen, cut off, or still starting when the run stopped: it will never say bye, so do not wait
+        # for it to leave (a recorder stopped so closes the log it opened).
+        for i in silent:
             if not self._exited(self.processes[i]):
                 self.processes[i].terminate()
         others = [p for i, p in self.processes.items() if i not in silent]
@@ -373,8 +429,8 @@ def run_processes(
     with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag, progress) as run:
         try:
             run.start()
-        except KeyboardInterrupt:
-            return RunResult(run_id, failure=RunFailure("", 0, "interrupted by the user"))
+        except KeyboardInterrupt:  # before the hub was up: no process to stop yet
+            return RunResult(run_id, failure=RunFailure("", 0, f"{INTERRUPTED_AT_STARTUP} (no process started)"))
         return run.wait()
 
 
