@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from coloco.bus.links import IDEAL, ProfileLinks, load_profile
+from coloco.bus.log_layout import RUN_METADATA
 from coloco.bus.log_reader import inspect, repair
 from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
@@ -128,14 +129,14 @@ def launch(scenario_path: Path, options: LaunchOptions,
 def keep_metadata_log(log_path: Path, metadata: dict[str, str]) -> None:
     """Leave a closed, readable log at ``log_path`` after a run that never ticked: the recorder's if it
     closed it, a closed copy of what it wrote if it was stopped first, else a new log holding only
-    ``metadata`` (the recorder never opened one)."""
+    ``metadata`` (the recorder had not got as far as writing it)."""
     try:
-        if inspect(log_path)["complete"]:
-            return
-        readable = True
-    except Exception:  # missing, or not even a header
-        readable = False
-    if readable:
+        found = inspect(log_path)
+    except Exception:  # missing, or not an MCAP at all
+        found = None
+    if found is not None and found["complete"]:
+        return
+    if found is not None and RUN_METADATA in found["metadata"]:
         closed = log_path.with_name(log_path.name + ".closing")
         try:
             repair(log_path, closed)

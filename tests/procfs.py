@@ -43,6 +43,16 @@ def parent(pid: int) -> int | None:
     return int(fields[1]) if fields else None
 
 
+def group(pgid: int) -> list[int]:
+    """PIDs of process group ``pgid`` that are alive (not zombies), sorted."""
+    out = []
+    for entry in os.listdir("/proc"):
+        fields = _stat_fields(int(entry)) if entry.isdigit() else None
+        if fields and fields[0] != "Z" and int(fields[2]) == pgid:
+            out.append(int(entry))
+    return sorted(out)
+
+
 def children(ppid: int) -> list[int]:
     """PIDs whose parent is ``ppid`` (zombies included), sorted."""
     out = []
