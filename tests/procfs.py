@@ -69,6 +69,18 @@ def cmdline(pid: int) -> str:
         return ""
 
 
+def sigint_shielded(pid: int) -> bool | None:
+    """True if SIGINT is blocked (in the main thread) or ignored by ``pid``: a Ctrl-C would not reach its
+    Python code; None if the process is gone."""
+    try:
+        fields = dict(line.split(":\t", 1) for line in Path(f"/proc/{pid}/status").read_text().splitlines()
+                      if ":\t" in line)  # fmt: skip
+        mask = int(fields["SigBlk"], 16) | int(fields["SigIgn"], 16)
+    except (OSError, KeyError, ValueError):
+        return None
+    return bool(mask & (1 << (2 - 1)))  # SIGINT is signal 2: bit 1
+
+
 def rss_kib(pid: int) -> int | None:
     """Resident set size (VmRSS), KiB; None if the process is gone (or a zombie)."""
     try:

@@ -49,6 +49,12 @@ def spawned(pid: int) -> int:
     return sum(1 for c in procfs.children(pid) if "spawn_main" in procfs.cmdline(c))
 
 
+def _as_in_a_terminal() -> None:
+    """SIGINT at its default, as a terminal's foreground job has it (a shell that starts the tests in the
+    background, ``cmd &``, leaves it ignored, and an ignored SIGINT is inherited)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def interrupt_launch(tmp_path: Path, ready: Callable[[subprocess.Popen, Path, float], bool]) -> Interrupted:
     """Start ``coloco launch`` in a process group of its own, send SIGINT to that group once
     ``ready(proc, out, seconds since start)``, and collect what happened."""
@@ -56,7 +62,7 @@ def interrupt_launch(tmp_path: Path, ready: Callable[[subprocess.Popen, Path, fl
     command = [sys.executable, "-m", "coloco", "launch", str(SHORT), "--out", str(out), "--quiet", "--no-plots"]
     t0 = time.monotonic()
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)  # fmt: skip
+                            start_new_session=True, preexec_fn=_as_in_a_terminal)  # fmt: skip
     seen: set[int] = set()
     try:
         while not ready(proc, out, time.monotonic() - t0):
@@ -124,10 +130,20 @@ def test_ctrl_c_once_the_run_folder_exists(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_while_the_children_start(tmp_path: Path) -> None:
-    r = interrupt_launch(tmp_path, lambda proc, _out, _t: spawned(proc.pid) >= 3)
+    exposed: list[str] = []
+
+    def starting(proc: subprocess.Popen, _out: Path, _t: float) -> bool:
+        """Three children spawned; meanwhile every child seen must be deaf to SIGINT (blocked from its
+        first instruction, then ignored): a Python still importing would print a traceback."""
+        children = [c for c in procfs.children(proc.pid) if "spawn_main" in procfs.cmdline(c)]
+        exposed.extend(f"{c}: {procfs.cmdline(c)}" for c in children if procfs.sigint_shielded(c) is False)
+        return len(children) >= 3
+
+    r = interrupt_launch(tmp_path, starting)
     summary = assert_stopped_cleanly(r)
     assert summary is not None and summary["interrupted"] == "start-up"
     assert len(r.group) >= 4  # the launcher and the children it had spawned: all gone
+    assert exposed == []
 
 
 def test_ctrl_c_once_the_recorder_opened_its_log(tmp_path: Path) -> None:
