@@ -85,8 +85,11 @@ def test_a_folder_that_cannot_be_created_is_one_line_and_status_2(capsys, argv: 
     option = "--runs-dir" if "--runs-dir" in argv else "--out"
     out_path = Path(argv[argv.index(option) + 1])
     code, _out, err = run_cli(capsys, *argv)
-    cause = "cannot write in the folder /proc" if out_path.parent == Path("/proc") else \
-        "cannot create the folder /proc/coloco-no-such-folder"
+    cause = (
+        "cannot write in the folder /proc"
+        if out_path.parent == Path("/proc")
+        else "cannot create the folder /proc/coloco-no-such-folder"
+    )
     assert_one_line_naming(code, err, out_path, command, f"{option}: {cause}")
 
 
