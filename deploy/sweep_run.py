@@ -67,6 +67,9 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         net_path.write_text(yaml.safe_dump(spec.profile, sort_keys=False))
         options = LaunchOptions(transport=spec.transport, out=run_dir, net=net_path, plots=spec.plots)
         summary, _ = launch(scenario_path, options)
+        if summary.get("interrupted"):  # a terminal's Ctrl-C reached this worker too: not a result to keep
+            return {"key": spec.key, "status": "error", "error": summary["failure"]["reason"],
+                    "wall_s": time.perf_counter() - wall0}  # fmt: skip
         scenario = load_scenario(scenario_path)
         summary["sweep"] = {
             "key": spec.key,

@@ -413,6 +413,21 @@ def test_a_run_that_raises_is_an_error_result_not_an_exception(tmp_path: Path) -
     assert result["status"] == "error" and result["error"].startswith(("FileExistsError", "NotADirectoryError"))
 
 
+def test_an_interrupted_run_leaves_no_summary_so_the_next_invocation_runs_it(tmp_path: Path,
+                                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = load_spec(write_spec(tmp_path, {}))
+    (run,) = expand(spec, tmp_path)
+
+    def interrupted(_scenario: Path, options: Any) -> tuple[dict[str, Any], Path]:
+        reason = "interrupted by the user during start-up (1 of 5 participants had joined)"
+        return {"interrupted": "start-up", "failure": {"role": "", "tick": 0, "reason": reason}}, options.out
+
+    monkeypatch.setattr("coloco.deploy.sweep_run.launch", interrupted)
+    result = execute_run(run)
+    assert result["status"] == "error" and result["error"].startswith("interrupted by the user during start-up")
+    assert not (Path(run.run_dir) / "summary.json").exists()
+
+
 def crash_if_homogeneous(spec: Any) -> dict[str, Any]:
     """Worker for the crash test: the homogeneous run kills its worker process."""
     if "homogeneous" in spec.label:
