@@ -15,6 +15,7 @@ import sys
 
 from coloco import __version__
 from coloco.errors import ConfigError
+from coloco.signals import held_sigint
 
 #: Modules that register sub-commands, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -47,7 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     name = "coloco"
     try:
-        args = build_parser().parse_args(argv)  # imports every sub-command: a Ctrl-C can come in meanwhile
+        with held_sigint() as held:  # importing every sub-command takes a while: not cut in the middle
+            parser = build_parser()
+        if held[0]:
+            raise KeyboardInterrupt
+        args = parser.parse_args(argv)
         name = f"coloco {args.command}"
         return int(args.func(args))
     except ConfigError as exc:

@@ -47,6 +47,7 @@ from coloco.bus.memory import MemoryBus
 from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, open_hub, open_session
+from coloco.signals import held_sigint
 
 _SPAWN = multiprocessing.get_context("spawn")
 _PR_SET_PDEATHSIG = 1
@@ -120,17 +121,9 @@ def _spawning() -> Iterator[list[bool]]:
     (the mask survives fork and exec) and sees no Ctrl-C until :func:`_child_main` ignores it — in a
     terminal, Ctrl-C reaches the whole process group, children included, and a Python still starting
     would print a KeyboardInterrupt traceback. In the main thread a Ctrl-C is also held back: the
-    yielded list gets True, and nothing is raised (the caller stops the run instead)."""
-    held = [False]
-    previous = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
-    main = previous not in (None, signal.SIG_IGN)  # a Ctrl-C this process ignores stays ignored
-
-    def hold(signum: int, frame: FrameType | None) -> None:
-        held[0] = True
-
-    if main:
-        signal.signal(signal.SIGINT, hold)
-    try:
+    yielded list gets True (:func:`~coloco.signals.held_sigint`), and nothing is raised (the caller
+    stops the run instead)."""
+    with held_sigint() as held:
         # The resource tracker, which multiprocessing starts on the first spawn, unblocks SIGINT after
         # starting (it ignores SIGINT itself): start it before SIGINT is blocked here.
         multiprocessing.resource_tracker.ensure_running()
@@ -138,10 +131,7 @@ def _spawning() -> Iterator[list[bool]]:
         try:
             yield held
         finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a pending Ctrl-C reaches ``hold`` now
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a pending Ctrl-C is held now
 
 
 def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection) -> None:

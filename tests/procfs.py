@@ -69,6 +69,16 @@ def cmdline(pid: int) -> str:
         return ""
 
 
+def maps(pid: int, fragment: str) -> bool:
+    """True if a file whose path contains ``fragment`` is mapped into ``pid`` (e.g. an extension module
+    it imported); False if not, or if the process is gone."""
+    try:
+        with open(f"/proc/{pid}/maps") as f:
+            return any(fragment in line for line in f)
+    except OSError:
+        return False
+
+
 def sigint_shielded(pid: int) -> bool | None:
     """True if SIGINT is blocked (in the main thread) or ignored by ``pid``: a Ctrl-C would not reach its
     Python code; None if the process is gone."""

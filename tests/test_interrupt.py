@@ -6,6 +6,10 @@ Whenever it lands: exit status 130, one line on stderr and no traceback (from th
 child), every process of the group gone, and — once the launch got as far as its run folder — a
 closed log that ``coloco inspect`` reads, with the run's metadata, and a summary saying when the
 run was interrupted.
+
+The moments count from the launcher's import of its sub-commands (numpy mapped into it): before
+that, in Python's own start-up (``site``) and the import of ``coloco.cli``, a Ctrl-C is Python's
+and can still print a traceback — the first few hundred ms, out of coloco's reach.
 """
 
 from __future__ import annotations
@@ -117,10 +121,16 @@ def assert_stopped_cleanly(r: Interrupted) -> dict | None:
     return summary
 
 
-@pytest.mark.parametrize("seconds", [0.3, 1.0, 2.5])
+@pytest.mark.parametrize("seconds", [0.0, 0.3, 1.0, 2.5])
 def test_ctrl_c_at_a_moment_after_the_start(tmp_path: Path, seconds: float) -> None:
-    r = interrupt_launch(tmp_path, lambda _proc, _out, t: t >= seconds)
-    assert_stopped_cleanly(r)
+    since: list[float] = []
+
+    def moment(proc: subprocess.Popen, _out: Path, t: float) -> bool:
+        if not since and procfs.maps(proc.pid, "_multiarray_umath"):  # main() imports the sub-commands
+            since.append(t)
+        return bool(since) and t - since[0] >= seconds
+
+    assert_stopped_cleanly(interrupt_launch(tmp_path, moment))
 
 
 def test_ctrl_c_once_the_run_folder_exists(tmp_path: Path) -> None:
