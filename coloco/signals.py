@@ -1,10 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """Holding a Ctrl-C back through a stretch of work that must not be cut in the middle.
 
-A KeyboardInterrupt raised inside an import or a process spawn leaves things half done (and when
-it passes through Python code an extension module runs, CPython afterwards ends the process with
-SIGINT whatever status the command returns). Inside :func:`held_sigint` a Ctrl-C only sets a flag;
-the caller looks at it when the stretch is over and stops as it sees fit.
+A KeyboardInterrupt raised inside an import or a process spawn leaves things half done (a child
+started but not yet tracked; once, while the command line imported its sub-commands, the launcher
+then exited by SIGINT instead of with its status 130). Inside :func:`held_sigint` a Ctrl-C only sets
+a flag; the caller looks at it when the stretch is over and stops as it sees fit.
 """
 
 from __future__ import annotations
