@@ -121,6 +121,7 @@ def assert_stopped_cleanly(r: Interrupted) -> dict | None:
     return summary
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seconds", [0.0, 0.3, 1.0, 2.5])
 def test_ctrl_c_at_a_moment_after_the_start(tmp_path: Path, seconds: float) -> None:
     since: list[float] = []
@@ -133,12 +134,14 @@ def test_ctrl_c_at_a_moment_after_the_start(tmp_path: Path, seconds: float) -> N
     assert_stopped_cleanly(interrupt_launch(tmp_path, moment))
 
 
+@pytest.mark.slow
 def test_ctrl_c_once_the_run_folder_exists(tmp_path: Path) -> None:
     r = interrupt_launch(tmp_path, lambda _proc, out, _t: out.exists())
     summary = assert_stopped_cleanly(r)
     assert summary is not None and summary["interrupted"] == "start-up"
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_the_children_start(tmp_path: Path) -> None:
     exposed: list[str] = []
 
@@ -156,12 +159,14 @@ def test_ctrl_c_while_the_children_start(tmp_path: Path) -> None:
     assert exposed == []
 
 
+@pytest.mark.slow
 def test_ctrl_c_once_the_recorder_opened_its_log(tmp_path: Path) -> None:
     r = interrupt_launch(tmp_path, lambda _proc, out, _t: (out / "log.mcap").exists())
     summary = assert_stopped_cleanly(r)
     assert summary is not None and summary["interrupted"] in ("start-up", "run")
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_the_run_ticks_keeps_its_summary(tmp_path: Path) -> None:
     def ticking(_proc: subprocess.Popen, out: Path, _t: float) -> bool:
         log = out / "log.mcap"

@@ -103,6 +103,7 @@ def test_an_output_that_is_a_folder_or_the_input_is_refused(capsys, tmp_path: Pa
     assert copy.read_bytes() == LOG.read_bytes()
 
 
+@pytest.mark.slow
 def test_the_console_command_prints_no_traceback(a_file: Path) -> None:
     """The issue's two examples, as a user types them (a file as the run folder; a log under /proc)."""
     for argv, path in ((["launch", str(SCENARIO), "--out", str(a_file)], a_file),
