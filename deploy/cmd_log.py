@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from coloco.bus.log_reader import export_json, inspect, repair
+from coloco.outputs import check_out_file
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -93,6 +94,7 @@ def run_inspect(args: argparse.Namespace, out: TextIO | None = None) -> int:
 def run_export(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """``coloco export``: write the JSON-encoded copy, or the Foxglove scene."""
     out = out or sys.stdout
+    check_out_file(args.out, inputs=[args.log])
     if getattr(args, "format", "json") == "foxglove":
         from coloco.deploy.foxglove.export import export_foxglove  # foxglove-sdk, on demand
         from coloco.errors import ConfigError
@@ -114,6 +116,7 @@ def run_export(args: argparse.Namespace, out: TextIO | None = None) -> int:
 def run_repair(args: argparse.Namespace, out: TextIO | None = None) -> int:
     """``coloco repair``: write the closed, indexed copy."""
     out = out or sys.stdout
+    check_out_file(args.out, inputs=[args.log])
     counts = repair(args.log, args.out)
     state = "was already closed" if counts["source_complete"] else f"was not closed ({counts['stop_reason']})"
     out.write(f"{args.log} {state}; wrote {args.out}: {counts['messages']} messages on "
