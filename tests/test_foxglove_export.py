@@ -389,3 +389,10 @@ def test_an_envelope_that_does_not_decode_shows_nothing_but_releases_what_is_due
     broken = dataclasses.replace(sent[1].envelope, tick=arrival, body={"planner": "supervisor"})
     out = b.on_envelope(broken, {})
     assert out and all(e.topic == "/events" and "arrived after" in _log(e).message for e in out)
+
+
+def test_export_checks_its_output_before_reading_the_log(tmp_path: Path, capsys) -> None:
+    assert main(["export", str(REDUCED_LOG), "--format", "foxglove", "--out", str(tmp_path)]) == 2
+    assert "is a folder, not a file" in capsys.readouterr().err
+    assert main(["export", str(REDUCED_LOG), "--format", "foxglove", "--out", str(REDUCED_LOG)]) == 2
+    assert "is the input file itself" in capsys.readouterr().err
