@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """The interconnected linear inverted pendulum (LIP) network of paper Sec. 2.
 
-Agents ``1 … N`` sit on an open path graph 1–2–…–N. Agent ``i`` has its centre of mass (COM)
+Agents ``1 … N`` sit on a connected team graph: the paper's open path 1–2–…–N by default, or any
+edge list (trees, stars, cycles such as a rigid triangle or a ring). Agent ``i`` has its centre of mass (COM)
 ``r_i ∈ R²`` in the horizontal plane of the world frame (x, y, metres) at constant height ℓ
 and its centre of pressure (COP) ``u_i ∈ R²`` (world frame, metres). The holonomic constraints
-``‖r_i − r_{i+1}‖² = c_i`` (Eq. 2) are held by interaction forces ``(r_i − r_j) λ_ij`` (N)
+``‖r_a − r_b‖² = c_k`` for every edge k = (a, b) (Eq. 2) are held by interaction forces ``(r_i − r_j) λ_ij`` (N)
 whose multipliers solve ``Λ_N(r) λ = b(r, ṙ, u)`` (Eq. 5). The equations of motion are
 Eq. (6): ``r̈ = (g/ℓ)(r − u) + (1/m) L(λ) r``.
 
@@ -15,10 +16,11 @@ Layouts used everywhere in coloco:
   and metres per second;
 - the network input is ``u = [u_1x, u_1y, …, u_Ny]`` (2N,), metres.
 
-With ``e_k = r_k − r_{k+1}`` and the constraint Jacobian ``J`` (row k: ``e_kᵀ`` at agent k,
-``−e_kᵀ`` at agent k+1), one has ``Λ_N = J Jᵀ``, interaction forces ``Jᵀ λ = L(λ) r`` and
-``b = −m ‖ė‖² − (m g/ℓ) J (r − u)``: this is the printed Eq. (5) (no sign change was needed,
-see docs/EQUATIONS.md). Jacobians are analytic; the tests compare them with finite
+With ``e_k = r_a − r_b`` for edge k = (a, b) (0-based agents; on the path edge k is (k, k+1)) and
+the constraint Jacobian ``J`` (row k: ``e_kᵀ`` at agent a, ``−e_kᵀ`` at agent b), one has
+``Λ = J Jᵀ = (D Dᵀ) ∘ (e eᵀ)`` (D the signed incidence, ∘ the entrywise product), interaction forces
+``Jᵀ λ = L(λ) r`` and ``b = −m ‖ė‖² − (m g/ℓ) J (r − u)``: on the path this is the printed Eq. (5)
+(no sign change was needed, see docs/EQUATIONS.md). Jacobians are analytic; the tests compare them with finite
 differences, with Example 1's closed form for N = 2 and with the constraint identity (4).
 """
 
@@ -251,64 +253,168 @@ class IndependentLIP(LIPNetwork):
         return a, self.omega2 * eye, np.zeros_like(eye), -self.omega2 * eye
 
 
+Edge = tuple[int, int]
+
+
+def path_graph(n_agents: int) -> tuple[Edge, ...]:
+    """The paper's open path 1–2–…–N as 0-based edges ((0, 1), (1, 2), …)."""
+    return tuple((k, k + 1) for k in range(n_agents - 1))
+
+
+def validate_graph(n_agents: int, edges, starts: Array | None = None, lengths: Array | None = None,
+                   tol: float = 1e-6) -> tuple[Edge, ...]:  # fmt: skip
+    """Check a team graph and return its edges as 0-based int pairs; raise a one-line ValueError otherwise.
+
+    ``edges`` are 0-based pairs (a, b); messages name agents and edges 1-based, as scenario files do.
+    Rejected: an edge that is not a pair, references an agent outside 1 … N, joins an agent to itself,
+    or repeats an edge (in either direction); a disconnected graph; with ``starts`` (N, 2) m, constraints
+    that are dependent there (rank J < number of edges, e.g. a triangle of collinear agents, or more
+    edges than 2N − 3) or coincident neighbours; with ``lengths`` (one per edge, m), starts whose edge
+    lengths differ from them by more than ``tol`` (m).
+    """
+    n = int(n_agents)
+    out: list[Edge] = []
+    seen: set[frozenset[int]] = set()
+    for k, edge in enumerate(edges):
+        pair = tuple(edge)
+        if len(pair) != 2 or not all(isinstance(v, (int, np.integer)) for v in pair):
+            raise ValueError(f"graph edge {k + 1} must be a pair of agent numbers, got {list(edge)!r}")
+        a, b = int(pair[0]), int(pair[1])
+        for v in (a, b):
+            if not 0 <= v < n:
+                raise ValueError(f"graph edge {k + 1} [{a + 1}, {b + 1}] names agent {v + 1}, but the team has "
+                                 f"agents 1 … {n}")  # fmt: skip
+        if a == b:
+            raise ValueError(f"graph edge {k + 1} [{a + 1}, {b + 1}] joins agent {a + 1} to itself")
+        key = frozenset((a, b))
+        if key in seen:
+            raise ValueError(f"graph edge {k + 1} [{a + 1}, {b + 1}] repeats an earlier edge")
+        seen.add(key)
+        out.append((a, b))
+    if not out:
+        raise ValueError(f"the graph has no edges; a team of {n} agents needs at least {n - 1}")
+    parent = list(range(n))
+
+    def root(v: int) -> int:
+        while parent[v] != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        return v
+
+    for a, b in out:
+        parent[root(a)] = root(b)
+    groups = {root(v) for v in range(n)}
+    if len(groups) > 1:
+        alone = sorted(v + 1 for v in range(n) if root(v) != root(0))
+        raise ValueError(f"the graph is disconnected: agents {alone} are not linked to agent 1")
+    if starts is not None:
+        R = np.asarray(starts, float).reshape(n, 2)
+        heads, tails = np.array([e[0] for e in out]), np.array([e[1] for e in out])
+        e = R[heads] - R[tails]
+        dist = np.linalg.norm(e, axis=1)
+        for k in np.flatnonzero(dist < InterconnectedLIP.min_edge_length):
+            a, b = out[k]
+            raise ValueError(f"graph edge {k + 1} [{a + 1}, {b + 1}]: the agents start at the same point")
+        if lengths is not None:
+            L = np.asarray(lengths, float).ravel()
+            if L.shape != (len(out),):
+                raise ValueError(f"{len(L)} bar lengths given for {len(out)} graph edges")
+            bad = np.abs(dist - L) > tol
+            if np.any(bad):
+                k = int(np.argmax(bad))
+                a, b = out[k]
+                raise ValueError(f"graph edge {k + 1} [{a + 1}, {b + 1}]: the starts are {dist[k]:.6g} m apart, "
+                                 f"the bar is {L[k]:.6g} m long")  # fmt: skip
+        D = np.zeros((len(out), n))
+        D[np.arange(len(out)), heads] = 1.0
+        D[np.arange(len(out)), tails] = -1.0
+        J = np.einsum("kc,kcj->kj", e, np.kron(D, np.eye(2)).reshape(len(out), 2, 2 * n))
+        sv = np.linalg.svd(J / dist.max(), compute_uv=False)
+        rank = int(np.sum(sv > 1e-9 * max(1.0, sv[0])))
+        if rank < len(out):
+            raise ValueError(f"the graph's {len(out)} bar constraints are dependent at the start positions "
+                             f"(rank {rank}): e.g. a cycle of collinear agents, or more than 2N − 3 = {2 * n - 3} "
+                             f"bars")  # fmt: skip
+    return tuple(out)
+
+
 class InterconnectedLIP(LIPNetwork):
-    """The interconnected LIP network on the open path graph 1–2–…–N (paper Eqs. 3–6)."""
+    """The interconnected LIP network (paper Eqs. 3–6) on a connected team graph (default: the open path)."""
 
     #: Edges shorter than this (m) count as coincident neighbours.
     min_edge_length = 1e-9
 
     def __init__(self, n_agents: int, mass: float = 35.0, height: float = 0.5, g: float = 9.81,
-                 link_lengths: Array | None = None, link_hold: float = 0.0):  # fmt: skip
-        """``link_lengths`` (N−1,) m and ``link_hold`` ω_h (rad/s): a planner's variant whose links are
-        pulled back to those lengths (critically damped, ``φ̈ + 2ω_h φ̇ + ω_h² φ = 0`` with
-        ``φ_k = ½(‖e_k‖² − c_k)``, docs/EQUATIONS.md); ω_h = 0 (default) is the paper's network."""
+                 link_lengths: Array | None = None, link_hold: float = 0.0,
+                 graph=None):  # fmt: skip
+        """``link_lengths`` (one per edge) m and ``link_hold`` ω_h (rad/s): a planner's variant whose links
+        are pulled back to those lengths (critically damped, ``φ̈ + 2ω_h φ̇ + ω_h² φ = 0`` with
+        ``φ_k = ½(‖e_k‖² − c_k)``, docs/EQUATIONS.md); ω_h = 0 (default) is the paper's network.
+        ``graph``: 0-based edges (a, b), ``e_k = r_a − r_b``; None is the path (0, 1), (1, 2), …. Only the
+        graph's structure is checked here (:func:`validate_graph` without positions)."""
         super().__init__(n_agents, mass, height, g)
         if self.n_agents < 2:
             raise ValueError(f"an interconnected network needs at least 2 agents, got {n_agents}")
         n = self.n_agents
+        path = path_graph(n)
+        self.graph: tuple[Edge, ...] = path if graph is None else validate_graph(n, graph)
+        #: True on the paper's path 1–2–…–N (its tridiagonal Λ is filled directly, as before graphs existed).
+        self.is_path = self.graph == path
+        m = self.n_edges
         if not (np.isfinite(link_hold) and link_hold >= 0.0):
             raise ValueError(f"link_hold must be a finite rate ≥ 0 (rad/s), got {link_hold!r}")
         if link_hold > 0.0 and link_lengths is None:
             raise ValueError("link_hold > 0 needs the link_lengths to hold")
         self.link_hold = float(link_hold)
-        #: Squared link lengths c_k (N−1,) m² that ``link_hold`` restores (zeros when off).
-        self.link_c = (np.zeros(n - 1) if link_lengths is None
-                       else np.asarray(link_lengths, float).reshape(n - 1) ** 2)  # fmt: skip
-        # Edge incidence E = D ⊗ I₂, D[k, k] = 1, D[k, k+1] = −1 (2(N−1), 2N).
-        D = np.zeros((n - 1, n))
-        D[np.arange(n - 1), np.arange(n - 1)] = 1.0
-        D[np.arange(n - 1), np.arange(1, n)] = -1.0
+        #: Squared link lengths c_k (one per edge) m² that ``link_hold`` restores (zeros when off).
+        self.link_c = (np.zeros(m) if link_lengths is None
+                       else np.asarray(link_lengths, float).reshape(m) ** 2)  # fmt: skip
+        self._heads = np.array([a for a, _ in self.graph], dtype=np.int64)
+        self._tails = np.array([b for _, b in self.graph], dtype=np.int64)
+        # Signed incidence D (m, N): +1 at the edge's first agent, −1 at its second; E = D ⊗ I₂ (2m, 2N).
+        D = np.zeros((m, n))
+        D[np.arange(m), self._heads] = 1.0
+        D[np.arange(m), self._tails] = -1.0
+        self._D = D
+        self._DDt = D @ D.T  # 2 on the diagonal, ±1 where two edges share an agent
         self._E = np.kron(D, np.eye(2))
-        # Placement tensor: _placement[k, c, 2k + c] = 1, _placement[k, c, 2k + 2 + c] = −1.
-        self._placement = self._E.reshape(n - 1, 2, 2 * n)
-        m = n - 1
+        # Placement tensor: _placement[k, c, 2a + c] = 1, _placement[k, c, 2b + c] = −1.
+        self._placement = self._E.reshape(m, 2, 2 * n)
         self._diag = np.arange(m) * (m + 1)
         self._upper = np.arange(m - 1) * (m + 1) + 1
         self._lower = np.arange(1, m) * (m + 1) - 1
 
+    # -- the graph ----------------------------------------------------------------------------
+    @property
+    def n_edges(self) -> int:
+        """Number of bars (edges of the team graph)."""
+        return len(self.graph)
+
+    def incident_edges(self, agent: int) -> tuple[tuple[int, int, int], ...]:
+        """Edges at ``agent`` (0-based) as (edge index, neighbour, sign): the force of edge k on the agent
+        is ``sign · e_k λ_k`` (+1 if the agent is the edge's first end)."""
+        return tuple((k, b if a == agent else a, 1 if a == agent else -1)
+                     for k, (a, b) in enumerate(self.graph) if agent in (a, b))  # fmt: skip
+
     # -- the paper's objects ------------------------------------------------------------------
     def edges(self, r: Array) -> Array:
-        """Edge vectors ``e_k = r_k − r_{k+1}`` (N−1, 2), metres."""
+        """Edge vectors ``e_k = r_a − r_b`` (n_edges, 2), metres."""
         R = np.asarray(r, float).reshape(self.n_agents, 2)
-        return R[:-1] - R[1:]
+        if self.is_path:
+            return R[:-1] - R[1:]
+        return R[self._heads] - R[self._tails]
 
     def constraint_jacobian(self, r: Array) -> Array:
-        """J (N−1, 2N): row k holds ``e_kᵀ`` at agent k and ``−e_kᵀ`` at agent k+1 (½ ∂‖e_k‖²/∂r)."""
+        """J (n_edges, 2N): row k holds ``e_kᵀ`` at agent a and ``−e_kᵀ`` at agent b (½ ∂‖e_k‖²/∂r)."""
         return self._edge_rows(self.edges(r))
 
     def Lambda(self, r: Array) -> Array:
-        """Λ_N(r) (N−1, N−1) of Eq. (5): ``2‖e_k‖²`` on the diagonal, ``−e_kᵀ e_{k+1}`` beside it."""
-        e = self.edges(r)
-        n1 = self.n_agents - 1
-        L = np.zeros((n1, n1))
-        L[np.arange(n1), np.arange(n1)] = 2.0 * np.einsum("ij,ij->i", e, e)
-        off = -np.einsum("ij,ij->i", e[:-1], e[1:])
-        L[np.arange(n1 - 1), np.arange(1, n1)] = off
-        L[np.arange(1, n1), np.arange(n1 - 1)] = off
-        return L
+        """Λ(r) = J Jᵀ (n_edges, n_edges) of Eq. (5): ``2‖e_k‖²`` on the diagonal, ``±e_kᵀ e_l`` where
+        edges k and l share an agent (on the path: ``−e_kᵀ e_{k+1}`` beside the diagonal)."""
+        return self._lambda_matrix(self.edges(r))
 
     def b(self, r: Array, rdot: Array, u: Array) -> Array:
-        """b(r, ṙ, u) (N−1,) of Eq. (5), in N·m: ``(mg/ℓ)e_kᵀ(u_k − u_{k+1}) − (mg/ℓ)‖e_k‖² − m‖ė_k‖²``,
+        """b(r, ṙ, u) (n_edges,) of Eq. (5), in N·m: ``(mg/ℓ)e_kᵀ(u_a − u_b) − (mg/ℓ)‖e_k‖² − m‖ė_k‖²``,
         minus ``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` with the link hold."""
         e, ed = self.edges(r), self.edges(rdot)
         du = self.edges(u)
@@ -321,7 +427,7 @@ class InterconnectedLIP(LIPNetwork):
         )
 
     def _hold_term(self, e: Array, ed: Array) -> Array | float:
-        """``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` (N−1,) N·m, the link hold's part of −b (0.0 when off)."""
+        """``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` (n_edges,) N·m, the link hold's part of −b (0.0 when off)."""
         w = self.link_hold
         if w == 0.0:
             return 0.0
@@ -329,10 +435,11 @@ class InterconnectedLIP(LIPNetwork):
         return self.mass * (2.0 * w * np.einsum("ij,ij->i", e, ed) + w * w * phi)
 
     def multipliers(self, r: Array, rdot: Array, u: Array) -> Array:
-        """Lagrange multipliers λ (N−1,) in N/m, ``λ_k = λ_{k,k+1}`` (Eq. 5, Theorem 1)."""
+        """Lagrange multipliers λ (n_edges,) in N/m, one per edge (Eq. 5, Theorem 1)."""
         rf, rdf, uf = self._flat(r, rdot, u)
-        self._check_edges(np.einsum("ij,ij->i", self.edges(rf), self.edges(rf)))
-        return np.linalg.solve(self.Lambda(rf), self.b(rf, rdf, uf))
+        e = self.edges(rf)
+        self._check_edges(np.einsum("ij,ij->i", e, e))
+        return np.linalg.solve(self._lambda_matrix(e), self.b(rf, rdf, uf))
 
     def laplacian(self, lam: Array) -> Array:
         """Weighted Laplacian L(λ) (2N, 2N) of Eq. (6); ``L(λ) r`` are the interaction forces (N)."""
@@ -364,33 +471,48 @@ class InterconnectedLIP(LIPNetwork):
         return np.concatenate([r, rd - J.T @ np.linalg.solve(J @ J.T, J @ rd)])
 
     # -- internals ----------------------------------------------------------------------------
+    def _lambda_matrix(self, e: Array) -> Array:
+        """Λ = J Jᵀ from the edge vectors: the path's tridiagonal fill, else ``(D Dᵀ) ∘ (e eᵀ)``."""
+        if not self.is_path:
+            return self._DDt * (e @ e.T)
+        m = self.n_edges
+        L = np.zeros((m, m))
+        L.flat[self._diag] = 2.0 * np.einsum("ij,ij->i", e, e)
+        off = -np.einsum("ij,ij->i", e[:-1], e[1:])
+        L.flat[self._upper] = off
+        L.flat[self._lower] = off
+        return L
+
     def _edge_rows(self, v: Array) -> Array:
-        """Rows ``v_kᵀ`` at agent k and ``−v_kᵀ`` at agent k+1: (N−1, 2) → (N−1, 2N), batched."""
+        """Rows ``v_kᵀ`` at agent a and ``−v_kᵀ`` at agent b: (n_edges, 2) → (n_edges, 2N), batched."""
         return np.einsum("...kc,kcj->...kj", v, self._placement)
+
+    def _edge_diff(self, V: Array) -> Array:
+        """``V_a − V_b`` per edge for per-agent rows V (N, 2) → (n_edges, 2)."""
+        if self.is_path:
+            return V[:-1] - V[1:]
+        return V[self._heads] - V[self._tails]
 
     def _check_edges(self, ee: Array) -> None:
         bad = ~(ee >= self.min_edge_length**2)
         if np.any(bad):
             k = int(np.argmax(bad))
+            a, b = self.graph[k]
             raise CoincidentNeighboursError(
-                f"agents {k + 1} and {k + 2} are coincident (|r_{k + 1} - r_{k + 2}| = "
+                f"agents {a + 1} and {b + 1} are coincident (|r_{a + 1} - r_{b + 1}| = "
                 f"{np.sqrt(ee[k]) if ee[k] >= 0 else ee[k]:.3g} m): Λ_N is singular and λ is undefined (Theorem 1)"
             )
 
     def _accel_jac(self, r, rdot, u, jac):
         n = self.n_agents
         R, Rd, U = r.reshape(n, 2), rdot.reshape(n, 2), u.reshape(n, 2)
-        e, ed, du = R[:-1] - R[1:], Rd[:-1] - Rd[1:], U[:-1] - U[1:]
+        e, ed, du = self._edge_diff(R), self._edge_diff(Rd), self._edge_diff(U)
         ee = np.einsum("ij,ij->i", e, e)
         self._check_edges(ee)
         mg_l = self.mass * self.omega2
         b = mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
         b -= self._hold_term(e, ed)
-        Lam = np.zeros((n - 1, n - 1))
-        Lam.flat[self._diag] = 2.0 * ee
-        off = -np.einsum("ij,ij->i", e[:-1], e[1:])
-        Lam.flat[self._upper] = off
-        Lam.flat[self._lower] = off
+        Lam = self._lambda_matrix(e)
         if not jac:
             lam = np.linalg.solve(Lam, b)
             J = self._edge_rows(e)
@@ -402,11 +524,11 @@ class InterconnectedLIP(LIPNetwork):
         a = self.omega2 * (r - u) + phi / self.mass
         Lap = (self._E.T * np.repeat(lam, 2)) @ self._E  # L(λ)
         dphi = phi.reshape(n, 2)
-        # ∂(Λλ)/∂r at fixed λ = Φ + J L(λ) with Φ row k = (φ_k − φ_{k+1})ᵀ at agent k, minus at k+1;
+        # ∂(Λλ)/∂r at fixed λ = Φ + J L(λ) with Φ row k = (φ_a − φ_b)ᵀ at agent a, minus at b;
         # ∂b/∂r = (mg/ℓ) rows(Δu − 2e), ∂b/∂ṙ = −2m rows(ė), ∂b/∂u = (mg/ℓ) J.
         # The link hold adds −m(2ω_h ė + ω_h² e) to ∂b/∂r and −2mω_h e to ∂b/∂ṙ (per edge, as rows).
         w, m = self.link_hold, self.mass
-        d_r = mg_l * (du - 2.0 * e) - (dphi[:-1] - dphi[1:]) - m * (2.0 * w * ed + w * w * e)
+        d_r = mg_l * (du - 2.0 * e) - self._edge_diff(dphi) - m * (2.0 * w * ed + w * w * e)
         rows = self._edge_rows(np.stack([d_r, -2.0 * m * ed - 2.0 * m * w * e]))
         rhs = np.concatenate([rows[0] - J @ Lap, rows[1], mg_l * J], axis=1)
         dlam = Lam_inv @ rhs
