@@ -1,0 +1,262 @@
+# SPDX-License-Identifier: Apache-2.0
+"""One agent's event-based MPC over its own LIP: the node QP of the distributed planners.
+
+Agent i's model is its own LIP with the interaction force of its bars as an input,
+``r̈_i = (g/ℓ)(r_i − u_i) + a_i``, ``a_i = f_i / m`` (m/s², world frame), discretised exactly with
+the COP and the force held over each sample (zero-order hold: the model is linear, so this is
+its exact flow). The force per sample is ``a_i = â_j + N_j τ_j``: a known part ``â_j`` (2,) and,
+optionally, ``n_force`` decision variables ``τ_j`` (m/s², one per incident bar) along given
+directions ``N_j`` (2, n_force). Decision variables per stage j = 0 … N_h − 1, in this order:
+``w_j`` (2, the COP parameters of :mod:`coloco.models.cop`), ``τ_j`` (n_force), ``x_{j+1}`` (4).
+
+Constraints as in :class:`~coloco.supervisor.mpc.SupervisoryMPC` for one agent: the dynamics,
+the support polygon (box on w) and the friction pyramid ``|r − u|_{x,y} ≤ μℓ/√2``.
+Cost: the MPC's ``Σ_j ‖x_{j+1} − x^des‖²_W + R‖u_j‖²`` (W = Q I, P I at the last stage) plus
+caller-given terms on the predicted positions, ``½ r_tᵀ H_t r_t + g_tᵀ r_t`` (t = 1 … N_h, H_t
+(2, 2) symmetric), and on the forces, ``½ ρ_τ ‖τ_j‖² + h_jᵀ τ_j``: the agreement term of the
+one-step-delay planner and the augmented-Lagrangian terms of ADMM both take this form. The
+sparsity pattern never changes (H_t and N_j are full 2 × 2 and 2 × n_force blocks), so PIQP is
+set up once and updated in place; the QP's size, (6 + n_force) N_h variables, does not grow
+with the team.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import piqp
+from numpy.typing import NDArray
+
+from coloco.models.cop import parametrize_support
+from coloco.models.gait import AgentGait
+from coloco.models.lip import expm_taylor
+from coloco.supervisor.mpc import MPCSettings, PlanningError
+from coloco.supervisor.sparse_pattern import FixedPattern
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LocalPlan:
+    """One agent's optimal trajectory from event sample ``sample``.
+
+    Attributes:
+        sample: event sample index k.
+        states: own predicted states (r, ṙ) x_{k+j|k}, j = 0 … N_h, shape (N_h + 1, 4), m and m/s.
+        cops: own optimal COPs, shape (N_h, 2), world frame, m.
+        forces: the force decision variables τ (N_h, n_force), m/s² (empty columns when n_force = 0).
+        iterations: PIQP iterations.
+        solve_ms: time of the solver call (ms).
+    """
+
+    sample: int
+    states: Array
+    cops: Array
+    forces: Array
+    iterations: int
+    solve_ms: float
+
+
+def _blocks(count: int, nr: int, nc: int, corner) -> tuple[Array, Array, Array]:
+    """Rows, columns and zero values of ``count`` dense nr × nc blocks at ``corner(j) = (row0, col0)``."""
+    rows, cols = [], []
+    for j in range(count):
+        r0, c0 = corner(j)
+        r, c = np.meshgrid(np.arange(nr) + r0, np.arange(nc) + c0, indexing="ij")
+        rows.append(r.ravel())
+        cols.append(c.ravel())
+    return np.concatenate(rows), np.concatenate(cols), np.zeros(count * nr * nc)
+
+
+class LocalLIPQP:
+    """The node QP of one agent (fixed pattern, PIQP updated in place)."""
+
+    def __init__(self, gait: AgentGait, settings: MPCSettings | None = None, n_force: int = 0,
+                 mass: float = 35.0, height: float = 0.5, g: float = 9.81):  # fmt: skip
+        self.settings = settings = settings or MPCSettings()
+        self.gait = gait
+        sched = gait.schedule
+        self.sample_time = Ts = sched.sample_time
+        self.samples_per_domain = sched.samples_per_domain
+        self.horizon = Nh = settings.horizon_domains * sched.samples_per_domain
+        self.n_force = nf = int(n_force)
+        self.mass, self.height = float(mass), float(height)
+        self.omega2 = w2 = g / height
+        self._ns = ns = 2 + nf + 4
+        self._friction_bound = settings.friction * height / math.sqrt(2.0)
+        # Exact discretisation of ṙ = v, v̇ = ω² r − ω² u + a with u and a held over T_s.
+        M = np.zeros((8, 8))
+        M[0:2, 2:4] = np.eye(2)
+        M[2:4, 0:2] = w2 * np.eye(2)
+        M[2:4, 4:6] = -w2 * np.eye(2)
+        M[2:4, 6:8] = np.eye(2)
+        E = expm_taylor(M * Ts)
+        self.A, self.Bu, self.Ba = E[:4, :4].copy(), E[:4, 4:6].copy(), E[:4, 6:8].copy()
+        # Per-domain support parametrisation, tabulated once.
+        m = sched.n_domains
+        self._centers = np.empty((m + 1, 2))
+        self._axes = np.empty((m + 1, 2, 2))
+        self._lower = np.empty((m + 1, 2))
+        self._upper = np.empty((m + 1, 2))
+        for d in range(1, m + 1):
+            par = parametrize_support(*gait.support(d))
+            self._centers[d], self._axes[d] = par.center, par.axes
+            self._lower[d], self._upper[d] = par.lower, par.upper
+        self._ref = gait.reference_line()
+        # -- the fixed pattern --
+        nz = Nh * ns
+        self._wc = np.array([j * ns + c for j in range(Nh) for c in range(2)])
+        self._tc = np.array([j * ns + 2 + c for j in range(Nh) for c in range(nf)], dtype=np.int64)
+        self._xc = np.array([j * ns + 2 + nf + c for j in range(Nh) for c in range(4)])
+        eq = FixedPattern(Nh * 4, nz)
+        for j in range(Nh):
+            eq.add_block(4 * j, j * ns + 2 + nf, np.eye(4))
+            if j > 0:
+                eq.add_block(4 * j, (j - 1) * ns + 2 + nf, -self.A)
+        self._slot_BT = eq.add_entries(*_blocks(Nh, 4, 2, lambda j: (4 * j, j * ns)))
+        self._slot_BN = eq.add_entries(*_blocks(Nh, 4, nf, lambda j: (4 * j, j * ns + 2))) if nf else None
+        self._eq, self._Aeq = eq, eq.freeze()
+        ineq = FixedPattern(Nh * 2, nz)
+        for j in range(1, Nh):
+            ineq.add_block(2 * j, (j - 1) * ns + 2 + nf, np.eye(2))
+        self._slot_T = ineq.add_entries(*_blocks(Nh, 2, 2, lambda j: (2 * j, j * ns)))
+        self._ineq, self._G = ineq, ineq.freeze()
+        cost = FixedPattern(nz, nz)
+        up = (np.array([0, 0, 1]), np.array([0, 1, 1]))
+        w0c = np.arange(Nh)[:, None] * ns
+        self._slot_Pw = cost.add_entries((w0c + up[0]).ravel(), (w0c + up[1]).ravel(), np.zeros(3 * Nh))
+        x0c = np.arange(Nh) * ns + 2 + nf
+        self._slot_Pr = cost.add_entries((x0c[:, None] + up[0]).ravel(), (x0c[:, None] + up[1]).ravel(),
+                                         np.zeros(3 * Nh))  # fmt: skip
+        wx = np.array([settings.terminal_weight if j == Nh - 1 else settings.state_weight for j in range(Nh)])
+        self._wx = wx
+        cost.add_entries(np.repeat(x0c, 2) + np.tile([2, 3], Nh), np.repeat(x0c, 2) + np.tile([2, 3], Nh),
+                         np.repeat(2.0 * wx, 2))  # fmt: skip
+        self._slot_Pt = cost.add_entries(self._tc, self._tc, np.ones(len(self._tc))) if nf else None
+        self._cost, self._P = cost, cost.freeze()
+        self._beq = np.zeros(Nh * 4)
+        self._c = np.zeros(nz)
+        self._h_l = np.zeros(Nh * 2)
+        self._h_u = np.zeros(Nh * 2)
+        self._x_l = np.full(nz, -np.inf)
+        self._x_u = np.full(nz, np.inf)
+        self._solver: piqp.SparseSolver | None = None
+        self._last_doms: Array | None = None
+        self._last_dirs: Array | None = None
+        self._last_rho: float | None = None
+
+    @property
+    def n_variables(self) -> int:
+        return self.horizon * self._ns
+
+    def reference(self, times: Array) -> tuple[Array, Array]:
+        """Own desired COM positions and velocities (len(times), 2) (the MPC's reference line)."""
+        p0, p1, t1, t2 = self._ref
+        t = np.asarray(times, float)[:, None]
+        span = max(t2 - t1, 1e-12)
+        s = np.clip((t - t1) / span, 0.0, 1.0)
+        moving = (t > t1) & (t < t2)
+        return p0 + s * (p1 - p0), np.where(moving, (p1 - p0) / span, 0.0)
+
+    def domains(self, sample: int) -> Array:
+        """The domain (1-based) of each stage j = 0 … N_h − 1 from event sample ``sample``."""
+        sched = self.gait.schedule
+        return np.minimum(np.arange(sample, sample + self.horizon) // sched.samples_per_domain + 1, sched.n_domains)
+
+    def solve(self, sample: int, x0: Array, known_acc: Array | None = None, force_dirs: Array | None = None,
+              pos_hess: Array | None = None, pos_lin: Array | None = None, force_weight: float = 0.0,
+              force_lin: Array | None = None) -> LocalPlan:  # fmt: skip
+        """Plan from own state ``x0`` (4,) at event sample ``sample``.
+
+        ``known_acc`` (N_h, 2) m/s²: the known interaction acceleration per stage; ``force_dirs`` (N_h, 2,
+        n_force): directions of the force variables; ``pos_hess`` (N_h, 2, 2) and ``pos_lin`` (N_h, 2): the
+        extra position cost on r_1 … r_{N_h}; ``force_weight`` ρ_τ and ``force_lin`` (N_h, n_force): the
+        force cost. Raises :class:`PlanningError` if PIQP does not solve the QP.
+        """
+        Nh, nf, s = self.horizon, self.n_force, self.settings
+        x0 = np.asarray(x0, float)
+        doms = self.domains(sample)
+        centers, axes = self._centers[doms], self._axes[doms]
+        shapes_changed = self._last_doms is None or not np.array_equal(doms, self._last_doms)
+        P_changed = shapes_changed
+        if shapes_changed:
+            self._eq.set(self._slot_BT, -np.einsum("rb,jbc->jrc", self.Bu, axes))
+            self._ineq.set(self._slot_T, -axes)
+            self._ineq.commit()
+            TtT = np.einsum("jab,jac->jbc", axes, axes) * (2.0 * s.input_weight)
+            self._cost.set(self._slot_Pw, TtT.reshape(Nh, 4)[:, [0, 1, 3]])
+            self._last_doms = doms
+        eq_changed = shapes_changed
+        if nf:
+            dirs = np.asarray(force_dirs, float).reshape(Nh, 2, nf)
+            if self._last_dirs is None or not np.array_equal(dirs, self._last_dirs):
+                self._eq.set(self._slot_BN, -np.einsum("rb,jbc->jrc", self.Ba, dirs))
+                self._last_dirs = dirs.copy()
+                eq_changed = True
+            if force_weight != self._last_rho:
+                self._cost.set(self._slot_Pt, np.full(Nh * nf, max(force_weight, 1e-9)))
+                self._last_rho = force_weight
+                P_changed = True
+        if eq_changed:
+            self._eq.commit()
+        # Position block of the cost: 2W I plus the caller's H_t.
+        H = np.zeros((Nh, 2, 2)) if pos_hess is None else np.asarray(pos_hess, float).reshape(Nh, 2, 2)
+        Pr = H + 2.0 * self._wx[:, None, None] * np.eye(2)
+        self._cost.set(self._slot_Pr, Pr.reshape(Nh, 4)[:, [0, 1, 3]])
+        P_changed = True
+        self._cost.commit()
+        # Equality right-hand side: B_u c_j + B_a â_j (+ A x0 at j = 0).
+        acc = np.zeros((Nh, 2)) if known_acc is None else np.asarray(known_acc, float).reshape(Nh, 2)
+        beq = centers @ self.Bu.T + acc @ self.Ba.T
+        beq[0] += self.A @ x0
+        self._beq[:] = beq.ravel()
+        # Friction rows: r_j − c_j − T_j w_j ∈ [−b, b] (r_0 = x0 is known).
+        bound = self._friction_bound
+        shift = centers.copy()
+        shift[0] -= x0[:2]
+        self._h_l[:] = (shift - bound).ravel()
+        self._h_u[:] = (shift + bound).ravel()
+        self._x_l[self._wc] = self._lower[doms].ravel()
+        self._x_u[self._wc] = self._upper[doms].ravel()
+        # Linear cost: −2 W x_des on the states, 2R Tᵀc on w, the caller's terms.
+        pos, vel = self.reference((sample + 1 + np.arange(Nh)) * self.sample_time)
+        xdes = np.concatenate([pos, vel], axis=1)  # (Nh, 4)
+        cx = -2.0 * self._wx[:, None] * xdes
+        if pos_lin is not None:
+            cx[:, :2] += np.asarray(pos_lin, float).reshape(Nh, 2)
+        self._c[self._xc] = cx.ravel()
+        self._c[self._wc] = (2.0 * s.input_weight * np.einsum("jab,ja->jb", axes, centers)).ravel()
+        if nf:
+            self._c[self._tc] = 0.0 if force_lin is None else np.asarray(force_lin, float).ravel()
+        t1 = time.perf_counter()
+        solver = self._solver
+        if solver is None:
+            solver = piqp.SparseSolver()
+            solver.settings.verbose = False
+            solver.setup(self._P, self._c, self._Aeq, self._beq, self._G, self._h_l, self._h_u, self._x_l, self._x_u)
+            self._solver = solver
+        else:
+            changed: dict = {}
+            if P_changed:
+                changed["P"] = self._P
+            if shapes_changed:
+                changed["G"] = self._G
+            if eq_changed:
+                changed["A"] = self._Aeq
+            solver.update(c=self._c, b=self._beq, h_l=self._h_l, h_u=self._h_u, x_l=self._x_l, x_u=self._x_u,
+                          **changed)  # fmt: skip
+        status = solver.solve()
+        t2 = time.perf_counter()
+        if status != piqp.PIQP_SOLVED:
+            raise PlanningError(getattr(status, "name", str(status)), sample)
+        z = np.asarray(solver.result.x)
+        states = np.empty((Nh + 1, 4))
+        states[0] = x0
+        states[1:] = z[self._xc].reshape(Nh, 4)
+        w = z[self._wc].reshape(Nh, 2)
+        cops = centers + np.einsum("jab,jb->ja", axes, w)
+        forces = z[self._tc].reshape(Nh, nf) if nf else np.zeros((Nh, 0))
+        return LocalPlan(sample, states, cops, forces, int(solver.result.info.iter), (t2 - t1) * 1e3)
