@@ -1,0 +1,315 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Distributed planning with a one-step communication delay (``deployment: distributed``).
+
+Every agent solves, at every event (domain start), its own QP (:class:`~coloco.supervisor.local_qp.LocalLIPQP`:
+its LIP, its support polygons and friction, the MPC's horizon and weights) and then sends its predicted
+trajectory to its neighbours on the team graph; it plans with the trajectories its neighbours sent at
+the previous event (Jacobi iteration across events, one event of delay). Two things couple the agents:
+
+- **Interaction forces** (known input of the local QP). For each incident bar k = (a, b),
+  ``e_k = r_a − r_b``, and each stage j, the multiplier is row k of Eq. (5) with the other bars'
+  forces taken from the previous event (one Jacobi step of ``Λ λ = b``):
+  ``λ_k = (b_k − e_kᵀ(F_a^other − F_b^other)) / (2‖e_k‖²)``, with ``b_k`` from the agent's own and the
+  neighbour's predicted positions, velocities and COPs, and ``F_v^other`` the sum of the forces that
+  agent v's other bars exert on v (the agent's own estimates for itself, the neighbour's from its
+  message). The force on the agent is ``±e_k λ_k`` (+ at a).
+- **Agreement on the shared bars** (cost of the local QP). With p_t the neighbour's predicted position
+  and n̂_t the unit vector from it to the agent's own predicted position (both from the previous event)
+  and L_k the bar's length: ``ρ Σ_{t=1}^{N_h} (n̂_tᵀ(r_t − p_t) − L_k)²``, the linearised deviation of the
+  agent's new positions from keeping the bar's length against the neighbour's prediction.
+
+Predictions older than the current event are shifted to it; stages they do not cover are extrapolated
+at constant velocity (COP held at its last offset from the COM, forces held). An agent not heard from is
+taken at rest at its start. Nothing here knows about a bus: :class:`DelayedTeam` holds the N agents and
+moves their :class:`PlanMessage` between them (with an optional per-link delay in events), so that the
+bus wiring only has to carry those messages over the links.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import msgpack
+import numpy as np
+from numpy.typing import NDArray
+
+from coloco.models.gait import AgentGait, TeamGait
+from coloco.models.lip import InterconnectedLIP
+from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
+from coloco.supervisor.mpc import MPCSettings, Plan, PlanningError
+
+Array = NDArray[np.float64]
+#: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).
+AGREEMENT_WEIGHT = 100.0
+
+
+@dataclass(frozen=True)
+class Bar:
+    """One bar at an agent: edge index, the neighbour (0-based), the agent's sign in e_k, length (m)."""
+
+    edge: int
+    neighbour: int
+    sign: int
+    length: float
+
+
+@dataclass(frozen=True)
+class PlanMessage:
+    """What agent ``sender`` sends each neighbour after its event at ``sample``.
+
+    Attributes:
+        sender: 0-based agent index.
+        sample: event sample k of the prediction.
+        states: predicted own states x_{k+j|k}, j = 0 … N_h, (N_h + 1, 4): r (m), ṙ (m/s), world frame.
+        cops: own planned COPs, (N_h, 2) m.
+        bar_forces: per incident edge index, the force (N_h, 2) N that bar exerts on the sender per stage.
+    """
+
+    sender: int
+    sample: int
+    states: Array
+    cops: Array
+    bar_forces: Mapping[int, Array]
+
+    def to_body(self) -> dict:
+        """Plain body (nested lists of floats, as coloco's bus messages encode arrays)."""
+        return {
+            "sender": self.sender,
+            "sample": self.sample,
+            "states": np.asarray(self.states, float).tolist(),
+            "cops": np.asarray(self.cops, float).tolist(),
+            "bar_forces": {str(k): np.asarray(v, float).tolist() for k, v in self.bar_forces.items()},
+        }
+
+    def encoded_bytes(self) -> int:
+        """Size of the msgpack encoding of :meth:`to_body` (bytes; without the bus envelope)."""
+        return len(msgpack.packb(self.to_body(), use_bin_type=True))
+
+
+def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int) -> tuple[Array, Array]:
+    """A prediction made at sample k0 (states (H0 + 1, 4), COPs (H0, 2)) seen from sample k ≥ k0 over
+    ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2); stages past its end are extrapolated
+    at constant velocity, the COP keeping its last offset from the COM."""
+    h0 = len(cops)
+    idx = k - k0 + np.arange(horizon + 1)
+    inside = np.minimum(idx, h0)
+    out = states[inside].copy()
+    beyond = np.maximum(idx - h0, 0) * Ts
+    out[:, :2] += beyond[:, None] * states[h0, 2:]
+    cidx = idx[:-1]
+    u = cops[np.minimum(cidx, h0 - 1)].copy()
+    past = cidx > h0 - 1
+    if np.any(past):
+        offset = cops[h0 - 1] - states[h0 - 1, :2]
+        u[past] = out[:-1][past, :2] + offset
+    return out, u
+
+
+def shifted_rows(rows: Array, k0: int, k: int, horizon: int) -> Array:
+    """Per-stage rows (H0, …) made at sample k0 seen from sample k over ``horizon`` stages (last one held)."""
+    idx = np.minimum(k - k0 + np.arange(horizon), len(rows) - 1)
+    return rows[idx]
+
+
+class DelayedAgentPlanner:
+    """Agent ``agent``'s planner of the one-step-delay protocol (no I/O: messages in, a message out)."""
+
+    def __init__(self, agent: int, gait: AgentGait, bars: tuple[Bar, ...], neighbour_starts: Mapping[int, Array],
+                 settings: MPCSettings | None = None, mass: float = 35.0, height: float = 0.5, g: float = 9.81,
+                 agreement_weight: float = AGREEMENT_WEIGHT):  # fmt: skip
+        if agreement_weight < 0:
+            raise ValueError(f"agreement_weight must be ≥ 0, got {agreement_weight}")
+        self.agent = agent
+        self.bars = bars
+        self.qp = LocalLIPQP(gait, settings, 0, mass, height, g)
+        self.horizon = self.qp.horizon
+        self.sample_time = self.qp.sample_time
+        self.mass, self.mg_l = mass, mass * g / height
+        self.agreement_weight = float(agreement_weight)
+        self._start = np.asarray(gait.start, float)
+        self._neighbour_starts = {j: np.asarray(p, float) for j, p in neighbour_starts.items()}
+        self.heard: dict[int, PlanMessage] = {}
+        self.last_plan: LocalPlan | None = None
+        self._bar_forces: dict[int, Array] = {}
+        self._forces_sample = 0
+        #: Timing of the last event (ms): the whole local event, and PIQP's solve.
+        self.event_ms = 0.0
+        self.solve_ms = 0.0
+
+    def receive(self, message: PlanMessage) -> None:
+        """Keep a neighbour's message if it is newer than the one held."""
+        held = self.heard.get(message.sender)
+        if held is None or message.sample > held.sample:
+            self.heard[message.sender] = message
+
+    def plan(self, sample: int, x_own: Array) -> tuple[LocalPlan, PlanMessage]:
+        """Solve the local QP at event sample ``sample`` from the agent's own state ``x_own`` (4,).
+
+        Raises :class:`PlanningError` if the QP fails (nothing is sent then: the neighbours keep the last
+        message, and the agent keeps executing its previous plan).
+        """
+        t0 = time.perf_counter()
+        Nh = self.horizon
+        x_own = np.asarray(x_own, float)
+        own_x, own_u = self._own_nominal(sample, x_own)
+        acc = np.zeros((Nh, 2))
+        H = np.zeros((Nh, 2, 2))
+        gl = np.zeros((Nh, 2))
+        forces: dict[int, Array] = {}
+        own_other = {bar.edge: self._held_force(bar.edge, sample) for bar in self.bars}
+        for bar in self.bars:
+            nb_x, nb_u, nb_forces = self._neighbour_nominal(bar.neighbour, sample)
+            s = bar.sign
+            e = s * (own_x[:-1, :2] - nb_x[:-1, :2])  # e_k = r_a − r_b per stage (Nh, 2)
+            ed = s * (own_x[:-1, 2:] - nb_x[:-1, 2:])
+            du = s * (own_u - nb_u)
+            ee = np.einsum("ij,ij->i", e, e)
+            b = self.mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
+            f_own = sum((f for k, f in own_other.items() if k != bar.edge), np.zeros((Nh, 2)))
+            f_nb = sum((f for k, f in nb_forces.items() if k != bar.edge), np.zeros((Nh, 2)))
+            f_a, f_b = (f_own, f_nb) if s > 0 else (f_nb, f_own)
+            lam = (b - np.einsum("ij,ij->i", e, f_a - f_b)) / (2.0 * ee)
+            forces[bar.edge] = s * e * lam[:, None]
+            acc += forces[bar.edge] / self.mass
+            # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h.
+            rho = self.agreement_weight
+            if rho > 0:
+                p = nb_x[1:, :2]
+                d = own_x[1:, :2] - p
+                n_hat = d / np.linalg.norm(d, axis=1, keepdims=True)
+                H += 2.0 * rho * np.einsum("ti,tj->tij", n_hat, n_hat)
+                gl -= 2.0 * rho * (np.einsum("ti,ti->t", n_hat, p) + bar.length)[:, None] * n_hat
+        plan = self.qp.solve(sample, x_own, known_acc=acc, pos_hess=H, pos_lin=gl)
+        self.last_plan = plan
+        self._bar_forces, self._forces_sample = forces, sample
+        message = PlanMessage(self.agent, sample, plan.states, plan.cops, forces)
+        self.solve_ms = plan.solve_ms
+        self.event_ms = (time.perf_counter() - t0) * 1e3
+        return plan, message
+
+    # -- nominal trajectories ---------------------------------------------------------------------
+    def _own_nominal(self, sample: int, x_own: Array) -> tuple[Array, Array]:
+        Nh, Ts = self.horizon, self.sample_time
+        p = self.last_plan
+        if p is None:
+            states = np.tile(np.concatenate([x_own[:2], np.zeros(2)]), (Nh + 1, 1))
+            return states, np.tile(x_own[:2], (Nh, 1))
+        states, cops = shifted(p.states, p.cops, p.sample, sample, Ts, Nh)
+        states[0] = x_own
+        return states, cops
+
+    def _neighbour_nominal(self, j: int, sample: int) -> tuple[Array, Array, dict[int, Array]]:
+        Nh, Ts = self.horizon, self.sample_time
+        msg = self.heard.get(j)
+        if msg is None:
+            start = self._neighbour_starts[j]
+            states = np.tile(np.concatenate([start, np.zeros(2)]), (Nh + 1, 1))
+            return states, np.tile(start, (Nh, 1)), {}
+        states, cops = shifted(msg.states, msg.cops, msg.sample, sample, Ts, Nh)
+        forces = {k: shifted_rows(np.asarray(f, float), msg.sample, sample, Nh) for k, f in msg.bar_forces.items()}
+        return states, cops, forces
+
+    def _held_force(self, edge: int, sample: int) -> Array:
+        f = self._bar_forces.get(edge)
+        if f is None:
+            return np.zeros((self.horizon, 2))
+        return shifted_rows(f, self._forces_sample, sample, self.horizon)
+
+
+def team_bars(model: InterconnectedLIP, starts: Array) -> list[tuple[Bar, ...]]:
+    """Every agent's bars on the model's graph, with the bars' lengths at the start positions."""
+    R = np.asarray(starts, float).reshape(model.n_agents, 2)
+    lengths = np.linalg.norm(model.edges(R), axis=1)
+    return [tuple(Bar(k, j, s, float(lengths[k])) for k, j, s in model.incident_edges(i))
+            for i in range(model.n_agents)]  # fmt: skip
+
+
+class DelayedTeam:
+    """N one-step-delay planners and the neighbour links between them, in one process (bus-free driver).
+
+    :meth:`solve` has the :class:`~coloco.supervisor.mpc.SupervisoryMPC` call shape; each agent plans from its
+    own rows of ``x`` only, and the returned team plan holds each agent's own COPs and prediction. A message
+    sent at event e over the link i → j is delivered before event ``e + 1 + delay(i, j)`` (``delays``: one
+    number of events for every link, or per directed link (i, j), 0-based).
+    """
+
+    def __init__(self, model: InterconnectedLIP, team: TeamGait, settings: MPCSettings | None = None,
+                 agreement_weight: float = AGREEMENT_WEIGHT,
+                 delays: int | Mapping[tuple[int, int], int] = 0):  # fmt: skip
+        if model.n_agents != team.n_agents:
+            raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
+        self.model, self.team = model, team
+        n = model.n_agents
+        starts = team.starts()
+        self.bars = team_bars(model, starts)
+        self.agents = [
+            DelayedAgentPlanner(i, team.agents[i], self.bars[i], {b.neighbour: starts[b.neighbour] for b in bars},
+                                settings, model.mass, model.height, model.g, agreement_weight)
+            for i, bars in enumerate(self.bars)
+        ]  # fmt: skip
+        self.sample_time = self.agents[0].sample_time
+        self.horizon = self.agents[0].horizon
+        self._delays = delays
+        self._mail: list[list[tuple[int, PlanMessage]]] = [[] for _ in range(n)]
+        self._event = 0
+        #: Messages of the last event as (sender, receiver, message).
+        self.sent: list[tuple[int, int, PlanMessage]] = []
+        #: Per-agent local event and PIQP solve times (ms) of the last event.
+        self.agent_event_ms = np.zeros(n)
+        self.agent_solve_ms = np.zeros(n)
+        #: Failed local QPs as (sample, agent, PIQP status).
+        self.failures: list[tuple[int, int, str]] = []
+
+    def delay(self, sender: int, receiver: int) -> int:
+        d = self._delays
+        return int(d) if isinstance(d, (int, np.integer)) else int(d.get((sender, receiver), 0))
+
+    def solve(self, sample: int, x: Array, u_prev: Array | None = None) -> Plan:
+        """One event: deliver due messages, let every agent plan, post their messages. ``u_prev`` is unused
+        (each agent's own previous plan is its nominal). An agent whose QP fails sends nothing and keeps
+        executing its previous plan (at rest under its COM if it has none); the failure is recorded in
+        :attr:`failures`."""
+        n = self.model.n_agents
+        x = np.asarray(x, float)
+        for i, agent in enumerate(self.agents):
+            due = [m for at, m in self._mail[i] if at <= self._event]
+            self._mail[i] = [(at, m) for at, m in self._mail[i] if at > self._event]
+            for m in due:
+                agent.receive(m)
+        self.sent = []
+        own = [np.concatenate([x[2 * i : 2 * i + 2], x[2 * n + 2 * i : 2 * n + 2 * i + 2]]) for i in range(n)]
+        for i, agent in enumerate(self.agents):
+            try:
+                _, msg = agent.plan(sample, own[i])
+            except PlanningError as exc:
+                self.failures.append((sample, i, exc.status))
+                continue
+            self.agent_event_ms[i], self.agent_solve_ms[i] = agent.event_ms, agent.solve_ms
+            for bar in agent.bars:
+                j = bar.neighbour
+                self._mail[j].append((self._event + 1 + self.delay(i, j), msg))
+                self.sent.append((i, j, msg))
+        self._event += 1
+        return team_plan(sample, self.sample_time, self.horizon, [a.last_plan for a in self.agents], own,
+                         self.agent_solve_ms, self.agent_event_ms)  # fmt: skip
+
+
+def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], own: list[Array],
+              solve_ms: Array, event_ms: Array) -> Plan:  # fmt: skip
+    """The agents' own plans, shifted to ``sample``, as one team :class:`Plan` (network layout); an agent
+    without a plan stands under its COM. Times: the slowest agent's (the agents plan in parallel)."""
+    n = len(plans)
+    states = np.empty((Nh + 1, 4 * n))
+    cops = np.empty((Nh, 2 * n))
+    for i, p in enumerate(plans):
+        if p is None:
+            st = np.tile(np.concatenate([own[i][:2], np.zeros(2)]), (Nh + 1, 1))
+            u = np.tile(own[i][:2], (Nh, 1))
+        else:
+            st, u = shifted(p.states, p.cops, p.sample, sample, Ts, Nh)
+        states[:, 2 * i : 2 * i + 2], states[:, 2 * n + 2 * i : 2 * n + 2 * i + 2] = st[:, :2], st[:, 2:]
+        cops[:, 2 * i : 2 * i + 2] = u
+    iterations = max((p.iterations for p in plans if p is not None), default=0)
+    return Plan(sample, Ts, states, cops, float("nan"), iterations, float(np.max(solve_ms)), float(np.max(event_ms)))
