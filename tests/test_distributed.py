@@ -1,0 +1,192 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The distributed planners: the local QP, the one-step-delay protocol, node–edge ADMM, closed loops."""
+
+from __future__ import annotations
+
+import msgpack
+import numpy as np
+import pytest
+from team_shapes import GRAPHS, SHIPPED, graph_shape, shape
+
+from coloco.models.gait import AgentGait, GaitSchedule, TeamGait
+from coloco.models.lip import IndependentLIP, InterconnectedLIP
+from coloco.simhost.lip_world import LIPWorld
+from coloco.supervisor.admm import ADMMSettings, ADMMTeam
+from coloco.supervisor.direct_loop import run_closed_loop
+from coloco.supervisor.distributed import DelayedTeam, PlanMessage, shifted
+from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
+from coloco.supervisor.mpc import SupervisoryMPC
+
+G, ELL, M = 9.81, 0.5, 35.0
+
+
+def walk(start=(0.0, 0.0), phase=1, domains=12) -> AgentGait:
+    return AgentGait(start, (0.05, 0.0), GaitSchedule(domains, phase=phase))
+
+
+def reference_state(team: TeamGait, model: InterconnectedLIP, k: int) -> np.ndarray:
+    ref = [a.com_reference(k * team.schedule.sample_time) for a in team.agents]
+    return model.project_velocities(model.pack(np.array([p for p, _ in ref]), np.array([v for _, v in ref])))
+
+
+def test_local_qp_without_forces_is_the_single_agent_mpc() -> None:
+    """Independent path: SupervisoryMPC over IndependentLIP(1) (its zoh model is the LIP's exact flow)."""
+    gait = walk()
+    ref, local = SupervisoryMPC(IndependentLIP(1), TeamGait((gait,))), LocalLIPQP(gait)
+    rng = np.random.default_rng(0)
+    for k in (0, 4, 8, 20, 28):
+        x = np.array([0.0125 * k, 0.0, 0.1, 0.0]) + rng.normal(scale=0.01, size=4)
+        a, b = ref.solve(k, x, x[:2]), local.solve(k, x)
+        np.testing.assert_allclose(b.states, a.states, atol=1e-8)
+
+
+def test_local_qp_prediction_is_the_lip_flow_with_the_known_and_variable_forces() -> None:
+    """The plan's states are the RK4 flow (1 ms) of r̈ = (g/ℓ)(r − u) + â + N τ with its own COPs and forces."""
+    gait = walk()
+    qp = LocalLIPQP(gait, n_force=2)
+    rng = np.random.default_rng(1)
+    Nh = qp.horizon
+    known = rng.normal(scale=0.3, size=(Nh, 2))
+    dirs = rng.normal(size=(Nh, 2, 2))
+    x0 = np.array([0.05, 0.01, 0.1, 0.0])
+    plan = qp.solve(8, x0, known_acc=known, force_dirs=dirs, force_weight=1.0,
+                    force_lin=rng.normal(scale=0.2, size=(Nh, 2)))  # fmt: skip
+    assert np.abs(plan.forces).max() > 1e-3  # the force variables are used
+    x = x0.copy()
+    w2 = G / ELL
+    for j in range(Nh):
+        acc = known[j] + dirs[j] @ plan.forces[j]
+
+        def f(z: np.ndarray, j: int = j, acc: np.ndarray = acc) -> np.ndarray:
+            return np.concatenate([z[2:], w2 * (z[:2] - plan.cops[j]) + acc])
+
+        for _ in range(80):
+            k1 = f(x)
+            k2 = f(x + 0.5e-3 * k1)
+            k3 = f(x + 0.5e-3 * k2)
+            x = x + 1e-3 / 6 * (k1 + 2 * k2 + 2 * k3 + f(x + 1e-3 * k3))
+        np.testing.assert_allclose(plan.states[j + 1], x, atol=1e-9)
+
+
+def test_shifted_prediction_extrapolates_at_constant_velocity() -> None:
+    states = np.zeros((9, 4))
+    states[:, 0] = np.arange(9) * 0.01
+    states[:, 2] = 0.125
+    cops = states[:-1, :2] + np.array([0.0, 0.02])
+    st, u = shifted(states, cops, 4, 8, 0.08, 8)
+    np.testing.assert_allclose(st[:5, 0], states[4:, 0])
+    np.testing.assert_allclose(st[5:, 0], 0.08 + 0.125 * 0.08 * np.arange(1, 5))
+    np.testing.assert_allclose(u[:, 1], 0.02)
+    np.testing.assert_allclose(u[4:, 0], st[4:8, 0])
+
+
+def test_bar_forces_are_the_networks_when_the_predictions_are_exact() -> None:
+    """One Jacobi step of Λλ = b is exact at its fixed point: with every neighbour's prediction and every other
+    bar's force equal to the network's, each agent's bar forces equal the network's Jᵀλ at stage 0."""
+    rng = np.random.default_rng(2)
+    s = graph_shape("star-n5")
+    model, team = s.model(), s.team()
+    x = model.project_velocities(model.pack(s.starts + rng.normal(scale=0.05, size=s.starts.shape),
+                                            rng.normal(scale=0.2, size=s.starts.shape)))  # fmt: skip
+    u = (s.starts + rng.normal(scale=0.05, size=s.starts.shape)).ravel()
+    r, rd = model.unpack(x)
+    lam = model.multipliers(r, rd, u.reshape(-1, 2))
+    e = model.edges(r)
+    dt = DelayedTeam(model, team)
+    Nh = dt.horizon
+    exact = {(i, k): sg * e[k] * lam[k] for i in range(s.n) for k, _, sg in model.incident_edges(i)}
+    for i, agent in enumerate(dt.agents):  # everyone "planned" the current state and COPs at sample 0
+        states = np.tile(np.concatenate([r[i], rd[i]]), (Nh + 1, 1))
+        plan = LocalPlan(0, states, np.tile(u[2 * i : 2 * i + 2], (Nh, 1)), np.zeros((Nh, 0)), 0, 0.0)
+        agent.last_plan = plan
+        forces = {k: np.tile(exact[(i, k)], (Nh, 1)) for k, _, _ in model.incident_edges(i)}
+        agent._bar_forces, agent._forces_sample = forces, 0
+        for bar in agent.bars:
+            j = bar.neighbour
+            nb_forces = {k: np.tile(exact[(j, k)], (Nh, 1)) for k, _, _ in model.incident_edges(j)}
+            nb_states = np.tile(np.concatenate([r[j], rd[j]]), (Nh + 1, 1))
+            agent.receive(PlanMessage(j, 0, nb_states, np.tile(u[2 * j : 2 * j + 2], (Nh, 1)), nb_forces))
+    for i, agent in enumerate(dt.agents):
+        _, msg = agent.plan(0, np.concatenate([r[i], rd[i]]))
+        for k, f in msg.bar_forces.items():
+            np.testing.assert_allclose(f[0], exact[(i, k)], atol=1e-9 * (1 + np.abs(lam).max()))
+
+
+def test_messages_arrive_one_event_later_plus_the_link_delay() -> None:
+    s = shape("paper-n2")
+    dt = DelayedTeam(s.model(), s.team(), delays={(0, 1): 2})
+    x = s.x0()
+    heard = []
+    for event in range(4):
+        dt.solve(4 * event, x)
+        heard.append({i: {j: m.sample for j, m in a.heard.items()} for i, a in enumerate(dt.agents)})
+        assert [(i, j) for i, j, _ in dt.sent] == [(0, 1), (1, 0)]
+    # agent 0 hears agent 1's event e at event e + 1; agent 1 hears agent 0's event e at e + 3
+    assert [h[0] for h in heard] == [{}, {1: 0}, {1: 4}, {1: 8}]
+    assert [h[1] for h in heard] == [{}, {}, {}, {0: 0}]
+
+
+def test_message_sizes_are_the_msgpack_encodings_and_grow_with_the_degree_only() -> None:
+    s = graph_shape("star-n5")
+    dt = DelayedTeam(s.model(), s.team())
+    dt.solve(0, s.x0())
+    sizes = {i: m.encoded_bytes() for i, _, m in dt.sent}
+    assert sizes[0] == len(msgpack.packb(dt.sent[0][2].to_body(), use_bin_type=True))
+    # the hub carries 4 bars, a spoke 1: 3 more force arrays of N_h (x, y) float64 pairs (9 bytes each)
+    per_bar = sizes[0] - sizes[1]
+    assert 3 * (8 * 2 * 9) < per_bar < 3 * (8 * 2 * 9 + 8 + 8)
+    ad = ADMMTeam(s.model(), s.team(), admm=ADMMSettings(iterations=3))
+    ad.solve(0, s.x0())
+    assert len(ad.sent) == 2 * 4 * 3  # per bar and iteration: one target and one iterate cross the link
+
+
+def test_admm_converges_to_the_centralised_plan_within_an_event() -> None:
+    """Many iterations at one event: consensus residuals vanish and the plan approaches the centralised MPC's
+    (which eliminates λ; ADMM keeps the bar force as a piecewise-constant variable)."""
+    s = shape("coupled-phase-n2")
+    model, team = s.model(), s.team()
+    k = 8
+    x = reference_state(team, model, k)
+    central = SupervisoryMPC(model, team).solve(k, x, x[:4])
+    errors = []
+    for iterations in (10, 200):
+        ad = ADMMTeam(model, team, admm=ADMMSettings(iterations=iterations))
+        ad.edges[0].sample = k
+        plan = ad.solve(k, x)
+        errors.append(np.abs(plan.states[:, :4] - central.states[:, :4]).max())
+    report = ad.reports[-1]
+    assert report.primal_m[-1] < 0.05 * report.primal_m[0] and report.dual_m[-1] < 0.05 * report.dual_m[0]
+    assert errors[1] < 2e-4 < errors[0]
+
+
+# Shapes on which the one-step-delay planner does not reach 1 cm (measured, docs/SUPERVISOR.md).
+DELAYED_FAILS = {
+    "coupled-n4": "diverges (≈ 98 m, 20 failed local QPs): the zig-zag's alternating diagonals need coordinated COPs",
+    "chain-n16": "diverges (≈ 11 m, 48 failed local QPs)",
+    "star-n5": "ends 32 mm off (hub with four bars)",
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SHIPPED + GRAPHS)
+def test_one_step_delay_planner_reaches_the_targets(name: str, request: pytest.FixtureRequest) -> None:
+    if name in DELAYED_FAILS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=DELAYED_FAILS[name]))
+    s = shape(name)
+    planner = DelayedTeam(s.model(), s.team())
+    res = run_closed_loop(planner, LIPWorld(s.model(), s.x0()), s.team())
+    assert res.outcome == "completed" and not planner.failures, (res.outcome, planner.failures[:3])
+    assert res.max_error_m < 0.01, res.final_error_m
+    assert res.constraint_drift < 1e-9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SHIPPED + GRAPHS)
+def test_admm_planner_reaches_the_targets(name: str) -> None:
+    s = shape(name)
+    planner = ADMMTeam(s.model(), s.team())
+    res = run_closed_loop(planner, LIPWorld(s.model(), s.x0()), s.team())
+    assert res.outcome == "completed" and not planner.failures, (res.outcome, planner.failures[:3])
+    assert res.max_error_m < 0.01, res.final_error_m
+    assert res.constraint_drift < 1e-9
+    assert len(planner.reports) == s.domains and all(len(r.primal_m) == 10 for r in planner.reports)
