@@ -134,8 +134,9 @@ class DelayedAgentPlanner:
         self.last_plan: LocalPlan | None = None
         self._bar_forces: dict[int, Array] = {}
         self._forces_sample = 0
-        #: Timing of the last event (ms): the whole local event, and PIQP's solve.
+        #: Timing of the last event (ms): the whole local event (wall and CPU time), and PIQP's solve.
         self.event_ms = 0.0
+        self.cpu_ms = 0.0
         self.solve_ms = 0.0
 
     def receive(self, message: PlanMessage) -> None:
@@ -150,7 +151,7 @@ class DelayedAgentPlanner:
         Raises :class:`PlanningError` if the QP fails (nothing is sent then: the neighbours keep the last
         message, and the agent keeps executing its previous plan).
         """
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         Nh = self.horizon
         x_own = np.asarray(x_own, float)
         own_x, own_u = self._own_nominal(sample, x_own)
@@ -187,6 +188,7 @@ class DelayedAgentPlanner:
         message = PlanMessage(self.agent, sample, plan.states, plan.cops, forces)
         self.solve_ms = plan.solve_ms
         self.event_ms = (time.perf_counter() - t0) * 1e3
+        self.cpu_ms = (time.process_time() - c0) * 1e3
         return plan, message
 
     # -- nominal trajectories ---------------------------------------------------------------------
@@ -256,9 +258,10 @@ class DelayedTeam:
         self._event = 0
         #: Messages of the last event as (sender, receiver, message).
         self.sent: list[tuple[int, int, PlanMessage]] = []
-        #: Per-agent local event and PIQP solve times (ms) of the last event.
+        #: Per-agent local event (wall, CPU) and PIQP solve times (ms) of the last event.
         self.agent_event_ms = np.zeros(n)
         self.agent_solve_ms = np.zeros(n)
+        self.agent_cpu_ms = np.zeros(n)
         #: Failed local QPs as (sample, agent, PIQP status).
         self.failures: list[tuple[int, int, str]] = []
 
@@ -287,6 +290,7 @@ class DelayedTeam:
                 self.failures.append((sample, i, exc.status))
                 continue
             self.agent_event_ms[i], self.agent_solve_ms[i] = agent.event_ms, agent.solve_ms
+            self.agent_cpu_ms[i] = agent.cpu_ms
             for bar in agent.bars:
                 j = bar.neighbour
                 self._mail[j].append((self._event + 1 + self.delay(i, j), msg))

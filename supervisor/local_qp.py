@@ -147,6 +147,9 @@ class LocalLIPQP:
         self._last_doms: Array | None = None
         self._last_dirs: Array | None = None
         self._last_rho: float | None = None
+        self._last_H: Array | None = None
+        self._zero_H = np.zeros((Nh, 2, 2))
+        self._sample: int | None = None
 
     @property
     def n_variables(self) -> int:
@@ -166,6 +169,19 @@ class LocalLIPQP:
         sched = self.gait.schedule
         return np.minimum(np.arange(sample, sample + self.horizon) // sched.samples_per_domain + 1, sched.n_domains)
 
+    def _per_sample(self, sample: int) -> None:
+        """Everything of the fill that depends on the event sample only (reused by repeated solves, ADMM)."""
+        Nh, s = self.horizon, self.settings
+        self._sample = sample
+        self._doms = doms = self.domains(sample)
+        self._centers_h, self._axes_h = centers, axes = self._centers[doms], self._axes[doms]
+        self._beq_c = centers @ self.Bu.T
+        self._x_l[self._wc] = self._lower[doms].ravel()
+        self._x_u[self._wc] = self._upper[doms].ravel()
+        pos, vel = self.reference((sample + 1 + np.arange(Nh)) * self.sample_time)
+        self._cx = -2.0 * self._wx[:, None] * np.concatenate([pos, vel], axis=1)
+        self._c[self._wc] = (2.0 * s.input_weight * np.einsum("jab,ja->jb", axes, centers)).ravel()
+
     def solve(self, sample: int, x0: Array, known_acc: Array | None = None, force_dirs: Array | None = None,
               pos_hess: Array | None = None, pos_lin: Array | None = None, force_weight: float = 0.0,
               force_lin: Array | None = None) -> LocalPlan:  # fmt: skip
@@ -178,8 +194,9 @@ class LocalLIPQP:
         """
         Nh, nf, s = self.horizon, self.n_force, self.settings
         x0 = np.asarray(x0, float)
-        doms = self.domains(sample)
-        centers, axes = self._centers[doms], self._axes[doms]
+        if sample != self._sample:
+            self._per_sample(sample)
+        doms, centers, axes = self._doms, self._centers_h, self._axes_h
         shapes_changed = self._last_doms is None or not np.array_equal(doms, self._last_doms)
         P_changed = shapes_changed
         if shapes_changed:
@@ -202,15 +219,19 @@ class LocalLIPQP:
                 P_changed = True
         if eq_changed:
             self._eq.commit()
-        # Position block of the cost: 2W I plus the caller's H_t.
-        H = np.zeros((Nh, 2, 2)) if pos_hess is None else np.asarray(pos_hess, float).reshape(Nh, 2, 2)
-        Pr = H + 2.0 * self._wx[:, None, None] * np.eye(2)
-        self._cost.set(self._slot_Pr, Pr.reshape(Nh, 4)[:, [0, 1, 3]])
-        P_changed = True
-        self._cost.commit()
+        # Position block of the cost: 2W I plus the caller's H_t (rewritten only when it changes).
+        H = self._zero_H if pos_hess is None else np.asarray(pos_hess, float).reshape(Nh, 2, 2)
+        if self._last_H is None or not np.array_equal(H, self._last_H):
+            Pr = H + 2.0 * self._wx[:, None, None] * np.eye(2)
+            self._cost.set(self._slot_Pr, Pr.reshape(Nh, 4)[:, [0, 1, 3]])
+            self._last_H = H.copy()
+            P_changed = True
+        if P_changed:
+            self._cost.commit()
         # Equality right-hand side: B_u c_j + B_a â_j (+ A x0 at j = 0).
-        acc = np.zeros((Nh, 2)) if known_acc is None else np.asarray(known_acc, float).reshape(Nh, 2)
-        beq = centers @ self.Bu.T + acc @ self.Ba.T
+        beq = self._beq_c.copy()
+        if known_acc is not None:
+            beq += np.asarray(known_acc, float).reshape(Nh, 2) @ self.Ba.T
         beq[0] += self.A @ x0
         self._beq[:] = beq.ravel()
         # Friction rows: r_j − c_j − T_j w_j ∈ [−b, b] (r_0 = x0 is known).
@@ -219,16 +240,11 @@ class LocalLIPQP:
         shift[0] -= x0[:2]
         self._h_l[:] = (shift - bound).ravel()
         self._h_u[:] = (shift + bound).ravel()
-        self._x_l[self._wc] = self._lower[doms].ravel()
-        self._x_u[self._wc] = self._upper[doms].ravel()
-        # Linear cost: −2 W x_des on the states, 2R Tᵀc on w, the caller's terms.
-        pos, vel = self.reference((sample + 1 + np.arange(Nh)) * self.sample_time)
-        xdes = np.concatenate([pos, vel], axis=1)  # (Nh, 4)
-        cx = -2.0 * self._wx[:, None] * xdes
+        # Linear cost: −2 W x_des on the states, 2R Tᵀc on w (set per sample), the caller's terms.
+        cx = self._cx.copy()
         if pos_lin is not None:
             cx[:, :2] += np.asarray(pos_lin, float).reshape(Nh, 2)
         self._c[self._xc] = cx.ravel()
-        self._c[self._wc] = (2.0 * s.input_weight * np.einsum("jab,ja->jb", axes, centers)).ravel()
         if nf:
             self._c[self._tc] = 0.0 if force_lin is None else np.asarray(force_lin, float).ravel()
         t1 = time.perf_counter()
