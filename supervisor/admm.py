@@ -106,6 +106,8 @@ class ADMMReport:
     primal_force: list[float] = field(default_factory=list)
     dual_m: list[float] = field(default_factory=list)
     dual_force: list[float] = field(default_factory=list)
+    #: Edge updates skipped for want of a current iterate from one end (lost message or failed node QP).
+    skipped_updates: int = 0
 
 
 class EdgeConsensus:
@@ -295,7 +297,8 @@ class ADMMTeam:
             for edge in self.edges:  # edge updates at the hosts
                 held = {v: self._iterates.get((edge.edge, v)) for v in (edge.a, edge.b)}
                 if any(h is None or h.sample != sample for h in held.values()):
-                    continue  # an end failed (or all its iterates were lost) this event
+                    report.skipped_updates += 1  # an end failed, or its iterates of this event were lost
+                    continue
                 sums += edge.update(held)  # type: ignore[arg-type]
             p_m, p_f, d_m, d_f = np.sqrt(sums)
             report.primal_m.append(float(p_m))

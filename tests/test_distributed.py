@@ -140,6 +140,24 @@ def test_message_sizes_are_the_msgpack_encodings_and_grow_with_the_degree_only()
     assert len(ad.sent) == 2 * 4 * 3  # per bar and iteration: one target and one iterate cross the link
 
 
+def test_admm_link_hook_sees_every_cross_link_message_and_losses_are_reported() -> None:
+    s = shape("paper-n3")
+    seen: list[tuple[int, int, str]] = []
+
+    def lossy(sender: int, receiver: int, message: object) -> object | None:
+        seen.append((sender, receiver, type(message).__name__))
+        return None if sender == 2 else message  # agent 3 is never heard
+
+    ad = ADMMTeam(s.model(), s.team(), admm=ADMMSettings(iterations=4), link=lossy)
+    plan = ad.solve(0, s.x0())
+    # bar (1, 2): host 1 → 2 targets, 2 → 1 iterates; bar (2, 3) likewise; 4 iterations
+    assert sorted(set(seen)) == [(0, 1, "EdgeTarget"), (1, 0, "NodeIterate"), (1, 2, "EdgeTarget"),
+                                 (2, 1, "NodeIterate")]  # fmt: skip
+    assert len(seen) == 4 * 4
+    assert ad.reports[-1].skipped_updates == 4  # bar (2, 3) never updates
+    assert np.all(np.isfinite(plan.cops))
+
+
 def test_admm_converges_to_the_centralised_plan_within_an_event() -> None:
     """Many iterations at one event: consensus residuals vanish and the plan approaches the centralised MPC's
     (which eliminates λ; ADMM keeps the bar force as a piecewise-constant variable)."""
