@@ -189,3 +189,22 @@ def test_centralised_mpc_walks_a_graph_team_to_its_target(name: str) -> None:
     assert res.max_error_m < 0.01, res.final_error_m
     assert res.constraint_drift < 1e-9
     assert res.max_abs_multiplier > 10.0  # the bars carry load (alternating phases)
+
+
+@pytest.mark.parametrize("name", GRAPHS)
+def test_link_hold_makes_every_bar_error_a_critically_damped_oscillator(name: str) -> None:
+    """φ_k = ½(‖e_k‖² − c_k): φ̈ = ‖ė_k‖² + e_kᵀ ë_k from the model's accelerations is −2ω_h φ̇ − ω_h² φ on every edge."""
+    s = graph_shape(name)
+    rng = np.random.default_rng(4)
+    hold = 3.0
+    lengths = np.linalg.norm(edge_vectors(s.graph, s.starts), axis=1) * rng.uniform(0.95, 1.05, len(s.graph))
+    lip = InterconnectedLIP(s.n, link_lengths=lengths, link_hold=hold, graph=s.graph)
+    x, u = state_on(lip, s.starts, rng, tangent=False)
+    r, rd = lip.unpack(x)
+    a = lip.accel(r, rd, u.reshape(s.n, 2))
+    e, ed, edd = edge_vectors(s.graph, r), edge_vectors(s.graph, rd), edge_vectors(s.graph, a)
+    phi = 0.5 * (np.einsum("ij,ij->i", e, e) - lengths**2)
+    phi_d = np.einsum("ij,ij->i", e, ed)
+    phi_dd = np.einsum("ij,ij->i", ed, ed) + np.einsum("ij,ij->i", e, edd)
+    assert np.abs(phi).max() > 1e-3  # the starts are off the nominal lengths
+    np.testing.assert_allclose(phi_dd, -2.0 * hold * phi_d - hold**2 * phi, atol=1e-9)
