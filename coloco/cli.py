@@ -3,7 +3,8 @@
 
 Each sub-command lives in its own module exposing ``register(subparsers)``, which adds an
 argparse parser whose ``func`` default takes the parsed arguments and returns the exit status.
-A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status 2.
+A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status 2; a Ctrl-C that
+the command does not handle itself, the line ``coloco COMMAND: interrupted`` and exit status 130.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import sys
 
 from coloco import __version__
 from coloco.errors import ConfigError
+from coloco.signals import held_sigint
 
 #: Modules that register sub-commands, in the order ``--help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -44,15 +46,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    name = "coloco"
     try:
+        with held_sigint() as held:  # importing every sub-command takes a while: not cut in the middle
+            parser = build_parser()
+        if held[0]:
+            raise KeyboardInterrupt
+        args = parser.parse_args(argv)
+        name = f"coloco {args.command}"
         return int(args.func(args))
     except ConfigError as exc:
-        print(f"coloco {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"coloco {args.command}: interrupted", file=sys.stderr)
+        print(f"{name}: interrupted", file=sys.stderr)
         return 130
 
 
