@@ -3,7 +3,8 @@
 
 Each sub-command lives in its own module exposing ``register(subparsers)``, which adds an
 argparse parser whose ``func`` default takes the parsed arguments and returns the exit status.
-A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status 2.
+A :class:`~coloco.errors.ConfigError` becomes a one-line message and exit status 2; a Ctrl-C that
+the command does not handle itself, the line ``coloco COMMAND: interrupted`` and exit status 130.
 """
 
 from __future__ import annotations
@@ -13,31 +14,28 @@ import sys
 from types import ModuleType
 
 from coloco import __version__
-from coloco.deploy.cli import (
-    cmd_full,
-    cmd_launch,
-    cmd_log,
-    cmd_plot,
-    cmd_reduced,
-    cmd_render,
-    cmd_replay,
-    cmd_study,
-    cmd_sweep,
-)
 from coloco.errors import ConfigError
+from coloco.signals import held_sigint
 
-#: Modules that register sub-commands, in the order ``--help`` lists them.
-COMMAND_MODULES: tuple[ModuleType, ...] = (
-    cmd_reduced,
-    cmd_launch,
-    cmd_replay,
-    cmd_full,
-    cmd_plot,
-    cmd_render,
-    cmd_log,
-    cmd_sweep,
-    cmd_study,
-)
+
+def command_modules() -> tuple[ModuleType, ...]:
+    """The modules that register sub-commands, in the order ``--help`` lists them. Imported here rather
+    than at the top: importing every sub-command takes a while, and :func:`main` holds Ctrl-C meanwhile."""
+    from coloco.deploy.cli import (
+        cmd_full,
+        cmd_launch,
+        cmd_log,
+        cmd_plot,
+        cmd_reduced,
+        cmd_render,
+        cmd_replay,
+        cmd_study,
+        cmd_sweep,
+        cmd_view,
+    )
+
+    return (cmd_reduced, cmd_launch, cmd_replay, cmd_full, cmd_plot, cmd_render, cmd_log, cmd_view, cmd_sweep,
+            cmd_study)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,22 +46,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"coloco {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in COMMAND_MODULES:
+    for module in command_modules():
         module.register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    name = "coloco"
     try:
+        with held_sigint() as held:  # importing every sub-command takes a while: not cut in the middle
+            parser = build_parser()
+        if held[0]:
+            raise KeyboardInterrupt
+        args = parser.parse_args(argv)
+        name = f"coloco {args.command}"
         return int(args.func(args))
     except ConfigError as exc:
-        print(f"coloco {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"coloco {args.command}: interrupted", file=sys.stderr)
+        print(f"{name}: interrupted", file=sys.stderr)
         return 130
 
 

@@ -21,14 +21,14 @@ LINK_FIELDS = {"from", "to", "key", "sent", "delivered", "dropped", "duplicated"
 @pytest.fixture(autouse=True)
 def only_log_commands(monkeypatch):
     """Run the real ``coloco`` entry point with just this module's sub-commands registered."""
-    monkeypatch.setattr(cli, "COMMAND_MODULES", (cmd_log,))
+    monkeypatch.setattr(cli, "command_modules", lambda: (cmd_log,))
 
 
 def test_cmd_log_is_registered():
     import importlib
 
     importlib.reload(cli)  # the module's own tuple, not the fixture's
-    assert cmd_log in cli.COMMAND_MODULES
+    assert cmd_log in cli.command_modules()
 
 
 @pytest.fixture
