@@ -115,7 +115,7 @@ def test_dry_run_lists_rows_to_run_identical_and_invalid(tmp_path: Path, capsys:
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("name", ["ray", "dask"])
+@pytest.mark.parametrize("name", ["dask"])
 def test_a_missing_cluster_package_is_one_clear_line(tmp_path: Path, capsys: pytest.CaptureFixture,
                                                      monkeypatch: pytest.MonkeyPatch, name: str) -> None:  # fmt: skip
     monkeypatch.setitem(sys.modules, name, None)  # `import name` raises ImportError, installed or not
@@ -123,6 +123,13 @@ def test_a_missing_cluster_package_is_one_clear_line(tmp_path: Path, capsys: pyt
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and f"--executor {name} needs" in err and "not a coloco dependency" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_there_is_no_ray_executor(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """The untested Ray sketch was removed: ``--executor ray`` is an argument error, not a stub."""
+    with pytest.raises(SystemExit) as exc:
+        coloco_main(["sweep", str(write_spec(tmp_path, {})), "--executor", "ray", "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2 and "invalid choice: 'ray'" in capsys.readouterr().err
 
 
 # -- grid and keys -------------------------------------------------------------------------------

@@ -49,8 +49,8 @@ def add_run_options(p: argparse.ArgumentParser, noun: str) -> None:
     p.add_argument("--jobs", "-j", type=int, default=None, help=f"{noun} at a time (default: CPU cores)")
     p.add_argument("--executor", choices=EXECUTORS, default="local",
                    help=f"where {noun} execute: local process pool (default), inline (this process), "
-                   "ray or dask (need their package; docs/SWEEPS.md)")  # fmt: skip
-    p.add_argument("--address", default=None, help="cluster address for --executor ray/dask")
+                   "or dask (needs its package; docs/SWEEPS.md)")  # fmt: skip
+    p.add_argument("--address", default=None, help="cluster address for --executor dask")
     p.add_argument("--force", action="store_true", help=f"re-run {noun} that are already finished")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress lines")

@@ -11,8 +11,8 @@ were in flight one at a time, so the run that kills its worker is found and reco
 - :class:`InlineExecutor`: every run in the calling process, one after the other (debugging).
 - :class:`DaskExecutor`: a Dask cluster (``dask[distributed]``, the ``cluster`` extra), a local
   one on loopback by default; tested here.
-- :class:`RayExecutor`: a sketch for Ray clusters, not run here.
-- Both import their package lazily and raise :class:`ExecutorUnavailableError` when it is missing.
+- Dask is imported lazily: :class:`ExecutorUnavailableError` when it is missing.
+  Other engines (Ray, Slurm, Kubernetes) fit the same three methods; none is shipped untested.
   On a cluster, the run folders must be on storage the workers and the sweep share.
 """
 
@@ -32,7 +32,7 @@ from coloco.deploy.sweeps.sweep_spec import RunSpec
 Worker = Callable[[RunSpec], dict[str, Any]]
 
 #: Names accepted by ``coloco sweep --executor``.
-EXECUTORS = ("local", "inline", "ray", "dask")
+EXECUTORS = ("local", "inline", "dask")
 
 
 class ExecutorUnavailableError(RuntimeError):
@@ -109,36 +109,6 @@ class InlineExecutor:
         pass
 
 
-class RayExecutor:  # pragma: no cover - needs the ray package, not installed here
-    """Sketch: one Ray task per run (``num_cpus=1``) on the cluster at ``address`` (default: local).
-
-    ``capacity`` = ``jobs`` or the cluster's CPU count. Needs ``pip install ray``.
-    """
-
-    def __init__(self, jobs: int | None = None, address: str | None = None, worker: Worker = execute_run):
-        try:
-            import ray
-        except ImportError:
-            reason = "--executor ray needs the 'ray' package (pip install ray)"
-            raise ExecutorUnavailableError(f"{reason}; it is not a coloco dependency") from None
-        self._ray = ray
-        self._started = not ray.is_initialized()
-        if self._started:
-            ray.init(address=address)
-        self._remote = ray.remote(num_cpus=1)(worker)
-        self.capacity = max(1, jobs or int(ray.cluster_resources().get("CPU", 1)))
-
-    def submit(self, spec: RunSpec) -> cf.Future[dict[str, Any]]:
-        return self._remote.remote(spec).future()
-
-    def recover(self) -> None:
-        pass  # Ray restarts dead workers itself
-
-    def shutdown(self) -> None:
-        if self._started:
-            self._ray.shutdown()
-
-
 class DaskExecutor:
     """One Dask task per run, on the scheduler at ``address`` or on a local cluster started here.
 
@@ -208,8 +178,6 @@ def make_executor(name: str, jobs: int | None = None, address: str | None = None
         return LocalPoolExecutor(jobs)
     if name == "inline":
         return InlineExecutor()
-    if name == "ray":
-        return RayExecutor(jobs, address)
     if name == "dask":
         return DaskExecutor(jobs, address)
     raise ExecutorUnavailableError(f"unknown executor {name!r} (one of {', '.join(EXECUTORS)})")
