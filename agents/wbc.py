@@ -85,6 +85,11 @@ class WbcGains:
         return kp, kd
 
 
+#: End-effector and wrist gains (K_P 1/s², K_D 1/s, critically damped) of the stiff arm setting: 6.25 × the
+#: default K_P (a 2.5 × faster arm), the same for every controller of a comparison.
+STIFF_ARM_GAIN: Gain = (2500.0, 100.0)
+
+
 @dataclass(frozen=True)
 class WbcSettings:
     """QP parameters.
@@ -106,6 +111,9 @@ class WbcSettings:
             the world starts applying it — 0 in the one-process loop, 1 behind the bus (the world applies
             a command from the tick after it arrives). The load estimate pairs each measured interval
             with the torque that actually acted over it.
+        arm_hold: the end-effector rows (3) track the three proximal arm joint angles (shoulder yaw, shoulder
+            pitch, elbow pitch) to their nominal values instead of the end-effector position: the arm held
+            rigid in joint space, as the world's weld holds it (``wbc.arm: locked``, docs/CONTROLLER.md).
     """
 
     defect_weight: float = 1e7
@@ -120,6 +128,7 @@ class WbcSettings:
     load_com_shift: bool = False
     load_in_qp: bool = True
     actuation_delay_ticks: int = 0
+    arm_hold: bool = False
 
     def __post_init__(self) -> None:
         checks = {
@@ -332,6 +341,10 @@ class WholeBodyController:
                      if self.settings.load_filter_time > 0 else None)  # fmt: skip
         self._J_rel = np.zeros((N_TASK_ROWS, self.dynamics.nv))
         self._drift_rel = np.zeros(N_TASK_ROWS)
+        desc = self.description
+        held = [desc.joint_index(j) for j in ("shoulder_yaw", "shoulder_pitch", "elbow_pitch")]
+        self._held_v = np.array([6 + j for j in held])  # velocity indices of the held arm joints
+        self._held_nominal = np.asarray(desc.nominal_joint_positions, float)[held]
         self._yaw = 0.0
         self._R_d = np.eye(3)
         self._last: tuple[_Workspace, tuple[bool, ...]] | None = None
@@ -396,6 +409,16 @@ class WholeBodyController:
             drift[ROW_EE] -= dyn.drift[ROW_COM]
             y[ROW_EE] -= y[ROW_COM]
             yd[ROW_EE] -= yd[ROW_COM]
+        if self.settings.arm_hold:  # the end-effector rows become the held arm joints' angles
+            if J is dyn.J:
+                J, drift = self._J_rel, self._drift_rel
+                J[:] = dyn.J
+                drift[:] = dyn.drift
+            J[ROW_EE] = 0.0
+            J[ROW_EE.start + np.arange(3), self._held_v] = 1.0
+            drift[ROW_EE] = 0.0
+            y[ROW_EE] = q[self._held_v + 1] - self._held_nominal
+            yd[ROW_EE] = v[self._held_v]
         y[ROW_TORSO] = pin.log3(dyn.torso_rotation @ self._yaw_rotation(reference.yaw).T)
         # K = J D⁻¹; free-motion accelerations J D⁻¹(−H) + J̇ q̇ − ḧ_d, plus the PD terms (22,).
         K = self._K
@@ -409,6 +432,8 @@ class WholeBodyController:
         np.subtract(self._free, hd_ddot, out=rhs)
         if self.settings.ee_relative_to_com:
             rhs[ROW_EE] += hd_ddot[ROW_COM]  # the relative reference (constant offset) does not accelerate
+        if self.settings.arm_hold:
+            rhs[ROW_EE] = self._free[ROW_EE]  # held joints: a constant reference
         rhs += self.kp * y
         rhs += self.kd * yd
         n_tau, out, con = self.n_tau, lay.output_rows, lay.contact_rows

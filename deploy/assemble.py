@@ -105,20 +105,21 @@ def world_config(scenario: Scenario, description: RobotDescription) -> WorldConf
                             seed=seed, start_x=t.start_x, length=t.length_m)  # fmt: skip
     return WorldConfig(starts=starts, payloads=payloads if any(payloads) else (), bars=scenario.bars.enabled,
                        bar_mass=scenario.bars.mass_kg, terrain=terrain, foot_friction=scenario.robot.foot_friction,
-                       params=description.params)  # fmt: skip
+                       params=description.params, arm_weld=scenario.wbc.arm == "locked")  # fmt: skip
 
 
 def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, ReferenceSettings]:
     """Gains, QP settings and reference settings of the scenario's ``wbc`` section."""
     from coloco.agents.references import ReferenceSettings
-    from coloco.agents.wbc import WbcGains, WbcSettings
+    from coloco.agents.wbc import STIFF_ARM_GAIN, WbcGains, WbcSettings
 
     w = scenario.wbc
-    gains = WbcGains(w.com, w.torso, w.end_effector, w.wrist, w.swing_foot)
+    ee, wrist = (w.end_effector, w.wrist) if w.arm == "compliant" else (STIFF_ARM_GAIN, STIFF_ARM_GAIN)
+    gains = WbcGains(w.com, w.torso, ee, wrist, w.swing_foot)
     settings = WbcSettings(defect_weight=w.defect_weight, friction=scenario.mpc.friction,
                            min_normal_force=w.min_normal_force, ee_relative_to_com=w.ee_relative_to_com,
                            load_filter_time=w.load_filter_time_s, load_com_shift=w.load_com_shift,
-                           load_in_qp=w.load_in_qp)  # fmt: skip
+                           load_in_qp=w.load_in_qp, arm_hold=w.arm == "locked")  # fmt: skip
     refs = ReferenceSettings(swing_apex=w.swing_apex_m, touchdown_offset=w.touchdown_offset_m,
                              com_height=scenario.lip.height)  # fmt: skip
     return gains, settings, refs

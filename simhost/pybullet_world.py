@@ -77,6 +77,11 @@ class WorldConfig:
     bar_radius: float = 0.015
     #: Force cap of each bar pivot (N); PyBullet's default is 500 N.
     bar_max_force: float = 1.0e4
+    #: Lock each robot's end effector to its torso: a ``JOINT_FIXED`` constraint from the torso to the
+    #: end-effector link at their initial relative pose (a rigid weld of the arm; the controllers are not told).
+    arm_weld: bool = False
+    #: Force cap of each weld (N).
+    arm_weld_max_force: float = 1.0e5
     terrain: TerrainConfig = field(default_factory=TerrainConfig)
     #: Foot–ground friction coefficient μ.
     foot_friction: float = 0.6
@@ -103,7 +108,7 @@ class WorldConfig:
         if not math.isfinite(self.bar_mass) or self.bar_mass < 0.0:
             raise ValueError(f"WorldConfig.bar_mass must be a non-negative mass (kg), got {self.bar_mass!r}")
         for name in ("bar_radius", "bar_max_force", "foot_friction", "time_step", "gravity", "fall_height",
-                     "fall_tilt", "fall_shank_contact_s"):
+                     "fall_tilt", "fall_shank_contact_s", "arm_weld_max_force"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ValueError(f"WorldConfig.{name} must be a positive number, got {value!r}")
@@ -168,6 +173,7 @@ class PyBulletWorld:
         self._base_com = np.asarray(self.config.params.torso_com_offset, float)
         self.robots: list[_Robot] = []
         self.bars: list[Bar] = []
+        self.welds: list[int] = []
         self.terrain: list[int] = []
         self.tick = 0
         self.reset()
@@ -185,6 +191,7 @@ class PyBulletWorld:
                                      cfg.terrain.lateral_friction)
         self._terrain_ids = set(self.terrain)
         self.robots = [self._load_robot(i) for i in range(cfg.n_agents)]
+        self.welds = [self._weld_arm(robot) for robot in self.robots] if cfg.arm_weld else []
         self.bars = []
         if cfg.bars:
             for a, b in zip(self.robots[:-1], self.robots[1:], strict=True):
@@ -291,6 +298,15 @@ class PyBulletWorld:
             positions.append(c.getLinkState(robot.body, robot.payload, computeForwardKinematics=1)[0])
             masses = np.append(masses, self.config.payload(i))
         return masses @ np.array(positions) / masses.sum()
+
+    def ee_in_torso(self, i: int) -> Array:
+        """Position (3,) of robot ``i``'s end-effector link frame in its torso's inertial frame (m)."""
+        robot = self._robot(i)
+        c = self.client
+        base_pos, base_orn = c.getBasePositionAndOrientation(robot.body)
+        ee_pos = c.getLinkState(robot.body, robot.ee, computeForwardKinematics=1)[4]
+        inv_pos, inv_orn = c.invertTransform(base_pos, base_orn)
+        return np.array(c.multiplyTransforms(inv_pos, inv_orn, ee_pos, [0.0, 0.0, 0.0, 1.0])[0])
 
     def frame_position(self, i: int, frame: str) -> Array:
         """World position (3,) of robot ``i``'s link frame ``frame`` (a URDF link name, m)."""
@@ -413,6 +429,19 @@ class PyBulletWorld:
                        masses, np.zeros(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64))
         self._reset_state(robot, q0, np.zeros(desc.nv))
         return robot
+
+    def _weld_arm(self, robot: _Robot) -> int:
+        """A ``JOINT_FIXED`` constraint holding ``robot``'s end-effector link at its current pose in the
+        torso's inertial frame; its id."""
+        c = self.client
+        base_pos, base_orn = c.getBasePositionAndOrientation(robot.body)
+        state = c.getLinkState(robot.body, robot.ee, computeForwardKinematics=1)
+        inv_pos, inv_orn = c.invertTransform(base_pos, base_orn)
+        rel_pos, rel_orn = c.multiplyTransforms(inv_pos, inv_orn, state[0], state[1])  # the link's COM frame
+        cid = c.createConstraint(robot.body, -1, robot.body, robot.ee, pybullet.JOINT_FIXED, [0.0, 0.0, 0.0],
+                                 rel_pos, [0.0, 0.0, 0.0], parentFrameOrientation=rel_orn)
+        c.changeConstraint(cid, maxForce=self.config.arm_weld_max_force)
+        return cid
 
     def _reset_state(self, robot: _Robot, q: Array, v: Array) -> None:
         base, qj, vj = pinocchio_to_bullet(q, v, self._base_com)

@@ -102,3 +102,24 @@ def test_two_agents_with_a_bar_walk_eight_domains() -> None:
     for key in ("agent_tick_ms", "event_ms"):
         assert set(s[key]) >= {"median", "p99"} and s[key]["count"] > 0
     assert s["rtf"] > 0
+    # the coupling figures, one per bar: the RMS force lies below the peak, the link barely drifts
+    assert len(s["rms_bar_force_n"]) == len(s["link_drift_max_m"]) == len(s["link_drift_final_m"]) == 1
+    assert 0 < s["rms_bar_force_n"][0] <= s["peak_bar_force_n"]
+    assert abs(s["link_drift_final_m"][0]) <= s["link_drift_max_m"][0] < 0.05
+
+
+@pytest.mark.slow
+def test_locked_arm_holds_the_end_effector_in_the_torso_frame_while_walking() -> None:
+    """``wbc.arm: locked`` welds each end effector to its torso: while two robots walk with a 4.5 kg bar,
+    the end effector stays within 2 mm of its initial point in the torso frame."""
+    held: list[np.ndarray] = []
+
+    def observe(world: PyBulletWorld, tick: int) -> None:
+        held.append(np.array([world.ee_in_torso(i) for i in range(world.n_robots)]))
+
+    result = run_fullorder(scenario(domains=6, bars={"mass_kg": 4.5}, wbc={"arm": "locked"}), observe=observe)
+    assert result.summary["outcome"] == "completed"
+    path = np.array(held)  # (T, N, 3)
+    assert len(path) == 6 * 320
+    drift = np.linalg.norm(path - path[0], axis=-1).max()
+    assert drift < 2e-3, f"end effector moved {drift * 1e3:.2f} mm in the torso frame"

@@ -100,6 +100,11 @@ class WbcSpec:
     load_com_shift: bool = _Wbc.load_com_shift
     #: With an estimate: put the load in the QP's dynamics (WbcSettings.load_in_qp).
     load_in_qp: bool = _Wbc.load_in_qp
+    #: How strongly the arm couples the robot to its bar (docs/CONTROLLER.md "Arm stiffness"): ``compliant``
+    #: uses ``end_effector`` and ``wrist`` as given; ``stiff`` replaces both by
+    #: :data:`coloco.agents.wbc.STIFF_ARM_GAIN`; ``locked`` adds a rigid weld of the end effector to the
+    #: torso in the world (and the stiff gains).
+    arm: Literal["compliant", "stiff", "locked"] = "compliant"
 
     def validate(self, file: str, path: str) -> None:
         for name in ("com", "torso", "end_effector", "wrist", "swing_foot"):

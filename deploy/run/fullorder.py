@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 
 from coloco.deploy.assemble import agent_controller, full_order, timing, world_config
 from coloco.deploy.config.scenario import Scenario
+from coloco.deploy.records.coupling import coupling_metrics
 from coloco.simhost.falls import FallWatch
 from coloco.simhost.pybullet_world import PyBulletWorld
 from coloco.stats import summary_stats
@@ -146,9 +147,11 @@ def run_fullorder(
     tolerance_m: float = TOLERANCE_M,
     fall_check_ticks: int = 10,
     progress: Callable[[int, int], None] | None = None,
+    observe: Callable[[PyBulletWorld, int], None] | None = None,
 ) -> FullOrderResult:
     """Simulate ``scenario`` in PyBullet (its ``domains`` plus ``settle_domains``, or only the first
-    ``domains`` if given) and summarise; ``progress(done, total)`` after each domain."""
+    ``domains`` if given) and summarise; ``progress(done, total)`` after each domain, ``observe(world, tick)``
+    after each world step (for tests that read the world)."""
     scenario, desc = full_order(scenario)
     n = scenario.n_agents
     tm = timing(scenario)
@@ -198,6 +201,8 @@ def run_fullorder(
                     record.bar_forces[tick] = world.bar_forces()
                 tick += 1
                 record.ticks = tick
+                if observe is not None:
+                    observe(world, tick)
                 if falls.after_tick(tick):
                     break
             if last is not None:  # COPs of the last sample of this domain: the linearisation point of the next event
@@ -269,6 +274,7 @@ def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final
         "com_rms_error_m": np.sqrt(np.mean(com_err**2, axis=0)).tolist(),
         "com_max_error_m": com_err.max(axis=0).tolist(),
         "peak_bar_force_n": float(bar_force.max()) if bar_force.size else 0.0,
+        **coupling_metrics(record.com[:n], record.bar_forces[:n]),
         "agent_tick_ms": summary_stats(record.tick_ms[:n]),
         "qp_solve_ms": summary_stats(record.solve_ms[:n]),
         "model_ms": summary_stats(record.model_ms[:n]),

@@ -92,8 +92,25 @@ def row(spec: RunSpec, result: dict[str, Any], resumed: bool = False) -> dict[st
         "uncovered_samples_max": max(uncovered, default=None),
         "commit": sweep.get("commit", spec.commit),
         "wall_s": sweep.get("wall_s", out["wall_s"]),
+        **_coupling_columns(summary),
     })
     return out
+
+
+def _coupling_columns(summary: dict[str, Any]) -> dict[str, float | None]:
+    """A full-order run's coupling and effort (None for reduced order): peak bar force, the largest
+    per-edge RMS bar force and link drift (docs/CONTROLLER.md "Coupling figures"), the peak leg torque."""
+    if "peak_bar_force_n" not in summary:
+        return {"peak_bar_force_n": None, "rms_bar_force_max_n": None, "link_drift_max_m": None,
+                "peak_leg_torque_nm": None}  # fmt: skip
+    torque = summary.get("peak_torque_nm") or {}
+    legs = [torque[j] for j in ("hip_roll", "hip_pitch", "knee") if j in torque]
+    return {
+        "peak_bar_force_n": summary.get("peak_bar_force_n"),
+        "rms_bar_force_max_n": max(summary.get("rms_bar_force_n") or [], default=None),
+        "link_drift_max_m": max(summary.get("link_drift_max_m") or [], default=None),
+        "peak_leg_torque_nm": max(legs, default=None),
+    }
 
 
 def _median_delay(links: list[dict[str, Any]]) -> float | None:

@@ -31,13 +31,15 @@ from coloco.deploy.sweeps.sweep_spec import FigureSpec, SweepSpec, default_figur
 #: Per-run columns after the axis columns, in order.
 RUN_COLUMNS = (
     "seed", "status", "converged", "max_final_error_m", "arrival_s", "tracking_rms_m", "qp_failures", "sent",
-    "dropped", "wireless_delay_p50_ms", "cop_clipped_ticks", "state_age_max_ms", "uncovered_samples_max", "outcome",
+    "dropped", "wireless_delay_p50_ms", "cop_clipped_ticks", "state_age_max_ms", "uncovered_samples_max",
+    "peak_bar_force_n", "rms_bar_force_max_n", "link_drift_max_m", "peak_leg_torque_nm", "outcome",
     "scenario_name", "scenario_file", "commit", "wall_s", "resumed", "error", "folder",
 )  # fmt: skip
 #: Per-point columns after the axis columns, in order.
 POINT_COLUMNS = (
     "runs", "failed", "success_rate", "success_ci_low", "success_ci_high", "final_error_mean_m", "final_error_max_m",
-    "arrived", "arrival_mean_s", "tracking_rms_mean_m", "dropped_mean",
+    "arrived", "arrival_mean_s", "tracking_rms_mean_m", "dropped_mean", "peak_bar_force_mean_n",
+    "rms_bar_force_mean_n", "link_drift_mean_m", "peak_leg_torque_mean_nm",
 )  # fmt: skip
 #: Metrics of the figures: (aggregate column, axis title, scale, log y).
 FIGURE_METRICS = (
@@ -90,6 +92,9 @@ def aggregate(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
     tracking = [r["tracking_rms_m"] for r in ran if r.get("tracking_rms_m") is not None]
     dropped = [r["dropped"] for r in ran if r.get("dropped") is not None]
 
+    def present(column: str) -> list[float]:
+        return [r[column] for r in ran if r.get(column) is not None]
+
     def mean(v: list[float]) -> float | None:
         return statistics.fmean(v) if v else None
 
@@ -107,6 +112,10 @@ def aggregate(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "arrival_mean_s": mean(arrivals),
         "tracking_rms_mean_m": mean(tracking),
         "dropped_mean": mean(dropped),
+        "peak_bar_force_mean_n": mean(present("peak_bar_force_n")),
+        "rms_bar_force_mean_n": mean(present("rms_bar_force_max_n")),
+        "link_drift_mean_m": mean(present("link_drift_max_m")),
+        "peak_leg_torque_mean_nm": mean(present("peak_leg_torque_nm")),
     }
 
 
@@ -339,12 +348,18 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         "## Per grid point (over seeds)",
         "",
     ]
+    coupled = any(p.get("peak_bar_force_mean_n") is not None for p in table)  # full order: coupling columns
+    coupling_head = ["peak bar force (N)", "RMS bar force (N)", "link drift (mm)", "peak leg torque (N·m)"]
     text += markdown_table(
-        [*axes, "runs", "success", "final err. mean / max (mm)", "arrival mean (s)", "tracking RMS (mm)", "dropped"],
+        [*axes, "runs", "success", "final err. mean / max (mm)", "arrival mean (s)", "tracking RMS (mm)", "dropped",
+         *(coupling_head if coupled else [])],
         ([*(p["axes"].get(a, "") for a in axes), str(p["runs"]) + (f" ({p['failed']} failed)" if p["failed"] else ""),
           _success(p), f"{_mm(p['final_error_mean_m'])} / {_mm(p['final_error_max_m'])}",
           _num(p["arrival_mean_s"]) + (f" ({p['arrived']}/{p['runs']})" if p["arrived"] < p["runs"] else ""),
-          _mm(p["tracking_rms_mean_m"]), _num(p["dropped_mean"], ".0f")] for p in table),
+          _mm(p["tracking_rms_mean_m"]), _num(p["dropped_mean"], ".0f"),
+          *([_num(p["peak_bar_force_mean_n"], ".1f"), _num(p["rms_bar_force_mean_n"], ".1f"),
+             _mm(p["link_drift_mean_m"]), _num(p["peak_leg_torque_mean_nm"], ".1f")] if coupled else [])]
+         for p in table),
     )  # fmt: skip
     if figures:
         text += ["", "## Figures", ""]
