@@ -48,3 +48,10 @@ sections:
     command: coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full
     out: studies/comms-full
     claim: None (the paper assumes ideal communication).
+  - id: coupling-full
+    title: Full order where the coupling matters (beyond the paper; issue 15)
+    command: coloco sweep deploy/studies/coupling-full.yaml --jobs 2 --out studies/coupling-full
+    out: studies/coupling-full
+    claim: >-
+      Without the supervisory MPC the agents cannot depart from their initial positions and fail on terrain;
+      the paper's arms (RaiSim) couple the robots more strongly than the compliant arms here.
