@@ -526,3 +526,21 @@ def test_results_columns_are_unique_with_a_scenario_axis(tmp_path: Path) -> None
         header = next(csv.reader(fh))
     assert len(header) == len(set(header)), header
     assert {"scenario", "scenario_name", "scenario_file"} <= set(header)
+
+
+def test_full_order_coupling_columns_and_their_point_means() -> None:
+    from coloco.deploy.sweeps.sweep import _coupling_columns
+    from coloco.deploy.sweeps.sweep_report import aggregate
+
+    summary = {"peak_bar_force_n": 30.0, "rms_bar_force_n": [4.0, 9.0], "link_drift_max_m": [0.002, 0.001],
+               "peak_torque_nm": {"hip_roll": 10.0, "hip_pitch": 50.0, "knee": 70.0, "arm": 99.0}}
+    cols = _coupling_columns(summary)
+    assert cols == {"peak_bar_force_n": 30.0, "rms_bar_force_max_n": 9.0, "link_drift_max_m": 0.002,
+                    "peak_leg_torque_nm": 70.0}  # the arm is not a leg
+    assert set(_coupling_columns({"final_error_m": [0.0]}).values()) == {None}  # reduced order
+    rows = [{"status": "ok", "converged": True, **cols},
+            {"status": "ok", "converged": False, **cols, "peak_bar_force_n": 10.0, "link_drift_max_m": 0.004},
+            {"status": "error", "converged": False}]
+    agg = aggregate(rows)
+    assert agg["peak_bar_force_mean_n"] == pytest.approx(20.0) and agg["rms_bar_force_mean_n"] == pytest.approx(9.0)
+    assert agg["link_drift_mean_m"] == pytest.approx(0.003) and agg["peak_leg_torque_mean_nm"] == pytest.approx(70.0)
