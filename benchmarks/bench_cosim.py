@@ -1,20 +1,21 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Real-time factor of the co-simulation: in one process vs one process per role.
+"""Real-time factor of the co-simulation: one process (memory bus) against one process per role.
 
-For N = 2, 3, 4 — reduced order (``--world lip``: paper-n2, paper-n3, coupled-n4) or full order
-(``--world pybullet``: full-n2, full-n3, full-n4: PyBullet + whole-body QP agents) — cut to
-``--domains`` domains, this runs the scenario with the ideal profile (1) as plain roles over the
-in-memory bus without a log, (2) through ``coloco launch --in-process`` (in-memory bus + MCAP
-log) and (3) as processes over Zenoh (ticking phase, and the whole launch with start-up), and
-prints simulated seconds per wall second and wall ms per 1 ms tick.
+In one run, for reduced order N = 2, 4, 16 (paper-n2, coupled-n4, chain-n16) and full order N = 2, 4
+(full-n2, full-n4: PyBullet + whole-body QP agents), each cut to a few domains and run over ideal
+links: (1) the roles over the in-memory bus without a log, (2) ``coloco launch --in-process``
+(memory bus + MCAP log), (3) ``coloco launch`` as processes over Zenoh (log on). Printed: simulated
+seconds per wall second (RTF) over the ticking phase (``ticking_wall_s`` of the summaries: spawning
+and shut-down excluded), the ratio processes / in-process, wall ms per 1 ms tick and the processes'
+overhead per tick over in-process. The machine's load average is printed before and after each case
+(the machine is shared: repeat a case whose load is high with ``--only``).
 
-    python benchmarks/bench_cosim.py [--world lip|pybullet] [--domains 8] [--skip-processes]
+    python benchmarks/bench_cosim.py [--reduced-domains 4] [--full-domains 4] [--only full-n2] [--repeat 1]
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import tempfile
 import time
@@ -28,40 +29,78 @@ from coloco.deploy.launch import LaunchOptions, launch
 from coloco.deploy.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = {"lip": {2: "paper-n2", 3: "paper-n3", 4: "coupled-n4"},
-         "pybullet": {2: "full-n2", 3: "full-n3", 4: "full-n4"}}
+#: (label, scenario file, reduced?) in the order printed.
+CASES = [("reduced N=2", "paper-n2", True), ("reduced N=4", "coupled-n4", True),
+         ("reduced N=16", "chain-n16", True), ("full N=2", "full-n2", False), ("full N=4", "full-n4", False)]
+
+
+def _load() -> str:
+    one, five, _ = os.getloadavg()
+    return f"{one:.2f}/{five:.2f}"
+
+
+def _shortened(name: str, domains: int, tmp: Path) -> Path:
+    data = yaml.safe_load((ROOT / "deploy/scenarios" / f"{name}.yaml").read_text())
+    data["domains"] = domains
+    if "network" in data:
+        del data["network"]  # ideal links
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def measure(name: str, domains: int, tmp: Path, processes: bool) -> dict[str, float]:
+    """Ticking wall seconds of the three ways to run one shortened scenario, and its ticks."""
+    path = _shortened(name, domains, tmp)
+    scenario = load_scenario(path)
+    ticks = total_ticks(scenario) + 10
+    out: dict[str, float] = {"ticks": ticks}
+    result = MemoryBus("bench", build_roles(scenario)).run(ticks)
+    out["memory"] = result.wall_s
+    s, _ = launch(path, LaunchOptions(transport="memory", out=tmp / f"m-{name}", plots=False))
+    out["inproc"] = s["ticking_wall_s"]
+    out["ticks"] = s["ticks"]
+    if processes:
+        t0 = time.perf_counter()
+        s, _ = launch(path, LaunchOptions(transport="processes", out=tmp / f"p-{name}", plots=False))
+        out["processes"] = s["ticking_wall_s"]
+        out["launch"] = time.perf_counter() - t0
+        out["ok"] = float(bool(s["ok"]))
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--world", choices=sorted(CASES), default="lip")
-    ap.add_argument("--domains", type=int, default=None, help="domains per run (default: 8 lip, 3 pybullet)")
+    ap.add_argument("--reduced-domains", type=int, default=4)
+    ap.add_argument("--full-domains", type=int, default=4)
+    ap.add_argument("--only", action="append", default=[], help="scenario name(s) to run (default: all)")
+    ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-processes", action="store_true")
     args = ap.parse_args()
-    args.domains = args.domains or (8 if args.world == "lip" else 3)
-    print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; {args.domains} domains per run")
-    print(f"{'N':>2} {'mode':<30} {'ticks':>6} {'wall s':>7} {'RTF':>6} {'ms/tick':>8}")
+    print(f"{os.cpu_count()} cores; load average 1/5 min {_load()}; ideal links, log on (in-process and processes);"
+          f" {args.reduced_domains} domains reduced, {args.full_domains} full order")
+    head = (f"{'case':<13} {'ticks':>6} {'mem RTF':>8} {'inproc RTF':>10} {'proc RTF':>9} {'proc/inproc':>11} "
+            f"{'ms/tick mem':>11} {'inproc':>7} {'proc':>7} {'overhead':>9} {'load':>10}")
+    print(head)
     with tempfile.TemporaryDirectory() as tmp:
-        for n, name in CASES[args.world].items():
-            data = yaml.safe_load((ROOT / "deploy/scenarios" / f"{name}.yaml").read_text())
-            data["domains"] = args.domains
-            path = Path(tmp) / f"{name}.yaml"
-            path.write_text(yaml.safe_dump(data))
-            scenario = load_scenario(path)
-            ticks = total_ticks(scenario)
-            t0 = time.perf_counter()
-            MemoryBus("bench", build_roles(dataclasses.replace(scenario))).run(ticks + 10)
-            rows = [("memory bus, no log", time.perf_counter() - t0)]
-            t0 = time.perf_counter()
-            launch(path, LaunchOptions(transport="memory", out=Path(tmp) / f"m{n}", plots=False))
-            rows.append(("launch --in-process", time.perf_counter() - t0))
-            if not args.skip_processes:
-                s, _ = launch(path, LaunchOptions(transport="processes", out=Path(tmp) / f"p{n}", plots=False))
-                rows.append((f"processes, ticking ({len(s['roles'])} roles)", s["ticking_wall_s"]))
-                rows.append(("processes, whole launch", s["wall_s"]))
-            for mode, wall in rows:
-                rtf, per_tick = ticks * 1e-3 / wall, 1e3 * wall / ticks
-                print(f"{n:>2} {mode:<30} {ticks:>6} {wall:>7.2f} {rtf:>6.2f} {per_tick:>8.3f}")
+        for label, name, reduced in CASES:
+            if args.only and name not in args.only:
+                continue
+            for _ in range(args.repeat):
+                domains = args.reduced_domains if reduced else args.full_domains
+                m = measure(name, domains, Path(tmp), not args.skip_processes)
+                ticks = m["ticks"]
+                sim = ticks * 1e-3
+                proc = m.get("processes")
+                ms = {k: 1e3 * m[k] / ticks for k in ("memory", "inproc", "processes") if k in m}
+                ratio = f"{m['inproc'] / proc:11.2f}" if proc else f"{'-':>11}"
+                proc_rtf = f"{sim / proc:9.2f}" if proc else f"{'-':>9}"
+                proc_ms = f"{ms['processes']:7.3f}" if proc else f"{'-':>7}"
+                over = f"{ms['processes'] - ms['inproc']:9.3f}" if proc else f"{'-':>9}"
+                flag = "" if m.get("ok", 1.0) else "  (run failed)"
+                print(f"{label:<13} {ticks:>6.0f} {sim / m['memory']:8.2f} {sim / m['inproc']:10.2f} {proc_rtf} "
+                      f"{ratio} {ms['memory']:11.3f} {ms['inproc']:7.3f} {proc_ms} {over} {_load():>10}{flag}",
+                      flush=True)
 
 
 if __name__ == "__main__":
