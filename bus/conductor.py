@@ -1,18 +1,18 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The lockstep conductor: runs in the hub process, advances simulated time over Zenoh.
+"""The run's conductor: runs in the hub process; starts the run, sees it end, detects failures.
 
-It lives in the launcher's router-mode session rather than in the world role: every done marker
-reaches it and every go leaves it in one hop (a role in a client session would add a hop each
-way), and it is the process that must outlive the roles anyway to report their deaths. The
-world still owns time in the sense that matters: ticks advance only when every role (the world
-included) is done, and the run ends when the world says it is finished.
-
-Per tick ``t``: wait for ``_clock/done/<role>`` with tick ``t`` from every role and for the
-recorder's acknowledgement of go ``t + 1 - recorder_lag``; then publish ``_clock/go`` for ``t + 1``
-carrying every role's announcements of tick ``t`` (sorted by sender, key) — the watermark. After
-the tick at which a role reports finished, or the tick limit, the go says ``stop``. Failures —
-a ``_clock/fail``, a vanished liveliness token, a dead process, a barrier timeout, Ctrl-C — end
-the run with a :class:`~coloco.bus.result.RunFailure` naming the role and the tick.
+It lives in the launcher's router-mode session: it is the process that must outlive the roles to
+report their deaths. It is not on the run's critical path: roles wait only for each other's grants
+(``_clock/tick/<role>``, peer to peer, :mod:`coloco.bus.zenoh_bus`). The conductor publishes go 0
+with the roster (who subscribes to what, which roles may end the run, the tick limit, the recorder's
+window), then reads every grant: the run's progress is the lowest tick every role has granted
+(:attr:`Conductor.tick` is the next one). The run ends after the first tick at which a role reports
+finished (or the tick limit) once every role has granted it; the conductor then says ``stop``.
+Failures — a ``_clock/fail``, a vanished liveliness token, a dead process, no progress within
+``tick_s``, Ctrl-C — end the run with a :class:`~coloco.bus.result.RunFailure` naming the role and
+the tick ``T``; the abort go tells every participant ``T`` (roles finish the ticks before it, the
+recorder logs exactly ticks ``0 … T − 1``). At a normal end it checks that the recorder logged every
+message the roles announced.
 """
 
 from __future__ import annotations
@@ -32,10 +32,15 @@ from coloco.bus import control
 from coloco.bus.envelope import DecodeError
 from coloco.bus.keyexpr import KeyExprError, check_expr
 from coloco.bus.result import LinkCounts, RunFailure, RunResult
-from coloco.bus.scheduler import Announcement, check_role_name
+from coloco.bus.scheduler import check_role_name
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts
 
 _SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR = range(5)
+
+#: Default for ``recorder_lag``: a role runs at most this many ticks beyond the recorder's last
+#: acknowledgement (the recorder acknowledges every quarter of it), so its backlog stays bounded
+#: while nobody waits for it in a normal run.
+DEFAULT_RECORDER_LAG = 1000
 
 #: How long a participant that seems gone (token vanished, process exited) may still have its
 #: fail or bye in flight before the conductor decides, s.
@@ -53,8 +58,9 @@ class _Member:
     name: str
     hello: control.Hello
     bye: control.Bye | None = None
-    done: int = -1  # last tick done (recorder: last go acknowledged)
+    done: int = -1  # last tick granted (recorder: last tick acknowledged)
     gone: bool = False  # token vanished or process exited
+    fin_at: int = -1  # the tick at which it reported finished (-1: never)
 
 
 def describe_exit(code: int | None) -> str:
@@ -77,7 +83,8 @@ class Conductor:
         participants: how many participants must join (roles + the recorder, if any).
         max_ticks: tick limit.
         timeouts: wall-clock limits.
-        recorder_lag: ticks the recorder may lag (≥ 1).
+        recorder_lag: most ticks a role may run beyond the recorder's acknowledgement (≥ 1): bounds the
+            recorder's backlog; nobody waits for the recorder otherwise.
         describe: names launch index ``i`` before its participant has joined (e.g. its factory).
     """
 
@@ -88,7 +95,7 @@ class Conductor:
         participants: int,
         max_ticks: int,
         timeouts: Timeouts = DEFAULT_TIMEOUTS,
-        recorder_lag: int = 4,
+        recorder_lag: int = DEFAULT_RECORDER_LAG,
         describe: Callable[[int], str] = lambda i: f"process #{i}",
         progress: Callable[[int], None] | None = None,
     ):
@@ -110,7 +117,7 @@ class Conductor:
         self.exited: set[int] = set()
         self.rejections: dict[tuple[str, str], int] = {}
         self.tick = 0
-        self._dones: dict[str, control.Done] = {}
+        self.announced = 0  # messages announced in the grants of the ticks run
         self._suspects: dict[str, tuple[float, str]] = {}
         self._ticking = False
         self._abort_go: control.Go | None = None
@@ -118,7 +125,7 @@ class Conductor:
         self.go_times = array("d")
         self._entities: list[Any] = []
         # Only what is addressed to the conductor, and only from other sessions (not its own gos).
-        for prefix in (control.HELLO, control.DONE, control.FAIL, control.BYE):
+        for prefix in (control.HELLO, control.DONE, control.TICK, control.FAIL, control.BYE):
             self._entities.append(session.declare_subscriber(
                 self.prefix + prefix + "**", self._on_sample, allowed_origin=zenoh.Locality.REMOTE
             ))
@@ -220,7 +227,9 @@ class Conductor:
 
     def _on_control(self, key: str, payload: bytes) -> None:
         try:
-            if key.startswith(control.DONE):
+            if key.startswith(control.TICK):
+                self._on_grant(key[len(control.TICK):], payload)
+            elif key.startswith(control.DONE):
                 self._on_done(key[len(control.DONE):], payload)
             elif key.startswith(control.HELLO):
                 self._on_hello(key[len(control.HELLO):], control.decode_hello(payload))
@@ -259,18 +268,27 @@ class Conductor:
             self._publish_go(self._abort_go)
 
     def _on_done(self, name: str, payload: bytes) -> None:
+        """The recorder's acknowledgement (roles grant on ``_clock/tick/``, not here)."""
         member = self.members.get(name)
-        if member is None:
+        if member is None or member.hello.kind != "recorder":
             self._reject(control.DONE + name, "control")
             return
         done = control.decode_done(payload, name)
-        if member.hello.kind == "recorder":
-            member.done = max(member.done, done.tick)
-        elif done.tick == self.tick and name not in self._dones:
-            self._dones[name] = done
-            member.done = done.tick
-        else:
-            self._reject(control.DONE + name, "control")
+        member.done = max(member.done, done.tick)
+
+    def _on_grant(self, name: str, payload: bytes) -> None:
+        member = self.members.get(name)
+        if member is None or member.hello.kind != "role":
+            self._reject(control.TICK + name, "control")
+            return
+        grant = control.decode_done(payload, name)
+        if grant.tick <= member.done:
+            self._reject(control.TICK + name, "control")
+            return
+        member.done = grant.tick
+        self.announced += sum(len(a.crcs) for a in grant.announcements)
+        if grant.finished and member.fin_at < 0:
+            member.fin_at = grant.tick
 
     def _publish_go(self, go: control.Go) -> None:
         self._go.put(control.encode(go))
@@ -281,14 +299,13 @@ class Conductor:
         """Join every participant, tick until the end, shut down; never raises on a failed run."""
         result = RunResult(self.run_id)
         start = time.perf_counter()
-        last: tuple[Announcement, ...] = ()
         try:
             self._join()
             start = time.perf_counter()
             self._ticking = True
-            last = self._tick_loop(result)
+            self._tick_loop(result)
             self._ticking = False
-            self._publish_go(control.Go(self.tick + 1, last, stop=True))
+            self._publish_go(control.Go(result.ticks, (), stop=True))
         except _RunFailedError as exc:
             result.failure = exc.failure
         except KeyboardInterrupt:
@@ -297,7 +314,8 @@ class Conductor:
         result.wall_s = time.perf_counter() - start
         if result.failure is not None:
             result.finished_by = ()
-            self._abort_go = control.Go(self.tick, (), stop=True, abort=result.failure.reason)
+            result.ticks = min(result.failure.tick, self.max_ticks)  # ticks 0 … T − 1 are the run's
+            self._abort_go = control.Go(result.ticks, (), stop=True, abort=result.failure.reason)
             with contextlib.suppress(zenoh.ZError):
                 self._publish_go(self._abort_go)
         self._shutdown(result)
@@ -313,35 +331,42 @@ class Conductor:
         if not self.roles:
             raise self._fail("", "no role joined the run")
 
-    def _tick_loop(self, result: RunResult) -> tuple[Announcement, ...]:
+    def _tick_loop(self, result: RunResult) -> None:
         roles = self.roles
+        members = [self.members[n] for n in roles]
         roster = tuple((n, self.members[n].hello.subscriptions) for n in roles)
-        recorder = self.recorder
-        go = control.Go(0, (), roster)
+        finishers = tuple(n for n in roles if self.members[n].hello.may_finish)
+        window = self.recorder_lag if self.recorder is not None else 0
+        self._publish_go(control.Go(0, (), roster, finishers=finishers, limit=self.max_ticks, window=window))
         run_deadline = time.monotonic() + self.timeouts.run_s if self.timeouts.run_s else float("inf")
+        progress_at = time.monotonic()
+        granted = -1  # every role has granted every tick up to this one
         while True:
-            self._dones.clear()
-            self.tick = go.tick
-            self._publish_go(go)
-            tick_deadline = time.monotonic() + self.timeouts.tick_s
+            fins = [m.fin_at for m in members if m.fin_at >= 0]
+            end = min(min(fins, default=self.max_ticks - 1), self.max_ticks - 1)
+            if granted >= end:
+                result.ticks = end + 1
+                result.finished_by = tuple(m.name for m in members if m.fin_at == end)
+                return
+            tick_deadline = progress_at + self.timeouts.tick_s
             deadline = min(tick_deadline, run_deadline)
-            need_ack = go.tick + 1 - self.recorder_lag
-            while len(self._dones) < len(roles) or (recorder is not None and recorder.done < need_ack):
-                if not self._pump(deadline):
-                    if deadline < tick_deadline:
-                        raise self._fail("", f"the run exceeded its wall-clock limit of {self.timeouts.run_s:g} s")
-                    late = [n for n in roles if n not in self._dones] or [control.RECORDER]
-                    raise self._fail(late[0], f"not done with tick {self.tick} within {self.timeouts.tick_s:g} s "
-                                              f"(waiting for {', '.join(late)})")
-            result.ticks = self.tick + 1
-            if self.progress is not None:
-                self.progress(result.ticks)
-            anns = tuple(a for n in roles for a in self._dones[n].announcements)
-            finished = tuple(n for n in roles if self._dones[n].finished)
-            if finished or result.ticks >= self.max_ticks:
-                result.finished_by = finished
-                return anns
-            go = control.Go(self.tick + 1, anns)
+            if not self._pump(deadline):
+                if deadline < tick_deadline:
+                    raise self._fail("", f"the run exceeded its wall-clock limit of {self.timeouts.run_s:g} s")
+                recorder = self.recorder
+                late = [m.name for m in members if m.done == granted]
+                if recorder is not None and recorder.done + self.recorder_lag <= granted + 1:
+                    late = [control.RECORDER]
+                raise self._fail(late[0] if late else "", f"not done with tick {self.tick} within "
+                                                          f"{self.timeouts.tick_s:g} s (waiting for {', '.join(late)})")
+            now_granted = min(m.done for m in members)
+            if now_granted > granted:
+                granted = now_granted
+                progress_at = time.monotonic()
+                self.tick = granted + 1
+                result.ticks = min(granted, end) + 1
+                if self.progress is not None:
+                    self.progress(result.ticks)
 
     def _shutdown(self, result: RunResult) -> None:
         """Collect every bye (roles first), then let the recorder finish and close its log."""
@@ -381,6 +406,11 @@ class Conductor:
             if unclean:
                 result.failure = RunFailure(unclean[0], self.tick, "did not close cleanly within "
                                                                    f"{self.timeouts.shutdown_s:g} s")
+            elif recorder is not None and recorder.bye is not None:
+                recorded = recorder.bye.summary.get("recorded")
+                if recorded != self.announced:  # the recorder fell behind and lost something: say so
+                    result.failure = RunFailure(control.RECORDER, result.ticks,
+                                                f"logged {recorded} of the {self.announced} messages announced")
 
     def _drain(self, deadline: float, done: Callable[[], bool]) -> None:
         """Handle events until ``done()`` or the deadline; later failures no longer change the result."""

@@ -4,14 +4,21 @@
 Participant → conductor (``<name>`` is the role name, or ``_recorder``):
 
 - ``_clock/hello/<name>``  :class:`Hello` — joined, with its subscriptions (repeated until go 0).
-- ``_clock/done/<name>``   :class:`Done` — tick done, with the tick's :class:`Announcement` s.
+- ``_clock/done/_recorder`` :class:`Done` — the recorder's acknowledgement: every message of ticks
+  ``≤ tick`` is recorded (also read by the roles, which stay within ``Go.window`` ticks of it).
 - ``_clock/fail/<name>``   :class:`Fail` — the role raised or gave up; the run ends.
 - ``_clock/bye/<name>``    :class:`Bye` — closed cleanly: summary and counts.
 - ``_clock/rejected/<name>`` :class:`Rejected` — one rejected payload, for the recorder's log.
 
+Role → every other participant (peer to peer, the conductor and the recorder included):
+
+- ``_clock/tick/<name>``   :class:`Done` — a grant: ticks up to ``tick`` done, the
+  :class:`Announcement` s of every message published since the previous grant, whether the role
+  finished, and its promises (per receiver, the first tick it may publish on that receiver's keys).
+
 Conductor → participants:
 
-- ``_clock/go``     :class:`Go` — run tick ``tick`` once the announced messages are in (or stop).
+- ``_clock/go``     :class:`Go` — go 0 with the roster (start), or stop (end of run, or abort).
 - ``_clock/finish`` :class:`Finish` — to the recorder: every role has said bye; close the log.
 
 Liveliness tokens: ``_alive/<name>`` per participant, ``_alive/_conductor`` for the hub.
@@ -39,6 +46,7 @@ BYE = f"{CLOCK}/bye/"
 REJECTED = f"{CLOCK}/rejected/"
 GO = f"{CLOCK}/go"
 FINISH = f"{CLOCK}/finish"
+TICK = f"{CLOCK}/tick/"
 ALIVE = "_alive/"
 CONDUCTOR = "_conductor"
 RECORDER = "_recorder"
@@ -53,6 +61,7 @@ class Hello:
     pid: int
     kind: str  # "role" or "recorder"
     subscriptions: tuple[str, ...]
+    may_finish: bool = True  # False: the role's class does not override Role.finished (it never ends the run)
 
 
 @dataclass(frozen=True)
@@ -62,13 +71,17 @@ class Go:
     roster: tuple[tuple[str, tuple[str, ...]], ...] = ()  # (role, subscriptions); only in go 0
     stop: bool = False  # do not run ``tick``: resolve the announcements, then close
     abort: str = ""  # why the run is stopping early ("" = normal end)
+    finishers: tuple[str, ...] = ()  # go 0: the roles that may end the run (their every grant is awaited)
+    limit: int = 0  # go 0: tick limit (0 = none): no role runs tick ``limit``
+    window: int = 0  # go 0: most ticks a role may run beyond the recorder's acknowledgement (0 = no recorder)
 
 
 @dataclass(frozen=True)
 class Done:
     tick: int
-    announcements: tuple[Announcement, ...]  # this participant's messages of ``tick``
+    announcements: tuple[Announcement, ...]  # this participant's messages since its previous grant
     finished: bool = False
+    promises: tuple[tuple[str, int], ...] = ()  # (receiver, first tick it may publish on its keys), if > tick + 1
 
 
 @dataclass(frozen=True)
@@ -115,11 +128,16 @@ def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
     """Wire bytes of a control message."""
     if isinstance(msg, Go):
         return _pack({"tick": msg.tick, "ann": _anns_out(msg.announcements, True),
-                      "roster": [[n, list(s)] for n, s in msg.roster], "stop": msg.stop, "abort": msg.abort})
+                      "roster": [[n, list(s)] for n, s in msg.roster], "stop": msg.stop, "abort": msg.abort,
+                      "fins": list(msg.finishers), "limit": msg.limit, "win": msg.window})
     if isinstance(msg, Done):
-        return _pack({"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished})
+        out = {"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished}
+        if msg.promises:
+            out["prom"] = [[n, t] for n, t in msg.promises]
+        return _pack(out)
     if isinstance(msg, Hello):
-        return _pack({"index": msg.index, "pid": msg.pid, "kind": msg.kind, "subs": list(msg.subscriptions)})
+        return _pack({"index": msg.index, "pid": msg.pid, "kind": msg.kind, "subs": list(msg.subscriptions),
+                      "fin": msg.may_finish})
     if isinstance(msg, Fail):
         return _pack({"tick": msg.tick, "reason": msg.reason, "detail": msg.detail})
     if isinstance(msg, Bye):
@@ -181,19 +199,29 @@ def decode_go(data: bytes) -> Go:
         if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], str) and _str_list(entry[1])):
             raise _bad("bad roster entry")
         roster.append((entry[0], tuple(entry[1])))
-    return Go(raw["tick"], _anns_in(raw["ann"], None), tuple(roster), raw["stop"], raw["abort"])
+    fins, limit, window = raw.get("fins", []), raw.get("limit", 0), raw.get("win", 0)
+    if not _str_list(fins) or not _int(limit) or not _int(window):
+        raise _bad("bad go 0 fields")
+    return Go(raw["tick"], _anns_in(raw["ann"], None), tuple(roster), raw["stop"], raw["abort"], tuple(fins), limit,
+              window)
 
 
 def decode_done(data: bytes, sender: str) -> Done:
     raw = _map(data, {"tick": int, "ann": list, "fin": bool})
-    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"])
+    promises = []
+    for entry in raw.get("prom", []):
+        if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], str) and _int(entry[1])):
+            raise _bad("bad promise")
+        promises.append((entry[0], entry[1]))
+    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"], tuple(promises))
 
 
 def decode_hello(data: bytes) -> Hello:
     raw = _map(data, {"index": int, "pid": int, "kind": str, "subs": list})
-    if raw["kind"] not in ("role", "recorder") or not _str_list(raw["subs"]):
+    may_finish = raw.get("fin", True)
+    if raw["kind"] not in ("role", "recorder") or not _str_list(raw["subs"]) or not isinstance(may_finish, bool):
         raise _bad("bad hello")
-    return Hello(raw["index"], raw["pid"], raw["kind"], tuple(raw["subs"]))
+    return Hello(raw["index"], raw["pid"], raw["kind"], tuple(raw["subs"]), may_finish)
 
 
 def decode_fail(data: bytes) -> Fail:

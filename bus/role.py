@@ -62,8 +62,25 @@ class Role(ABC):
 
     @property
     def finished(self) -> bool:
-        """True once this role wants the run to end (normally only the world does)."""
+        """True once this role wants the run to end (normally only the world does).
+
+        A role whose class does not override this property never ends the run; the Zenoh transport
+        then does not make every other role wait for each of its ticks.
+        """
         return False
+
+    def next_send_tick(self, key: str, tick: int) -> int:
+        """A promise, asked right after :meth:`on_tick` ``(tick)``: the first tick ``> tick`` at which this
+        role may publish on a key matching expression ``key`` (a receiver's subscription), or
+        :data:`NEVER`.
+
+        Optional. The default promises nothing beyond the next tick (``tick + 1``), so correctness never
+        depends on it; a role that knows its schedule (a planner's next event, a report every 10 ms)
+        lets the roles it sends to run ahead to that tick without waiting for it. A promise must hold:
+        publishing on such a key before the promised tick is the role's failure (``PublishError``).
+        It must be a pure function of the role's state (the same on every transport).
+        """
+        return tick + 1
 
     def summary(self) -> dict[str, Any]:
         """Figures for the run summary (JSON-serialisable)."""
@@ -71,6 +88,10 @@ class Role(ABC):
 
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release resources; called once when the run ends, also on failure."""
+
+
+#: ``next_send_tick``'s answer for "not before the end of the run".
+NEVER = 2**62
 
 
 class LinkModel(Protocol):
@@ -81,6 +102,10 @@ class LinkModel(Protocol):
 
         Must be a pure function of its arguments and the model's profile and seed, and every
         tick must be ``>= sent_tick + 1``.
+
+        A model may also offer ``min_delay(sender, receiver) -> int``: a lower bound (≥ 1) of
+        ``tick - sent_tick`` over every message of that link on any key; the Zenoh transport then lets
+        the receiver run that many ticks ahead of the sender (without it: 1).
         """
         ...
 

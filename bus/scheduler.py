@@ -374,17 +374,22 @@ class Inbound:
         else:
             self.reject(key, raw, reason, detail)
 
-    def finish(self, discard_from: int | None = None) -> None:
+    def finish(self, discard_from: int | None = None, granted: Mapping[str, int] | None = None) -> None:
         """End of run: every payload still held was never announced; reject it.
 
         ``discard_from``: the tick an aborted run stopped at. Payloads sent at or after it could never
-        be announced (that tick's barrier never closed): they are dropped uncounted, so a failure does
-        not show up as rejections of the survivors' last messages.
+        be announced (that tick never completed): they are dropped uncounted, so a failure does not
+        show up as rejections of the survivors' last messages. ``granted`` (a run that stopped early):
+        per sender, the last tick its announcements reached this receiver; later payloads are dropped
+        uncounted too (their announcement was still on its way).
         """
         for (sender, key), slots in sorted(self._slots.items()):
+            last = granted.get(sender, -1) if granted is not None else None
             for seq, held in sorted(slots.held.items()):
                 for _crc, raw, env, prepared in held:
                     if discard_from is not None and env.tick >= discard_from:
+                        continue
+                    if last is not None and env.tick > last:
                         continue
                     self._reject_held(key, raw, prepared, "unannounced", f"{sender} seq {seq} was never announced")
             slots.held.clear()

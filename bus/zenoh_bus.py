@@ -1,27 +1,33 @@
 # SPDX-License-Identifier: Apache-2.0
-"""One role (or the recorder) in its own process, in lockstep over Zenoh.
+"""One role (or the recorder) in its own process, over Zenoh, with conservative lookahead.
 
-The participant's loop, per tick ``t``: wait for ``_clock/go`` with tick ``t`` from the conductor;
-announce its watermarks to the :class:`~coloco.bus.scheduler.Inbound` and wait until every
-announced message on the role's keys is in (:attr:`Inbound.ready`); hand the role its inbox;
-publish what it returns on ``coloco/<run_id>/<key>``, then ``_clock/done/<name>`` with the tick's
-announcements. Zenoh callbacks only put ``(source, key, bytes)`` on a queue; all state lives in
-the main thread, so arrival order never matters and nothing needs a lock.
+A role runs tick ``t`` as soon as no message it has not yet seen announced can be delivered to it
+at or before ``t`` (docs/PROTOCOL.md): every other role has granted its ticks up to ``t − d`` (``d``
+the least delay of that link, 1 unless the link model says more) or promised not to publish on
+this role's keys before a later tick, every role that may end the run has granted ``t − 1`` without
+ending it, and every message announced to it is in (:attr:`Inbound.ready`). After its tick it
+publishes its messages on ``coloco/<run_id>/<key>``, then its grant ``_clock/tick/<name>`` (the
+announcements, its progress, whether it finished, its promises), which every other participant
+reads — peer to peer through the router, no conductor on the path. The conductor starts the run
+(go 0, the roster), watches the grants for the end and for failures, and aborts.
+
+Zenoh callbacks only put ``(source, key, bytes)`` on a queue; all state lives in the main thread,
+so arrival order never matters and nothing needs a lock.
 
 The recorder participant subscribes to ``coloco/<run_id>/**``, resolves every announced message
-the same way, computes every receiver's fate with the same pure link model and records each tick's
-messages in canonical order; it lags the roles by at most ``recorder_lag`` ticks (the conductor
-waits for its acknowledgements), so its backlog is bounded and its log complete at the end.
+the same way, computes every receiver's fate with the same pure link model and records the messages
+of tick ``t`` in canonical order once every role has granted ``t``; nobody waits for it, except that
+no role runs more than ``window`` ticks beyond its last acknowledgement (bounded backlog).
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import queue
 import time
 import traceback
-from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
@@ -32,12 +38,28 @@ import zenoh
 from coloco.bus import control
 from coloco.bus.envelope import DecodeError, Envelope
 from coloco.bus.keyexpr import KeyMatcher
-from coloco.bus.role import LinkModel, Recorder, Role
-from coloco.bus.scheduler import MAX_HELD, Inbound, Outbox, RoleInbox, Routing, announce, fates_for
+from coloco.bus.role import NEVER, LinkModel, Recorder, Role
+from coloco.bus.scheduler import (
+    MAX_HELD,
+    Inbound,
+    Outbox,
+    PublishError,
+    RoleInbox,
+    Routing,
+    Sent,
+    announce,
+    fates_for,
+)
 
 _GO = -1  # queue source ids besides data-subscription indices
 _FINISH = -2
 _HUB_GONE = -3
+_GRANT = -4
+_ACK = -5
+
+#: A role that promises silence still grants at least every this many ticks (the conductor's view of
+#: the run's progress, the recorder's commits).
+_GRANT_EVERY = 50
 
 #: Longest blocking wait on the queue before checking parent and deadlines, s.
 _IDLE_CHECK_S = 0.25
@@ -90,6 +112,8 @@ class _Participant:
         timeouts: Timeouts,
         index: int = -1,
         parent_pid: int | None = None,
+        control_keys: Sequence[tuple[int, str]] = (),
+        may_finish: bool = False,
     ):
         self.session = session
         self.run_id = run_id
@@ -98,17 +122,26 @@ class _Participant:
         self.timeouts = timeouts
         self.index = index
         self.parent_pid = parent_pid
+        self.may_finish = may_finish
         self.subscriptions = tuple(subscriptions)
         self.matcher = KeyMatcher(self.subscriptions)
         self.q: queue.SimpleQueue[tuple[int, str, bytes]] = queue.SimpleQueue()
-        self.gos: deque[control.Go] = deque()
-        self.current: control.Go | None = None
-        self.stopping: control.Go | None = None
+        self.roster: tuple[tuple[str, tuple[str, ...]], ...] = ()
+        self.started = False  # go 0 received
         self.closed = False
-        self.control_rejections = 0
+        self.stopping: control.Go | None = None
+        self.control_rejections = 0  # gos: garbage, repeated or out of sequence
+        self.grant_rejections = 0  # grants: garbage or out of sequence
         self.aborted_at: int | None = None  # the tick an aborted run stopped at
-        self._next_go = 0  # tick of the next go to accept
-        self._stop_queued = False
+        # Per role of the roster: its last grant's tick, and the tick it promised us it will not publish before.
+        self.known: dict[str, int] = {}
+        self.promised: dict[str, int] = {}
+        self.finishers: frozenset[str] = frozenset()
+        self.fin_at: float = math.inf  # the first tick at which a role finished
+        self.limit: float = math.inf  # no tick at or beyond runs
+        self.window = 0
+        self.recorder_ack = -1
+        self._early_grants: list[tuple[str, bytes]] = []
         self._entities: list[Any] = []
         self._pubs: dict[str, zenoh.Publisher] = {}
         remote = zenoh.Locality.REMOTE
@@ -116,10 +149,9 @@ class _Participant:
             self._entities.append(
                 session.declare_subscriber(self.prefix + expr, partial(self._on_sample, i), allowed_origin=remote)
             )
-        self._entities.append(session.declare_subscriber(self.prefix + control.GO, partial(self._on_sample, _GO)))
-        self._entities.append(
-            session.declare_subscriber(self.prefix + control.FINISH, partial(self._on_sample, _FINISH))
-        )
+        for source, key in ((_GO, control.GO), (_FINISH, control.FINISH), *control_keys):
+            self._entities.append(session.declare_subscriber(self.prefix + key, partial(self._on_sample, source),
+                                                             allowed_origin=remote))
         liveliness = session.liveliness()
         self._entities.append(
             liveliness.declare_subscriber(self.prefix + control.ALIVE + control.CONDUCTOR, self._on_hub)
@@ -148,14 +180,13 @@ class _Participant:
 
     # -- the loop -------------------------------------------------------------------------------
     def serve(self) -> None:
-        """Join, then follow the conductor until the run stops. Raises ParticipantAbortError on give-up."""
-        hello = control.Hello(self.index, os.getpid(), self.kind, self.subscriptions)
+        """Join, then run until the run stops. Raises ParticipantAbortError on give-up."""
+        hello = control.Hello(self.index, os.getpid(), self.kind, self.subscriptions, self.may_finish)
         next_hello = 0.0
-        started = False
         deadline = time.monotonic() + self.timeouts.startup_s + self.timeouts.shutdown_s
         while not self.closed:
             now = time.monotonic()
-            if not started:
+            if not self.started:
                 if now >= next_hello:  # repeated: a hello can precede the hub's interest in it
                     self.put_control(control.HELLO, hello)
                     next_hello = now + 0.05
@@ -163,14 +194,17 @@ class _Participant:
             else:
                 wait = _IDLE_CHECK_S
             try:
-                source, key, payload = self.q.get(timeout=wait)
+                item = self.q.get(timeout=wait)
             except queue.Empty:
                 self._idle(deadline)
                 continue
-            self._dispatch(source, key, payload)
-            progressed = self._advance()
-            if progressed:
-                started = True
+            while True:  # take every sample already queued before deciding anything
+                self._dispatch(*item)
+                try:
+                    item = self.q.get_nowait()
+                except queue.Empty:
+                    break
+            if self.started and self._advance():
                 deadline = time.monotonic() + self._patience()
 
     def _patience(self) -> float:
@@ -180,9 +214,11 @@ class _Participant:
         if self.parent_pid is not None and os.getppid() != self.parent_pid:
             raise ParticipantAbortError("the launcher process is gone")
         if time.monotonic() > deadline:
-            if self.current is not None:
+            if self.started:
                 missing = ", ".join(f"{s} {k!r} seq {q}" for s, k, q in self.missing())
-                raise ParticipantAbortError(f"tick {self.current.tick}: announced messages never arrived ({missing})")
+                if missing:
+                    raise ParticipantAbortError(f"announced messages never arrived ({missing})")
+                raise ParticipantAbortError(f"no grant to go on (waiting at tick {self.waiting_at()})")
             raise ParticipantAbortError("no word from the conductor")
 
     def _dispatch(self, source: int, key: str, payload: bytes) -> None:
@@ -198,17 +234,15 @@ class _Participant:
             except DecodeError:
                 self.control_rejections += 1
                 return
-            if go.stop:
-                if not self._stop_queued:  # an abort may be repeated for late joiners
-                    self._stop_queued = True
-                    self.gos.append(go)
-                    if go.abort:
-                        self.aborted_at = go.tick
-            elif go.tick == self._next_go and not self._stop_queued:
-                self._next_go += 1
-                self.gos.append(go)
-            else:  # a repeated or out-of-sequence go (not from this run's conductor)
-                self.control_rejections += 1
+            self.on_go(go)
+        elif source == _GRANT:
+            self.on_grant(key[len(self.prefix) + len(control.TICK):], payload)
+        elif source == _ACK:
+            try:
+                ack = control.decode_done(payload, control.RECORDER)
+            except DecodeError:
+                return
+            self.recorder_ack = max(self.recorder_ack, ack.tick)
         elif source == _FINISH:
             try:
                 self.on_finish(control.decode_finish(payload))
@@ -217,25 +251,83 @@ class _Participant:
         elif source == _HUB_GONE:
             raise ParticipantAbortError("the conductor's liveliness token vanished")
 
-    def _advance(self) -> bool:
-        """Start and run every go whose messages are in; True if any go was taken up."""
-        progressed = False
-        while True:
-            if self.current is None:
-                if not self.gos:
-                    return progressed
-                self.current = self.gos.popleft()
-                progressed = True
-                self.start(self.current)
-            if self.current.abort or self.is_ready():
-                go, self.current = self.current, None
-                self.execute(go)
-                if self.closed:
-                    return True
-            else:
-                return progressed
+    def on_go(self, go: control.Go) -> None:
+        """Go 0 starts the run; a stop with ``abort`` ends it early; a normal stop confirms the end."""
+        if go.stop:
+            if go.abort and self.aborted_at is None and self.started:
+                self.aborted_at = go.tick
+            elif go.abort and not self.started:
+                self.aborted_at = go.tick
+                self.closed = True  # aborted before it began (a late joiner)
+            return
+        if go.tick != 0 or self.started:  # a repeated or out-of-sequence go (not from this run's conductor)
+            self.control_rejections += 1
+            return
+        self.start(go)
+
+    def start(self, go: control.Go) -> None:
+        """Take up a go: go 0's roster, then every role's grant of tick ``go.tick - 1`` (its announcements)."""
+        if go.roster and not self.started:
+            self.started = True
+            self.roster = go.roster
+            self.known = {n: -1 for n, _ in go.roster if n != self.name}
+            self.promised = dict.fromkeys(self.known, 0)
+            self.finishers = frozenset(go.finishers) & frozenset(self.known)
+            self.limit = go.limit or math.inf
+            self.window = go.window
+            self.on_roster()
+            early, self._early_grants = self._early_grants, []
+            for name, payload in early:
+                self.on_grant(name, payload)
+        if go.announcements:
+            self.announce(go.announcements)
+        for n in self.known:  # a go of tick t stands for every role's grant of tick t - 1
+            if self.known[n] < go.tick - 1:
+                self.known[n] = go.tick - 1
+                self.promised[n] = max(self.promised[n], go.tick)
+
+    def on_grant(self, name: str, payload: bytes) -> None:
+        """A role's grant (``_clock/tick/<name>``): its announcements, progress, finish and promises."""
+        if not self.started:
+            if len(self._early_grants) < MAX_HELD:
+                self._early_grants.append((name, payload))
+            return
+        last = self.known.get(name)
+        if last is None:
+            self.grant_rejections += 1
+            return
+        try:
+            grant = control.decode_done(payload, name)
+            if grant.tick <= last:
+                raise DecodeError("control", "grant out of sequence")
+            self.announce(grant.announcements)
+        except (DecodeError, ValueError):
+            self.grant_rejections += 1
+            return
+        self.known[name] = grant.tick
+        promise = grant.tick + 1
+        for receiver, tick in grant.promises:
+            if receiver == self.name:
+                promise = tick
+        self.promised[name] = promise
+        if grant.finished and grant.tick < self.fin_at:
+            self.fin_at = grant.tick
+
+    @property
+    def end_tick(self) -> float:
+        """The last tick of the run, as far as known (inf: not known yet)."""
+        end = min(self.fin_at, self.limit - 1)
+        if self.aborted_at is not None:
+            end = min(end, self.aborted_at - 1)
+        return end
 
     # -- hooks -----------------------------------------------------------------------------------
+    def on_roster(self) -> None:
+        """Go 0 arrived: the roster is known."""
+
+    def announce(self, announcements: Sequence[Any]) -> None:
+        raise NotImplementedError
+
     def on_data(self, key: str, payload: bytes) -> None:
         raise NotImplementedError
 
@@ -245,17 +337,14 @@ class _Participant:
     def on_finish(self, finish: control.Finish) -> None:
         """The conductor's ``_clock/finish`` (only the recorder acts on it)."""
 
-    def start(self, go: control.Go) -> None:
+    def _advance(self) -> bool:
         raise NotImplementedError
 
-    def is_ready(self) -> bool:
-        raise NotImplementedError
+    def waiting_at(self) -> float:
+        return -1
 
     def missing(self) -> list[tuple[str, str, int]]:
         return []
-
-    def execute(self, go: control.Go) -> None:
-        raise NotImplementedError
 
     def close_entities(self) -> None:
         for entity in reversed(self._entities):
@@ -264,8 +353,13 @@ class _Participant:
         self._entities.clear()
 
 
+def _implements(obj: object, base: type, method: str) -> bool:
+    return getattr(type(obj), method, None) is not getattr(base, method)
+
+
 class ZenohRoleRunner(_Participant):
-    """Runs one :class:`~coloco.bus.role.Role` in lockstep over a Zenoh session."""
+    """Runs one :class:`~coloco.bus.role.Role` over a Zenoh session, waiting only for the roles that
+    can still deliver to it (conservative lookahead; docs/PROTOCOL.md)."""
 
     def __init__(
         self,
@@ -279,14 +373,25 @@ class ZenohRoleRunner(_Participant):
         wall_clock: Callable[[], int] = time.time_ns,
     ):
         self.role = role
+        self.links = links
         self.reports = 0
         subs = list(role.subscriptions())
-        super().__init__(session, run_id, role.name, subs, timeouts, index, parent_pid)
+        keys = ((_GRANT, control.TICK + "**"), (_ACK, control.DONE + control.RECORDER))
+        super().__init__(session, run_id, role.name, subs, timeouts, index, parent_pid, keys,
+                         _implements(role, Role, "finished"))
         self.inbox = RoleInbox(run_id, role.name, subs, links, self._report)
         self.outbox = Outbox(run_id, role.name, wall_clock)
-        self.ticks = 0
+        self.ticks = 0  # ticks run
         self.failed = False
+        self.promising = _implements(role, Role, "next_send_tick")
         self._early: list[tuple[str, bytes]] = []  # data before the roster is known (go 0)
+        self._tick_pub = _publisher(session, self.prefix + control.TICK + role.name)
+        self._delay: dict[str, int] = {}  # per sender: least delay of its messages to this role, ticks
+        self._unsent: list[Sent] = []  # published since the last grant
+        self._granted = -1  # tick of the last grant sent
+        self._told: dict[str, int] = {}  # per receiver: the first tick it may need to hear from us about
+        self._peer_subs: dict[str, tuple[str, ...]] = {}
+        self._routing: Routing | None = None
 
     def _report(self, tick: int, full_key: str, raw: bytes, reason: str, detail: str) -> None:
         self.reports += 1
@@ -301,14 +406,26 @@ class ZenohRoleRunner(_Participant):
         else:
             inbound.reject(key, payload, "overflow", f"more than {MAX_HELD} payloads before the run started")
 
-    def start(self, go: control.Go) -> None:
+    def on_roster(self) -> None:
         inbound = self.inbox.inbound
-        if go.roster and not inbound.roster:
-            inbound.roster = frozenset(name for name, _ in go.roster)
-            for key, payload in self._early:
-                inbound.offer(key, payload)
-            self._early.clear()
-        inbound.announce(go.announcements)
+        inbound.roster = frozenset(name for name, _ in self.roster)
+        for key, payload in self._early:
+            inbound.offer(key, payload)
+        self._early.clear()
+        min_delay = getattr(self.links, "min_delay", None)
+        for name, subs in self.roster:
+            if name == self.name:
+                continue
+            self._peer_subs[name] = subs
+            self._told[name] = 0
+            if not self.subscriptions:  # nothing can be delivered to this role: no sender to wait for
+                self._delay[name] = NEVER
+            else:
+                self._delay[name] = max(1, int(min_delay(name, self.name))) if min_delay else 1
+        self._routing = Routing(dict(self.roster))
+
+    def announce(self, announcements: Sequence[Any]) -> None:
+        self.inbox.inbound.announce(announcements)
 
     def is_ready(self) -> bool:
         return self.inbox.inbound.ready
@@ -316,7 +433,52 @@ class ZenohRoleRunner(_Participant):
     def missing(self) -> list[tuple[str, str, int]]:
         return self.inbox.inbound.missing()
 
+    def horizon(self) -> float:
+        """The last tick this role may run now: no message it has not seen announced can be delivered
+        to it at or before that tick, and no role that may end the run has ended it before."""
+        h = self.end_tick
+        for name, known in self.known.items():
+            f = max(known + 1, self.promised[name]) + self._delay[name] - 1
+            if name in self.finishers and known + 1 < f:
+                f = known + 1
+            if f < h:
+                h = f
+        if self.window and self.recorder_ack + self.window < h:
+            h = self.recorder_ack + self.window
+        return h
+
+    def waiting_at(self) -> float:
+        return self.ticks
+
+    def _advance(self) -> bool:
+        progressed = False
+        while not self.closed and self.ticks <= self.horizon() and self.inbox.inbound.ready:
+            self.execute(control.Go(self.ticks, ()))
+            progressed = True
+        if self.closed:
+            return progressed
+        if self.ticks > self.end_tick:
+            progressed |= self._finish_run()
+        elif self._granted < self.ticks - 1 and self.window and self.ticks > self.recorder_ack + self.window:
+            # Held by the recorder's window, which waits for every role's grant: give ours (a skipped one).
+            self._grant(self.ticks - 1, bool(self.role.finished), force=True)
+        return progressed
+
+    def _finish_run(self) -> bool:
+        """After the last tick: send the last grant, then close once every role's last grant is in."""
+        end = self.end_tick
+        if self.aborted_at is not None:
+            self.closed = True  # aborted: ticks before the abort are run; nothing more to wait for
+            return True
+        if self._granted < end:
+            self._grant(int(end), bool(self.role.finished), force=True)
+        if all(k >= end for k in self.known.values()) and self.inbox.inbound.ready:
+            self.closed = True
+            return True
+        return False
+
     def execute(self, go: control.Go) -> None:
+        """Run tick ``go.tick`` (or, for a stop, close)."""
         if go.stop:
             self.closed = True
             return
@@ -324,18 +486,59 @@ class ZenohRoleRunner(_Participant):
         try:
             outputs = self.role.on_tick(tick, self.inbox.take(tick))
             sent = self.outbox.publish(tick, outputs)
+            if self.promising:
+                self._check_promises(tick, sent)
         except Exception as exc:  # the role's bug ends the run with a report naming it
             self.put_control(control.FAIL, control.Fail(tick, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
             self.failed = True
             self.closed = True
-            # The others' messages of this tick could only be announced by go tick + 1, which this
-            # role will never take: like an abort at ``tick``, they are not counted as unannounced.
+            # The others' messages of this tick (and later) could never be announced to this role: like an
+            # abort at ``tick``, they are not counted as unannounced.
             self.aborted_at = tick
             return
         for s in sent:
             self.put(s.envelope.key, s.raw)
-        self._done_pub.put(control.encode(control.Done(tick, tuple(announce(sent)), bool(self.role.finished))))
+        self._unsent.extend(sent)
         self.ticks = tick + 1
+        finished = bool(self.role.finished)
+        if finished and tick < self.fin_at:
+            self.fin_at = tick
+        self._grant(tick, finished, force=finished or self.may_finish or tick >= self.end_tick)
+
+    def _check_promises(self, tick: int, sent: list[Sent]) -> None:
+        assert self._routing is not None
+        for s in sent:
+            for receiver in self._routing.receivers(self.name, s.envelope.key):
+                if tick < self._told.get(receiver, 0):
+                    raise PublishError(f"{self.name} published on {s.envelope.key!r} at tick {tick}, before the "
+                                       f"tick {self._told[receiver]} it promised {receiver}")
+
+    def _promises(self, tick: int) -> dict[str, int]:
+        out = {}
+        for name, subs in self._peer_subs.items():
+            p: int = NEVER
+            for expr in subs:
+                p = min(p, int(self.role.next_send_tick(expr, tick)))
+            out[name] = max(tick + 1, p)
+        return out
+
+    def _grant(self, tick: int, finished: bool, force: bool = False) -> None:
+        """Tell every other participant that ticks ``≤ tick`` are done, unless no receiver could use it:
+        a role that promised silence beyond the next tick to every receiver skips grants until a
+        promise would run out (the conductor and the recorder still hear every ``_GRANT_EVERY`` ticks)."""
+        told = []
+        if self.promising:
+            promises = self._promises(tick)
+            skip = not force and tick - self._granted < _GRANT_EVERY
+            if skip and all(p <= self._told[name] for name, p in promises.items()):
+                return
+            for name, p in promises.items():
+                self._told[name] = p
+                if p > tick + 1:
+                    told.append((name, p))
+        unsent, self._unsent = self._unsent, []
+        self._tick_pub.put(control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told))))
+        self._granted = tick
 
     def bye(self) -> control.Bye:
         """Close the role and build the farewell (summary and counts)."""
@@ -343,16 +546,24 @@ class ZenohRoleRunner(_Participant):
             summary = self.role.summary()
         except Exception as exc:
             summary = {"error": f"summary: {type(exc).__name__}: {exc}"}
-        self.inbox.inbound.finish(self.aborted_at)
+        stopped_early = self.aborted_at is not None or self.failed or not self.closed
+        self.inbox.inbound.finish(self.aborted_at, self.known if stopped_early else None)
         rejections = tuple((k, r, n) for (k, r), n in sorted(self.inbox.inbound.rejections.items()))
         if self.control_rejections:
             rejections += (("_clock/go", "control", self.control_rejections),)
+        if self.grant_rejections:
+            rejections += (("_clock/tick", "control", self.grant_rejections),)
         links = tuple((s, tuple(c.as_list())) for s, c in sorted(self.inbox.counts.items()))
         return control.Bye(self.ticks, summary, rejections, links, self.reports)
 
 
 class ZenohRecorderRunner(_Participant):
-    """Logs every message of the run with its fates, in canonical order, lagging the roles."""
+    """Logs every message of the run with its fates, in canonical order, off the run's critical path.
+
+    It follows the roles' grants (their announcements) and records the messages of tick t once every
+    role has granted t (so an aborted run's log ends exactly before the abort); it acknowledges what it
+    recorded every ``window // 4`` ticks, and no role runs more than ``window`` ticks beyond that.
+    """
 
     kind = "recorder"
 
@@ -376,6 +587,9 @@ class ZenohRecorderRunner(_Participant):
         self.reports: dict[str, int] = {}
         self.finish: control.Finish | None = None
         self.recorded = 0
+        self.recorded_upto = -1  # every message of ticks ≤ this is recorded
+        self._acked = -1
+        self._abort_deadline = math.inf
 
     def _resolved(self, env: Envelope, raw: bytes, _prepared: object) -> None:
         self._batch.append((env, raw))
@@ -389,6 +603,9 @@ class ZenohRecorderRunner(_Participant):
             self.inbound.reject(key, payload, "overflow", f"more than {MAX_HELD} payloads before the run started")
 
     def on_control_sample(self, key: str, payload: bytes) -> None:
+        if key.startswith(control.TICK):
+            self.on_grant(key[len(control.TICK):], payload)
+            return
         if not key.startswith(control.REJECTED):
             return
         receiver = key[len(control.REJECTED):]
@@ -403,32 +620,66 @@ class ZenohRecorderRunner(_Participant):
     def on_finish(self, finish: control.Finish) -> None:
         self.finish = finish
 
-    def start(self, go: control.Go) -> None:
-        if go.roster and self.routing is None:
-            self.routing = Routing(dict(go.roster))
-            self.inbound.roster = frozenset(self.routing.roles)
-            for key, payload in self._early:
-                self.inbound.offer(key, payload)
-            self._early.clear()
-        self.inbound.announce(go.announcements)
+    def on_roster(self) -> None:
+        self.routing = Routing(dict(self.roster))
+        self.inbound.roster = frozenset(self.routing.roles)
+        self.finishers = frozenset()  # the recorder waits for no role's ticks but to record them
+        for key, payload in self._early:
+            self.inbound.offer(key, payload)
+        self._early.clear()
 
-    def is_ready(self) -> bool:
-        return self.inbound.ready
+    def on_go(self, go: control.Go) -> None:
+        super().on_go(go)
+        if self.aborted_at is not None and self._abort_deadline == math.inf:
+            self._abort_deadline = time.monotonic() + self.timeouts.shutdown_s
+
+    def announce(self, announcements: Sequence[Any]) -> None:
+        self.inbound.announce(announcements)
 
     def missing(self) -> list[tuple[str, str, int]]:
         return self.inbound.missing()
 
-    def execute(self, go: control.Go) -> None:
-        batch, self._batch = self._batch, []
-        batch.sort(key=lambda item: (item[0].tick, item[0].sender, item[0].key, item[0].seq))
-        assert self.routing is not None or not batch
-        for env, raw in batch:
-            self.recorder.record_sent(env, raw, fates_for(self.links, self.routing, env))  # type: ignore[arg-type]
-        self.recorded += len(batch)
-        self._done_pub.put(control.encode(control.Done(go.tick, ())))
-        if go.stop:
-            self.stopping = go
+    def _idle(self, deadline: float) -> None:
+        if self.aborted_at is not None and time.monotonic() > self._abort_deadline:
+            self.closed = True  # what could be resolved of an aborted run is recorded
+            self.stopping = control.Go(self.aborted_at, (), stop=True, abort="?")
+            return
+        super()._idle(deadline)
+
+    def _advance(self) -> bool:
+        if self.routing is None:
+            return False
+        committed = min(self.known.values(), default=-1)
+        upto = min(committed, self.end_tick)
+        progressed = False
+        if upto > self.recorded_upto and self.inbound.ready:
+            self._record(int(upto))
+            progressed = True
+        if self.recorded_upto >= self.end_tick:
+            if self._acked < self.recorded_upto:
+                self._ack()
+            self.stopping = control.Go(self.recorded_upto + 1, (), stop=True)
             self.closed = True
+        return progressed
+
+    def _record(self, upto: int) -> None:
+        batch = [item for item in self._batch if item[0].tick <= upto]
+        if len(batch) < len(self._batch):
+            self._batch = [item for item in self._batch if item[0].tick > upto]
+        else:
+            self._batch = []
+        batch.sort(key=lambda item: (item[0].tick, item[0].sender, item[0].key, item[0].seq))
+        assert self.routing is not None
+        for env, raw in batch:
+            self.recorder.record_sent(env, raw, fates_for(self.links, self.routing, env))
+        self.recorded += len(batch)
+        self.recorded_upto = upto
+        if upto - self._acked >= max(1, self.window // 4):
+            self._ack()
+
+    def _ack(self) -> None:
+        self._done_pub.put(control.encode(control.Done(self.recorded_upto, ())))
+        self._acked = self.recorded_upto
 
     def wait_finish(self) -> None:
         """After the stop: wait for the conductor's finish and every announced rejection report."""
@@ -446,12 +697,13 @@ class ZenohRecorderRunner(_Participant):
                 self._dispatch(source, key, payload)
 
     def serve(self) -> None:
-        super().serve()  # returns once the stop is recorded
+        super().serve()  # returns once the last tick is recorded
         if self.stopping is not None:
             self.wait_finish()
 
     def bye(self) -> control.Bye:
-        self.inbound.finish(self.aborted_at)
+        discard = self.aborted_at if self.aborted_at is not None else None
+        self.inbound.finish(discard, self.known if discard is not None else None)
         rejections = tuple((k, r, n) for (k, r), n in sorted(self.inbound.rejections.items()))
         if self.control_rejections:
             rejections += (("_clock", "control", self.control_rejections),)
@@ -460,7 +712,7 @@ class ZenohRecorderRunner(_Participant):
 
 def _farewell(runner: ZenohRoleRunner | ZenohRecorderRunner, close: Callable[[], None], failed: str) -> None:
     if failed:
-        tick = runner.current.tick if runner.current is not None else getattr(runner, "ticks", 0)
+        tick = int(runner.waiting_at()) if runner.started else 0
         with contextlib.suppress(zenoh.ZError):
             runner.put_control(control.FAIL, control.Fail(tick, failed))
     bye = runner.bye()

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 from types import FrameType
 from typing import Any
 
-from coloco.bus.conductor import Conductor
+from coloco.bus.conductor import DEFAULT_RECORDER_LAG, Conductor
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
@@ -146,7 +146,7 @@ class ProcessRun:
         max_ticks: tick limit.
         timeouts: wall-clock limits.
         endpoints: hub endpoints (default: a free port on 127.0.0.1).
-        recorder_lag: ticks the recorder may lag behind the roles.
+        recorder_lag: most ticks a role may run beyond the recorder's acknowledgement (bounds its backlog).
         progress: called with the ticks done after every tick (in the conductor's thread).
         remote: launch indices served from other hosts (:func:`serve_remote`), not spawned here; the
             conductor waits for their hello and watches them by their liveliness token and the barrier.
@@ -161,7 +161,7 @@ class ProcessRun:
         max_ticks: int = 1000,
         timeouts: Timeouts = DEFAULT_TIMEOUTS,
         endpoints: ZenohEndpoints | None = None,
-        recorder_lag: int = 4,
+        recorder_lag: int = DEFAULT_RECORDER_LAG,
         progress: Callable[[int], None] | None = None,
         remote: Collection[int] = (),
     ):
@@ -365,7 +365,7 @@ def run_processes(
     max_ticks: int = 1000,
     timeouts: Timeouts = DEFAULT_TIMEOUTS,
     endpoints: ZenohEndpoints | None = None,
-    recorder_lag: int = 4,
+    recorder_lag: int = DEFAULT_RECORDER_LAG,
     progress: Callable[[int], None] | None = None,
 ) -> RunResult:
     """Run the roles, one process each, in lockstep over Zenoh; the run's result (never raises on a failed

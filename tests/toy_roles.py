@@ -16,8 +16,9 @@ import msgpack
 import numpy as np
 
 from coloco.bus.envelope import Envelope
+from coloco.bus.keyexpr import matches
 from coloco.bus.messages import Message, array_field, message
-from coloco.bus.role import Delivery, Publish, Role
+from coloco.bus.role import NEVER, Delivery, Publish, Role
 
 MODULUS = 1_000_003
 
@@ -82,6 +83,9 @@ class World(Role):
     def finished(self) -> bool:
         return self.last_tick >= self.finish_at
 
+    def next_send_tick(self, key: str, tick: int) -> int:
+        return tick + 1 if matches(key, "state/world") else NEVER  # it publishes nothing else
+
     def summary(self) -> dict[str, Any]:
         return {"value": self.value, "answers": self.answers, "trace": self.trace}
 
@@ -112,6 +116,9 @@ class Agent(Role):
                 out.append(Publish(f"answer/{self.name}", ToyAnswer(d.message.tick, value, float(self.gain))))
         return out
 
+    def next_send_tick(self, key: str, tick: int) -> int:
+        return tick + 1 if matches(key, f"answer/{self.name}") else NEVER  # answers, whenever a state comes
+
     def summary(self) -> dict[str, Any]:
         return {"received": self.received, "offset": self.offset, "trace": self.trace}
 
@@ -137,6 +144,12 @@ class Supervisor(Role):
         if tick % self.period:
             return []
         return [Publish(f"plan/{a}", ToyPlan(self.total % 97, f"t{tick}")) for a in sorted(self.agents)]
+
+    def next_send_tick(self, key: str, tick: int) -> int:
+        """Plans go out on ``plan/<agent>`` at multiples of ``period`` only."""
+        if key == "**" or key.startswith(("plan/", "*/")):
+            return (tick // self.period + 1) * self.period
+        return NEVER
 
     def summary(self) -> dict[str, Any]:
         return {"total": self.total, "trace": self.trace}
@@ -196,8 +209,11 @@ class ToyLinks:
         self.dup_every = dup_every
 
     def delay(self, sender: str, receiver: str, seq: int) -> int:
-        base = 1 if receiver == "simhost" else 2
-        return base + seq % 3
+        return self.min_delay(sender, receiver) + seq % 3
+
+    def min_delay(self, sender: str, receiver: str) -> int:
+        """The least delay of any message on a link (the transport may run the receiver that far ahead)."""
+        return 1 if receiver == "simhost" else 2
 
     def deliveries(self, sender: str, receiver: str, key: str, seq: int, sent_tick: int) -> list[int]:
         if self.drop_every and seq % self.drop_every == self.drop_every - 1:
