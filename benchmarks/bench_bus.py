@@ -2,13 +2,12 @@
 """Lockstep overhead per tick: toy world + N agents, in-memory bus vs one Zenoh process per role.
 
 Each tick the world publishes one state, every agent answers it (ideal links: delivered next
-tick), so the figure is the barrier's cost with near-zero role work. For Zenoh it also prints
-where a tick's time goes, from timestamps taken in every process (same monotonic clock):
+tick), so the figure is the synchronisation's cost with near-zero role work: the world's period
+between the starts of two ticks. For Zenoh it also prints, from timestamps taken in every process
+(same monotonic clock), the medians over roles and ticks of:
 
-- ``go →``: from the conductor publishing go(t) until the role dequeues it (one Zenoh hop);
-- ``wait``: from there until the tick's messages are in and decoded (data takes two hops);
-- ``tick``: the role's on_tick and publishing its messages and its done marker;
-- ``done →``: from the last role's done until the conductor has them all and publishes go(t+1).
+- ``wait``: from the end of a role's tick until the start of its next one (the grants it needs);
+- ``tick``: the role's on_tick and publishing its messages and its grant.
 
 Run: ``python benchmarks/bench_bus.py [--ticks 3000] [--agents 2 4]``.
 """
@@ -16,6 +15,7 @@ Run: ``python benchmarks/bench_bus.py [--ticks 3000] [--agents 2 4]``.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import multiprocessing
 import statistics
@@ -28,7 +28,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import toy_roles as toy
 
-from coloco.bus import control
 from coloco.bus import zenoh_bus as zb
 from coloco.bus import zenoh_config as zc
 from coloco.bus.conductor import Conductor
@@ -68,16 +67,11 @@ def bench_memory(n_agents: int, ticks: int) -> list[float]:
 
 
 class _TracingRunner(zb.ZenohRoleRunner):
-    """Records (time, event) for go dequeued, tick started, tick done."""
+    """Records (time, event) for tick started (1) and tick done (2)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.events: list[tuple[float, int]] = []
-
-    def _dispatch(self, source, key, payload):
-        if source == zb._GO:
-            self.events.append((time.perf_counter(), 0))
-        return super()._dispatch(source, key, payload)
 
     def execute(self, go):
         self.events.append((time.perf_counter(), 1))
@@ -102,15 +96,6 @@ def bench_zenoh(n_agents: int, ticks: int, tmp: Path, endpoints: zc.ZenohEndpoin
     n = n_agents + 1
     hub, listen = zc.open_hub(endpoints)
     conductor = Conductor(hub, "bench", n, ticks, zb.Timeouts())
-    done_at: list[tuple[float, int]] = []
-    on_control = conductor._on_control
-
-    def traced(key: str, payload: bytes) -> None:
-        if key.startswith(control.DONE):
-            done_at.append((time.perf_counter(), 0))
-        on_control(key, payload)
-
-    conductor._on_control = traced  # type: ignore[method-assign]
     ctx = multiprocessing.get_context("spawn")
     procs = [ctx.Process(target=_child, args=(i, listen, str(tmp / f"ev{i}.json"),
                                                 endpoints.session_overrides()), daemon=True) for i in range(n)]
@@ -129,26 +114,17 @@ def bench_zenoh(n_agents: int, ticks: int, tmp: Path, endpoints: zc.ZenohEndpoin
         hub.close()
     if not result.ok:
         raise RuntimeError(result.report())
-    go = list(conductor.go_times)
-    periods = [(b - a) * 1e6 for a, b in zip(go[WARMUP:-2], go[WARMUP + 1:-1], strict=False)]
-    parts: dict[str, list[float]] = {"go →": [], "wait": [], "tick": [], "done →": []}
     events = [json.loads((tmp / f"ev{i}.json").read_text()) for i in range(n)]
-    import bisect
-
-    for t in range(WARMUP, len(go) - 2):
-        lo, hi = go[t], go[t + 1]
-        last_done = 0.0
-        for ev in events:
-            times = {k: next((e[0] for e in ev[bisect.bisect_left(ev, [lo, -1]):] if e[1] == k and e[0] < hi), None)
-                     for k in (0, 1, 2)}
-            if None in times.values():
-                continue
-            parts["go →"].append((times[0] - lo) * 1e6)
-            parts["wait"].append((times[1] - times[0]) * 1e6)
-            parts["tick"].append((times[2] - times[1]) * 1e6)
-            last_done = max(last_done, times[2])
-        if last_done:
-            parts["done →"].append((hi - last_done) * 1e6)
+    starts = [t for t, kind in events[0] if kind == 1]
+    periods = [(b - a) * 1e6 for a, b in zip(starts[WARMUP:-2], starts[WARMUP + 1:-1], strict=False)]
+    parts: dict[str, list[float]] = {"wait": [], "tick": []}
+    for ev in events:
+        ev = ev[2 * WARMUP:]
+        for (t0, k0), (t1, k1) in itertools.pairwise(ev):
+            if (k0, k1) == (2, 1):
+                parts["wait"].append((t1 - t0) * 1e6)
+            elif (k0, k1) == (1, 2):
+                parts["tick"].append((t1 - t0) * 1e6)
     return periods, {k: statistics.median(v) for k, v in parts.items() if v}
 
 
