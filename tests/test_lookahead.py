@@ -1,0 +1,140 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The Zenoh runner's conservative lookahead, driven by hand: which tick a role may run given the
+other roles' grants, promises, the links' least delays, the roles that may end the run and the
+recorder's window; grants skipped while promises hold; a broken promise is the role's failure."""
+
+from __future__ import annotations
+
+import itertools
+import os
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+import pytest
+import toy_roles as toy
+
+from coloco.bus import control
+from coloco.bus.role import NEVER, Delivery, Publish, Role
+from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
+from coloco.bus.zenoh_config import open_hub
+
+TIMEOUTS = Timeouts(startup_s=5.0, tick_s=5.0, shutdown_s=2.0, kill_grace_s=1.0)
+ROSTER = (("agent/1", ("state/world", "plan/agent/1")), ("simhost", ("answer/*/*",)),
+          ("supervisor", ("answer/**",)))
+_ids = itertools.count()
+
+
+@pytest.fixture(scope="module")
+def session() -> Iterator:
+    hub, _listen = open_hub()
+    yield hub
+    hub.close()
+
+
+def grant(tick: int, finished: bool = False, promises: Sequence[tuple[str, int]] = ()) -> bytes:
+    return control.encode(control.Done(tick, (), finished, tuple(promises)))
+
+
+def agent_runner(session, links=None, window: int = 0, finishers=("simhost",), limit: int = 0) -> ZenohRoleRunner:
+    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", toy.Agent("agent/1"),
+                             links or toy.ToyLinks(), TIMEOUTS)
+    runner.start(control.Go(0, (), ROSTER, finishers=tuple(finishers), limit=limit, window=window))
+    return runner
+
+
+def test_a_role_waits_for_every_sender_unless_a_promise_or_a_delay_lets_it_run_ahead(session) -> None:
+    # ToyLinks: least delay 2 into agent/1 (1 into simhost); nobody may end the run here.
+    runner = agent_runner(session, finishers=())
+    assert runner.horizon() == 1  # nothing granted yet: ticks 0 and 1 (delay 2) are safe
+    runner.on_grant("simhost", grant(5))
+    assert runner.horizon() == 1  # the supervisor has granted nothing
+    runner.on_grant("supervisor", grant(3, promises=[("agent/1", 20)]))  # no plan before tick 20
+    assert runner.horizon() == 5 + 2  # now the world bounds it: its grant of 5, delay 2
+    runner.on_grant("simhost", grant(30))
+    assert runner.horizon() == 20 + 2 - 1  # the supervisor's promise, delay 2
+    runner.on_grant("supervisor", grant(21))  # no promise beyond its next tick
+    assert runner.horizon() == 21 + 2
+
+
+def test_a_role_that_may_end_the_run_holds_everyone_to_its_next_tick_and_the_end_is_exact(session) -> None:
+    runner = agent_runner(session, limit=100)
+    runner.on_grant("supervisor", grant(50, promises=[("agent/1", 90)]))
+    runner.on_grant("simhost", grant(9))
+    assert runner.horizon() == 10  # the world's next tick, not 9 + 2
+    runner.on_grant("simhost", grant(12, finished=True))
+    assert runner.end_tick == 12 and runner.horizon() == 12  # ticks 0 … 12, the world's last one
+    runner.on_grant("simhost", grant(12))  # out of sequence: counted, ignored
+    assert runner.grant_rejections == 1 and runner.end_tick == 12
+
+
+def test_the_tick_limit_and_the_recorders_window_bound_the_horizon(session) -> None:
+    runner = agent_runner(session, window=8, finishers=(), limit=40)
+    runner.on_grant("simhost", grant(100))
+    runner.on_grant("supervisor", grant(100))
+    assert runner.horizon() == -1 + 8  # no acknowledgement yet
+    runner.recorder_ack = 30
+    assert runner.horizon() == 38
+    runner.recorder_ack = 35
+    assert runner.horizon() == 39  # the limit: no tick 40
+
+
+class _Promiser(Role):
+    """Publishes ``news`` at the ticks in ``at``; promises exactly that (or, ``lie``, never)."""
+
+    def __init__(self, at: Sequence[int], lie: bool = False):
+        self.name = "simhost"
+        self.at = sorted(at)
+        self.lie = lie
+
+    def subscriptions(self) -> Sequence[str]:
+        return ["answer/*/*"]
+
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        if tick in self.at:
+            return [Publish("state/world", toy.ToyState(tick=tick, value=1, pos=np.zeros(3)))]
+        return []
+
+    def next_send_tick(self, key: str, tick: int) -> int:
+        if self.lie:
+            return NEVER
+        return next((t for t in self.at if t > tick), NEVER) if key == "state/world" else NEVER
+
+
+def _world_runner(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done]]:
+    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
+    runner.start(control.Go(0, (), ROSTER))
+    capture = _Capture(runner._tick_pub)
+    runner._tick_pub = capture
+    return runner, capture.sent
+
+
+class _Capture:
+    """Stands in for the runner's grant publisher: keeps every grant, then publishes it."""
+
+    def __init__(self, publisher) -> None:
+        self.publisher = publisher
+        self.sent: list[control.Done] = []
+
+    def put(self, payload: bytes) -> None:
+        self.sent.append(control.decode_done(payload, "simhost"))
+        self.publisher.put(payload)
+
+
+def test_grants_are_skipped_while_every_promise_holds(session) -> None:
+    runner, sent = _world_runner(session, _Promiser(at=[0, 7]))
+    for tick in range(12):
+        runner.execute(control.Go(tick, ()))
+    assert not runner.failed
+    # Tick 0 (news, promise 7 to agent/1, never to the others), then tick 7 (news), then nothing
+    # until the next grant is due (every 50 ticks).
+    assert [g.tick for g in sent] == [0, 7]
+    assert dict(sent[0].promises) == {"agent/1": 7, "supervisor": NEVER}
+    assert [a.key for a in sent[1].announcements] == ["state/world"] and sent[1].announcements[0].first_seq == 1
+
+
+def test_a_broken_promise_is_the_roles_failure(session) -> None:
+    runner, sent = _world_runner(session, _Promiser(at=[0, 3], lie=True))
+    for tick in range(4):
+        runner.execute(control.Go(tick, ()))
+    assert runner.failed and runner.ticks == 3 and runner.aborted_at == 3
+    assert len(sent) == 1  # tick 0's grant; tick 3 published nothing
