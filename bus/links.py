@@ -23,6 +23,7 @@ import math
 import struct
 from typing import Any
 
+from coloco.bus.keyexpr import matches as key_matches
 from coloco.bus.link_profile import (
     DISTRIBUTIONS,
     BernoulliLoss,
@@ -147,6 +148,21 @@ class _Link:
         return max(1, math.floor(delay.sample_ms(u_delay) + 0.5))
 
 
+def _least_ticks(rule: LinkRule) -> int:
+    """The least delay, in ticks, of any copy of any message on a link of ``rule``."""
+    delay = rule.delay
+    if delay is None or rule.reorder > 0.0:
+        return 1
+    b, j = delay.base_ms, delay.jitter_ms
+    if j == 0.0 or delay.distribution in ("constant", "exponential", "pareto"):
+        low = b  # exponential and Pareto only add to the base
+    elif delay.distribution == "uniform":
+        low = max(0.0, b - j)
+    else:  # normal: truncated at 0 ms
+        low = 0.0
+    return max(1, math.floor(low + 0.5))
+
+
 class ProfileLinks:
     """The :class:`~coloco.bus.role.LinkModel` of a network profile (not thread-safe: one per transport)."""
 
@@ -161,6 +177,20 @@ class ProfileLinks:
             raise ValueError(f"seq must be >= 0, got {seq}")
         link = self._link(sender, receiver, key)
         return [sent_tick + 1] if link is None else link.deliveries(seq, sent_tick)
+
+    def min_delay(self, sender: str, receiver: str) -> int:
+        """A lower bound (≥ 1) of ``tick - sent_tick`` of every message from ``sender`` to ``receiver``,
+        whatever its key: the least over the rules that can apply to the pair, or 1 if some key may
+        match none of them (an ideal link). The Zenoh transport lets the receiver run that far ahead."""
+        least: int | None = None
+        for rule in self.profile.links:
+            if not (key_matches(rule.sender, sender) and key_matches(rule.receiver, receiver)):
+                continue
+            ticks = _least_ticks(rule)
+            least = ticks if least is None else min(least, ticks)
+            if rule.key == "**":  # every key matches it: no later rule and no ideal link applies
+                return least
+        return 1
 
     def describe(self, sender: str, receiver: str, key: str) -> dict[str, Any]:
         """Which rule applies to a link (``rule`` = its index, None = ideal), its parameters and

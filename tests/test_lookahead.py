@@ -138,3 +138,28 @@ def test_a_broken_promise_is_the_roles_failure(session) -> None:
         runner.execute(control.Go(tick, ()))
     assert runner.failed and runner.ticks == 3 and runner.aborted_at == 3
     assert len(sent) == 1  # tick 0's grant; tick 3 published nothing
+
+
+def test_a_profiles_least_delay_bounds_every_delivery_on_the_link() -> None:
+    from coloco.bus.links import ProfileLinks, parse_profile
+
+    profile = parse_profile({"name": "mixed", "seed": 3, "links": [
+        {"from": "agent/*", "to": "supervisor", "key": "com/**", "delay": {"base_ms": 20, "jitter_ms": 5,
+                                                                          "distribution": "uniform"}},
+        {"from": "agent/*", "to": "supervisor", "delay": {"base_ms": 30, "distribution": "constant"}},
+        {"from": "supervisor", "to": "agent/2", "key": "plan/**", "reorder": 0.1,
+         "delay": {"base_ms": 50, "distribution": "constant"}},
+        {"from": "supervisor", "to": "agent/*", "delay": {"base_ms": 12, "jitter_ms": 4,
+                                                          "distribution": "exponential"}, "duplicate": 0.3},
+        {"from": "simhost", "to": "agent/*", "key": "state/**", "delay": {"base_ms": 9, "distribution": "constant"}},
+    ]}, "inline")
+    links = ProfileLinks(profile)
+    expected = {("agent/1", "supervisor"): 15, ("supervisor", "agent/1"): 12, ("supervisor", "agent/2"): 1,
+                ("simhost", "agent/1"): 1, ("agent/1", "simhost"): 1}
+    keys = ["com/agent/1", "plan/supervisor", "state/agent/1", "cmd/agent/1", "other"]
+    for (sender, receiver), least in expected.items():
+        assert links.min_delay(sender, receiver) == least, (sender, receiver)
+        sent = ((key, seq) for key in keys for seq in range(300))
+        assert min(t - 100 for key, seq in sent for t in links.deliveries(sender, receiver, key, seq, 100)) >= least
+    assert min(t - 100 for seq in range(2000) for t in links.deliveries("agent/1", "supervisor", "com/agent/1", seq,
+                                                                         100)) == 15  # the bound is reached
