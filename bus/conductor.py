@@ -42,6 +42,11 @@ _SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR = range(5)
 #: while nobody waits for it in a normal run.
 DEFAULT_RECORDER_LAG = 1000
 
+#: Runs of at most this many roles grant peer to peer; larger ones through the conductor's relay.
+#: Peer to peer saves a hop per tick but each grant is received by every other role (N² receptions
+#: per tick against 2 N relayed); measured: docs/BENCHMARKS.md.
+DIRECT_MAX_ROLES = 4
+
 #: How long a participant that seems gone (token vanished, process exited) may still have its
 #: fail or bye in flight before the conductor decides, s.
 _GRACE_S = 0.3
@@ -86,6 +91,8 @@ class Conductor:
         recorder_lag: most ticks a role may run beyond the recorder's acknowledgement (≥ 1): bounds the
             recorder's backlog; nobody waits for the recorder otherwise.
         describe: names launch index ``i`` before its participant has joined (e.g. its factory).
+        direct: grants peer to peer (True) or relayed by the conductor in gos 1, 2, … (False); None:
+            peer to peer for at most :data:`DIRECT_MAX_ROLES` roles.
     """
 
     def __init__(
@@ -98,6 +105,7 @@ class Conductor:
         recorder_lag: int = DEFAULT_RECORDER_LAG,
         describe: Callable[[int], str] = lambda i: f"process #{i}",
         progress: Callable[[int], None] | None = None,
+        direct: bool | None = None,
     ):
         if recorder_lag < 1:
             raise ValueError("recorder_lag must be >= 1")
@@ -110,6 +118,9 @@ class Conductor:
         self.recorder_lag = recorder_lag
         self.describe = describe
         self.progress = progress  # called with the number of ticks done after every tick
+        self.direct = direct
+        self._relayed: list[tuple[str, bytes]] = []  # grants not relayed yet
+        self._relaying = False
         self.q: queue.SimpleQueue[tuple[int, Any, Any]] = queue.SimpleQueue()
         self.members: dict[str, _Member] = {}
         self.by_index: dict[int, str] = {}
@@ -268,23 +279,28 @@ class Conductor:
             self._publish_go(self._abort_go)
 
     def _on_done(self, name: str, payload: bytes) -> None:
-        """The recorder's acknowledgement (roles grant on ``_clock/tick/``, not here)."""
+        """The recorder's acknowledgement, or a role's grant in a relayed run."""
         member = self.members.get(name)
+        if member is not None and member.hello.kind == "role" and self._relaying:
+            self._on_grant(name, payload, control.DONE)
+            return
         if member is None or member.hello.kind != "recorder":
             self._reject(control.DONE + name, "control")
             return
         done = control.decode_done(payload, name)
         member.done = max(member.done, done.tick)
 
-    def _on_grant(self, name: str, payload: bytes) -> None:
+    def _on_grant(self, name: str, payload: bytes, prefix: str = control.TICK) -> None:
         member = self.members.get(name)
-        if member is None or member.hello.kind != "role":
-            self._reject(control.TICK + name, "control")
+        if member is None or member.hello.kind != "role" or self._relaying != (prefix == control.DONE):
+            self._reject(prefix + name, "control")
             return
         grant = control.decode_done(payload, name)
         if grant.tick <= member.done:
-            self._reject(control.TICK + name, "control")
+            self._reject(prefix + name, "control")
             return
+        if self._relaying:
+            self._relayed.append((name, payload))
         member.done = grant.tick
         self.announced += sum(len(a.crcs) for a in grant.announcements)
         if grant.finished and member.fin_at < 0:
@@ -337,7 +353,10 @@ class Conductor:
         roster = tuple((n, self.members[n].hello.subscriptions) for n in roles)
         finishers = tuple(n for n in roles if self.members[n].hello.may_finish)
         window = self.recorder_lag if self.recorder is not None else 0
-        self._publish_go(control.Go(0, (), roster, finishers=finishers, limit=self.max_ticks, window=window))
+        self._relaying = not (self.direct if self.direct is not None else len(roles) <= DIRECT_MAX_ROLES)
+        self._publish_go(control.Go(0, (), roster, finishers=finishers, limit=self.max_ticks, window=window,
+                                    relay=self._relaying))
+        batch = 0
         run_deadline = time.monotonic() + self.timeouts.run_s if self.timeouts.run_s else float("inf")
         progress_at = time.monotonic()
         granted = -1  # every role has granted every tick up to this one
@@ -361,6 +380,10 @@ class Conductor:
                                                           f"{self.timeouts.tick_s:g} s (waiting for {', '.join(late)})")
             now_granted = min(m.done for m in members)
             if now_granted > granted:
+                if self._relaying:  # every role has granted one more tick: pass on what came since the last go
+                    batch += 1
+                    self._publish_go(control.Go(batch, (), grants=tuple(self._relayed)))
+                    self._relayed.clear()
                 granted = now_granted
                 progress_at = time.monotonic()
                 self.tick = granted + 1

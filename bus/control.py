@@ -10,7 +10,8 @@ Participant → conductor (``<name>`` is the role name, or ``_recorder``):
 - ``_clock/bye/<name>``    :class:`Bye` — closed cleanly: summary and counts.
 - ``_clock/rejected/<name>`` :class:`Rejected` — one rejected payload, for the recorder's log.
 
-Role → every other participant (peer to peer, the conductor and the recorder included):
+Role → every other participant (peer to peer, the conductor and the recorder included; in a relayed
+run on ``_clock/done/<name>`` instead, to the conductor and the recorder only):
 
 - ``_clock/tick/<name>``   :class:`Done` — a grant: ticks up to ``tick`` done, the
   :class:`Announcement` s of every message published since the previous grant, whether the role
@@ -18,7 +19,8 @@ Role → every other participant (peer to peer, the conductor and the recorder i
 
 Conductor → participants:
 
-- ``_clock/go``     :class:`Go` — go 0 with the roster (start), or stop (end of run, or abort).
+- ``_clock/go``     :class:`Go` — go 0 with the roster (start), or stop (end of run, or abort); in a
+  relayed run (``Go.relay``) also go 1, 2, …, each carrying the grants received since the previous one.
 - ``_clock/finish`` :class:`Finish` — to the recorder: every role has said bye; close the log.
 
 Liveliness tokens: ``_alive/<name>`` per participant, ``_alive/_conductor`` for the hub.
@@ -74,6 +76,8 @@ class Go:
     finishers: tuple[str, ...] = ()  # go 0: the roles that may end the run (their every grant is awaited)
     limit: int = 0  # go 0: tick limit (0 = none): no role runs tick ``limit``
     window: int = 0  # go 0: most ticks a role may run beyond the recorder's acknowledgement (0 = no recorder)
+    relay: bool = False  # go 0: roles grant to the conductor (``_clock/done/<name>``), which relays them in gos
+    grants: tuple[tuple[str, bytes], ...] = ()  # go 1, 2, … of a relayed run: (role, its grant's bytes)
 
 
 @dataclass(frozen=True)
@@ -129,7 +133,8 @@ def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
     if isinstance(msg, Go):
         return _pack({"tick": msg.tick, "ann": _anns_out(msg.announcements, True),
                       "roster": [[n, list(s)] for n, s in msg.roster], "stop": msg.stop, "abort": msg.abort,
-                      "fins": list(msg.finishers), "limit": msg.limit, "win": msg.window})
+                      "fins": list(msg.finishers), "limit": msg.limit, "win": msg.window, "relay": msg.relay,
+                      "grants": [[n, g] for n, g in msg.grants]})
     if isinstance(msg, Done):
         out = {"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished}
         if msg.promises:
@@ -200,10 +205,15 @@ def decode_go(data: bytes) -> Go:
             raise _bad("bad roster entry")
         roster.append((entry[0], tuple(entry[1])))
     fins, limit, window = raw.get("fins", []), raw.get("limit", 0), raw.get("win", 0)
-    if not _str_list(fins) or not _int(limit) or not _int(window):
+    relay, grants = raw.get("relay", False), raw.get("grants", [])
+    if not _str_list(fins) or not _int(limit) or not _int(window) or not isinstance(relay, bool):
         raise _bad("bad go 0 fields")
+    if not isinstance(grants, list) or not all(
+        isinstance(g, list) and len(g) == 2 and isinstance(g[0], str) and isinstance(g[1], bytes) for g in grants
+    ):
+        raise _bad("bad relayed grants")
     return Go(raw["tick"], _anns_in(raw["ann"], None), tuple(roster), raw["stop"], raw["abort"], tuple(fins), limit,
-              window)
+              window, relay, tuple((n, g) for n, g in grants))
 
 
 def decode_done(data: bytes, sender: str) -> Done:

@@ -140,6 +140,8 @@ class _Participant:
         self.fin_at: float = math.inf  # the first tick at which a role finished
         self.limit: float = math.inf  # no tick at or beyond runs
         self.window = 0
+        self.relay = False  # grants go to the conductor, which relays them in gos 1, 2, …
+        self._next_batch = 1
         self.recorder_ack = -1
         self._early_grants: list[tuple[str, bytes]] = []
         self._entities: list[Any] = []
@@ -260,10 +262,20 @@ class _Participant:
                 self.aborted_at = go.tick
                 self.closed = True  # aborted before it began (a late joiner)
             return
+        if self.started and self.relay and go.tick == self._next_batch:
+            self._next_batch += 1
+            self.on_batch(go)
+            return
         if go.tick != 0 or self.started:  # a repeated or out-of-sequence go (not from this run's conductor)
             self.control_rejections += 1
             return
         self.start(go)
+
+    def on_batch(self, go: control.Go) -> None:
+        """A relayed run's go 1, 2, …: the grants the conductor received since the previous one."""
+        for name, payload in go.grants:
+            if name != self.name:
+                self.on_grant(name, payload)
 
     def start(self, go: control.Go) -> None:
         """Take up a go: go 0's roster, then every role's grant of tick ``go.tick - 1`` (its announcements)."""
@@ -275,6 +287,7 @@ class _Participant:
             self.finishers = frozenset(go.finishers) & frozenset(self.known)
             self.limit = go.limit or math.inf
             self.window = go.window
+            self.relay = go.relay
             self.on_roster()
             early, self._early_grants = self._early_grants, []
             for name, payload in early:
@@ -529,7 +542,7 @@ class ZenohRoleRunner(_Participant):
         told = []
         if self.promising:
             promises = self._promises(tick)
-            skip = not force and tick - self._granted < _GRANT_EVERY
+            skip = not force and not self.relay and tick - self._granted < _GRANT_EVERY
             if skip and all(p <= self._told[name] for name, p in promises.items()):
                 return
             for name, p in promises.items():
@@ -537,7 +550,8 @@ class ZenohRoleRunner(_Participant):
                 if p > tick + 1:
                     told.append((name, p))
         unsent, self._unsent = self._unsent, []
-        self._tick_pub.put(control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told))))
+        grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told)))
+        (self._done_pub if self.relay else self._tick_pub).put(grant)
         self._granted = tick
 
     def bye(self) -> control.Bye:
@@ -606,6 +620,11 @@ class ZenohRecorderRunner(_Participant):
         if key.startswith(control.TICK):
             self.on_grant(key[len(control.TICK):], payload)
             return
+        if key.startswith(control.DONE):  # a relayed run's grants (and our own acknowledgements: not here)
+            name = key[len(control.DONE):]
+            if not self.started or (self.relay and name in self.known):
+                self.on_grant(name, payload)  # before go 0: held until the roster says whose it is
+            return
         if not key.startswith(control.REJECTED):
             return
         receiver = key[len(control.REJECTED):]
@@ -627,6 +646,9 @@ class ZenohRecorderRunner(_Participant):
         for key, payload in self._early:
             self.inbound.offer(key, payload)
         self._early.clear()
+
+    def on_batch(self, go: control.Go) -> None:
+        """The recorder reads the grants themselves (``**``), not the conductor's relay."""
 
     def on_go(self, go: control.Go) -> None:
         super().on_go(go)
