@@ -11,6 +11,7 @@ overhead per tick over in-process. The machine's load average is printed before 
 (the machine is shared: repeat a case whose load is high with ``--only``).
 
     python benchmarks/bench_cosim.py [--reduced-domains 4] [--full-domains 4] [--only full-n2] [--repeat 1]
+                                     [--direct-max N]   # grants peer to peer up to N roles (default 4)
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import yaml
 
+from coloco.bus import conductor
 from coloco.bus.memory import MemoryBus
 from coloco.deploy.cosim import build_roles, total_ticks
 from coloco.deploy.launch import LaunchOptions, launch
@@ -76,9 +78,13 @@ def main() -> None:
     ap.add_argument("--only", action="append", default=[], help="scenario name(s) to run (default: all)")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--skip-processes", action="store_true")
+    ap.add_argument("--direct-max", type=int, default=None, help="most roles that grant peer to peer")
     args = ap.parse_args()
+    if args.direct_max is not None:  # the conductor runs in this process
+        conductor.DIRECT_MAX_ROLES = args.direct_max
     print(f"{os.cpu_count()} cores; load average 1/5 min {_load()}; ideal links, log on (in-process and processes);"
-          f" {args.reduced_domains} domains reduced, {args.full_domains} full order")
+          f" {args.reduced_domains} domains reduced, {args.full_domains} full order; grants peer to peer up to "
+          f"{conductor.DIRECT_MAX_ROLES} roles")
     head = (f"{'case':<13} {'ticks':>6} {'mem RTF':>8} {'inproc RTF':>10} {'proc RTF':>9} {'proc/inproc':>11} "
             f"{'ms/tick mem':>11} {'inproc':>7} {'proc':>7} {'overhead':>9} {'load':>10}")
     print(head)
