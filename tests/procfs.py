@@ -43,6 +43,16 @@ def parent(pid: int) -> int | None:
     return int(fields[1]) if fields else None
 
 
+def group(pgid: int) -> list[int]:
+    """PIDs of process group ``pgid`` that are alive (not zombies), sorted."""
+    out = []
+    for entry in os.listdir("/proc"):
+        fields = _stat_fields(int(entry)) if entry.isdigit() else None
+        if fields and fields[0] != "Z" and int(fields[2]) == pgid:
+            out.append(int(entry))
+    return sorted(out)
+
+
 def children(ppid: int) -> list[int]:
     """PIDs whose parent is ``ppid`` (zombies included), sorted."""
     out = []
@@ -57,6 +67,28 @@ def cmdline(pid: int) -> str:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
     except OSError:
         return ""
+
+
+def maps(pid: int, fragment: str) -> bool:
+    """True if a file whose path contains ``fragment`` is mapped into ``pid`` (e.g. an extension module
+    it imported); False if not, or if the process is gone."""
+    try:
+        with open(f"/proc/{pid}/maps") as f:
+            return any(fragment in line for line in f)
+    except OSError:
+        return False
+
+
+def sigint_shielded(pid: int) -> bool | None:
+    """True if SIGINT is blocked (in the main thread) or ignored by ``pid``: a Ctrl-C would not reach its
+    Python code; None if the process is gone."""
+    try:
+        fields = dict(line.split(":\t", 1) for line in Path(f"/proc/{pid}/status").read_text().splitlines()
+                      if ":\t" in line)  # fmt: skip
+        mask = int(fields["SigBlk"], 16) | int(fields["SigIgn"], 16)
+    except (OSError, KeyError, ValueError):
+        return None
+    return bool(mask & (1 << (2 - 1)))  # SIGINT is signal 2: bit 1
 
 
 def rss_kib(pid: int) -> int | None:
