@@ -26,6 +26,7 @@ import contextlib
 import math
 import os
 import queue
+import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -56,6 +57,9 @@ _FINISH = -2
 _HUB_GONE = -3
 _GRANT = -4
 _ACK = -5
+
+#: The recorder process's GIL switch interval, s (Python's default: 5 ms).
+RECORDER_SWITCH_S = 1e-4
 
 #: A role that promises silence still grants at least every this many ticks (the conductor's view of
 #: the run's progress, the recorder's commits).
@@ -784,4 +788,8 @@ def serve_recorder(
 ) -> int:
     """Record the run until the conductor's finish; close the recorder; return 0 or 1."""
     runner = ZenohRecorderRunner(session, run_id, recorder, links, timeouts, index, parent_pid)
+    # Its main thread records in long stretches while Zenoh's threads wait for the GIL to hand it samples:
+    # with Python's 5 ms switch interval its socket backs up and, congestion control being BLOCK, the
+    # router stalls everyone's traffic. A short interval lets the samples in.
+    sys.setswitchinterval(RECORDER_SWITCH_S)
     return 1 if _serve(runner, recorder.close) else 0
