@@ -83,6 +83,10 @@ class PlanFollower:
         """Is a COM report due at this tick (every ``com_period`` ticks)?"""
         return (tick + 1) % self.com_period == 0
 
+    def next_report_tick(self, after: int) -> int:
+        """The first tick later than ``after`` at which a COM report is due."""
+        return (after + 1) // self.com_period * self.com_period + self.com_period - 1
+
     def com_report(self, tick: int, t: float, com: Array, com_vel: Array) -> list[Publish]:
         """The COM report due at this tick, if any (state of time ``t``)."""
         if not self.report_due(tick):

@@ -124,6 +124,13 @@ class EventPlanner:
         """Is this a planning tick?"""
         return self.event_sample(tick) is not None
 
+    def next_event_tick(self, after: int) -> int | None:
+        """The first planning tick later than ``after``, or None if the walk has no more events."""
+        if after < 0:
+            return 0
+        target = ((after + self.lead_ticks) // self.ticks_per_domain + 1) * self.ticks_per_domain
+        return target - self.lead_ticks if target // self.ticks_per_sample < self.n_samples else None
+
     def plan(self, tick: int) -> Plan | None:
         """Solve at event tick ``tick`` for its domain start (:meth:`event_sample`); returns the
         plan, or None if the QP failed (the failure is recorded)."""

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, PlanMessage, PlannerEvent, event_key, sent_by_agent
-from coloco.bus.role import Delivery, Publish, Role
+from coloco.bus.role import NEVER, Delivery, Publish, Role
 from coloco.supervisor.event_planner import EventPlanner
 from coloco.supervisor.mpc import Plan
 
@@ -52,6 +52,11 @@ class SupervisorRole(Role):
             age = self.events.events[-1].state_age_ms
             out.append(Publish(PLAN_SUPERVISOR, plan_message(self.name, plan, self.n_agents, age)))
         return out
+
+    def next_send_tick(self, key: str, tick: int) -> int:
+        """It publishes (plan and event) only at its planning events."""
+        nxt = self.events.next_event_tick(tick)
+        return NEVER if nxt is None else nxt
 
     def summary(self) -> dict[str, Any]:
         return self.events.summary()
