@@ -194,6 +194,24 @@ class QpProblem:
     stance: tuple[bool, ...]
 
 
+try:  # numpy.linalg.lstsq's own kernel (LAPACK gelsd), called without its ~25 µs of Python per call
+    from numpy.linalg import _umath_linalg as _lstsq_kernels
+except ImportError:  # pragma: no cover - a numpy without the private module: the public call
+    _lstsq_kernels = None
+
+
+def _least_squares(a: Array, b: Array) -> Array:
+    """``np.linalg.lstsq(a, b, rcond=None)[0]`` for a real (m, n) ``a`` and (m,) ``b``, bit for bit: the same
+    gufunc with the same default rcond (eps · max(m, n)). A non-finite result (e.g. the SVD did not
+    converge) is recomputed by the public call, which raises as it always did."""
+    if _lstsq_kernels is not None:
+        rcond = np.finfo(np.float64).eps * max(a.shape)
+        x = _lstsq_kernels.lstsq(a, b[:, None], rcond, signature="ddd->ddid")[0][:, 0]
+        if np.isfinite(x).all():
+            return x
+    return np.linalg.lstsq(a, b, rcond=None)[0]
+
+
 class EndEffectorLoadEstimator:
     """Proprioceptive estimate of the force (3,) N, world, that a carried object exerts on the end effector.
 
@@ -225,8 +243,7 @@ class EndEffectorLoadEstimator:
             arm = self.arm
             # D(q) q̈ + H(q, q̇) by recursive Newton–Euler at the measured state (O(n), own workspace)
             residual = pin.rnea(dyn.model, self._data, q, v, a)[arm] - tau_applied[arm - 6]
-            Jt = dyn.J[ROW_EE][:, arm].T
-            f, *_ = np.linalg.lstsq(Jt, residual, rcond=None)
+            f = _least_squares(dyn.J[ROW_EE][:, arm].T, residual)
             alpha = min(dt / self.filter_time, 1.0)
             self.force += alpha * (f - self.force)
         self._v = v.copy()

@@ -53,7 +53,7 @@ class WBCAgentRole(FollowingAgentRole):
             fallback=diag.fallback, delta_norm=delta_norm, iterations=diag.iterations, solve_ms=diag.solve_ms,
             model_ms=diag.model_ms, tick_ms=diag.tick_ms, y=diag.y, ydot=diag.ydot, com=dyn.com,
             com_ref=ref.position[:3] if ref is not None else dyn.com,
-            forces=np.nan_to_num(diag.forces.ravel()))))  # fmt: skip
+            forces=_finite(diag.forces.ravel()))))  # fmt: skip
         if com is not None:
             out += f.com_report(tick, t, com.position, com.velocity)
         return out
@@ -62,3 +62,8 @@ class WBCAgentRole(FollowingAgentRole):
         a = self.agent
         return {**self.follower.summary(), "domains_without_plan": a.domains_without_plan,
                 "late_rebuilds": a.late_rebuilds, "qp_failures": a.qp_failures}  # fmt: skip
+
+
+def _finite(a: np.ndarray) -> np.ndarray:
+    """``np.nan_to_num(a)``, skipped when every entry is finite already (every solved tick)."""
+    return a if np.isfinite(a).all() else np.nan_to_num(a)

@@ -1,14 +1,19 @@
 # SPDX-License-Identifier: Apache-2.0
 """Supervisory MPC timing: the whole event step (linearise + build + solve) and the solve alone.
 
-For each team size N a reduced-order walk is simulated once to collect realistic event states
-(every domain start of a 24-domain walk, agents 1 m apart, every other agent out of phase so
-the bars are loaded); then every event is re-solved ``--repeat`` times on a fresh planner,
-in walk order (so the in-place update path is what is timed, as in a run). Prints medians,
-p99 and the ratio to the paper's figures (qpSWIFT, i7-10750H, solve only: 0.35 ms for N = 2,
-0.59 ms for N = 3), and the time per decision variable to show how the cost grows with N.
+For each team size N a reduced-order walk is simulated once (24 domains, agents 1 m apart,
+every other agent out of phase so the bars are loaded): its own events' median is the **in-run**
+figure (one event per domain between 320 ms of simulation, caches cold, as ``event_ms`` in a
+run's summary.json). Then every event is re-solved ``--repeat`` times on a fresh planner, in walk
+order (the in-place update path, as in a run): the **hot loop** figures. Prints medians, p99 and
+the ratio to the paper's figures (qpSWIFT, i7-10750H, solve only: 0.35 ms for N = 2, 0.59 ms for
+N = 3), and the time per decision variable to show how the cost grows with N.
+
+``--json`` writes the figures; ``--baseline`` reads such a file (e.g. written before a change)
+and prints its in-run and hot-loop event medians beside this run's.
 
     python benchmarks/bench_supervisor.py [--sizes 2 3 4 8 16] [--repeat 10] [--json out.json]
+        [--baseline before.json]
 """
 
 from __future__ import annotations
@@ -33,8 +38,8 @@ def chain(n: int, domains: int = 24) -> Scenario:
     return Scenario(name=f"bench-n{n}", agents=agents, step=(0.05, 0.0), domains=domains)
 
 
-def event_inputs(scenario: Scenario) -> list[tuple[int, np.ndarray, np.ndarray]]:
-    """(sample, x, u_prev) at every event of one simulated walk."""
+def event_inputs(scenario: Scenario) -> tuple[list[tuple[int, np.ndarray, np.ndarray]], list[float]]:
+    """(sample, x, u_prev) at every event of one simulated walk, and the walk's own event times (ms)."""
     record = run_reduced(scenario)
     X, U, _ = record.arrays()
     ticks = round(scenario.gait.sample_time / record.dt)
@@ -43,11 +48,11 @@ def event_inputs(scenario: Scenario) -> list[tuple[int, np.ndarray, np.ndarray]]
         tick = e.sample * ticks
         u_prev = U[tick - 1] if tick > 0 else X[0, : 2 * scenario.n_agents]
         out.append((e.sample, X[tick], u_prev))
-    return out
+    return out, [e.event_ms for e in record.events if e.status == "solved"]
 
 
 def measure(scenario: Scenario, repeat: int) -> dict:
-    inputs = event_inputs(scenario)
+    inputs, in_run = event_inputs(scenario)
     events, solves, cpu = [], [], []
     planner = scenario.planner()
     gc.disable()
@@ -65,6 +70,7 @@ def measure(scenario: Scenario, repeat: int) -> dict:
         "n_agents": scenario.n_agents,
         "variables": planner.n_variables,
         "samples": len(events),
+        "in_run_event_ms": {"median": float(np.median(in_run)), "p99": float(np.percentile(in_run, 99))},
         "event_ms": {"median": float(np.median(events)), "p99": float(np.percentile(events, 99))},
         "solve_ms": {"median": float(np.median(solves)), "p99": float(np.percentile(solves, 99))},
         "event_cpu_ms_median": float(np.median(cpu)),
@@ -76,20 +82,37 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[2, 3, 4, 8, 16])
     ap.add_argument("--repeat", type=int, default=10)
     ap.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    ap.add_argument("--baseline", default=None, help="a --json file of an earlier run to print beside this one")
     args = ap.parse_args()
+    before = {}
+    if args.baseline:
+        with open(args.baseline) as fh:
+            before = {r["n_agents"]: r for r in json.load(fh)}
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}; load average {os.getloadavg()[0]:.2f}")  # fmt: skip
-    print(f"{'N':>3} {'vars':>5} {'event med':>10} {'event p99':>10} {'solve med':>10} {'solve p99':>10} "
-          f"{'µs/var':>7} {'paper':>6} {'event/paper':>11}")  # fmt: skip
+    print(f"{'N':>3} {'vars':>5} {'in-run med':>10} {'event med':>10} {'event p99':>10} {'solve med':>10} "
+          f"{'solve p99':>10} {'µs/var':>7} {'paper':>6} {'event/paper':>11}")  # fmt: skip
     rows = []
     for n in args.sizes:
         r = measure(chain(n), args.repeat)
         rows.append(r)
         paper = PAPER_SOLVE_MS.get(n)
         ratio = f"{r['event_ms']['median'] / paper:11.2f}" if paper else f"{'-':>11}"
-        print(f"{n:>3} {r['variables']:>5} {r['event_ms']['median']:>10.3f} {r['event_ms']['p99']:>10.3f} "
+        print(f"{n:>3} {r['variables']:>5} {r['in_run_event_ms']['median']:>10.3f} "
+              f"{r['event_ms']['median']:>10.3f} {r['event_ms']['p99']:>10.3f} "
               f"{r['solve_ms']['median']:>10.3f} {r['solve_ms']['p99']:>10.3f} "
               f"{1e3 * r['event_ms']['median'] / r['variables']:>7.2f} {paper or '-':>6} {ratio}")  # fmt: skip
+    if before:
+        print("before → after (event medians, ms; in-run = the walk's own events, hot = re-solved in a loop):")
+        print(f"{'N':>3} {'in-run before':>13} {'in-run after':>12} {'×':>5} "
+              f"{'hot before':>10} {'hot after':>9} {'×':>5}")  # fmt: skip
+        for r in rows:
+            b = before.get(r["n_agents"])
+            if b is None or "in_run_event_ms" not in b:
+                continue
+            ib, ia = b["in_run_event_ms"]["median"], r["in_run_event_ms"]["median"]
+            hb, ha = b["event_ms"]["median"], r["event_ms"]["median"]
+            print(f"{r['n_agents']:>3} {ib:>13.3f} {ia:>12.3f} {ib / ia:>5.2f} {hb:>10.3f} {ha:>9.3f} {hb / ha:>5.2f}")
     base = rows[0]
     print("growth vs the smallest N (event median ratio / variable ratio; ≤ 1 means at most linear):")
     for r in rows[1:]:

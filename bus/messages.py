@@ -93,9 +93,8 @@ class Message:
     def from_body(cls: type[M], body: dict[str, Any]) -> M:
         """Validate a body and build the message; raise :class:`DecodeError` if it does not fit."""
         hints = _hints(cls)
-        fields = dataclasses.fields(cls)  # type: ignore[arg-type]
-        names = {f.name for f in fields}
-        extra = set(body) - names
+        fields, names = _fields(cls)
+        extra = body.keys() - names
         if extra:
             raise DecodeError("schema", f"{cls.TYPE}: unknown field {sorted(extra)[0]!r}")
         values: dict[str, Any] = {}
@@ -111,6 +110,13 @@ class Message:
         return self.to_body() == other.to_body()  # type: ignore[union-attr]
 
     __hash__ = None  # type: ignore[assignment]
+
+
+@functools.cache
+def _fields(cls: type) -> tuple[tuple[dataclasses.Field, ...], frozenset[str]]:
+    """A message class's fields and their names (cached: ``dataclasses.fields`` costs ~5 µs a call)."""
+    fields = dataclasses.fields(cls)
+    return fields, frozenset(f.name for f in fields)
 
 
 @functools.cache
@@ -158,7 +164,7 @@ def _check_array(where: str, value: Any, shape: tuple[int, ...], max_elements: i
         raise DecodeError("schema", f"{where}: more than {max_elements} elements")
     if arr.ndim != len(shape) or any(s not in (-1, a) for s, a in zip(shape, arr.shape, strict=True)):
         raise DecodeError("schema", f"{where}: shape {arr.shape} does not fit {shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise DecodeError("nonfinite", f"{where}: NaN or Inf")
     return arr
 

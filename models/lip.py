@@ -26,6 +26,7 @@ differences, with Example 1's closed form for N = 2 and with the constraint iden
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -55,21 +56,34 @@ class Derivatives:
     f_u: Array
 
 
+_TAYLOR_COEFFS = tuple(1.0 / math.factorial(k) for k in range(13))
+
+
 def expm_taylor(M: Array) -> Array:
-    """Matrix exponential by scaling and squaring of a degree-12 Taylor polynomial (Horner form).
+    """Matrix exponential by scaling and squaring of a degree-12 Taylor polynomial.
 
     ``M`` is scaled by 2⁻ˢ until its 1-norm is ≤ 1/4; the truncation error of the degree-12
-    polynomial is then below (1/4)¹³/13! ≈ 2e-18 relative, before squaring. For the small,
-    well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5) this is as accurate as a general
-    Padé implementation and several times cheaper (tests compare it with scipy.linalg.expm).
+    polynomial is then below (1/4)¹³/13! ≈ 2e-18 relative, before squaring. The polynomial is
+    evaluated by Paterson–Stockmeyer in powers of A⁴ (5 matrix products instead of Horner's 12).
+    For the small, well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5) this is as accurate as
+    a general Padé implementation and several times cheaper (tests compare it with scipy.linalg.expm).
     """
     norm = float(np.abs(M).sum(axis=0).max())
     s = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
     A = M * (0.5**s)
-    eye = np.eye(M.shape[0])
-    E = eye + A / 12.0
-    for k in range(11, 0, -1):
-        E = eye + (A @ E) / k
+    c = _TAYLOR_COEFFS
+    A2 = A @ A
+    A3 = A2 @ A
+    A4 = A2 @ A2
+    # p(A) = B0 + A4 (B1 + A4 (B2 + c12 A4)), B_i = c_{4i} I + c_{4i+1} A + c_{4i+2} A² + c_{4i+3} A³
+    E = c[9] * A + c[10] * A2 + c[11] * A3 + c[12] * A4
+    E.flat[:: E.shape[0] + 1] += c[8]
+    E = A4 @ E
+    E += c[5] * A + c[6] * A2 + c[7] * A3
+    E.flat[:: E.shape[0] + 1] += c[4]
+    E = A4 @ E
+    E += c[1] * A + c[2] * A2 + c[3] * A3
+    E.flat[:: E.shape[0] + 1] += c[0]
     for _ in range(s):
         E = E @ E
     return E
@@ -214,13 +228,20 @@ class LIPNetwork:
         return A, B, xk - A @ x0 - B @ u
 
     def _linearize_zoh(self, x: Array, u: Array, Ts: float) -> tuple[Array, Array, Array]:
-        nx, nu = self.n_state, self.n_input
-        der = self.derivatives(x, u)
+        """ZOH of the continuous linearisation as one exponential of ``Ts [[f_x, f_u, c], [0, 0, 0]]``,
+        ``c = f − f_x x − f_u u``, the blocks written straight into the augmented matrix."""
+        n2 = 2 * self.n_agents
+        nx, nu = 2 * n2, n2
+        r, rd = x[:n2], x[n2:]
+        a, a_r, a_rd, a_u = self._accel_jac(r, rd, u, jac=True)
         M = np.zeros((nx + nu + 1, nx + nu + 1))
-        M[:nx, :nx] = der.f_x
-        M[:nx, nx : nx + nu] = der.f_u
-        M[:nx, -1] = der.f - der.f_x @ x - der.f_u @ u
-        E = expm_taylor(M * Ts)
+        M[:n2, n2:nx].flat[:: n2 + 1] = Ts
+        np.multiply(a_r, Ts, out=M[n2:nx, :n2])
+        np.multiply(a_rd, Ts, out=M[n2:nx, n2:nx])
+        np.multiply(a_u, Ts, out=M[n2:nx, nx : nx + nu])
+        # c = f − f_x x − f_u u: zero in the position rows (ṙ − I ṙ), a − a_r r − a_ṙ ṙ − a_u u below
+        M[n2:nx, -1] = Ts * (a - a_r @ r - a_rd @ rd - a_u @ u)
+        E = expm_taylor(M)
         return E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1].copy()
 
     # -- helpers ------------------------------------------------------------------------------

@@ -34,6 +34,7 @@ sampled at each :meth:`PyBulletWorld.fall_reason` call: "continuously" means see
 
 from __future__ import annotations
 
+import functools
 import math
 import tempfile
 from collections.abc import Sequence
@@ -57,6 +58,17 @@ from coloco.simhost.terrain import StepProfile, TerrainConfig, build_terrain
 
 Array = NDArray[np.float64]
 PAYLOAD_LINK = "payload"
+
+
+class _CachingBulletClient(BulletClient):
+    """A ``BulletClient`` that binds each pybullet function to its client once: the base class builds a
+    new ``functools.partial`` on every attribute access (~3 µs, tens of calls per tick)."""
+
+    def __getattr__(self, name: str):
+        attribute = super().__getattr__(name)
+        if name != "disconnect" and isinstance(attribute, functools.partial):
+            setattr(self, name, attribute)
+        return attribute
 
 
 @dataclass(frozen=True)
@@ -160,7 +172,7 @@ class PyBulletWorld:
         self.config = config or WorldConfig()
         self.description = RobotDescription(self.config.params)
         with quiet_stdout():
-            self.client = BulletClient(connection_mode=pybullet.DIRECT)
+            self.client = _CachingBulletClient(connection_mode=pybullet.DIRECT)
         self.profile = StepProfile.from_config(self.config.terrain)
         self._tmp = tempfile.TemporaryDirectory(prefix="coloco-urdf-")
         self._urdfs = [self._urdf_for(i) for i in range(self.config.n_agents)]

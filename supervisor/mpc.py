@@ -242,6 +242,32 @@ class SupervisoryMPC:
         self._x_u = np.full(nz, np.inf)
         self._wcols = np.concatenate([np.arange(self._w(j), self._w(j) + nw) for j in range(Nh)])
         self._xcols = np.concatenate([np.arange(self._x(j + 1), self._x(j + 1) + nx) for j in range(Nh)])
+        self._tabulate_event_constants()
+
+    def _tabulate_event_constants(self) -> None:
+        """What an event writes that depends only on the domains and the sample, never on the state:
+        the matrices' data positions of each refilled block, and per domain (index 0 unused) the
+        bounds, friction offsets and COP cost terms, per sample the state cost's linear term."""
+        Nh, nx, nw, n = self.horizon, self._nx, self._nw, self._n
+        self._idx_A = self._eq.data_index(self._slot_A).reshape(Nh - 1, nx, nx) if self._slot_A is not None else None
+        self._idx_BT = self._eq.data_index(self._slot_BT).reshape(Nh, nx, nw)
+        self._idx_T = self._ineq.data_index(self._slot_T).reshape(Nh, n, 2, 2)
+        self._idx_Pw = self._cost.data_index(self._slot_Pw).reshape(Nh, n, 3)
+        bound, r = self._friction_bound, self.settings.input_weight
+        m = self._centers.shape[0]
+        flat = self._centers.reshape(m, nw)
+        self._h_l_dom, self._h_u_dom = flat - bound, flat + bound
+        self._lower_dom, self._upper_dom = self._lower.reshape(m, nw), self._upper.reshape(m, nw)
+        axes = self._axes
+        self._c_w_dom = (2.0 * r * np.einsum("diab,dia->dib", axes, self._centers)).reshape(m, nw)
+        self._Pw_dom = 2.0 * r * np.einsum("diab,diac->dibc", axes, axes).reshape(m, n, 4)[..., [0, 1, 3]]
+        sched = self.team.schedule
+        samples = np.arange(1, sched.n_samples + Nh + 1)
+        pos, vel = self.reference(samples * self.sample_time)
+        xdes = np.concatenate([pos.reshape(len(samples), nw), vel.reshape(len(samples), nw)], axis=1)
+        self._xdes = xdes  # (samples, 4N): row s − 1 is sample s
+        self._neg_x_weights = -self._x_weights[self._xcols].reshape(Nh, nx)
+        self._stage = np.arange(Nh)
 
     # -- one event ----------------------------------------------------------------------------
     def solve(self, sample: int, x: Array, u_prev: Array) -> Plan:
@@ -293,39 +319,38 @@ class SupervisoryMPC:
         )
 
     def _fill(self, sample: int, x0: Array, A: Array, B: Array, d: Array) -> tuple[Array, Array]:
-        """Write the event's values into the fixed-pattern matrices and vectors."""
+        """Write the event's values into the fixed-pattern matrices and vectors (in place)."""
         Nh, nx, nw, n = self.horizon, self._nx, self._nw, self._n
         sched = self.team.schedule
-        doms = np.minimum(np.arange(sample, sample + Nh) // sched.samples_per_domain + 1, sched.n_domains)
+        doms = np.minimum((sample + self._stage) // sched.samples_per_domain + 1, sched.n_domains)
         centers, axes = self._centers[doms], self._axes[doms]  # (Nh, N, 2), (Nh, N, 2, 2)
-        if self._slot_A is not None:
-            self._eq.set(self._slot_A, np.broadcast_to(-A, (Nh - 1, nx, nx)))
-        BT = np.einsum("rib,jibc->jric", B.reshape(nx, n, 2), axes).reshape(Nh, nx, nw)
-        self._eq.set(self._slot_BT, -BT)
-        self._eq.commit()
-        beq = d + centers.reshape(Nh, nw) @ B.T  # (Nh, nx)
+        eq = self._Aeq.data
+        if self._idx_A is not None:
+            eq[self._idx_A] = -A
+        # B T per stage and agent: (N, 4N, 2) @ (Nh, N, 2, 2) → (Nh, N, 4N, 2) → (Nh, 4N, N·2)
+        BT = np.matmul(B.reshape(nx, n, 2).transpose(1, 0, 2), axes)
+        eq[self._idx_BT] = -BT.transpose(0, 2, 1, 3).reshape(Nh, nx, nw)
+        beq = centers.reshape(Nh, nw) @ B.T
+        beq += d
         beq[0] += A @ x0
         self._beq[:] = beq.ravel()
         self._shapes_changed = self._last_axes is None or not np.array_equal(axes, self._last_axes)
         self._last_axes = axes
         if self._shapes_changed:
-            self._ineq.set(self._slot_T, -axes)
-            self._ineq.commit()
-        bound = self._friction_bound
-        shift = centers.reshape(Nh, nw).copy()
-        shift[0] -= x0[:nw]
-        self._h_l[:] = (shift - bound).ravel()
-        self._h_u[:] = (shift + bound).ravel()
-        self._x_l[self._wcols] = self._lower[doms].ravel()
-        self._x_u[self._wcols] = self._upper[doms].ravel()
+            self._G.data[self._idx_T] = -axes
+            self._P.data[self._idx_Pw] = self._Pw_dom[doms]
+        h_l, h_u = self._h_l_dom[doms], self._h_u_dom[doms]
+        h_l[0] -= x0[:nw]
+        h_u[0] -= x0[:nw]
+        self._h_l[:] = h_l.ravel()
+        self._h_u[:] = h_u.ravel()
+        self._x_l[self._wcols] = self._lower_dom[doms].ravel()
+        self._x_u[self._wcols] = self._upper_dom[doms].ravel()
         # Cost: x terms −2 W x_des; COP terms R‖c + T w‖² = R(wᵀTᵀT w + 2 cᵀT w) + const.
-        pos, vel = self.reference((sample + 1 + np.arange(Nh)) * self.sample_time)
-        xdes = np.concatenate([pos.reshape(Nh, nw), vel.reshape(Nh, nw)], axis=1).ravel()
-        self._c[self._xcols] = -self._x_weights[self._xcols] * xdes
-        r = self.settings.input_weight
-        if self._shapes_changed:
-            TtT = np.einsum("jiab,jiac->jibc", axes, axes)
-            self._cost.set(self._slot_Pw, 2.0 * r * TtT.reshape(Nh, n, 4)[..., [0, 1, 3]])
-            self._cost.commit()
-        self._c[self._wcols] = (2.0 * r * np.einsum("jiab,jia->jib", axes, centers)).ravel()
+        xdes = self._xdes[sample : sample + Nh]
+        if len(xdes) < Nh:  # past the tabulated walk (settle domains): the reference holds its end
+            pos, vel = self.reference((sample + 1 + self._stage) * self.sample_time)
+            xdes = np.concatenate([pos.reshape(Nh, nw), vel.reshape(Nh, nw)], axis=1)
+        self._c[self._xcols] = (self._neg_x_weights * xdes).ravel()
+        self._c[self._wcols] = self._c_w_dom[doms].ravel()
         return centers, axes

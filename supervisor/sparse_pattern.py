@@ -80,6 +80,14 @@ class FixedPattern:
         self._frozen = True
         return self.matrix
 
+    def data_index(self, slot: Slot) -> NDArray[np.int64]:
+        """Positions in ``matrix.data`` of a slot's values, in the slot's shape: writing
+        ``matrix.data[index] = values`` is :meth:`set` + :meth:`commit` for that slot alone."""
+        assert self._perm is not None, "freeze() first"
+        where = np.empty(self._n, np.int64)
+        where[self._perm] = np.arange(self._n)
+        return where[slot.start : slot.stop].reshape(slot.shape)
+
     def set(self, slot: Slot, values: Array) -> None:
         """Overwrite a slot's values (call :meth:`commit` after the last one)."""
         assert self._coo_vals is not None, "freeze() first"
