@@ -18,17 +18,21 @@ and prints its in-run and hot-loop event medians beside this run's.
 
 from __future__ import annotations
 
-import argparse
-import gc
-import json
-import os
-import platform
-import time
+from coloco.blas_threads import single_threaded_blas
 
-import numpy as np
+single_threaded_blas()  # as the coloco command does: before numpy is imported
 
-from coloco.deploy.config.scenario import AgentSpec, Scenario
-from coloco.deploy.run.reduced import run_reduced
+import argparse  # noqa: E402
+import gc  # noqa: E402
+import json  # noqa: E402
+import os  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from coloco.deploy.config.scenario import AgentSpec, Scenario  # noqa: E402
+from coloco.deploy.run.reduced import run_reduced  # noqa: E402
 
 PAPER_SOLVE_MS = {2: 0.35, 3: 0.59}
 

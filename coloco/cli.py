@@ -13,9 +13,13 @@ import argparse
 import sys
 from types import ModuleType
 
-from coloco import __version__
-from coloco.errors import ConfigError
-from coloco.signals import held_sigint
+from coloco.blas_threads import single_threaded_blas
+
+single_threaded_blas()  # before any sub-command imports numpy
+
+from coloco import __version__  # noqa: E402
+from coloco.errors import ConfigError  # noqa: E402
+from coloco.signals import held_sigint  # noqa: E402
 
 
 def command_modules() -> tuple[ModuleType, ...]:
