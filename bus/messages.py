@@ -84,7 +84,7 @@ class Message:
     def to_body(self) -> dict[str, Any]:
         """The msgpack-native body (arrays become nested lists)."""
         body: dict[str, Any] = {}
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+        for f in _fields(type(self))[0]:
             value = getattr(self, f.name)
             body[f.name] = np.asarray(value, float).tolist() if "shape" in f.metadata else value
         return body
