@@ -29,8 +29,7 @@ class LIPAgentRole(FollowingAgentRole):
 
     def __init__(self, follower: PlanFollower, start: tuple[float, float], subscriptions: Sequence[str]):
         super().__init__(follower, subscriptions)
-        index = follower.index
-        self.own = slice(2 * (index - 1), 2 * index)
+        self.own = follower.own_cols
         self.cop = np.asarray(start, float).copy()
         self.sent_cop: np.ndarray | None = None
         self.uncovered_samples = 0

@@ -43,6 +43,8 @@ class PlanFollower:
         self.homogeneous = events is not None
         self.events = events
         self.book = book if book is not None else PlanBook()
+        #: The agent's columns of the COPs of the plans in its book (team plans: its pair of the 2N).
+        self.own_cols = slice(2 * (index - 1), 2 * index)
 
     def take(self, inbox: Sequence[Delivery]) -> None:
         """Absorb the plans and (homogeneous) the other agents' COM states of a tick's inbox."""

@@ -11,6 +11,7 @@ Which key carries which message, from which role to which, over which link, is w
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -168,6 +169,48 @@ def event_key(planner: str) -> str:
     return f"event/{planner}"
 
 
+# -- distributed deployments (``deployment: distributed``): agent ↔ neighbour links ------------------
+
+#: A local QP's predictions: the same solver tolerances as the supervisory MPC's (PIQP eps_abs 1e-8).
+LOCAL_STATE = Tolerance(2e-6, "m, m/s")
+LOCAL_COP = Tolerance(2e-6, "m")
+#: The bar forces an agent estimates from its own and its neighbours' predictions (force = e λ, with
+#: λ up to ~1e3 N/m on the shipped scenarios: the state bound times that gain).
+LOCAL_BAR_FORCE = Tolerance(2e-3, "N")
+
+
+def neighbour_plan_key(agent: int) -> str:
+    """``nplan/agent/<i>``: agent i's prediction for its graph neighbours (1-based agent number)."""
+    return f"nplan/agent/{agent}"
+
+
+@message
+class NeighbourPlan(Message):
+    """What agent i sends its graph neighbours after its event (one-step-delay protocol,
+    :mod:`coloco.supervisor.distributed`).
+
+    ``states`` are its own predicted states x_{k+j|k}, j = 0 … N_h, rows ``[r_x, r_y, ṙ_x, ṙ_y]``;
+    ``cops`` its planned COPs, j = 0 … N_h − 1; ``bar_edges`` the 1-based numbers of its incident
+    edges (graph order) and ``bar_forces`` the force each of those bars exerts on it per stage, rows
+    ``[F_x, F_y]`` edge after edge (len(bar_edges) · N_h rows).
+    """
+
+    TYPE = "coloco/NeighbourPlan"
+    VERSION = 1
+    WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
+    REPLAY_TOLERANCE = bounds(sample_time=OF_THE_TICK_S, states=LOCAL_STATE, cops=LOCAL_COP,
+                              bar_edges=Tolerance(0.0, "-"), bar_forces=LOCAL_BAR_FORCE)  # fmt: skip
+    agent: int  # sender, 1-based
+    sample: int  # event sample k
+    sample_time: float  # T_s, s
+    event_ms: float  # the local event, wall ms
+    solve_ms: float  # PIQP's solve, wall ms
+    states: np.ndarray = array_field((-1, 4), max_elements=4 * 65, unit="m, m/s")
+    cops: np.ndarray = array_field((-1, 2), max_elements=2 * 64, unit="m")
+    bar_edges: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)
+    bar_forces: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS, unit="N")
+
+
 @message
 class WorldTruth(Message):
     """The reduced-order world's full state after a tick (for the log: ground truth)."""
@@ -273,14 +316,102 @@ class FullTruth(Message):
     bar_forces: np.ndarray = array_field((-1,), max_elements=6 * MAX_AGENTS, unit="N")
 
 
+# -- node–edge ADMM (``deployment: admm``) -------------------------------------------------------------
+
+#: ADMM's iterates and consensus targets: PIQP's tolerances through K iterations (not yet measured across
+#: builds; set as the local QP's state bound, and for the force copies τ in m/s² the same relative size).
+ADMM_POSITION = Tolerance(2e-6, "m")
+ADMM_FORCE = Tolerance(2e-5, "m/s²")
+ADMM_DIRECTION = Tolerance(2e-6, "-")
+ADMM_RESIDUAL_M = Tolerance(2e-5, "m")
+ADMM_RESIDUAL_FORCE = Tolerance(2e-4, "m/s²")
+
+
+def admm_target_key(agent: int) -> str:
+    """``atarget/agent/<i>``: the consensus targets of the bars agent i hosts, for their other ends."""
+    return f"atarget/agent/{agent}"
+
+
+def admm_iterate_key(agent: int) -> str:
+    """``aiterate/agent/<i>``: agent i's node iterate, for the hosts of its other bars."""
+    return f"aiterate/agent/{agent}"
+
+
+def admm_event_key(agent: int) -> str:
+    return f"admm/agent/{agent}"
+
+
+@message
+class ADMMTargets(Message):
+    """One ADMM iteration's consensus targets from the host (a bar's first agent) to the bars' other ends
+    (:class:`coloco.supervisor.admm.EdgeTarget`, one per bar): ``edges`` and ``receivers`` 1-based, and per
+    bar N_h rows of ``positions`` (z − y, m), ``force`` (ζ − η, m/s²) and ``directions`` (n̂ from a to b)."""
+
+    TYPE = "coloco/ADMMTargets"
+    VERSION = 1
+    REPLAY_TOLERANCE = bounds(edges=Tolerance(0.0, "-"), receivers=Tolerance(0.0, "-"), positions=ADMM_POSITION,
+                              force=ADMM_FORCE, directions=ADMM_DIRECTION)  # fmt: skip
+    agent: int  # the host, 1-based
+    sample: int  # event sample k
+    iteration: int  # 0 … K − 1
+    edges: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)
+    receivers: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)
+    positions: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS, unit="m")
+    force: np.ndarray = array_field((-1,), max_elements=64 * MAX_AGENTS, unit="m/s²")
+    directions: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS)
+
+
+@message
+class ADMMIterate(Message):
+    """One ADMM iteration's node iterate (:class:`coloco.supervisor.admm.NodeIterate`) for the hosts of the
+    sender's bars: its predicted positions r_1 … r_{N_h} (m) and, per bar of ``edges`` (1-based), N_h rows of
+    its copy of the bar force τ (m/s²)."""
+
+    TYPE = "coloco/ADMMIterate"
+    VERSION = 1
+    REPLAY_TOLERANCE = bounds(positions=ADMM_POSITION, edges=Tolerance(0.0, "-"), force=ADMM_FORCE)
+    agent: int  # the node, 1-based
+    sample: int
+    iteration: int
+    positions: np.ndarray = array_field((-1, 2), max_elements=2 * 64, unit="m")
+    edges: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)
+    force: np.ndarray = array_field((-1,), max_elements=64 * MAX_AGENTS, unit="m/s²")
+
+
+@message
+class ADMMEvent(Message):
+    """One agent's ADMM event, for the log: the node iterations it completed before the plan was due, and
+    per completed iteration the residuals of the bars it hosts (root of the sum of squares over them):
+    primal ``‖r − z‖`` (m) and ``|τ − ζ|`` (m/s²), dual ``ρ_r‖Δz‖`` and ``ρ_τ‖Δζ‖``."""
+
+    TYPE = "coloco/ADMMEvent"
+    VERSION = 1
+    WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
+    REPLAY_TOLERANCE = bounds(primal_m=ADMM_RESIDUAL_M, primal_force=ADMM_RESIDUAL_FORCE,
+                              dual_m=Tolerance(2e-3, "1/m"), dual_force=Tolerance(2e-4, "s⁻²"))  # fmt: skip
+    planner: str
+    sample: int
+    status: str  # "solved", "partial" (fewer than K iterations in time) or PIQP's status name
+    iterations: int  # node iterations completed
+    skipped_updates: int  # hosted bar updates still waiting for an end's iterate at the deadline
+    event_ms: float  # sum over the node iterations, wall ms
+    solve_ms: float
+    primal_m: np.ndarray = array_field((-1,), max_elements=1024, unit="m")
+    primal_force: np.ndarray = array_field((-1,), max_elements=1024, unit="m/s²")
+    dual_m: np.ndarray = array_field((-1,), max_elements=1024)
+    dual_force: np.ndarray = array_field((-1,), max_elements=1024)
+
+
 # -- the topic table: every key, its message type, sender, receivers and link ---------------------
 
 #: Link classes: ``onboard`` (world ↔ its own robot's controller), ``wireless`` (between robots and the
 #: supervisor), ``log`` (no subscriber: for the recorder, which gets every message).
 Link = Literal["onboard", "wireless", "log"]
 World = Literal["lip", "pybullet"]
-Deployment = Literal["leader", "homogeneous"]
+Deployment = Literal["leader", "homogeneous", "distributed", "admm"]
 BOTH_WORLDS: tuple[World, ...] = ("lip", "pybullet")
+ALL_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous", "distributed", "admm")
+#: The deployments in which every agent reports its COM state and plans are team plans.
 BOTH_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous")
 
 
@@ -290,7 +421,8 @@ class Topic:
 
     ``key`` and the role names may hold ``<i>`` (an agent's number) or ``<planner>`` (``supervisor``
     or ``agent/<i>``); a receiver ``agent/<i>`` is the agent of the same number as in the key, ``agent/*``
-    every agent (a role never receives its own messages). The recorder receives every key and is not listed.
+    every agent, ``agent/<neighbour>`` the agents joined to agent ``<i>`` by an edge of the team graph (a
+    role never receives its own messages). The recorder receives every key and is not listed.
     """
 
     key: str
@@ -303,19 +435,24 @@ class Topic:
 
 
 TOPICS: tuple[Topic, ...] = (
-    Topic("state/agent/<i>", AgentState, "simhost", ("agent/<i>",), "onboard", ("lip",)),
+    Topic("state/agent/<i>", AgentState, "simhost", ("agent/<i>",), "onboard", ("lip",), ALL_DEPLOYMENTS),
     Topic("state/agent/<i>", FullState, "simhost", ("agent/<i>",), "onboard", ("pybullet",)),
-    Topic("cmd/agent/<i>", CopCommand, "agent/<i>", ("simhost",), "onboard", ("lip",)),
+    Topic("cmd/agent/<i>", CopCommand, "agent/<i>", ("simhost",), "onboard", ("lip",), ALL_DEPLOYMENTS),
     Topic("cmd/agent/<i>", TorqueCommand, "agent/<i>", ("simhost",), "onboard", ("pybullet",)),
     Topic("com/agent/<i>", ComState, "agent/<i>", ("supervisor",), "wireless", deployments=("leader",)),
     Topic("com/agent/<i>", ComState, "agent/<i>", ("agent/*",), "wireless", deployments=("homogeneous",)),
     Topic(PLAN_SUPERVISOR, PlanMessage, "supervisor", ("agent/*",), "wireless", deployments=("leader",)),
     Topic("plan/agent/<i>", PlanMessage, "agent/<i>", (), "log", deployments=("homogeneous",)),
-    Topic("event/<planner>", PlannerEvent, "<planner>", (), "log"),
+    Topic("nplan/agent/<i>", NeighbourPlan, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",),
+          ("distributed",)),
+    Topic("atarget/agent/<i>", ADMMTargets, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",), ("admm",)),
+    Topic("aiterate/agent/<i>", ADMMIterate, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",), ("admm",)),
+    Topic("admm/agent/<i>", ADMMEvent, "agent/<i>", (), "log", ("lip",), ("admm",)),
+    Topic("event/<planner>", PlannerEvent, "<planner>", (), "log", deployments=ALL_DEPLOYMENTS),
     Topic("diag/agent/<i>", AgentDiagnostics, "agent/<i>", (), "log", ("pybullet",)),
-    Topic(TRUTH_WORLD, WorldTruth, "simhost", (), "log", ("lip",)),
+    Topic(TRUTH_WORLD, WorldTruth, "simhost", (), "log", ("lip",), ALL_DEPLOYMENTS),
     Topic(TRUTH_FULL, FullTruth, "simhost", (), "log", ("pybullet",)),
-    Topic(STATUS_WORLD, WorldStatus, "simhost", (), "log"),
+    Topic(STATUS_WORLD, WorldStatus, "simhost", (), "log", deployments=ALL_DEPLOYMENTS),
 )
 
 
@@ -324,9 +461,10 @@ def topics(world: World, deployment: Deployment) -> list[Topic]:
     return [t for t in TOPICS if world in t.worlds and deployment in t.deployments]
 
 
-def subscriptions(role: str, world: World, deployment: Deployment) -> list[str]:
+def subscriptions(role: str, world: World, deployment: Deployment, neighbours: Sequence[int] = ()) -> list[str]:
     """The key expressions role ``role`` (``simhost``, ``supervisor``, ``agent/<i>``) subscribes to, in
-    table order: the keys whose receivers name it."""
+    table order: the keys whose receivers name it. ``neighbours``: the 1-based numbers of the agents an
+    agent role shares an edge of the team graph with (for the ``agent/<neighbour>`` rows)."""
     i = agent_number(role)
     out: list[str] = []
     for t in topics(world, deployment):
@@ -334,6 +472,8 @@ def subscriptions(role: str, world: World, deployment: Deployment) -> list[str]:
             out.append(t.key.replace("<i>", "*"))
         elif i and "agent/<i>" in t.receivers:
             out.append(t.key.replace("<i>", str(i)))
+        elif i and "agent/<neighbour>" in t.receivers:
+            out += [t.key.replace("<i>", str(j)) for j in sorted(neighbours)]
     return out
 
 

@@ -21,7 +21,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from coloco.agents.admm_follower import ADMMFollower
 from coloco.agents.lip_agent_role import LIPAgentRole
+from coloco.agents.neighbour_follower import NeighbourFollower
 from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import agent_number, agent_role, subscriptions
 from coloco.bus.role import Role
@@ -31,7 +33,12 @@ from coloco.models.robot import RobotDescription, RobotParams
 from coloco.models.timing import Timing
 from coloco.simhost.lip_team import LIPTeamWorld
 from coloco.simhost.lip_world_role import LIPWorldRole
+from coloco.supervisor.admm import ADMMNode, ADMMTeam, EdgeConsensus
+from coloco.supervisor.distributed import DelayedAgentPlanner, DelayedTeam, team_bars
 from coloco.supervisor.event_planner import EventPlanner
+from coloco.supervisor.individual import IndividualMPC
+from coloco.supervisor.local_qp import LocalLIPQP
+from coloco.supervisor.mpc import SupervisoryMPC
 from coloco.supervisor.supervisor_role import SupervisorRole
 
 if TYPE_CHECKING:  # the full-order parts (Pinocchio, PIQP, PyBullet) are imported only when built
@@ -64,6 +71,17 @@ def make_event_planner(scenario: Scenario) -> EventPlanner:
                         scenario.comms.predict_stale, network, scenario.plan_lead_ms(),
                         project_velocities=network is not None and scenario.world == "pybullet",
                         predict_model=scenario.comms.predict_model)  # fmt: skip
+
+
+def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | DelayedTeam | ADMMTeam:
+    """The bus-free team planner of ``scenario`` (``solve(sample, x, u_prev) -> Plan``): its controller's
+    planner, or in the distributed deployment the N local planners in one process."""
+    if scenario.deployment == "distributed":
+        return DelayedTeam(scenario.network_model(), scenario.team(), scenario.mpc.settings(),
+                           scenario.mpc.agreement_weight)  # fmt: skip
+    if scenario.deployment == "admm":
+        return ADMMTeam(scenario.network_model(), scenario.team(), scenario.mpc.settings(), scenario.mpc.admm())
+    return scenario.planner()
 
 
 # -- the full-order robot, world and controller ---------------------------------------------------
@@ -103,7 +121,8 @@ def world_config(scenario: Scenario, description: RobotDescription) -> WorldConf
     seed = t.seed if t.seed is not None else scenario.seed
     terrain = TerrainConfig(kind=t.kind, cell_length=t.cell_m, heights=tuple(h / 100.0 for h in t.heights_cm),
                             seed=seed, start_x=t.start_x, length=t.length_m)  # fmt: skip
-    return WorldConfig(starts=starts, payloads=payloads if any(payloads) else (), bars=scenario.bars.enabled,
+    return WorldConfig(starts=starts, edges=scenario.edges(), payloads=payloads if any(payloads) else (),
+                       bars=scenario.bars.enabled,
                        bar_mass=scenario.bars.mass_kg, terrain=terrain, foot_friction=scenario.robot.foot_friction,
                        params=description.params)  # fmt: skip
 
@@ -146,7 +165,7 @@ def role_names(scenario: Scenario) -> list[str]:
 def build_role(scenario: Scenario, name: str, keep_record: bool = True) -> Role:
     """The role called ``name`` of ``scenario`` (imports of the full-order world happen only when used).
     ``keep_record``: the reduced-order world keeps its in-memory record."""
-    subs = subscriptions(name, scenario.world, scenario.deployment)
+    subs = subscriptions(name, scenario.world, scenario.deployment, neighbours(scenario, agent_number(name)))
     if name == "simhost":
         if scenario.world == "pybullet":
             return _pybullet_world_role(scenario, subs)
@@ -160,13 +179,53 @@ def build_role(scenario: Scenario, name: str, keep_record: bool = True) -> Role:
     if 1 <= index <= scenario.n_agents:
         if scenario.world == "pybullet":
             return _wbc_agent_role(scenario, index, subs)
-        return LIPAgentRole(_follower(scenario, index), scenario.agents[index - 1].start, subs)
+        follower = (_neighbour_follower(scenario, index) if scenario.deployment == "distributed"
+                    else _admm_follower(scenario, index) if scenario.deployment == "admm" else None)  # fmt: skip
+        return LIPAgentRole(follower or _follower(scenario, index), scenario.agents[index - 1].start, subs)
     raise ValueError(f"scenario {scenario.source} has no role {name!r}")
 
 
 def build_roles(scenario: Scenario) -> list[Role]:
     """Every role of ``scenario`` in canonical order."""
     return [build_role(scenario, n) for n in role_names(scenario)]
+
+
+def neighbours(scenario: Scenario, index: int) -> tuple[int, ...]:
+    """The 1-based numbers of the agents sharing an edge of the team graph with agent ``index`` (1-based)."""
+    return tuple(sorted({b + 1 if a + 1 == index else a + 1 for a, b in scenario.edges() if index in (a + 1, b + 1)}))
+
+
+def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
+    """Agent ``index``'s (1-based) planner of the one-step-delay protocol on the scenario's graph."""
+    model, team = scenario.network_model(), scenario.team()
+    starts = team.starts()
+    bars = team_bars(model, starts)[index - 1]
+    heard = {b.neighbour: starts[b.neighbour] for b in bars}
+    return DelayedAgentPlanner(index - 1, team.agents[index - 1], bars, heard,
+                               scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
+                               scenario.mpc.agreement_weight)  # fmt: skip
+
+
+def _neighbour_follower(scenario: Scenario, index: int) -> NeighbourFollower:
+    tm = timing(scenario)
+    return NeighbourFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
+                             scenario.plan_lead_ms(), tm.dt, delayed_planner(scenario, index),
+                             scenario.agents[index - 1].start)  # fmt: skip
+
+
+def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:
+    tm, model, team = timing(scenario), scenario.network_model(), scenario.team()
+    starts, settings = team.starts(), scenario.mpc.admm()
+    bars = team_bars(model, starts)[index - 1]
+    lip = (scenario.lip.mass, scenario.lip.height, scenario.lip.g)
+    node = ADMMNode(index - 1, LocalLIPQP(team.agents[index - 1], scenario.mpc.settings(), len(bars), *lip), bars,
+                    settings)  # fmt: skip
+    lengths = np.linalg.norm(model.edges(starts), axis=1)
+    hosted = [EdgeConsensus(k, a, b, starts[a], starts[b], lengths[k], node.qp.horizon, settings)
+              for k, (a, b) in enumerate(model.graph) if a == index - 1]  # fmt: skip
+    return ADMMFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
+                        scenario.plan_lead_ms(), tm.dt, node, hosted, settings.iterations,
+                        scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height)  # fmt: skip
 
 
 def _follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> PlanFollower:

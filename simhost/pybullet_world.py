@@ -63,14 +63,16 @@ PAYLOAD_LINK = "payload"
 class WorldConfig:
     """What to simulate. Metres, kilograms, seconds, radians; positions in the world frame."""
 
-    #: Torso-origin start (x, y) of each agent; agents ``i``, ``i + 1`` are linked by a bar.
+    #: Torso-origin start (x, y) of each agent.
     starts: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    #: The bars as 0-based agent pairs (a, b), one bar per edge; None = the path (i, i + 1).
+    edges: tuple[tuple[int, int], ...] | None = None
     #: Unknown payload per agent (kg), empty for none; one entry per agent otherwise.
     payloads: tuple[float, ...] = ()
     #: Payload box: full edge lengths and centre in the torso frame (on top of the torso).
     payload_size: tuple[float, float, float] = (0.30, 0.20, 0.10)
     payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.13)
-    #: Hold bars between adjacent agents' end effectors (needs ≥ 2 agents to matter).
+    #: Hold a bar between the end effectors of the two agents of every edge (needs ≥ 2 agents to matter).
     bars: bool = True
     #: Mass of each bar (kg); 0 means "massless" (:data:`coloco.simhost.bars.MASSLESS_BAR_MASS`).
     bar_mass: float = 0.0
@@ -90,6 +92,12 @@ class WorldConfig:
     #: … or a link above the knees touches the ground, or a shank has touched it this long (s).
     fall_shank_contact_s: float = 0.5
 
+    def bar_edges(self) -> tuple[tuple[int, int], ...]:
+        """The bars' agent pairs (0-based): ``edges``, or the path (i, i + 1)."""
+        if self.edges is not None:
+            return tuple(self.edges)
+        return tuple((i, i + 1) for i in range(len(self.starts) - 1))
+
     def __post_init__(self) -> None:
         if not self.starts:
             raise ValueError("WorldConfig.starts must hold at least one (x, y) start")
@@ -98,6 +106,9 @@ class WorldConfig:
                 raise ValueError(f"WorldConfig.starts[{k}] must be a finite (x, y) pair, got {start!r}")
         if self.payloads and len(self.payloads) != len(self.starts):
             raise ValueError(f"WorldConfig.payloads has {len(self.payloads)} entries for {len(self.starts)} agents")
+        for k, (a, b) in enumerate(self.bar_edges()):
+            if not (0 <= a < len(self.starts) and 0 <= b < len(self.starts)) or a == b:
+                raise ValueError(f"WorldConfig.edges[{k}] = ({a}, {b}) must join two different agents")
         if any(not math.isfinite(m) or m < 0.0 for m in self.payloads):
             raise ValueError(f"WorldConfig.payloads must be non-negative masses (kg), got {self.payloads!r}")
         if not math.isfinite(self.bar_mass) or self.bar_mass < 0.0:
@@ -187,7 +198,8 @@ class PyBulletWorld:
         self.robots = [self._load_robot(i) for i in range(cfg.n_agents)]
         self.bars = []
         if cfg.bars:
-            for a, b in zip(self.robots[:-1], self.robots[1:], strict=True):
+            for ia, ib in cfg.bar_edges():
+                a, b = self.robots[ia], self.robots[ib]
                 self.bars.append(create_bar(c, ((a.body, a.ee), (b.body, b.ee)), cfg.bar_mass, cfg.bar_radius,
                                             cfg.bar_max_force))
         self.tick = 0
@@ -357,7 +369,7 @@ class PyBulletWorld:
         return self.fall_reason(i) is not None
 
     def bar_forces(self) -> Array:
-        """Forces (n_bars, 2, 3) each bar exerts on the end effectors of agents ``k`` and ``k + 1`` (world, N)."""
+        """Forces (n_bars, 2, 3) each bar exerts on the end effectors of its edge's two agents (world, N)."""
         return np.array([bar_forces(self.client, bar) for bar in self.bars]).reshape(len(self.bars), 2, 3)
 
     def bar_end_errors(self) -> Array:

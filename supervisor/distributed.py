@@ -317,3 +317,44 @@ def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], ow
         cops[:, 2 * i : 2 * i + 2] = u
     iterations = max((p.iterations for p in plans if p is not None), default=0)
     return Plan(sample, Ts, states, cops, float("nan"), iterations, float(np.max(solve_ms)), float(np.max(event_ms)))
+
+
+def predict_own(planner: DelayedAgentPlanner, x: Array, t0: float, t1: float, dt: float) -> Array:
+    """Agent state (4,) [r, ṙ] at time ``t1`` (s) from ``x`` at ``t0`` (s) under its last local plan's COPs
+    and the bar forces of its last event (:func:`predict_lip`)."""
+    plan = planner.last_plan
+    if plan is None:
+        return predict_lip(x, t0, t1, dt, planner.mg_l / planner.mass, planner.sample_time, None)
+    h = len(plan.cops)
+    acc = np.zeros((h, 2))
+    for rows in planner._bar_forces.values():
+        acc += shifted_rows(rows, planner._forces_sample, plan.sample, h) / planner.mass
+    return predict_lip(x, t0, t1, dt, planner.mg_l / planner.mass, planner.sample_time, (plan.sample, plan.cops, acc))
+
+
+def predict_lip(x: Array, t0: float, t1: float, dt: float, w2: float, Ts: float,
+                plan: tuple[int, Array, Array] | None) -> Array:  # fmt: skip
+    """One LIP's state (4,) [r, ṙ] at ``t1`` (s) from ``x`` at ``t0`` (s), RK4 at ``dt`` (s), of
+    ``r̈ = ω² (r − u) + a``: ``w2`` = ω² = g/ℓ (1/s²); ``plan = (k0, cops (H, 2) m, a (H, 2) m/s²)`` per
+    sample from sample k0 (the last row held past the end); without a plan, u = r(t0) and a = 0."""
+    x = np.asarray(x, float).copy()
+    hold = x[:2].copy()
+    for s in range(max(round((t1 - t0) / dt), 0)):
+        if plan is None:
+            u, a = hold, np.zeros(2)
+        else:
+            k0, cops, acc = plan
+            j = min(max(int(np.floor((t0 + s * dt) / Ts + 1e-9)) - k0, 0), len(cops) - 1)
+            u, a = cops[j], acc[j]
+        c = a - w2 * u
+        k1 = _lip_rhs(x, w2, c)
+        k2 = _lip_rhs(x + 0.5 * dt * k1, w2, c)
+        k3 = _lip_rhs(x + 0.5 * dt * k2, w2, c)
+        k4 = _lip_rhs(x + dt * k3, w2, c)
+        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def _lip_rhs(z: Array, w2: float, c: Array) -> Array:
+    """[ṙ, ω² r + c] of one LIP (c = a − ω² u, m/s²)."""
+    return np.concatenate([z[2:], w2 * z[:2] + c])

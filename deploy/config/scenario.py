@@ -31,7 +31,9 @@ from coloco.deploy.config.schema import build, load_yaml, require
 from coloco.deploy.config.world_spec import BarSpec, RobotSpec, TerrainSpec, WbcSpec
 from coloco.errors import ConfigError
 from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
-from coloco.models.lip import InterconnectedLIP
+from coloco.models.lip import Edge, InterconnectedLIP, path_graph, validate_graph
+from coloco.supervisor.admm import ADMMSettings
+from coloco.supervisor.distributed import AGREEMENT_WEIGHT
 from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import MPCSettings, SupervisoryMPC
 
@@ -111,8 +113,23 @@ class MPCSpec:
     #: ω_h (rad/s) of the planner's link hold: its network pulls each link back to its length at the
     #: start (InterconnectedLIP ``link_hold``; docs/EQUATIONS.md). 0 = the paper's network.
     link_hold: float = 0.0
+    #: ρ (1/m²) of the distributed deployment's agreement term on the shared bars
+    #: (:data:`coloco.supervisor.distributed.AGREEMENT_WEIGHT`; docs/SUPERVISOR.md).
+    agreement_weight: float = AGREEMENT_WEIGHT
+    #: ``deployment: admm``: iterations per event K and the penalties ρ_r (1/m²) and ρ_τ (s⁴/m²)
+    #: (:class:`coloco.supervisor.admm.ADMMSettings`, which holds the defaults).
+    admm_iterations: int = ADMMSettings.iterations
+    admm_rho_position: float = ADMMSettings.rho_position
+    admm_rho_force: float = ADMMSettings.rho_force
 
     def validate(self, file: str, path: str) -> None:
+        require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
+                f"must be 1 … 1000, got {self.admm_iterations}")  # fmt: skip
+        for name in ("admm_rho_position", "admm_rho_force"):
+            v = getattr(self, name)
+            require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
+        require(self.agreement_weight >= 0, file, f"{path}.agreement_weight",
+                f"must be ≥ 0, got {self.agreement_weight}")  # fmt: skip
         require(self.horizon_domains >= 1, file, f"{path}.horizon_domains", f"must be ≥ 1, got {self.horizon_domains}")
         require(0 <= self.link_hold <= 100, file, f"{path}.link_hold",
                 f"must be in [0, 100] rad/s, got {self.link_hold}")  # fmt: skip
@@ -123,6 +140,9 @@ class MPCSpec:
 
     def settings(self) -> MPCSettings:
         return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
+
+    def admm(self) -> ADMMSettings:
+        return ADMMSettings(self.admm_iterations, self.admm_rho_position, self.admm_rho_force)
 
 
 @dataclass(frozen=True)
@@ -176,7 +196,7 @@ class Scenario:
     description: str = ""
     world: Literal["lip", "pybullet"] = "lip"
     controller: Literal["supervisory", "individual"] = "supervisory"
-    deployment: Literal["leader", "homogeneous"] = "leader"
+    deployment: Literal["leader", "homogeneous", "distributed", "admm"] = "leader"
     seed: int = 0
     tolerance_m: float = 0.01
     settle_domains: int = 0
@@ -186,6 +206,8 @@ class Scenario:
     mpc: MPCSpec = field(default_factory=MPCSpec)
     comms: CommsSpec = field(default_factory=CommsSpec)
     network: str | None = None
+    #: Team graph: the bars as 1-based agent pairs, e.g. ``[[1, 2], [2, 3], [3, 1]]``; None = the path 1–2–…–N.
+    graph: tuple[tuple[int, int], ...] | None = None
     #: Full-order world only (``world: pybullet``): bars, terrain, robot and controller parameters.
     bars: BarSpec = field(default_factory=BarSpec)
     terrain: TerrainSpec = field(default_factory=TerrainSpec)
@@ -202,10 +224,23 @@ class Scenario:
         domain_ms = round(self.gait.sample_time * 1000) * self.gait.samples_per_domain
         require(self.plan_lead_ms() < domain_ms, file, "comms.plan_lead_ms",
                 f"must be shorter than a domain ({domain_ms} ms), got {self.comms.plan_lead_ms}")  # fmt: skip
-        for i in range(len(self.agents) - 1):
-            gap = math.dist(self.agents[i].start, self.agents[i + 1].start)
-            require(gap > 1e-6, file, f"agents[{i + 1}].start",
-                    f"coincides with agents[{i}].start: adjacent agents must not share a COM (Theorem 1)")  # fmt: skip
+        if self.deployment in ("distributed", "admm"):
+            d = self.deployment
+            require(self.world == "lip", file, "deployment", f"{d} runs in the reduced-order world only (world: lip)")
+            require(self.controller == "supervisory", file, "controller",
+                    f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
+            require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
+                    f"the {d} deployment's local QPs have no link hold: must be 0")  # fmt: skip
+        edges = path_graph(self.n_agents)
+        if self.graph is not None:
+            try:
+                edges = validate_graph(self.n_agents, [(a - 1, b - 1) for a, b in self.graph], self.starts())
+            except ValueError as exc:
+                raise ConfigError(file, "graph", str(exc)) from None
+        for a, b in edges:
+            gap = math.dist(self.agents[a].start, self.agents[b].start)
+            reason = f"coincides with agents[{min(a, b)}].start: linked agents must not share a COM (Theorem 1)"
+            require(gap > 1e-6, file, f"agents[{max(a, b)}].start", reason)
 
     # -- what the scenario builds ---------------------------------------------------------------
     def plan_lead_ms(self) -> int:
@@ -216,6 +251,16 @@ class Scenario:
     @property
     def n_agents(self) -> int:
         return len(self.agents)
+
+    def edges(self) -> tuple[Edge, ...]:
+        """The team graph's bars as 0-based agent pairs (a, b), ``e_k = r_a − r_b`` (default: the path)."""
+        if self.graph is None:
+            return path_graph(self.n_agents)
+        return tuple((a - 1, b - 1) for a, b in self.graph)
+
+    def starts(self) -> np.ndarray:
+        """Start COM positions (N, 2) m, world frame."""
+        return np.array([a.start for a in self.agents], float)
 
     def team(self) -> TeamGait:
         """The agents' walks."""
@@ -235,11 +280,13 @@ class Scenario:
         """The interconnected LIP network of the team: the plant of reduced-order runs, or with
         ``for_planner`` the planners' model, whose links ``mpc.link_hold`` pulls back to their start lengths."""
         lip = (self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
+        graph = self.edges()
         if not for_planner or self.mpc.link_hold == 0.0:
-            return InterconnectedLIP(*lip)
-        starts = np.array([a.start for a in self.agents], float)
-        lengths = np.linalg.norm(starts[:-1] - starts[1:], axis=1)
-        return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=self.mpc.link_hold)
+            return InterconnectedLIP(*lip, graph=graph)
+        starts = self.starts()
+        heads, tails = [a for a, _ in graph], [b for _, b in graph]
+        lengths = np.linalg.norm(starts[heads] - starts[tails], axis=1)
+        return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=self.mpc.link_hold, graph=graph)
 
     def planner(self) -> SupervisoryMPC | IndividualMPC:
         """A fresh planner of the scenario's controller kind."""

@@ -176,8 +176,8 @@ class SceneBuilder:
         robot = s.robot
         if robot is not None and s.bars and len(self._q) == n:
             ees = [robot.frame_positions(self._q[i + 1])[robot.description.ee_frame] for i in range(n)]
-            bars = [ws.bar_entity(k, tick, np.array([ees[k], ees[k + 1]]), float(magnitudes[k]) if k < len(magnitudes)
-                                  else 0.0, s.bar_full_scale) for k in range(n - 1)]
+            bars = [ws.bar_entity(k, tick, np.array([ees[a], ees[b]]), float(magnitudes[k]) if k < len(magnitudes)
+                                  else 0.0, s.bar_full_scale) for k, (a, b) in enumerate(s.edges)]
             out.append(self._scene("/scene/bars", tick * NS_PER_TICK, bars))
         if self._cops:
             out.append(self._scene("/scene/cop", tick * NS_PER_TICK, [ws.cop_entity(a, tick, c)
@@ -188,7 +188,8 @@ class SceneBuilder:
         s, n, out = self.setup, self.setup.n_agents, []
         r = np.asarray(m.x, float)[: 2 * n].reshape(n, 2)
         lam = np.asarray(m.multipliers, float)
-        forces = np.abs(lam) * np.linalg.norm(r[:-1] - r[1:], axis=1) if len(lam) else np.zeros(0)
+        heads, tails = [a for a, _ in s.edges], [b for _, b in s.edges]
+        forces = np.abs(lam) * np.linalg.norm(r[heads] - r[tails], axis=1) if len(lam) else np.zeros(0)
         if len(forces) and self._due("/bars/forces", tick):
             out.append(self._series("/bars/forces", tick, series.bars(len(forces)),
                                     series.numbers((f"bar_{k + 1}", f) for k, f in enumerate(forces))))
@@ -200,7 +201,8 @@ class SceneBuilder:
         out.append(self._scene("/scene/cop", tick * NS_PER_TICK, [
             ws.cop_entity(i + 1, tick, np.array([x, y, s.ground(x) + 0.005])) for i, (x, y) in enumerate(cops)]))
         if s.bars and len(forces):
-            bars = [ws.bar_entity(k, tick, coms[k: k + 2], float(forces[k]), s.bar_full_scale) for k in range(n - 1)]
+            bars = [ws.bar_entity(k, tick, coms[[a, b]], float(forces[k]), s.bar_full_scale)
+                    for k, (a, b) in enumerate(s.edges)]
             out.append(self._scene("/scene/bars", tick * NS_PER_TICK, bars))
         return out
 

@@ -30,6 +30,8 @@ class SceneSetup:
     levels: tuple[Level, ...]
     terrain_y: tuple[float, float]
     ground: Callable[[float], float]
+    #: The team graph's bars as 0-based agent pairs (a, b), in the world's bar order.
+    edges: tuple[tuple[int, int], ...] = ()
     bars: bool = True
     #: Bar force (N) drawn fully red.
     bar_full_scale: float = 20.0
@@ -50,7 +52,7 @@ def setup_from_scenario(scenario: Scenario, scene_hz: float = 50.0, series_hz: f
               "series_period": max(1, round(1000 / series_hz))}
     if scenario.world != "pybullet":
         return SceneSetup(scenario.team(), scenario.lip.height, robot=None, levels=(), terrain_y=(0.0, 0.0),
-                          ground=lambda x: 0.0, bars=True, **timing)
+                          ground=lambda x: 0.0, edges=scenario.edges(), bars=True, **timing)
     from coloco.deploy.assemble import full_order, world_config  # PyBullet, on demand
     from coloco.simhost.terrain import StepProfile
 
@@ -68,4 +70,4 @@ def setup_from_scenario(scenario: Scenario, scene_hz: float = 50.0, series_hz: f
     robot = RobotBody(description, config.payloads, config.payload_size, config.payload_offset)
     return SceneSetup(full.team(), scenario.lip.height, robot=robot, levels=tuple(levels),
                       terrain_y=(min(ys) - 1.0, max(ys) + 1.0), ground=lambda x: float(profile.height_at(x)),
-                      bars=config.bars and config.n_agents > 1, **timing)
+                      edges=scenario.edges(), bars=config.bars and config.n_agents > 1, **timing)

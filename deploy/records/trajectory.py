@@ -33,8 +33,7 @@ def summarize(scenario: Scenario, record: ReducedRecord) -> dict[str, Any]:
     r_end = X[-1, : 2 * n].reshape(n, 2)
     final = np.linalg.norm(r_end - team.targets(), axis=1)
     R = X[:, : 2 * n].reshape(len(X), n, 2)
-    sq = np.sum((R[:, :-1] - R[:, 1:]) ** 2, axis=-1)  # ‖e_k‖² per tick (T + 1, N − 1)
-    drift = float(np.max(np.abs(sq - sq[0]))) if finite else float("inf")
+    drift = bar_drift(R, scenario.edges()) if finite else float("inf")
     ticks_per_sample = round(scenario.gait.sample_time / record.dt)
     sched = team.schedule
     violation = 0.0
@@ -68,6 +67,14 @@ def summarize(scenario: Scenario, record: ReducedRecord) -> dict[str, Any]:
     }
 
 
+def bar_drift(R: Array, edges: tuple[tuple[int, int], ...]) -> float:
+    """Largest change (m²) of any bar's squared length ‖r_a − r_b‖² from its first value, over positions
+    R (T, N, 2) m and 0-based edges (a, b)."""
+    heads, tails = [a for a, _ in edges], [b for _, b in edges]
+    sq = np.sum((R[:, heads] - R[:, tails]) ** 2, axis=-1)  # ‖e_k‖² per tick (T, edges)
+    return float(np.max(np.abs(sq - sq[0]))) if sq.size else 0.0
+
+
 def write_trajectory_csv(path: Path, scenario: Scenario, record: ReducedRecord) -> None:
     """One row per tick: time, every agent's COM position/velocity and COP, every λ."""
     X, U, L = record.arrays()
@@ -76,7 +83,7 @@ def write_trajectory_csv(path: Path, scenario: Scenario, record: ReducedRecord) 
     head += [f"r{i + 1}_{c}" for i in range(n) for c in "xy"]
     head += [f"v{i + 1}_{c}" for i in range(n) for c in "xy"]
     head += [f"u{i + 1}_{c}" for i in range(n) for c in "xy"]
-    head += [f"lambda{i + 1}{i + 2}" for i in range(n - 1)]
+    head += [f"lambda{a + 1}{b + 1}" for a, b in scenario.edges()]
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(head)

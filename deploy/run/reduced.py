@@ -12,7 +12,9 @@ dynamics integrated at 1 ms with RK4):
   network state and its COPs are applied sample by sample (zero-order hold).
 
 Deployments (Remark 4): ``leader`` — one planner solves for all; ``homogeneous`` — every agent
-runs its own planner on the same inputs and applies its own part of its own plan.
+runs its own planner on the same inputs and applies its own part of its own plan; ``distributed`` —
+every agent solves its local QP with its neighbours' predictions of the previous event (directly:
+:class:`~coloco.supervisor.distributed.DelayedTeam`).
 """
 
 from __future__ import annotations
@@ -21,10 +23,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+from coloco.agents.admm_follower import ADMMFollower
 from coloco.agents.lip_agent_role import LIPAgentRole
+from coloco.agents.neighbour_follower import NeighbourFollower
 from coloco.bus.memory import MemoryBus
 from coloco.bus.role import IdealLinks, LinkModel
-from coloco.deploy.assemble import build_roles, total_ticks
+from coloco.deploy.assemble import build_roles, team_planner, total_ticks
 from coloco.deploy.config.scenario import Scenario
 from coloco.models.lip import CoincidentNeighboursError
 from coloco.simhost.lip_record import PlanEvent, ReducedRecord
@@ -41,7 +45,7 @@ def run_reduced(
     """Simulate ``scenario`` (domains + settle domains); ``progress(done, total)`` per domain."""
     n = scenario.n_agents
     model = scenario.network_model()
-    planners = [scenario.planner() for _ in range(n if scenario.deployment == "homogeneous" else 1)]
+    planners = [team_planner(scenario) for _ in range(n if scenario.deployment == "homogeneous" else 1)]
     world = LIPWorld(model, scenario.initial_state(), dt)
     record = ReducedRecord(dt=dt, states=[world.x.copy()])
     n_g = scenario.gait.samples_per_domain
@@ -90,9 +94,11 @@ def run_reduced_bus(scenario: Scenario, links: LinkModel | None = None) -> Reduc
     record = world.record
     if not result.ok:
         record.outcome = f"role {result.failure.role} failed at tick {result.failure.tick}: {result.failure.reason}"
-    # The leader's events, or agent 1's own planner's in the homogeneous deployment.
-    planners = [r.events for r in roles if isinstance(r, (SupervisorRole, LIPAgentRole)) and r.events is not None]
-    record.events = [PlanEvent(e.sample, e.tick, e.status, e.event_ms, e.solve_ms) for e in planners[0].events]
+    # The leader's events, or agent 1's own planner's in the homogeneous and distributed deployments.
+    events = [r.events.events for r in roles if isinstance(r, (SupervisorRole, LIPAgentRole)) and r.events is not None]
+    local = (NeighbourFollower, ADMMFollower)
+    events += [r.follower.records for r in roles if isinstance(r, LIPAgentRole) and isinstance(r.follower, local)]
+    record.events = [PlanEvent(e.sample, e.tick, e.status, e.event_ms, e.solve_ms) for e in events[0]]
     return record
 
 

@@ -1,0 +1,259 @@
+# SPDX-License-Identifier: Apache-2.0
+"""An agent's plans in the ``admm`` deployment (node–edge consensus ADMM, :mod:`coloco.supervisor.admm`),
+its K iterations spread over the ticks of the planning lead.
+
+The agent is the node of its own local QP and the host of the bars whose first end it is. At the event
+tick (``lead_ticks`` before the domain start; the first domain at tick 0) it predicts its own state to
+the domain start and, as a host, shifts its bars' consensus state and sends iteration 0's targets. Then,
+tick after tick, whatever arrived moves the iterations on:
+
+- the node solves iteration j as soon as it holds iteration j's target of every incident bar, and sends
+  its iterate (``aiterate/agent/<i>``) to the hosts of its other bars;
+- a host updates bar k's iteration j once both ends' iterates of j are in, and sends iteration j + 1's
+  target (``atarget/agent/<i>``).
+
+A host's own end needs no link, so each iteration costs at least two link hops (target out, iterate
+back): on ideal links (one tick per hop) two ticks, K = 10 in 20 of the 30 ms lead. The plan is due one
+tick before the domain starts (so that its first COP takes effect at the start): the agent then holds the
+plan of its last node solve, however many iterations were done (``ADMMEvent.iterations``; status
+``partial`` if fewer than K). Messages of another event than the current one are dropped (counted).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from coloco.agents.plan_book import PlanBook
+from coloco.agents.plan_follower import PlanFollower
+from coloco.bus.protocol import (
+    ADMMEvent,
+    ADMMIterate,
+    ADMMTargets,
+    PlannerEvent,
+    admm_event_key,
+    admm_iterate_key,
+    admm_target_key,
+    event_key,
+    sent_by_agent,
+)
+from coloco.bus.role import Delivery, Publish
+from coloco.supervisor.admm import ADMMNode, EdgeConsensus, EdgeTarget, NodeIterate
+from coloco.supervisor.distributed import predict_lip
+from coloco.supervisor.event_planner import EventRecord, summarize_events
+from coloco.supervisor.mpc import PlanningError
+
+Array = NDArray[np.float64]
+
+
+class ADMMFollower(PlanFollower):
+    """Agent ``index`` (1-based) of ``n_agents``: ``node`` its ADMM node (0-based agent ``index − 1``),
+    ``edges`` the bars it hosts, ``iterations`` K, ``omega_sq`` = g/ℓ (1/s²) of its LIP; timing as
+    :class:`~coloco.agents.neighbour_follower.NeighbourFollower`."""
+
+    def __init__(self, index: int, n_agents: int, ticks_per_sample: int, samples_per_domain: int, n_samples: int,
+                 lead_ticks: int, dt: float, node: ADMMNode, edges: Sequence[EdgeConsensus], iterations: int,
+                 start: tuple[float, float], omega_sq: float, book: PlanBook | None = None):  # fmt: skip
+        super().__init__(index, n_agents, ticks_per_sample, com_period=1, events=None, book=book)
+        if node.agent != index - 1 or any(e.a != index - 1 for e in edges):
+            raise ValueError(f"agent {index} must be its node and the host of its edges")
+        self.homogeneous = True  # no team plans to follow
+        self.own_cols = slice(0, 2)
+        self.node, self.iterations = node, iterations
+        self.hosted = {e.edge: e for e in edges}
+        self.host_of = {b.edge: (index - 1 if b.sign > 0 else b.neighbour) for b in node.bars}
+        self.neighbours = frozenset(b.neighbour + 1 for b in node.bars)
+        self.ticks_per_domain = ticks_per_sample * samples_per_domain
+        self.n_samples, self.lead_ticks, self.dt = n_samples, lead_ticks, dt
+        self.w2 = float(omega_sq)
+        self.start = np.asarray(start, float)
+        self.records: list[EventRecord] = []
+        self.dropped = 0  # messages of another event, from a non-neighbour, or not addressed to it
+        self._sample: int | None = None
+        self._deadline = -1
+        self._done = True
+        self._acc: Array | None = None  # bar accelerations (N_h, 2) m/s² of the last plan, for prediction
+
+    # -- timing -----------------------------------------------------------------------------------
+    def event_sample(self, tick: int) -> int | None:
+        if tick == 0:
+            return 0
+        target = tick + self.lead_ticks
+        if target % self.ticks_per_domain or target // self.ticks_per_sample >= self.n_samples:
+            return None
+        return target // self.ticks_per_sample
+
+    # -- messages in --------------------------------------------------------------------------------
+    def take(self, inbox: Sequence[Delivery]) -> None:
+        me = self.index - 1
+        for d in inbox:
+            m = d.message
+            if not isinstance(m, (ADMMTargets, ADMMIterate)):
+                continue
+            if not (m.agent in self.neighbours and sent_by_agent(d.envelope.sender, m.agent, self.n_agents)):
+                self.dropped += 1
+                continue
+            if m.sample != self._sample or self._done:
+                self.dropped += 1
+                continue
+            h = self.node.qp.horizon
+            if isinstance(m, ADMMTargets):
+                for j, (edge, receiver) in enumerate(zip(m.edges, m.receivers, strict=True)):
+                    if round(receiver) - 1 != me:
+                        continue
+                    rows = slice(j * h, (j + 1) * h)
+                    self._targets[round(edge) - 1] = EdgeTarget(round(edge) - 1, me, m.sample, m.iteration,
+                                                                m.positions[rows], m.force[rows],
+                                                                m.directions[rows])  # fmt: skip
+            else:
+                for j, edge in enumerate(m.edges):
+                    k = round(edge) - 1
+                    if k in self.hosted:
+                        self._iterates[(k, m.agent - 1)] = NodeIterate(k, m.agent - 1, m.sample, m.iteration,
+                                                                       m.positions, m.force[j * h : (j + 1) * h])
+
+    # -- the event ----------------------------------------------------------------------------------
+    def plan_if_event(self, tick: int, own: tuple[float, Array, Array] | None = None) -> list[Publish]:
+        out: list[Publish] = []
+        k = self.event_sample(tick)
+        if k is not None:
+            if not self._done:
+                out += self._finish(tick)  # the previous event ran out of time
+            out += self._start(tick, k, own)
+        if not self._done:
+            out += self._progress()
+            if self._node_it >= self.iterations or tick >= self._deadline or self._failed is not None:
+                out += self._finish(tick)
+        return out
+
+    def _start(self, tick: int, k: int, own: tuple[float, Array, Array] | None) -> list[Publish]:
+        target_t = k * self.ticks_per_sample * self.dt
+        if own is None:
+            t0, x = target_t, np.concatenate([self.start, np.zeros(2)])
+        else:
+            t0, x = own[0], np.concatenate([np.asarray(own[1], float), np.asarray(own[2], float)])
+        self._x = self._predict(x, t0, target_t)
+        self._age_ms = (target_t - t0) * 1e3
+        self._sample, self._done, self._failed = k, False, None
+        start_tick = k * self.ticks_per_sample
+        self._deadline = start_tick - 1 if start_tick - 1 > tick else tick + max(self.lead_ticks - 1, 0)
+        self._targets: dict[int, EdgeTarget] = {}
+        self._iterates: dict[tuple[int, int], NodeIterate] = {}
+        self._node_it = 0
+        self._edge_it = {e: 0 for e in self.hosted}
+        self._sums: list[Array] = []
+        self._plan_it = -1
+        self.node.solve_ms = self.node.event_ms = self.node.cpu_ms = 0.0
+        for edge in self.hosted.values():
+            edge.start_event(k)
+        return self._send_targets(list(self.hosted), 0)
+
+    def _send_targets(self, edges: list[int], iteration: int) -> list[Publish]:
+        me, out_edges, targets = self.index - 1, [], []
+        for e in edges:
+            edge = self.hosted[e]
+            self._targets[e] = edge.target(me, iteration)  # the host's own end: no link
+            t = edge.target(edge.b, iteration)
+            out_edges.append(e)
+            targets.append(t)
+        if not targets:
+            return []
+        return [Publish(admm_target_key(self.index), ADMMTargets(
+            agent=self.index, sample=self._sample, iteration=iteration,
+            edges=np.array([e + 1 for e in out_edges], float),
+            receivers=np.array([t.receiver + 1 for t in targets], float),
+            positions=np.concatenate([t.positions for t in targets]), force=np.concatenate([t.force for t in targets]),
+            directions=np.concatenate([t.directions for t in targets])))]  # fmt: skip
+
+    def _progress(self) -> list[Publish]:
+        out: list[Publish] = []
+        me = self.index - 1
+        moved = True
+        while moved:
+            moved = False
+            it = self._node_it
+            current = all(e in self._targets and self._targets[e].iteration == it for e in self.host_of)
+            if self._failed is None and it < self.iterations and current:
+                self.node.targets = dict(self._targets)
+                try:
+                    iterates = self.node.iterate(self._sample, it, self._x)
+                except PlanningError as exc:
+                    self._failed = exc.status
+                    break
+                self._plan_it = it
+                self._acc = self._bar_acc()
+                self._node_it += 1
+                moved = True
+                remote = []
+                for m in iterates:
+                    if m.edge in self.hosted:
+                        self._iterates[(m.edge, me)] = m
+                    else:
+                        remote.append(m)
+                if remote:
+                    out.append(Publish(admm_iterate_key(self.index), ADMMIterate(
+                        agent=self.index, sample=self._sample, iteration=it, positions=remote[0].positions,
+                        edges=np.array([m.edge + 1 for m in remote], float),
+                        force=np.concatenate([m.force for m in remote]))))  # fmt: skip
+            ready: dict[int, list[int]] = {}
+            for e, edge in self.hosted.items():
+                j = self._edge_it[e]
+                held = {v: self._iterates.get((e, v)) for v in (edge.a, edge.b)}
+                if j < self.iterations and all(h is not None and h.iteration == j for h in held.values()):
+                    sums = np.array(edge.update(held))  # type: ignore[arg-type]
+                    while len(self._sums) <= j:
+                        self._sums.append(np.zeros(4))
+                    self._sums[j] += sums
+                    self._edge_it[e] = j + 1
+                    if j + 1 < self.iterations:
+                        ready.setdefault(j + 1, []).append(e)
+                    moved = True
+            for j, edges in sorted(ready.items()):
+                out += self._send_targets(edges, j)
+        return out
+
+    def _bar_acc(self) -> Array:
+        plan = self.node.last_plan
+        acc = np.zeros((len(plan.cops), 2))
+        for c, bar in enumerate(self.node.bars):
+            acc += bar.sign * self.node.targets[bar.edge].directions * plan.forces[:, c : c + 1]
+        return acc
+
+    def _predict(self, x: Array, t0: float, t1: float) -> Array:
+        plan = self.node.last_plan
+        held = None if plan is None or self._acc is None else (plan.sample, plan.cops, self._acc)
+        return predict_lip(x, t0, t1, self.dt, self.w2, self.node.qp.sample_time, held)
+
+    def _finish(self, tick: int) -> list[Publish]:
+        self._done = True
+        name, k, node = self.name, self._sample, self.node
+        skipped = sum(1 for e in self.hosted if self._edge_it[e] < self._node_it)
+        roots = np.sqrt(np.array(self._sums)) if self._sums else np.zeros((0, 4))
+        plan = node.last_plan if self._plan_it >= 0 and node.last_plan.sample == k else None
+        if plan is None:
+            status = self._failed or "no_iterate"
+            self.records.append(EventRecord(k, tick, status, math.nan, math.nan, self._age_ms))
+        else:
+            status = "solved" if self._node_it >= self.iterations else "partial"
+            self.book.hold(plan.sample, plan.states, plan.cops)
+            self.records.append(EventRecord(k, tick, "solved", node.event_ms, node.solve_ms, self._age_ms))
+        ok = plan is not None
+        return [
+            Publish(event_key(name), PlannerEvent(planner=name, sample=k, status="solved" if ok else status,
+                                                  event_ms=node.event_ms if ok else 0.0,
+                                                  solve_ms=node.solve_ms if ok else 0.0, state_age_ms=self._age_ms)),
+            Publish(admm_event_key(self.index), ADMMEvent(
+                planner=name, sample=k, status=status, iterations=self._node_it, skipped_updates=skipped,
+                event_ms=node.event_ms, solve_ms=node.solve_ms, primal_m=roots[:, 0], primal_force=roots[:, 1],
+                dual_m=roots[:, 2], dual_force=roots[:, 3])),
+        ]  # fmt: skip
+
+    def com_report(self, tick: int, t: float, com: Array, com_vel: Array) -> list[Publish]:
+        return []
+
+    def summary(self) -> dict[str, Any]:
+        return {"dropped_admm_messages": self.dropped, "planner": summarize_events(self.records)}
