@@ -48,14 +48,17 @@ def rejections(path: Path) -> list[dict]:
     return [msgpack.unpackb(m.data) for m in reader.messages() if m.topic == REJECTED_TOPIC]
 
 
-def topic_violations(path: Path, world: str, deployment: str, roles: list[str]) -> list[str]:
+def topic_violations(path: Path, world: str, deployment: str, roles: list[str],
+                     neighbours: dict[str, tuple[int, ...]] | None = None) -> list[str]:  # fmt: skip
     """Logged messages that break the topic table (:data:`coloco.bus.protocol.TOPICS`): a key with no
     row, another message type or sender than its row's, or receivers other than the row's subscribers
-    among ``roles``. Also the rows of this world and deployment that no logged message used."""
+    among ``roles`` (``neighbours``: each agent role's graph neighbours, 1-based). Also the rows of this
+    world and deployment that no logged message used."""
     from coloco.bus.keyexpr import matches
     from coloco.bus.protocol import subscriptions, topic_of, topics
 
-    subs = {r: subscriptions(r, world, deployment) for r in roles}  # type: ignore[arg-type]
+    nb = neighbours or {}
+    subs = {r: subscriptions(r, world, deployment, nb.get(r, ())) for r in roles}  # type: ignore[arg-type]
     problems: list[str] = []
     used: set[int] = set()
     for env, _raw, fates in iter_sent(path):

@@ -160,7 +160,10 @@ class CommsSpec:
             in the reduced-order world, where the model predicts the plant exactly; 0 in the
             full-order world, where predicting 30 ms ahead with the LIP from measured robot states
             leaves a gap between plan and robot (final error 45 mm vs 1.4 mm, docs/COSIM.md);
-            full-order agents instead rebuild their references when a late plan arrives.
+            full-order agents instead rebuild their references when a late plan arrives. In the
+            ``distributed`` deployment the default is 1 ms: each agent predicts its own state with its
+            LIP and its last event's bar-force estimates, which on a triangle is off enough over 30 ms
+            to diverge (a 1 ms lead reaches 3.6 mm); ``admm`` runs its iterations inside the lead.
         late_plan: what a full-order agent does with a plan for the current domain that arrives
             after the domain started: ``rebuild`` its references and swing-foot targets at once, from
             the state measured at the domain start (default); or ``keep`` walking the domain on the
@@ -244,9 +247,13 @@ class Scenario:
 
     # -- what the scenario builds ---------------------------------------------------------------
     def plan_lead_ms(self) -> int:
-        """The planners' lead (ms): ``comms.plan_lead_ms``, or the world's default (30 lip, 0 pybullet)."""
+        """The planners' lead (ms): ``comms.plan_lead_ms``, or the default: 1 in the distributed deployment
+        (its plans use the neighbours' previous predictions, so it needs no lead for the links; one tick
+        lets the first COP act at the domain start), else the world's (30 lip, 0 pybullet)."""
         lead = self.comms.plan_lead_ms
-        return lead if lead is not None else (30 if self.world == "lip" else 0)
+        if lead is not None:
+            return lead
+        return 1 if self.deployment == "distributed" else 30 if self.world == "lip" else 0
 
     @property
     def n_agents(self) -> int:

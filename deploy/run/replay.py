@@ -87,7 +87,7 @@ def bar_projector(scenario: Scenario) -> Projector:
     """
     if scenario.controller == "individual" or scenario.n_agents < 2:
         return lambda _body, diff: diff
-    network = InterconnectedLIP(scenario.n_agents)
+    network = InterconnectedLIP(scenario.n_agents, graph=scenario.edges())
 
     def without_bar_shifts(body: dict[str, Any], diff: Array) -> Array:
         states = np.asarray(body["states"], float)

@@ -1,0 +1,191 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Team graphs in scenarios and the distributed deployments over the bus: the one-step-delay protocol
+(``distributed``) and node–edge ADMM (``admm``), every plan crossing the emulated agent ↔ agent links."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from log_checks import topic_violations
+from test_cosim import log_content
+
+from coloco.bus.log_reader import iter_sent
+from coloco.bus.protocol import subscriptions
+from coloco.deploy.assemble import build_roles, neighbours, role_names
+from coloco.deploy.config.scenario import load_scenario, parse_scenario
+from coloco.deploy.records.trajectory import summarize
+from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.reduced import run_reduced_bus
+from coloco.deploy.run.replay import replay
+from coloco.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "deploy/scenarios"
+SHIPPED = ["paper-n2", "paper-n3", "coupled-phase-n2", "coupled-steps-n3", "coupled-n4", "chain-n16"]
+GRAPHS = ["triangle-n3", "star-n5", "ring-n6"]
+
+
+def scenario(name: str, **changes):
+    s = load_scenario(SCENARIOS / f"{name}.yaml")
+    return dataclasses.replace(s, **changes)
+
+
+def short(tmp_path: Path, name: str, deployment: str, domains: int = 3) -> Path:
+    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    data.update(domains=domains, deployment=deployment)
+    path = tmp_path / f"{name}-{deployment}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+# -- graphs in scenarios --------------------------------------------------------------------------
+def test_the_graph_scenarios_give_their_edges_and_the_default_is_the_path() -> None:
+    assert load_scenario(SCENARIOS / "triangle-n3.yaml").edges() == ((0, 1), (1, 2), (2, 0))
+    assert load_scenario(SCENARIOS / "star-n5.yaml").edges() == ((0, 1), (0, 2), (0, 3), (0, 4))
+    assert load_scenario(SCENARIOS / "ring-n6.yaml").network_model().n_edges == 6
+    assert load_scenario(SCENARIOS / "paper-n3.yaml").edges() == ((0, 1), (1, 2))
+    assert neighbours(load_scenario(SCENARIOS / "star-n5.yaml"), 1) == (2, 3, 4, 5)
+    assert neighbours(load_scenario(SCENARIOS / "star-n5.yaml"), 3) == (1,)
+
+
+TRIANGLE = {"name": "t", "agents": [{"start": [0, 0]}, {"start": [0, 1]}, {"start": [0.8, 0.5]}],
+            "step": [0.04, 0], "domains": 4}  # fmt: skip
+
+
+@pytest.mark.parametrize(("graph", "agents", "reason"), [
+    ([[1, 2], [2, 3], [3, 1]], [[0, 0], [0, 1], [0, 2]], "dependent"),  # collinear triangle
+    ([[1, 2]], None, "disconnected"),
+    ([[1, 4], [2, 3]], None, "names agent 4"),
+    ([[1, 2], [2, 2]], None, "to itself"),
+    ([[1, 2], [2, 1], [2, 3]], None, "repeats"),
+    ([[1, 2], [2, 3], [1, 3]], [[0, 0], [0, 1], [0, 0]], "same point"),
+])  # fmt: skip
+def test_bad_graphs_are_one_line_config_errors_naming_the_graph(graph, agents, reason: str) -> None:
+    data = {**TRIANGLE, "graph": graph}
+    if agents is not None:
+        data["agents"] = [{"start": a} for a in agents]
+    with pytest.raises(ConfigError) as err:
+        parse_scenario(data, "bad.yaml")
+    assert err.value.field == "graph" and reason in err.value.reason and "\n" not in str(err.value)
+
+
+def test_distributed_deployments_are_reduced_order_only() -> None:
+    with pytest.raises(ConfigError, match="reduced-order"):
+        parse_scenario({**TRIANGLE, "deployment": "admm", "world": "pybullet"}, "bad.yaml")
+    with pytest.raises(ConfigError, match="admm_iterations"):
+        parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_iterations": 0}}, "bad.yaml")
+
+
+# -- the topic table --------------------------------------------------------------------------------
+def test_agents_subscribe_to_their_graph_neighbours_plans_only() -> None:
+    assert subscriptions("agent/1", "lip", "distributed", (2, 3)) == ["state/agent/1", "nplan/agent/2",
+                                                                     "nplan/agent/3"]  # fmt: skip
+    assert subscriptions("agent/2", "lip", "admm", (1,)) == ["state/agent/2", "atarget/agent/1", "aiterate/agent/1"]
+    assert subscriptions("simhost", "lip", "admm") == ["cmd/agent/*"]
+    s = scenario("star-n5", deployment="distributed")
+    assert role_names(s) == ["simhost"] + [f"agent/{i}" for i in range(1, 6)]
+    assert list(build_roles(s)[2].subscriptions()) == ["state/agent/2", "nplan/agent/1"]
+
+
+@pytest.mark.parametrize("deployment", ["distributed", "admm"])
+def test_a_distributed_run_logs_only_what_the_table_says_on_neighbour_links(tmp_path: Path, deployment: str) -> None:
+    path = short(tmp_path, "star-n5", deployment)
+    summary, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / "run", plots=False))
+    assert summary["ok"], summary.get("failure")
+    s = load_scenario(path)
+    roles = role_names(s)
+    nb = {r: neighbours(s, i) for i, r in enumerate(roles)}
+    assert topic_violations(out / "log.mcap", "lip", deployment, roles, nb) == []
+    links = Counter((env.sender, rcv) for env, _raw, fates in iter_sent(out / "log.mcap")
+                    if env.key.startswith(("nplan", "atarget", "aiterate")) for rcv in fates)  # fmt: skip
+    hub_links = {("agent/1", f"agent/{j}") for j in range(2, 6)} | {(f"agent/{j}", "agent/1") for j in range(2, 6)}
+    assert set(links) == hub_links  # spokes never talk to each other
+
+
+def lossy_neighbours(tmp_path: Path, base_ms: float = 2.0, jitter_ms: float = 1.0, loss: float = 0.05) -> Path:
+    """A profile of delayed, jittered, lossy agent ↔ agent links (the onboard links stay ideal)."""
+    path = tmp_path / "neighbours.yaml"
+    rule = {"from": "agent/*", "to": "agent/*", "delay": {"base_ms": base_ms, "jitter_ms": jitter_ms,
+                                                          "distribution": "normal"}, "loss": {"bernoulli": loss}}
+    path.write_text(yaml.safe_dump({"name": "neighbours", "seed": 1, "links": [rule]}))
+    return path
+
+
+# -- over the bus: the same results as processes, in one process and on the memory bus ----------------
+@pytest.mark.slow
+@pytest.mark.parametrize("deployment", ["distributed", "admm"])
+def test_processes_give_the_memory_bus_messages_byte_for_byte(tmp_path: Path, deployment: str) -> None:
+    path = short(tmp_path, "triangle-n3", deployment)
+    opts = {"net": lossy_neighbours(tmp_path), "seed": 3, "plots": False}
+    memory, m_out = launch(path, LaunchOptions(transport="memory", out=tmp_path / "m", **opts))
+    procs, p_out = launch(path, LaunchOptions(transport="processes", out=tmp_path / "p", **opts))
+    assert memory["ok"] and procs["ok"], procs.get("failure")
+    reference = log_content(m_out / "log.mcap")
+    assert len(reference) > 1000
+    assert log_content(p_out / "log.mcap") == reference
+    for component in role_names(load_scenario(path)):
+        r = replay(m_out / "log.mcap", component)
+        assert r.ok and r.outputs_compared > 0, (component, r.verdict)
+
+
+@pytest.mark.slow
+def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_path: Path) -> None:
+    from coloco.bus.messages import decode_message
+
+    path = short(tmp_path, "paper-n2", "admm", domains=4)
+    profile = lossy_neighbours(tmp_path, base_ms=5.0, jitter_ms=0.0, loss=0.0)
+    done = {}
+    for label, net in (("ideal", None), ("5 ms", profile)):
+        _, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / label, plots=False, net=net))
+        events = [decode_message(env) for env, _r, _f in iter_sent(out / "log.mcap") if env.key == "admm/agent/1"]
+        assert len(events) == 4
+        done[label] = [e.iterations for e in events]
+        if label == "ideal":
+            assert all(e.status == "solved" and e.iterations == 10 for e in events)
+            last = events[-1]
+            assert len(last.primal_m) == 10 and last.primal_m[-1] < last.primal_m[0]
+    assert max(done["5 ms"][1:]) < 10  # 30 ms lead, two 5 ms hops per iteration: at most 3 iterations
+
+
+# -- convergence over the bus with ideal links --------------------------------------------------------
+# Where the bus-free drivers do not reach 1 cm (tests/test_distributed.py, docs/SUPERVISOR.md).
+FAILS = {
+    ("distributed", "coupled-n4"): "the one-step-delay planner diverges on coupled-n4 (bus-free: ≈ 98 m)",
+    ("distributed", "chain-n16"): "the one-step-delay planner diverges on chain-n16 (bus-free: ≈ 11 m)",
+    ("distributed", "star-n5"): "the one-step-delay planner ends ≈ 32 mm off on the star (bus-free)",
+}
+ADMM_CHAIN = {"mpc": {"admm_iterations": 20}, "comms": {"plan_lead_ms": 50}}  # K ≥ 20: 40 ticks of the lead
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("deployment", ["distributed", "admm"])
+@pytest.mark.parametrize("name", SHIPPED + GRAPHS)
+def test_every_reduced_scenario_converges_over_the_bus(name: str, deployment: str, request) -> None:
+    if (deployment, name) in FAILS:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=FAILS[(deployment, name)]))
+    s = scenario(name, deployment=deployment)
+    if deployment == "admm" and name == "chain-n16":
+        s = dataclasses.replace(s, mpc=dataclasses.replace(s.mpc, admm_iterations=20),
+                                comms=dataclasses.replace(s.comms, plan_lead_ms=50))  # fmt: skip
+    summary = summarize(s, run_reduced_bus(s))
+    assert summary["outcome"] == "completed" and summary["qp_failures"] == 0, summary["outcome"]
+    assert max(summary["final_error_m"]) <= 0.01, summary["final_error_m"]
+    assert summary["max_constraint_drift"] < 1e-9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("deployment", "controller"), [("leader", "supervisory"), ("homogeneous", "supervisory"),
+                                                        ("leader", "individual")])  # fmt: skip
+def test_the_centralised_deployments_and_the_baseline_walk_a_triangle(deployment: str, controller: str) -> None:
+    s = scenario("triangle-n3", deployment=deployment, controller=controller)
+    summary = summarize(s, run_reduced_bus(s))
+    assert summary["outcome"] == "completed" and summary["qp_failures"] == 0
+    if controller == "supervisory":
+        assert max(summary["final_error_m"]) <= 0.01 and summary["max_constraint_drift"] < 1e-9
+    else:  # the baseline plans without bars: it walks, but the bars pull it off its targets
+        assert np.all(np.isfinite(summary["final_error_m"]))
