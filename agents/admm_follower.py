@@ -126,9 +126,19 @@ class ADMMFollower(PlanFollower):
             out += self._start(tick, k, own)
         if not self._done:
             out += self._progress()
-            if self._node_it >= self.iterations or tick >= self._deadline or self._failed is not None:
+            if self._node_it >= self.iterations:
+                self._hold()  # the plan is ready; the hosts' last updates (next event's warm start) may follow
+            edges_done = all(j >= self.iterations for j in self._edge_it.values())
+            if (self._node_it >= self.iterations and edges_done) or tick >= self._deadline or self._failed is not None:
                 out += self._finish(tick)
         return out
+
+    def _hold(self) -> None:
+        """Put this event's newest node plan into the book (once per event)."""
+        plan = self.node.last_plan
+        if not self._held and self._plan_it >= 0 and plan is not None and plan.sample == self._sample:
+            self.book.hold(plan.sample, plan.states, plan.cops)
+            self._held = True
 
     def _start(self, tick: int, k: int, own: tuple[float, Array, Array] | None) -> list[Publish]:
         target_t = k * self.ticks_per_sample * self.dt
@@ -147,6 +157,7 @@ class ADMMFollower(PlanFollower):
         self._edge_it = {e: 0 for e in self.hosted}
         self._sums: list[Array] = []
         self._plan_it = -1
+        self._held = False
         self.node.solve_ms = self.node.event_ms = self.node.cpu_ms = 0.0
         for edge in self.hosted.values():
             edge.start_event(k)
@@ -231,7 +242,7 @@ class ADMMFollower(PlanFollower):
     def _finish(self, tick: int) -> list[Publish]:
         self._done = True
         name, k, node = self.name, self._sample, self.node
-        skipped = sum(1 for e in self.hosted if self._edge_it[e] < self._node_it)
+        skipped = sum(1 for e in self.hosted if self._edge_it[e] < self._node_it)  # waiting for the far end
         roots = np.sqrt(np.array(self._sums)) if self._sums else np.zeros((0, 4))
         plan = node.last_plan if self._plan_it >= 0 and node.last_plan.sample == k else None
         if plan is None:
@@ -239,7 +250,7 @@ class ADMMFollower(PlanFollower):
             self.records.append(EventRecord(k, tick, status, math.nan, math.nan, self._age_ms))
         else:
             status = "solved" if self._node_it >= self.iterations else "partial"
-            self.book.hold(plan.sample, plan.states, plan.cops)
+            self._hold()
             self.records.append(EventRecord(k, tick, "solved", node.event_ms, node.solve_ms, self._age_ms))
         ok = plan is not None
         return [
