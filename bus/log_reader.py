@@ -421,8 +421,9 @@ class LogSummary:
             if isinstance(ev, dict):
                 self.events.append(jsonable(ev))
         elif not msg.topic.startswith(layout.INTERNAL_PREFIX):
-            chan = self.channels.setdefault(msg.topic, {"key": msg.topic, "messages": 0, "types": []})
+            chan = self.channels.setdefault(msg.topic, {"key": msg.topic, "messages": 0, "bytes": 0, "types": []})
             chan["messages"] += 1
+            chan["bytes"] += len(msg.data)  # the envelope as sent (header and msgpack body)
             if msg.schema_name not in chan["types"]:
                 chan["types"].append(msg.schema_name)
 

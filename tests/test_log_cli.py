@@ -54,6 +54,7 @@ def test_inspect_json_schema_and_values(log_path, capsys):
     s = json.loads(capsys.readouterr().out)
     assert s["complete"] is True and s["messages"] == 600
     assert {"complete", "messages", "channels", "links", "rejected", "events", "metadata"} <= set(s)
+    assert all(c.pop("bytes") > 300 * 10 for c in s["channels"])  # envelope bytes as sent, summed
     assert s["channels"] == [{"key": "plan/1", "messages": 300, "types": ["test/Plan"]},
                              {"key": "state/agent/1", "messages": 300, "types": ["test/State"]}]
     links = {(lk["from"], lk["to"], lk["key"]): lk for lk in s["links"]}

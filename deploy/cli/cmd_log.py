@@ -146,8 +146,9 @@ def format_summary(s: dict[str, Any]) -> str:
         lines.append(f"  warning: {s['bad_chunks']} damaged chunks skipped")
 
     lines += ["", "channels"]
-    lines += _table(["KEY", "MESSAGES", "TYPES"],
-                    [[c["key"], c["messages"], ", ".join(c["types"])] for c in s["channels"]], right={1})
+    lines += _table(["KEY", "MESSAGES", "BYTES/MSG", "TYPES"],
+                    [[c["key"], c["messages"], round(c["bytes"] / max(c["messages"], 1)), ", ".join(c["types"])]
+                     for c in s["channels"]], right={1, 2})  # fmt: skip
     lines += ["", "links (delays in simulated ms)"]
     rows = []
     for link in s["links"]:
