@@ -159,7 +159,6 @@ FAILS = {
     ("distributed", "chain-n16"): "the one-step-delay planner diverges on chain-n16 (bus-free: ≈ 11 m)",
     ("distributed", "star-n5"): "the one-step-delay planner ends ≈ 32 mm off on the star (bus-free)",
 }
-ADMM_CHAIN = {"mpc": {"admm_iterations": 20}, "comms": {"plan_lead_ms": 50}}  # K ≥ 20: 40 ticks of the lead
 
 
 @pytest.mark.slow
@@ -169,9 +168,6 @@ def test_every_reduced_scenario_converges_over_the_bus(name: str, deployment: st
     if (deployment, name) in FAILS:
         request.applymarker(pytest.mark.xfail(strict=True, reason=FAILS[(deployment, name)]))
     s = scenario(name, deployment=deployment)
-    if deployment == "admm" and name == "chain-n16":
-        s = dataclasses.replace(s, mpc=dataclasses.replace(s.mpc, admm_iterations=20),
-                                comms=dataclasses.replace(s.comms, plan_lead_ms=50))  # fmt: skip
     summary = summarize(s, run_reduced_bus(s))
     assert summary["outcome"] == "completed" and summary["qp_failures"] == 0, summary["outcome"]
     assert max(summary["final_error_m"]) <= 0.01, summary["final_error_m"]

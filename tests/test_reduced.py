@@ -14,7 +14,8 @@ from coloco.deploy.records.trajectory import summarize
 from coloco.deploy.run.reduced import run_reduced
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "deploy" / "scenarios"
-REDUCED = ["paper-n2", "paper-n3", "coupled-phase-n2", "coupled-steps-n3", "coupled-n4"]
+REDUCED = ["paper-n2", "paper-n3", "coupled-phase-n2", "coupled-steps-n3", "coupled-n4",
+           "triangle-n3", "star-n5", "ring-n6"]  # fmt: skip
 
 
 def run(scenario: Scenario) -> dict:
