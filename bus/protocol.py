@@ -174,9 +174,9 @@ def event_key(planner: str) -> str:
 #: A local QP's predictions: the same solver tolerances as the supervisory MPC's (PIQP eps_abs 1e-8).
 LOCAL_STATE = Tolerance(2e-6, "m, m/s")
 LOCAL_COP = Tolerance(2e-6, "m")
-#: The bar forces an agent estimates from its own and its neighbours' predictions (force = e λ, with
-#: λ up to ~1e3 N/m on the shipped scenarios: the state bound times that gain).
-LOCAL_BAR_FORCE = Tolerance(2e-3, "N")
+#: The bar forces an agent estimates from its own and its neighbours' predictions (force = e λ, the
+#: state bound times λ, up to a few 100 N/m on the shipped scenarios). Set, not yet measured across builds.
+LOCAL_BAR_FORCE = Tolerance(1e-3, "N")
 
 
 def neighbour_plan_key(agent: int) -> str:
@@ -388,7 +388,7 @@ class ADMMEvent(Message):
     VERSION = 1
     WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
     REPLAY_TOLERANCE = bounds(primal_m=ADMM_RESIDUAL_M, primal_force=ADMM_RESIDUAL_FORCE,
-                              dual_m=Tolerance(2e-3, "1/m"), dual_force=Tolerance(2e-4, "s⁻²"))  # fmt: skip
+                              dual_m=Tolerance(5e-4, "1/m"), dual_force=Tolerance(2e-4, "s²/m"))  # fmt: skip
     planner: str
     sample: int
     status: str  # "solved", "partial" (fewer than K iterations in time) or PIQP's status name

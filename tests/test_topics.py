@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_every_key_of_the_protocol_has_a_row() -> None:
     keys = {t.key for t in TOPICS}
     assert keys == {"state/agent/<i>", "cmd/agent/<i>", "com/agent/<i>", "plan/supervisor", "plan/agent/<i>",
-                    "event/<planner>", "diag/agent/<i>", "truth/world", "truth/full", "status/world"}  # fmt: skip
+                    "event/<planner>", "diag/agent/<i>", "truth/world", "truth/full", "status/world",
+                    "nplan/agent/<i>", "atarget/agent/<i>", "aiterate/agent/<i>", "admm/agent/<i>"}  # fmt: skip
     for world in ("lip", "pybullet"):
         for deployment in ("leader", "homogeneous"):
             for key in ("state/agent/3", "cmd/agent/3", "com/agent/3", "event/agent/3", "status/world"):
