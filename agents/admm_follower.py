@@ -44,7 +44,7 @@ from coloco.bus.protocol import (
 from coloco.bus.role import Delivery, Publish
 from coloco.supervisor.admm import ADMMNode, EdgeConsensus, EdgeTarget, NodeIterate
 from coloco.supervisor.distributed import predict_lip
-from coloco.supervisor.event_planner import EventRecord, summarize_events
+from coloco.supervisor.event_planner import EventRecord, event_sample, summarize_events
 from coloco.supervisor.mpc import PlanningError
 
 Array = NDArray[np.float64]
@@ -80,12 +80,8 @@ class ADMMFollower(PlanFollower):
 
     # -- timing -----------------------------------------------------------------------------------
     def event_sample(self, tick: int) -> int | None:
-        if tick == 0:
-            return 0
-        target = tick + self.lead_ticks
-        if target % self.ticks_per_domain or target // self.ticks_per_sample >= self.n_samples:
-            return None
-        return target // self.ticks_per_sample
+        """The domain-start sample planned at this tick, as the leader's planner does (:func:`event_sample`)."""
+        return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
 
     # -- messages in --------------------------------------------------------------------------------
     def take(self, inbox: Sequence[Delivery]) -> None:

@@ -25,7 +25,7 @@ from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import NeighbourPlan, PlannerEvent, event_key, neighbour_plan_key, sent_by_agent
 from coloco.bus.role import Delivery, Publish
 from coloco.supervisor import distributed as dist
-from coloco.supervisor.event_planner import EventRecord, summarize_events
+from coloco.supervisor.event_planner import EventRecord, event_sample, summarize_events
 from coloco.supervisor.mpc import PlanningError
 
 Array = NDArray[np.float64]
@@ -72,13 +72,8 @@ class NeighbourFollower(PlanFollower):
         self.ignored = 0  # neighbour plans from a non-neighbour or a sender that is not the agent it names
 
     def event_sample(self, tick: int) -> int | None:
-        """The domain-start sample planned at this tick, as :class:`~coloco.supervisor.event_planner.EventPlanner`."""
-        if tick == 0:
-            return 0
-        target = tick + self.lead_ticks
-        if target % self.ticks_per_domain or target // self.ticks_per_sample >= self.n_samples:
-            return None
-        return target // self.ticks_per_sample
+        """The domain-start sample planned at this tick, as the leader's planner does (:func:`event_sample`)."""
+        return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
 
     def take(self, inbox: Sequence[Delivery]) -> None:
         for d in inbox:

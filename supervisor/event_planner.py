@@ -46,6 +46,27 @@ PredictModel = Literal["lip", "const_acc"]
 MAX_ACC_SPAN_S = 0.05
 
 
+def event_sample(tick: int, lead_ticks: int, ticks_per_sample: int, ticks_per_domain: int,
+                 n_samples: int) -> int | None:  # fmt: skip
+    """The domain-start sample a planner plans for at ``tick``, or None: ``lead_ticks`` before each
+    domain start within the walk, and the first domain at tick 0 (nothing can lead it)."""
+    if tick == 0:
+        return 0
+    target = tick + lead_ticks
+    if target % ticks_per_domain or target // ticks_per_sample >= n_samples:
+        return None
+    return target // ticks_per_sample
+
+
+def next_event_tick(after: int, lead_ticks: int, ticks_per_sample: int, ticks_per_domain: int,
+                    n_samples: int) -> int | None:  # fmt: skip
+    """The first tick later than ``after`` at which :func:`event_sample` plans, or None after the last."""
+    if after < 0:
+        return 0
+    target = ((after + lead_ticks) // ticks_per_domain + 1) * ticks_per_domain
+    return target - lead_ticks if target // ticks_per_sample < n_samples else None
+
+
 @dataclass
 class EventRecord:
     """One planning event: when, from how old a state, how long, how it ended."""
@@ -111,14 +132,8 @@ class EventPlanner:
             self.com_vel[agent] = com_vel
 
     def event_sample(self, tick: int) -> int | None:
-        """The domain-start sample to plan for at this tick, or None: ``lead_ticks`` before each
-        domain start within the walk, and the first domain at tick 0 (nothing can lead it)."""
-        if tick == 0:
-            return 0
-        target = tick + self.lead_ticks
-        if target % self.ticks_per_domain or target // self.ticks_per_sample >= self.n_samples:
-            return None
-        return target // self.ticks_per_sample
+        """The domain-start sample to plan for at this tick, or None (:func:`event_sample`)."""
+        return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
 
     def is_event(self, tick: int) -> bool:
         """Is this a planning tick?"""
@@ -126,10 +141,7 @@ class EventPlanner:
 
     def next_event_tick(self, after: int) -> int | None:
         """The first planning tick later than ``after``, or None if the walk has no more events."""
-        if after < 0:
-            return 0
-        target = ((after + self.lead_ticks) // self.ticks_per_domain + 1) * self.ticks_per_domain
-        return target - self.lead_ticks if target // self.ticks_per_sample < self.n_samples else None
+        return next_event_tick(after, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
 
     def plan(self, tick: int) -> Plan | None:
         """Solve at event tick ``tick`` for its domain start (:meth:`event_sample`); returns the
