@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import MPCSpec, load_scenario
 from coloco.deploy.records.trajectory import summarize
 from coloco.deploy.run.reduced import run_reduced
@@ -30,7 +31,7 @@ def prediction_errors(name: str) -> dict[str, tuple[float, float]]:
     scenario = load_scenario(ROOT / "deploy/scenarios" / f"{name}.yaml")
     record = run_reduced(scenario)
     X, U, _ = record.arrays()
-    lip = scenario.network_model()
+    lip = assemble.network_model(scenario)
     Ts = scenario.gait.sample_time
     ticks = round(Ts / record.dt)
     out = {}

@@ -31,6 +31,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from coloco.deploy import assemble  # noqa: E402
 from coloco.deploy.config.scenario import AgentSpec, Scenario  # noqa: E402
 from coloco.deploy.run.reduced import run_reduced  # noqa: E402
 
@@ -58,7 +59,7 @@ def event_inputs(scenario: Scenario) -> tuple[list[tuple[int, np.ndarray, np.nda
 def measure(scenario: Scenario, repeat: int) -> dict:
     inputs, in_run = event_inputs(scenario)
     events, solves, cpu = [], [], []
-    planner = scenario.planner()
+    planner = assemble.planner(scenario)
     gc.disable()
     try:
         for _ in range(repeat):

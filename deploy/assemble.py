@@ -28,7 +28,8 @@ from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.protocol import agent_number, agent_role, subscriptions
 from coloco.bus.role import Role
 from coloco.deploy.config.scenario import FeetSpec, Scenario
-from coloco.models.gait import FootLayout
+from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
+from coloco.models.lip import InterconnectedLIP
 from coloco.models.robot import RobotDescription, RobotParams
 from coloco.models.timing import Timing
 from coloco.simhost.lip_team import LIPTeamWorld
@@ -60,15 +61,56 @@ def total_ticks(scenario: Scenario) -> int:
     return timing(scenario).total_ticks
 
 
+# -- the team's walks and models ------------------------------------------------------------------
+def team(scenario: Scenario) -> TeamGait:
+    """The agents' walks: gait schedules, foot layout, steps and yaws of the scenario."""
+    layout = FootLayout(scenario.feet.half_length, scenario.feet.half_width)
+    g = scenario.gait
+    return TeamGait(tuple(
+        AgentGait(start=a.start, step=a.step if a.step is not None else scenario.step,
+                  schedule=GaitSchedule(scenario.domains, g.samples_per_domain, g.sample_time, a.phase),
+                  layout=layout, yaw=a.yaw)
+        for a in scenario.agents
+    ))  # fmt: skip
+
+
+def initial_state(scenario: Scenario) -> np.ndarray:
+    """Network state at rest at the start positions (4N,): COM x-y positions (m), then velocities (m/s)."""
+    return np.concatenate([scenario.starts().ravel(), np.zeros(2 * scenario.n_agents)])
+
+
+def network_model(scenario: Scenario, for_planner: bool = False) -> InterconnectedLIP:
+    """The interconnected LIP network of the team: the plant of reduced-order runs, or with
+    ``for_planner`` the planners' model, whose links ``mpc.link_hold`` pulls back to their start lengths."""
+    lip, graph = (scenario.n_agents, scenario.lip.mass, scenario.lip.height, scenario.lip.g), scenario.edges()
+    if not for_planner or scenario.mpc.link_hold == 0.0:
+        return InterconnectedLIP(*lip, graph=graph)
+    starts = scenario.starts()
+    heads, tails = [a for a, _ in graph], [b for _, b in graph]
+    lengths = np.linalg.norm(starts[heads] - starts[tails], axis=1)
+    return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=scenario.mpc.link_hold, graph=graph)
+
+
 # -- planners -------------------------------------------------------------------------------------
-def make_event_planner(scenario: Scenario) -> EventPlanner:
+def planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC:
+    """A fresh planner of the scenario's controller kind: the supervisory MPC over the planners' network
+    (:func:`network_model`), or the individual baseline."""
+    walks, settings = team(scenario), scenario.mpc.settings()
+    if scenario.controller == "individual":
+        return IndividualMPC(walks, settings, scenario.lip.mass, scenario.lip.height, scenario.lip.g)
+    return SupervisoryMPC(network_model(scenario, for_planner=True), walks, settings)
+
+
+def make_event_planner(scenario: Scenario, lead_ms: int | None = None) -> EventPlanner:
     """An :class:`EventPlanner` for ``scenario`` (leader or homogeneous agent alike), configured by its
-    ``comms`` section; it predicts with the model its controller plans with."""
+    ``comms`` section (``lead_ms`` overrides its planning lead); it predicts with the model its controller
+    plans with."""
     tm = timing(scenario)
-    network = scenario.network_model(for_planner=True) if scenario.controller == "supervisory" else None
-    return EventPlanner(scenario.planner(), scenario.initial_state()[: 2 * scenario.n_agents].reshape(-1, 2),
+    network = network_model(scenario, for_planner=True) if scenario.controller == "supervisory" else None
+    lead = scenario.plan_lead_ms() if lead_ms is None else lead_ms
+    return EventPlanner(planner(scenario), scenario.starts(),
                         tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples, tm.dt,
-                        scenario.comms.predict_stale, network, scenario.plan_lead_ms(),
+                        scenario.comms.predict_stale, network, lead,
                         project_velocities=network is not None and scenario.world == "pybullet",
                         predict_model=scenario.comms.predict_model)  # fmt: skip
 
@@ -77,11 +119,11 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     """The bus-free team planner of ``scenario`` (``solve(sample, x, u_prev) -> Plan``): its controller's
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
-        return DelayedTeam(scenario.network_model(), scenario.team(), scenario.mpc.settings(),
+        return DelayedTeam(network_model(scenario), team(scenario), scenario.mpc.settings(),
                            scenario.mpc.agreement_weight)  # fmt: skip
     if scenario.deployment == "admm":
-        return ADMMTeam(scenario.network_model(), scenario.team(), scenario.mpc.settings(), scenario.mpc.admm())
-    return scenario.planner()
+        return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
+    return planner(scenario)
 
 
 # -- the full-order robot, world and controller ---------------------------------------------------
@@ -153,7 +195,7 @@ def agent_controller(full: Scenario, description: RobotDescription, i: int, *, b
     gains, settings, refs = controller_parts(full)
     settings = dataclasses.replace(settings, actuation_delay_ticks=1 if behind_bus else 0)
     step = StepSettings(timing(full), full.n_agents, full.domains, full.comms.late_plan, predict_delay=behind_bus)
-    return LocomotionAgent(i, full.team().agents[i], description, gains, settings, refs, step)
+    return LocomotionAgent(i, team(full).agents[i], description, gains, settings, refs, step)
 
 
 # -- role shells ----------------------------------------------------------------------------------
@@ -171,7 +213,7 @@ def build_role(scenario: Scenario, name: str, keep_record: bool = True) -> Role:
         if scenario.world == "pybullet":
             return _pybullet_world_role(scenario, subs)
         tm = timing(scenario)
-        world = LIPTeamWorld(scenario.network_model(), scenario.initial_state(), scenario.team(),
+        world = LIPTeamWorld(network_model(scenario), initial_state(scenario), team(scenario),
                              tm.ticks_per_sample, tm.dt)  # fmt: skip
         return LIPWorldRole(world, tm.total_ticks, subs, keep_record)
     if name == "supervisor" and scenario.deployment == "leader":
@@ -198,11 +240,11 @@ def neighbours(scenario: Scenario, index: int) -> tuple[int, ...]:
 
 def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
     """Agent ``index``'s (1-based) planner of the one-step-delay protocol on the scenario's graph."""
-    model, team = scenario.network_model(), scenario.team()
-    starts = team.starts()
+    model, walks = network_model(scenario), team(scenario)
+    starts = walks.starts()
     bars = team_bars(model, starts)[index - 1]
     heard = {b.neighbour: starts[b.neighbour] for b in bars}
-    return DelayedAgentPlanner(index - 1, team.agents[index - 1], bars, heard,
+    return DelayedAgentPlanner(index - 1, walks.agents[index - 1], bars, heard,
                                scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
                                scenario.mpc.agreement_weight)  # fmt: skip
 
@@ -215,11 +257,11 @@ def _neighbour_follower(scenario: Scenario, index: int) -> NeighbourFollower:
 
 
 def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:
-    tm, model, team = timing(scenario), scenario.network_model(), scenario.team()
-    starts, settings = team.starts(), scenario.mpc.admm()
+    tm, model, walks = timing(scenario), network_model(scenario), team(scenario)
+    starts, settings = walks.starts(), scenario.mpc.admm()
     bars = team_bars(model, starts)[index - 1]
     lip = (scenario.lip.mass, scenario.lip.height, scenario.lip.g)
-    node = ADMMNode(index - 1, LocalLIPQP(team.agents[index - 1], scenario.mpc.settings(), len(bars), *lip), bars,
+    node = ADMMNode(index - 1, LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), len(bars), *lip), bars,
                     settings)  # fmt: skip
     lengths = np.linalg.norm(model.edges(starts), axis=1)
     hosted = [EdgeConsensus(k, a, b, starts[a], starts[b], lengths[k], node.qp.horizon, settings)

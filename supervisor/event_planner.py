@@ -112,7 +112,7 @@ class EventPlanner:
         self.predict_model = predict_model
         self.predict_stale = predict_stale or lead_ticks > 0
         self.lead_ticks = lead_ticks
-        self._network = network
+        self.network = network
         self._single = IndependentLIP(1)
         self.state_time = np.zeros(self.n)
         self.com = np.asarray(starts, float).copy()
@@ -156,7 +156,7 @@ class EventPlanner:
             com, vel = self._predict(com, vel, target)
         x = np.concatenate([com.ravel(), vel.ravel()])
         if self.project_velocities:
-            x = self._network.project_velocities(x)  # type: ignore[union-attr]
+            x = self.network.project_velocities(x)  # type: ignore[union-attr]
         age_ms = float(ages.max() * 1e3)
         try:
             plan = self.planner.solve(k, x, self._u_prev(k, com))
@@ -198,11 +198,11 @@ class EventPlanner:
             com[i], vel[i] = self._alone(i, com[i], vel[i], float(self.state_time[i]), newest, fallback)
         if target <= newest + 0.5 * self.dt:
             return com, vel
-        if self._network is None:
+        if self.network is None:
             for i in range(self.n):
                 com[i], vel[i] = self._alone(i, com[i], vel[i], newest, target, fallback)
             return com, vel
-        x = self._flow(self._network, np.concatenate([com.ravel(), vel.ravel()]),
+        x = self._flow(self.network, np.concatenate([com.ravel(), vel.ravel()]),
                        lambda t: self._planned_cop(t, fallback), newest, target)  # fmt: skip
         return x[: 2 * self.n].reshape(self.n, 2), x[2 * self.n :].reshape(self.n, 2)
 

@@ -15,6 +15,7 @@ from test_cosim import log_content
 
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.protocol import subscriptions
+from coloco.deploy import assemble
 from coloco.deploy.assemble import build_roles, neighbours, role_names
 from coloco.deploy.config.scenario import load_scenario, parse_scenario
 from coloco.deploy.records.trajectory import summarize
@@ -46,7 +47,7 @@ def short(tmp_path: Path, name: str, deployment: str, domains: int = 3) -> Path:
 def test_the_graph_scenarios_give_their_edges_and_the_default_is_the_path() -> None:
     assert load_scenario(SCENARIOS / "triangle-n3.yaml").edges() == ((0, 1), (1, 2), (2, 0))
     assert load_scenario(SCENARIOS / "star-n5.yaml").edges() == ((0, 1), (0, 2), (0, 3), (0, 4))
-    assert load_scenario(SCENARIOS / "ring-n6.yaml").network_model().n_edges == 6
+    assert assemble.network_model(load_scenario(SCENARIOS / "ring-n6.yaml")).n_edges == 6
     assert load_scenario(SCENARIOS / "paper-n3.yaml").edges() == ((0, 1), (1, 2))
     assert neighbours(load_scenario(SCENARIOS / "star-n5.yaml"), 1) == (2, 3, 4, 5)
     assert neighbours(load_scenario(SCENARIOS / "star-n5.yaml"), 3) == (1,)

@@ -28,6 +28,7 @@ from coloco.bus.log_reader import inspect, iter_sent
 from coloco.bus.messages import decode_message
 from coloco.bus.protocol import AgentDiagnostics, FullTruth, PlanMessage
 from coloco.cli import main
+from coloco.deploy import assemble
 from coloco.deploy.assemble import fullorder_scenario, world_config
 from coloco.deploy.foxglove import layout
 from coloco.deploy.foxglove.log_source import log_emissions, log_setup
@@ -262,7 +263,7 @@ def test_reduced_order_log_has_the_team_without_bodies(tmp_path: Path, capsys) -
             np.testing.assert_allclose(xy, np.asarray(plan.states)[:, 2 * i: 2 * i + 2], atol=1e-12)
     targets = next(d for topic, *_, d in messages if topic == "/scene/targets")
     scenario = scenario_from_log(REDUCED_LOG)
-    for entity, target in zip(targets.entities, scenario.team().targets(), strict=True):
+    for entity, target in zip(targets.entities, assemble.team(scenario).targets(), strict=True):
         cross = np.array([[p.x, p.y] for p in entity.lines[0].points])
         np.testing.assert_allclose(cross.mean(axis=0), target, atol=1e-12)
 

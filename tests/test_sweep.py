@@ -24,6 +24,7 @@ from cli_stop import sigterm_after_first_result
 
 from coloco.bus.profile_loader import parse_profile
 from coloco.cli import main as coloco_main
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import load_scenario
 from coloco.deploy.sweeps.sweep import run_sweep, seed_major
 from coloco.deploy.sweeps.sweep_executors import DaskExecutor, InlineExecutor, LocalPoolExecutor
@@ -227,7 +228,7 @@ def test_tracking_rms_is_zero_on_the_reference_and_the_offset_beside_it() -> Non
     dt = 1e-3
     t = np.arange(1281) * dt
     ref = com_reference(scenario, t)
-    p0, p1, t1, t2 = scenario.team().agents[0].reference_line()
+    p0, p1, t1, t2 = assemble.team(scenario).agents[0].reference_line()
     assert np.allclose(ref[0, 0], p0) and np.allclose(ref[-1, 0], p1)
     k = round((t1 + t2) / 2 / dt)
     assert np.allclose(ref[k, 0], (p0 + p1) / 2, atol=1e-4)

@@ -30,12 +30,10 @@ import numpy as np
 from coloco.deploy.config.schema import build, load_yaml, require
 from coloco.deploy.config.world_spec import BarSpec, RobotSpec, TerrainSpec, WbcSpec
 from coloco.errors import ConfigError
-from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
-from coloco.models.lip import Edge, InterconnectedLIP, path_graph, validate_graph
+from coloco.models.lip import Edge, path_graph, validate_graph
 from coloco.supervisor.admm import ADMMSettings
 from coloco.supervisor.distributed import AGREEMENT_WEIGHT
-from coloco.supervisor.individual import IndividualMPC
-from coloco.supervisor.mpc import MPCSettings, SupervisoryMPC
+from coloco.supervisor.mpc import MPCSettings
 
 Vec2 = tuple[float, float]
 
@@ -245,7 +243,7 @@ class Scenario:
             reason = f"coincides with agents[{min(a, b)}].start: linked agents must not share a COM (Theorem 1)"
             require(gap > 1e-6, file, f"agents[{max(a, b)}].start", reason)
 
-    # -- what the scenario builds ---------------------------------------------------------------
+    # -- derived values (deploy/assemble.py builds the models, planners and roles) -------------
     def plan_lead_ms(self) -> int:
         """The planners' lead (ms): ``comms.plan_lead_ms``, or the default: 1 in the distributed deployment
         (its plans use the neighbours' previous predictions, so it needs no lead for the links; one tick
@@ -268,44 +266,6 @@ class Scenario:
     def starts(self) -> np.ndarray:
         """Start COM positions (N, 2) m, world frame."""
         return np.array([a.start for a in self.agents], float)
-
-    def team(self) -> TeamGait:
-        """The agents' walks."""
-        layout = FootLayout(self.feet.half_length, self.feet.half_width)
-        return TeamGait(tuple(
-            AgentGait(
-                start=a.start,
-                step=a.step if a.step is not None else self.step,
-                schedule=GaitSchedule(self.domains, self.gait.samples_per_domain, self.gait.sample_time, a.phase),
-                layout=layout,
-                yaw=a.yaw,
-            )
-            for a in self.agents
-        ))  # fmt: skip
-
-    def network_model(self, for_planner: bool = False) -> InterconnectedLIP:
-        """The interconnected LIP network of the team: the plant of reduced-order runs, or with
-        ``for_planner`` the planners' model, whose links ``mpc.link_hold`` pulls back to their start lengths."""
-        lip = (self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
-        graph = self.edges()
-        if not for_planner or self.mpc.link_hold == 0.0:
-            return InterconnectedLIP(*lip, graph=graph)
-        starts = self.starts()
-        heads, tails = [a for a, _ in graph], [b for _, b in graph]
-        lengths = np.linalg.norm(starts[heads] - starts[tails], axis=1)
-        return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=self.mpc.link_hold, graph=graph)
-
-    def planner(self) -> SupervisoryMPC | IndividualMPC:
-        """A fresh planner of the scenario's controller kind."""
-        team, settings = self.team(), self.mpc.settings()
-        if self.controller == "individual":
-            return IndividualMPC(team, settings, self.lip.mass, self.lip.height, self.lip.g)
-        return SupervisoryMPC(self.network_model(for_planner=True), team, settings)
-
-    def initial_state(self) -> np.ndarray:
-        """Network state at rest at the start positions (4N,)."""
-        starts = np.array([a.start for a in self.agents], float)
-        return np.concatenate([starts.ravel(), np.zeros(2 * self.n_agents)])
 
 
 def parse_scenario(data: dict[str, Any], file: str = "<scenario>") -> Scenario:

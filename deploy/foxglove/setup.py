@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import Scenario
 from coloco.deploy.foxglove.robot_scene import RobotBody
 from coloco.models.gait import TeamGait
@@ -51,7 +52,7 @@ def setup_from_scenario(scenario: Scenario, scene_hz: float = 50.0, series_hz: f
     timing = {"sample_ticks": round(scenario.gait.sample_time * 1000), "scene_period": max(1, round(1000 / scene_hz)),
               "series_period": max(1, round(1000 / series_hz))}
     if scenario.world != "pybullet":
-        return SceneSetup(scenario.team(), scenario.lip.height, robot=None, levels=(), terrain_y=(0.0, 0.0),
+        return SceneSetup(assemble.team(scenario), scenario.lip.height, robot=None, levels=(), terrain_y=(0.0, 0.0),
                           ground=lambda x: 0.0, edges=scenario.edges(), bars=True, **timing)
     from coloco.deploy.assemble import full_order, world_config  # PyBullet, on demand
     from coloco.simhost.terrain import StepProfile
@@ -59,7 +60,7 @@ def setup_from_scenario(scenario: Scenario, scene_hz: float = 50.0, series_hz: f
     full, description = full_order(scenario)
     config = world_config(full, description)
     profile = StepProfile.from_config(config.terrain)
-    xs = [x for x, _ in config.starts] + [float(t[0]) for t in full.team().targets()]
+    xs = [x for x, _ in config.starts] + [float(t[0]) for t in assemble.team(full).targets()]
     ys = [y for _, y in config.starts]
     x0, x1 = min(xs) - 1.0, max(xs) + 1.0
     if len(profile.heights):  # as simhost.terrain.build_terrain lays them: flat before, the cells, flat after
@@ -68,6 +69,6 @@ def setup_from_scenario(scenario: Scenario, scene_hz: float = 50.0, series_hz: f
     else:
         levels = ((x0, x1, 0.0),)
     robot = RobotBody(description, config.payloads, config.payload_size, config.payload_offset)
-    return SceneSetup(full.team(), scenario.lip.height, robot=robot, levels=tuple(levels),
+    return SceneSetup(assemble.team(full), scenario.lip.height, robot=robot, levels=tuple(levels),
                       terrain_y=(min(ys) - 1.0, max(ys) + 1.0), ground=lambda x: float(profile.height_at(x)),
                       edges=scenario.edges(), bars=config.bars and config.n_agents > 1, **timing)

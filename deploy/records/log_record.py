@@ -27,6 +27,7 @@ from coloco.bus.protocol import (
     WorldStatus,
     WorldTruth,
 )
+from coloco.deploy import assemble
 from coloco.deploy.assemble import timing
 from coloco.deploy.config.scenario import Scenario
 from coloco.models.timing import TICK_S
@@ -49,7 +50,7 @@ def record_from_log(path: str | Path, scenario: Scenario, planner: str | None = 
     """The run's :class:`ReducedRecord` from the log: the world's ground truth per tick and the
     events of ``planner`` (default: ``supervisor``, or ``agent/1`` in the homogeneous deployment)."""
     planner = planner or ("supervisor" if scenario.deployment == "leader" else "agent/1")
-    record = ReducedRecord(dt=1e-3, states=[scenario.initial_state()], outcome="incomplete log")
+    record = ReducedRecord(dt=1e-3, states=[assemble.initial_state(scenario)], outcome="incomplete log")
     expected = 1
     for env, msg in _decoded(path, [TRUTH_WORLD, STATUS_WORLD, f"event/{planner}"]):
         if isinstance(msg, WorldTruth):

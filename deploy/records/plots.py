@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import Scenario
 from coloco.simhost.lip_record import ReducedRecord
 
@@ -19,7 +20,7 @@ def plot_paths(scenario: Scenario, record: ReducedRecord, out_dir: Path) -> list
     """Write ``paths.png`` (all agents in the x–y plane) and ``com_cop.png`` (x(t), y(t) per agent)."""
     X, U, _ = record.arrays()
     n = scenario.n_agents
-    team = scenario.team()
+    team = assemble.team(scenario)
     t = np.arange(len(U)) * record.dt
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     written = []

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import Scenario
 from coloco.deploy.run.fullorder import FullOrderRecord
 
@@ -68,7 +69,7 @@ def plot_fullorder(scenario: Scenario, record: FullOrderRecord, out_dir: Path) -
     save(fig, "delta.png")
 
     fig, ax = plt.subplots(figsize=(8, 2.2 + 1.1 * n))
-    targets = scenario.team().targets()
+    targets = assemble.team(scenario).targets()
     for i in range(n):
         line = ax.plot(record.com[:T, i, 0], record.com[:T, i, 1], lw=1.5, label=f"COM {i + 1}")[0]
         ax.plot(record.com_ref[:T, i, 0], record.com_ref[:T, i, 1], lw=0.8, ls="--", color=line.get_color())

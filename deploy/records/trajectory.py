@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import Scenario
 from coloco.models.support import distance_outside
 from coloco.simhost.lip_record import ReducedRecord
@@ -26,7 +27,7 @@ Array = NDArray[np.float64]
 
 def summarize(scenario: Scenario, record: ReducedRecord) -> dict[str, Any]:
     """The run summary: convergence, constraint drift, COP violation, MPC timing and failures."""
-    team = scenario.team()
+    team = assemble.team(scenario)
     n = scenario.n_agents
     X, U, L = record.arrays()
     finite = bool(np.all(np.isfinite(X)))

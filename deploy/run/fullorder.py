@@ -31,15 +31,15 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from coloco.deploy.assemble import agent_controller, full_order, timing, world_config
+from coloco.agents.agent import MeasuredCom
+from coloco.deploy.assemble import agent_controller, full_order, make_event_planner, team, timing, world_config
 from coloco.deploy.config.scenario import Scenario
 from coloco.deploy.records.coupling import coupling_metrics
 from coloco.simhost.falls import FallWatch
 from coloco.simhost.pybullet_world import PyBulletWorld
 from coloco.stats import summary_stats
-from coloco.supervisor.event_planner import EventRecord, summarize_events
-from coloco.supervisor.individual import IndividualMPC
-from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
+from coloco.supervisor.event_planner import EventPlanner, EventRecord, summarize_events
+from coloco.supervisor.mpc import Plan
 
 Array = NDArray[np.float64]
 
@@ -155,67 +155,56 @@ def run_fullorder(
     scenario, desc = full_order(scenario)
     n = scenario.n_agents
     tm = timing(scenario)
-    n_g = tm.samples_per_domain
     world = PyBulletWorld(world_config(scenario, desc))
     try:
         n_domains = tm.domains if domains is None else min(domains, tm.domains)
+        n_ticks = n_domains * tm.ticks_per_domain
         agents = [agent_controller(scenario, desc, i, behind_bus=False) for i in range(n)]
         homogeneous = scenario.deployment == "homogeneous"
-        planners = [scenario.planner() for _ in range(n if homogeneous else 1)]
-        network = planners[0].model if scenario.controller == "supervisory" else None
-        record = FullOrderRecord.allocate(n_domains * tm.ticks_per_domain, n, len(world.bars), tm.dt)
+        # The idealised loop plans at the domain starts from states measured there (no lead, age 0).
+        planners = [make_event_planner(scenario, lead_ms=0) for _ in range(n if homogeneous else 1)]
+        record = FullOrderRecord.allocate(n_ticks, n, len(world.bars), tm.dt)
         falls = FallWatch(world, fall_check_ticks)
-        last: Plan | None = None  # the leader's (or agent 1's) newest plan
-        u_prev: Array | None = None
         wall0 = time.perf_counter()
         states = [world.state(i) for i in range(n)]
-        tick = 0
-        for d in range(1, n_domains + 1):
-            k = (d - 1) * n_g
-            com = [agents[i].measure(*states[i]) for i in range(n)]
-            x = np.concatenate([np.concatenate([c.position for c in com]), np.concatenate([c.velocity for c in com])])
-            if u_prev is None:
-                u_prev = x[: 2 * n].copy()
-            record.measured_states.append(x)
-            x_plan = x if network is None else network.project_velocities(x)
-            solved = [_plan(planner, k, tick, x_plan, u_prev, record.events) for planner in planners]
-            for p, plan in enumerate(solved):
-                for agent in agents if not homogeneous else [agents[p]]:
-                    if plan is not None:
-                        agent.book.hold(plan.sample, plan.states, plan.cops)
-            last = solved[0] or last
-            record.plans.append(solved[0])
-            for _ in range(tm.ticks_per_domain):
-                t = tick * tm.dt
-                for i, agent in enumerate(agents):
-                    diag = agent.tick(tick, *states[i], t)
-                    world.apply_torques(i, diag.tau)
-                    record.store(tick, i, diag, agent.dynamics.com, agent.reference.position[:3])  # type: ignore[union-attr]
-                    record.tau[tick, i] = diag.tau
-                t_world = time.perf_counter()
-                world.step()
-                states = [world.state(i) for i in range(n)]
-                record.world_ms[tick] = (time.perf_counter() - t_world) * 1e3
-                record.t[tick] = t
-                if world.bars:
-                    record.bar_forces[tick] = world.bar_forces()
-                tick += 1
-                record.ticks = tick
-                if observe is not None:
-                    observe(world, tick)
-                if falls.after_tick(tick):
-                    break
-            if last is not None:  # COPs of the last sample of this domain: the linearisation point of the next event
-                u_prev = last.cops[min(max(k + n_g - 1 - last.sample, 0), last.horizon - 1)].copy()
-            if progress is not None:
-                progress(d, n_domains)
-            if any(falls.fell):
-                record.outcome = falls.outcome(tick * tm.dt)
+        for tick in range(n_ticks):
+            t = tick * tm.dt
+            if planners[0].is_event(tick):
+                com = [agents[i].measure(*states[i]) for i in range(n)]
+                record.measured_states.append(np.concatenate([np.concatenate([c.position for c in com]),
+                                                              np.concatenate([c.velocity for c in com])]))
+                solved = [_plan(planner, tick, t, com) for planner in planners]
+                for p, plan in enumerate(solved):
+                    for agent in agents if not homogeneous else [agents[p]]:
+                        if plan is not None:
+                            agent.book.hold(plan.sample, plan.states, plan.cops)
+                record.plans.append(solved[0])
+            for i, agent in enumerate(agents):
+                diag = agent.tick(tick, *states[i], t)
+                world.apply_torques(i, diag.tau)
+                record.store(tick, i, diag, agent.dynamics.com, agent.reference.position[:3])  # type: ignore[union-attr]
+                record.tau[tick, i] = diag.tau
+            t_world = time.perf_counter()
+            world.step()
+            states = [world.state(i) for i in range(n)]
+            record.world_ms[tick] = (time.perf_counter() - t_world) * 1e3
+            record.t[tick] = t
+            if world.bars:
+                record.bar_forces[tick] = world.bar_forces()
+            record.ticks = tick + 1
+            if observe is not None:
+                observe(world, tick + 1)
+            fell = falls.after_tick(tick + 1)
+            if (tick + 1) % tm.ticks_per_domain == 0 and progress is not None:
+                progress((tick + 1) // tm.ticks_per_domain, n_domains)
+            if fell:
+                record.outcome = falls.outcome((tick + 1) * tm.dt)
                 break
+        record.events = [e for per_domain in zip(*(p.events for p in planners), strict=True) for e in per_domain]
         wall = time.perf_counter() - wall0
         final = np.array([agents[i].measure(*states[i], with_load=False).position for i in range(n)])
         saturation = [world.saturation_counts(i) for i in range(n)]
-        summary = summarize(scenario, record, scenario.team().targets(), final, falls.fell, wall, tolerance_m,
+        summary = summarize(scenario, record, team(scenario).targets(), final, falls.fell, wall, tolerance_m,
                             n_domains, saturation, [a.qp_failures for a in agents],
                             summarize_events(record.events))  # fmt: skip
         return FullOrderResult(scenario, record.trimmed(), summary)
@@ -223,17 +212,12 @@ def run_fullorder(
         world.close()
 
 
-def _plan(planner: SupervisoryMPC | IndividualMPC, k: int, tick: int, x: Array, u_prev: Array,
-          events: list[EventRecord]) -> Plan | None:  # fmt: skip
-    """The plan of event sample ``k`` from the measured state ``x`` (fresh: age 0), or None if the QP failed;
-    the event is appended to ``events``."""
-    try:
-        plan = planner.solve(k, x, u_prev)
-    except PlanningError as exc:
-        events.append(EventRecord(k, tick, exc.status, float("nan"), float("nan"), 0.0))
-        return None
-    events.append(EventRecord(k, tick, "solved", plan.event_ms, plan.solve_ms, 0.0))
-    return plan
+def _plan(planner: EventPlanner, tick: int, t: float, com: list[MeasuredCom]) -> Plan | None:
+    """``planner``'s plan at event ``tick`` from the COM states measured at time ``t`` (s), or None if
+    its QP failed (recorded in its events)."""
+    for i, c in enumerate(com):
+        planner.observe(i, t, c.position, c.velocity)
+    return planner.plan(tick)
 
 
 def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final: Array, fell: list[str | None],

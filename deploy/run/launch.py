@@ -30,6 +30,7 @@ from coloco.bus.log_reader import inspect, repair
 from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
+from coloco.deploy import assemble
 from coloco.deploy.assemble import build_roles, full_order, timing, total_ticks
 from coloco.deploy.config.scenario import Scenario, load_scenario, network_profile_path
 from coloco.deploy.config.schema import load_yaml
@@ -222,7 +223,7 @@ def _fullorder_summary(scenario: Scenario, result: RunResult, log_path: Path, wa
     qp_failures = [roles.get(f"agent/{i + 1}", {}).get("qp_failures", 0) for i in range(full.n_agents)]
     # The planner's events: the leader's, or agent 1's own planner's (homogeneous deployment).
     planner = roles.get("supervisor") or roles.get("agent/1", {}).get("planner") or summarize_events([])
-    out = summarize_full(full, record, full.team().targets(), final, fell, wall, TOLERANCE_M, domains,
+    out = summarize_full(full, record, assemble.team(full).targets(), final, fell, wall, TOLERANCE_M, domains,
                          saturation, qp_failures, planner)  # fmt: skip
     out["success"] = bool(out["success"] and result.ok)
     out["converged"] = out["success"]

@@ -28,6 +28,7 @@ from coloco.agents.lip_agent_role import LIPAgentRole
 from coloco.agents.neighbour_follower import NeighbourFollower
 from coloco.bus.memory import MemoryBus
 from coloco.bus.role import IdealLinks, LinkModel
+from coloco.deploy import assemble
 from coloco.deploy.assemble import build_roles, team_planner, total_ticks
 from coloco.deploy.config.scenario import Scenario
 from coloco.models.lip import CoincidentNeighboursError
@@ -44,9 +45,9 @@ def run_reduced(
 ) -> ReducedRecord:
     """Simulate ``scenario`` (domains + settle domains); ``progress(done, total)`` per domain."""
     n = scenario.n_agents
-    model = scenario.network_model()
+    model = assemble.network_model(scenario)
     planners = [team_planner(scenario) for _ in range(n if scenario.deployment == "homogeneous" else 1)]
-    world = LIPWorld(model, scenario.initial_state(), dt)
+    world = LIPWorld(model, assemble.initial_state(scenario), dt)
     record = ReducedRecord(dt=dt, states=[world.x.copy()])
     n_g = scenario.gait.samples_per_domain
     ticks_per_sample = round(scenario.gait.sample_time / dt)

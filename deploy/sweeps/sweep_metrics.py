@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import Scenario
 
 Array = NDArray[np.float64]
@@ -28,7 +29,7 @@ Array = NDArray[np.float64]
 def com_reference(scenario: Scenario, t: Array) -> Array:
     """Reference COM positions (len(t), N, 2) at times ``t`` (s), m, world frame."""
     out = np.empty((len(t), scenario.n_agents, 2))
-    for i, agent in enumerate(scenario.team().agents):
+    for i, agent in enumerate(assemble.team(scenario).agents):
         p0, p1, t1, t2 = agent.reference_line()
         s = np.clip((t - t1) / max(t2 - t1, 1e-12), 0.0, 1.0)
         out[:, i] = p0 + s[:, None] * (p1 - p0)
@@ -70,7 +71,7 @@ def read_positions(trajectory_csv: Path, n_agents: int, final_com: list[list[flo
 def position_metrics(scenario: Scenario, positions: Array, tolerance_m: float, dt: float = 1e-3) -> dict[str, Any]:
     """``arrival_s`` (with ``tolerance_m``) and ``tracking_rms_m`` of the COMs ``positions`` (T + 1, N, 2)."""
     return {
-        "arrival_s": arrival_time_s(positions, scenario.team().targets(), tolerance_m, dt),
+        "arrival_s": arrival_time_s(positions, assemble.team(scenario).targets(), tolerance_m, dt),
         "tracking_rms_m": tracking_rms_m(scenario, positions, dt),
     }
 
