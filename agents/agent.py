@@ -13,22 +13,21 @@ robot's own state ``(q, v)`` (Pinocchio convention, :mod:`coloco.agents.dynamics
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from coloco.agents.controller_settings import LatePlan, ReferenceSettings, WbcGains, WbcSettings
 from coloco.agents.dynamics import AgentDynamics
 from coloco.agents.plan_book import PlanBook, plan_samples
-from coloco.agents.references import DomainReference, MeasuredPose, ReferenceGenerator, ReferenceSettings
-from coloco.agents.wbc import TickDiagnostics, WbcGains, WbcSettings, WholeBodyController
+from coloco.agents.references import DomainReference, MeasuredPose, ReferenceGenerator
+from coloco.agents.wbc import TickDiagnostics, WholeBodyController
 from coloco.models.gait import AgentGait
 from coloco.models.robot import RobotDescription
 from coloco.models.timing import Timing
 
 Array = NDArray[np.float64]
-LatePlan = Literal["rebuild", "keep"]
 
 
 @dataclass(frozen=True)

@@ -21,22 +21,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from coloco.agents.task_rows import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_TORSO, ROW_WRIST, foot_rows
 from coloco.models.robot import RobotDescription
 
 Array = NDArray[np.float64]
-
-#: Rows of the stacked task arrays: COM (3), torso angular velocity (3), end effector (3),
-#: wrist joint (1), feet fl, fr, rl, rr (3 each).
-ROW_COM = slice(0, 3)
-ROW_TORSO = slice(3, 6)
-ROW_EE = slice(6, 9)
-ROW_WRIST = 9
-N_TASK_ROWS = 22
-
-
-def foot_rows(foot: int) -> slice:
-    """Rows of foot ``foot`` (0 … 3, canonical leg order) in the stacked task arrays."""
-    return slice(10 + 3 * foot, 13 + 3 * foot)
 
 
 class AgentDynamics:

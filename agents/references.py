@@ -35,47 +35,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from coloco.agents.dynamics import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_WRIST, foot_rows
+from coloco.agents.controller_settings import ReferenceSettings
+from coloco.agents.task_rows import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_WRIST, foot_rows
 from coloco.models.bezier import Bezier, EndCondition, fit_bezier, rest_to_rest
 from coloco.models.gait import AgentGait
 from coloco.models.robot import RobotDescription
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ReferenceSettings:
-    """Shape of the reference curves.
-
-    Attributes:
-        com_order: order of the COM x-y least-squares fit (≥ 2; start position and velocity are exact).
-        velocity_weight: weight (s²) of the plan's velocities against its positions in the COM fit.
-        swing_order: order of the swing-foot curves (≥ 6: zero velocity/acceleration at both ends plus an apex).
-        swing_apex: swing-foot height above the straight line at mid-swing (m).
-        touchdown_offset: touchdown height relative to the estimated ground (m, negative = below).
-        com_height: nominal COM height above the ground (m); None = the robot's nominal stance height.
-    """
-
-    com_order: int = 5
-    velocity_weight: float = 0.01
-    swing_order: int = 6
-    swing_apex: float = 0.08
-    touchdown_offset: float = 0.0
-    com_height: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.com_order < 2:
-            raise ValueError(f"ReferenceSettings.com_order must be ≥ 2, got {self.com_order}")
-        if self.swing_order < 6:
-            raise ValueError(f"ReferenceSettings.swing_order must be ≥ 6, got {self.swing_order}")
-        if not (math.isfinite(self.velocity_weight) and self.velocity_weight >= 0):
-            raise ValueError(f"ReferenceSettings.velocity_weight must be ≥ 0, got {self.velocity_weight}")
-        if not (math.isfinite(self.swing_apex) and self.swing_apex >= 0):
-            raise ValueError(f"ReferenceSettings.swing_apex must be ≥ 0 m, got {self.swing_apex}")
-        if not math.isfinite(self.touchdown_offset):
-            raise ValueError("ReferenceSettings.touchdown_offset must be finite")
-        if self.com_height is not None and not self.com_height > 0:
-            raise ValueError(f"ReferenceSettings.com_height must be positive, got {self.com_height}")
 
 
 @dataclass(frozen=True)

@@ -50,102 +50,14 @@ import pinocchio as pin
 import piqp
 from numpy.typing import ArrayLike, NDArray
 
-from coloco.agents.dynamics import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_TORSO, ROW_WRIST, AgentDynamics, foot_rows
+from coloco.agents.controller_settings import WbcGains, WbcSettings
+from coloco.agents.dynamics import AgentDynamics
 from coloco.agents.references import DomainReference
+from coloco.agents.task_rows import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_TORSO, ROW_WRIST, foot_rows
 from coloco.models.robot import RobotDescription
 
 Array = NDArray[np.float64]
 Gain = tuple[float, float]
-
-
-@dataclass(frozen=True)
-class WbcGains:
-    """(K_P in 1/s², K_D in 1/s) per output group; FIELD-NOTES' working values."""
-
-    com: Gain = (400.0, 40.0)
-    torso: Gain = (400.0, 40.0)
-    end_effector: Gain = (400.0, 40.0)
-    wrist: Gain = (400.0, 40.0)
-    swing_foot: Gain = (1500.0, 80.0)
-
-    def __post_init__(self) -> None:
-        for name in ("com", "torso", "end_effector", "wrist", "swing_foot"):
-            kp, kd = getattr(self, name)
-            if not (math.isfinite(kp) and math.isfinite(kd) and kp > 0 and kd > 0):
-                raise ValueError(f"WbcGains.{name} must be two positive numbers (K_P, K_D), got {(kp, kd)!r}")
-
-    def vectors(self) -> tuple[Array, Array]:
-        """K_P, K_D (22,) in task-row layout."""
-        kp, kd = np.zeros(N_TASK_ROWS), np.zeros(N_TASK_ROWS)
-        groups = ((ROW_COM, self.com), (ROW_TORSO, self.torso), (ROW_EE, self.end_effector),
-                  (slice(ROW_WRIST, ROW_WRIST + 1), self.wrist),
-                  *((foot_rows(k), self.swing_foot) for k in range(4)))  # fmt: skip
-        for rows, (p, d) in groups:
-            kp[rows], kd[rows] = p, d
-        return kp, kd
-
-
-#: End-effector and wrist gains (K_P 1/s², K_D 1/s, critically damped) of the stiff arm setting: 6.25 × the
-#: default K_P (a 2.5 × faster arm), the same for every controller of a comparison.
-STIFF_ARM_GAIN: Gain = (2500.0, 100.0)
-
-
-@dataclass(frozen=True)
-class WbcSettings:
-    """QP parameters.
-
-    Attributes:
-        defect_weight: ω, the weight of the output defect δ (paper: 1e7).
-        force_weight: ε, a tiny weight on ‖F‖² (N⁻²) making the forces unique.
-        friction: μ; the pyramid's faces are at μ/√2 so it lies inside the cone.
-        min_normal_force, max_normal_force: bounds on each stance foot's F_z (N).
-        torque_scale: fraction of the URDF torque limits the QP may use (≤ 1).
-        max_iter: PIQP iteration cap per tick.
-        ee_relative_to_com: track the end effector relative to the COM (output ``p_ee − p_com``,
-            reference the nominal offset) instead of its world position (reference desired COM + offset).
-        load_filter_time: time constant (s) of the end-effector load estimate (:class:`EndEffectorLoadEstimator`);
-            0 = no estimate. The estimate enters the QP's dynamics as a known end-effector force.
-        load_com_shift: with an estimate, track and report the COM of robot + the load's vertical part
-            (as if it were a point mass at the end effector) instead of the model COM.
-        actuation_delay_ticks: ticks between the measured state a torque is computed from and the tick
-            the world starts applying it — 0 in the one-process loop, 1 behind the bus (the world applies
-            a command from the tick after it arrives). The load estimate pairs each measured interval
-            with the torque that actually acted over it.
-        arm_hold: the end-effector rows (3) track the three proximal arm joint angles (shoulder yaw, shoulder
-            pitch, elbow pitch) to their nominal values instead of the end-effector position: the arm held
-            rigid in joint space, as the world's weld holds it (``wbc.arm: locked``, docs/CONTROLLER.md).
-    """
-
-    defect_weight: float = 1e7
-    force_weight: float = 1e-9
-    friction: float = 0.6
-    min_normal_force: float = 0.0
-    max_normal_force: float = 1000.0
-    torque_scale: float = 1.0
-    max_iter: int = 60
-    ee_relative_to_com: bool = True
-    load_filter_time: float = 0.2
-    load_com_shift: bool = False
-    load_in_qp: bool = True
-    actuation_delay_ticks: int = 0
-    arm_hold: bool = False
-
-    def __post_init__(self) -> None:
-        checks = {
-            "defect_weight": self.defect_weight > 0,
-            "force_weight": self.force_weight >= 0,
-            "friction": self.friction > 0,
-            "min_normal_force": self.min_normal_force >= 0,
-            "max_normal_force": self.max_normal_force > self.min_normal_force,
-            "torque_scale": 0 < self.torque_scale <= 1,
-            "max_iter": self.max_iter >= 1,
-            "load_filter_time": self.load_filter_time >= 0,
-            "actuation_delay_ticks": self.actuation_delay_ticks >= 0,
-        }
-        for name, ok in checks.items():
-            value = getattr(self, name)
-            if not ok or not math.isfinite(value):
-                raise ValueError(f"WbcSettings.{name} is out of range: {value!r}")
 
 
 @dataclass

@@ -23,8 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
+from coloco.agents.controller_settings import WbcSettings
 from coloco.agents.references import MeasuredPose, ReferenceGenerator
-from coloco.agents.wbc import WbcSettings, WholeBodyController
+from coloco.agents.wbc import WholeBodyController
 from coloco.deploy.assemble import controller_parts, robot_foot_layout
 from coloco.deploy.config.scenario import load_scenario, parse_scenario
 from coloco.deploy.run.fullorder import run_fullorder

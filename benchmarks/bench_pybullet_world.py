@@ -11,7 +11,8 @@ import time
 
 import numpy as np
 
-from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
+from coloco.simhost.pybullet_world import PyBulletWorld
+from coloco.simhost.world_config import WorldConfig
 
 KP = np.array([400.0] * 12 + [100.0, 100.0, 50.0, 20.0])
 KD = np.array([15.0] * 12 + [2.0, 2.0, 1.0, 0.3])

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from coloco.agents.admm_follower import ADMMFollower
+from coloco.agents.controller_settings import STIFF_ARM_GAIN, ReferenceSettings, WbcGains, WbcSettings
 from coloco.agents.lip_agent_role import LIPAgentRole
 from coloco.agents.neighbour_follower import NeighbourFollower
 from coloco.agents.plan_follower import PlanFollower
@@ -34,6 +35,7 @@ from coloco.models.robot import RobotDescription, RobotParams
 from coloco.models.timing import Timing
 from coloco.simhost.lip_team import LIPTeamWorld
 from coloco.simhost.lip_world_role import LIPWorldRole
+from coloco.simhost.world_config import TerrainConfig, WorldConfig
 from coloco.supervisor.admm import ADMMNode, ADMMTeam, EdgeConsensus
 from coloco.supervisor.distributed import DelayedAgentPlanner, DelayedTeam, team_bars
 from coloco.supervisor.event_planner import EventPlanner
@@ -44,9 +46,6 @@ from coloco.supervisor.supervisor_role import SupervisorRole
 
 if TYPE_CHECKING:  # the full-order parts (Pinocchio, PIQP, PyBullet) are imported only when built
     from coloco.agents.agent import LocomotionAgent
-    from coloco.agents.references import ReferenceSettings
-    from coloco.agents.wbc import WbcGains, WbcSettings
-    from coloco.simhost.pybullet_world import WorldConfig
 
 
 # -- timing ---------------------------------------------------------------------------------------
@@ -153,9 +152,6 @@ def full_order(scenario: Scenario) -> tuple[Scenario, RobotDescription]:
 
 def world_config(scenario: Scenario, description: RobotDescription) -> WorldConfig:
     """The PyBullet world of ``scenario``: torso origins placed so that each COM starts at its start."""
-    from coloco.simhost.pybullet_world import WorldConfig
-    from coloco.simhost.terrain import TerrainConfig
-
     torso = description.nominal_offsets[description.torso_frame][:2]
     starts = tuple((a.start[0] + float(torso[0]), a.start[1] + float(torso[1])) for a in scenario.agents)
     payloads = tuple(a.payload_kg for a in scenario.agents)
@@ -171,9 +167,6 @@ def world_config(scenario: Scenario, description: RobotDescription) -> WorldConf
 
 def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, ReferenceSettings]:
     """Gains, QP settings and reference settings of the scenario's ``wbc`` section."""
-    from coloco.agents.references import ReferenceSettings
-    from coloco.agents.wbc import STIFF_ARM_GAIN, WbcGains, WbcSettings
-
     w = scenario.wbc
     ee, wrist = (w.end_effector, w.wrist) if w.arm == "compliant" else (STIFF_ARM_GAIN, STIFF_ARM_GAIN)
     gains = WbcGains(w.com, w.torso, ee, wrist, w.swing_foot)

@@ -34,6 +34,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LIPParams:
+    """One agent's linear inverted pendulum (paper Sec. 3): mass m (kg), COM height ℓ (m), gravity g (m/s²)."""
+
+    mass: float = 35.0
+    height: float = 0.5
+    g: float = 9.81
+
+
+#: The paper's agents: 35 kg, ℓ = 0.5 m (the only place these defaults live).
+PAPER_LIP = LIPParams()
 Method = Literal["euler", "rk4"]
 Linearization = Literal["euler", "rk4", "zoh"]
 
@@ -95,7 +108,8 @@ class LIPNetwork:
     Subclasses provide :meth:`_accel_jac`, the COM accelerations and their Jacobians.
     """
 
-    def __init__(self, n_agents: int, mass: float = 35.0, height: float = 0.5, g: float = 9.81):
+    def __init__(self, n_agents: int, mass: float = PAPER_LIP.mass, height: float = PAPER_LIP.height,
+                 g: float = PAPER_LIP.g):  # fmt: skip
         if int(n_agents) != n_agents or n_agents < 1:
             raise ValueError(f"n_agents must be a positive integer, got {n_agents!r}")
         for name, value in (("mass", mass), ("height", height), ("g", g)):
@@ -365,8 +379,8 @@ class InterconnectedLIP(LIPNetwork):
     #: Edges shorter than this (m) count as coincident neighbours.
     min_edge_length = 1e-9
 
-    def __init__(self, n_agents: int, mass: float = 35.0, height: float = 0.5, g: float = 9.81,
-                 link_lengths: Array | None = None, link_hold: float = 0.0,
+    def __init__(self, n_agents: int, mass: float = PAPER_LIP.mass, height: float = PAPER_LIP.height,
+                 g: float = PAPER_LIP.g, link_lengths: Array | None = None, link_hold: float = 0.0,
                  graph=None):  # fmt: skip
         """``link_lengths`` (one per edge) m and ``link_hold`` ω_h (rad/s): a planner's variant whose links
         are pulled back to those lengths (critically damped, ``φ̈ + 2ω_h φ̇ + ω_h² φ = 0`` with

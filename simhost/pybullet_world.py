@@ -38,12 +38,13 @@ import functools
 import math
 import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from coloco.simhost.quiet import quiet_stdout
+from coloco.simhost.world_config import WorldConfig
 
 with quiet_stdout():
     import pybullet
@@ -51,10 +52,10 @@ from numpy.typing import ArrayLike, NDArray
 from pybullet_utils.bullet_client import BulletClient
 
 from coloco.models.kinematic_tree import box_inertia
-from coloco.models.robot import RobotDescription, RobotParams, robot_urdf
+from coloco.models.robot import RobotDescription, robot_urdf
 from coloco.models.state_map import BulletBaseState, bullet_to_pinocchio, pinocchio_to_bullet, quat_to_matrix
 from coloco.simhost.bars import Bar, bar_ends, bar_forces, create_bar, holder_points
-from coloco.simhost.terrain import StepProfile, TerrainConfig, build_terrain
+from coloco.simhost.terrain import StepProfile, build_terrain
 
 Array = NDArray[np.float64]
 PAYLOAD_LINK = "payload"
@@ -69,82 +70,6 @@ class _CachingBulletClient(BulletClient):
         if name != "disconnect" and isinstance(attribute, functools.partial):
             setattr(self, name, attribute)
         return attribute
-
-
-@dataclass(frozen=True)
-class WorldConfig:
-    """What to simulate. Metres, kilograms, seconds, radians; positions in the world frame."""
-
-    #: Torso-origin start (x, y) of each agent.
-    starts: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
-    #: The bars as 0-based agent pairs (a, b), one bar per edge; None = the path (i, i + 1).
-    edges: tuple[tuple[int, int], ...] | None = None
-    #: Unknown payload per agent (kg), empty for none; one entry per agent otherwise.
-    payloads: tuple[float, ...] = ()
-    #: Payload box: full edge lengths and centre in the torso frame (on top of the torso).
-    payload_size: tuple[float, float, float] = (0.30, 0.20, 0.10)
-    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.13)
-    #: Hold a bar between the end effectors of the two agents of every edge (needs ≥ 2 agents to matter).
-    bars: bool = True
-    #: Mass of each bar (kg); 0 means "massless" (:data:`coloco.simhost.bars.MASSLESS_BAR_MASS`).
-    bar_mass: float = 0.0
-    bar_radius: float = 0.015
-    #: Force cap of each bar pivot (N); PyBullet's default is 500 N.
-    bar_max_force: float = 1.0e4
-    #: Lock each robot's end effector to its torso: a ``JOINT_FIXED`` constraint from the torso to the
-    #: end-effector link at their initial relative pose (a rigid weld of the arm; the controllers are not told).
-    arm_weld: bool = False
-    #: Force cap of each weld (N).
-    arm_weld_max_force: float = 1.0e5
-    terrain: TerrainConfig = field(default_factory=TerrainConfig)
-    #: Foot–ground friction coefficient μ.
-    foot_friction: float = 0.6
-    time_step: float = 1.0e-3
-    gravity: float = 9.81
-    params: RobotParams = field(default_factory=RobotParams)
-    #: Fallen if the torso origin is lower than this above the ground under it (m)…
-    fall_height: float = 0.25
-    #: … or the torso z axis tilts more than this from vertical (rad) …
-    fall_tilt: float = 0.8
-    #: … or a link above the knees touches the ground, or a shank has touched it this long (s).
-    fall_shank_contact_s: float = 0.5
-
-    def bar_edges(self) -> tuple[tuple[int, int], ...]:
-        """The bars' agent pairs (0-based): ``edges``, or the path (i, i + 1)."""
-        if self.edges is not None:
-            return tuple(self.edges)
-        return tuple((i, i + 1) for i in range(len(self.starts) - 1))
-
-    def __post_init__(self) -> None:
-        if not self.starts:
-            raise ValueError("WorldConfig.starts must hold at least one (x, y) start")
-        for k, start in enumerate(self.starts):
-            if len(start) != 2 or not all(math.isfinite(c) for c in start):
-                raise ValueError(f"WorldConfig.starts[{k}] must be a finite (x, y) pair, got {start!r}")
-        if self.payloads and len(self.payloads) != len(self.starts):
-            raise ValueError(f"WorldConfig.payloads has {len(self.payloads)} entries for {len(self.starts)} agents")
-        for k, (a, b) in enumerate(self.bar_edges()):
-            if not (0 <= a < len(self.starts) and 0 <= b < len(self.starts)) or a == b:
-                raise ValueError(f"WorldConfig.edges[{k}] = ({a}, {b}) must join two different agents")
-        if any(not math.isfinite(m) or m < 0.0 for m in self.payloads):
-            raise ValueError(f"WorldConfig.payloads must be non-negative masses (kg), got {self.payloads!r}")
-        if not math.isfinite(self.bar_mass) or self.bar_mass < 0.0:
-            raise ValueError(f"WorldConfig.bar_mass must be a non-negative mass (kg), got {self.bar_mass!r}")
-        for name in ("bar_radius", "bar_max_force", "foot_friction", "time_step", "gravity", "fall_height",
-                     "fall_tilt", "fall_shank_contact_s", "arm_weld_max_force"):
-            value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f"WorldConfig.{name} must be a positive number, got {value!r}")
-        if min(self.payload_size) <= 0.0:
-            raise ValueError(f"WorldConfig.payload_size must be positive, got {self.payload_size!r}")
-
-    @property
-    def n_agents(self) -> int:
-        return len(self.starts)
-
-    def payload(self, i: int) -> float:
-        """Payload of agent ``i`` (kg)."""
-        return float(self.payloads[i]) if self.payloads else 0.0
 
 
 @dataclass(frozen=True)

@@ -13,51 +13,15 @@ box. A large plane 1 m below catches anything that leaves the terrain strip.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import pybullet
 from numpy.typing import NDArray
 from pybullet_utils.bullet_client import BulletClient
 
+from coloco.simhost.world_config import BOX_DEPTH, TerrainConfig
+
 Array = NDArray[np.float64]
-TerrainKind = Literal["flat", "steps"]
-#: Depth of the terrain boxes below their top face (m).
-_BOX_DEPTH = 0.5
-
-
-@dataclass(frozen=True)
-class TerrainConfig:
-    """Ground description. Lengths in metres, along world x unless said otherwise."""
-
-    kind: TerrainKind = "flat"
-    #: Length of one step cell along x (m).
-    cell_length: float = 0.25
-    #: Heights a cell may take (m), drawn uniformly: the paper's ±1, ±2 cm.
-    heights: tuple[float, ...] = (-0.02, -0.01, 0.01, 0.02)
-    seed: int = 0
-    #: The steps start here (m); the ground is flat at z = 0 before.
-    start_x: float = 0.6
-    #: Length of the stepped stretch (m); flat at z = 0 after ``start_x + length``.
-    length: float = 8.0
-    #: Ground friction coefficient as set in PyBullet (PyBullet multiplies the two bodies').
-    lateral_friction: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("flat", "steps"):
-            raise ValueError(f"TerrainConfig.kind must be 'flat' or 'steps', got {self.kind!r}")
-        for name in ("cell_length", "length", "lateral_friction"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0.0:
-                raise ValueError(f"TerrainConfig.{name} must be a positive number, got {value!r}")
-        if not np.isfinite(self.start_x):
-            raise ValueError(f"TerrainConfig.start_x must be finite, got {self.start_x!r}")
-        if self.kind == "steps":
-            if not self.heights or not all(np.isfinite(h) and abs(h) < _BOX_DEPTH for h in self.heights):
-                raise ValueError(f"TerrainConfig.heights must be finite values within ±{_BOX_DEPTH} m, "
-                                 f"got {self.heights!r}")
-            if round(self.length / self.cell_length) < 1:
-                raise ValueError("TerrainConfig.length must hold at least one cell")
 
 
 @dataclass(frozen=True)
@@ -115,7 +79,7 @@ def build_terrain(client: BulletClient, profile: StepProfile, y_range: tuple[flo
     ids = []
     for x0, x1, h in pieces:
         # Top face at h, bottom at −2·depth: every box reaches below the lowest level.
-        half = [0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * (h + 2.0 * _BOX_DEPTH)]
+        half = [0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * (h + 2.0 * BOX_DEPTH)]
         centre = [0.5 * (x0 + x1), 0.5 * (y0 + y1), h - half[2]]
         shape = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
         shade = 0.55 + 4.0 * h  # higher cells are lighter in snapshots

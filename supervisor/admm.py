@@ -36,24 +36,10 @@ from coloco.models.gait import TeamGait
 from coloco.models.lip import InterconnectedLIP
 from coloco.supervisor.distributed import Bar, team_bars, team_plan
 from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
-from coloco.supervisor.mpc import MPCSettings, Plan, PlanningError
+from coloco.supervisor.mpc import Plan, PlanningError
+from coloco.supervisor.planner_settings import ADMMSettings, MPCSettings
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ADMMSettings:
-    """ADMM tuning: iterations per event K, penalties ρ_r (1/m², on positions) and ρ_τ (s⁴/m², on forces)."""
-
-    iterations: int = 10
-    rho_position: float = 100.0
-    rho_force: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.iterations < 1:
-            raise ValueError(f"iterations must be ≥ 1, got {self.iterations}")
-        if not (self.rho_position > 0 and self.rho_force > 0):
-            raise ValueError("rho_position and rho_force must be positive")
 
 
 def _body(obj) -> dict:

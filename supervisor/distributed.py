@@ -36,13 +36,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.models.gait import AgentGait, TeamGait
-from coloco.models.lip import InterconnectedLIP
+from coloco.models.lip import PAPER_LIP, InterconnectedLIP
 from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
-from coloco.supervisor.mpc import MPCSettings, Plan, PlanningError
+from coloco.supervisor.mpc import Plan, PlanningError
+from coloco.supervisor.planner_settings import AGREEMENT_WEIGHT, MPCSettings
 
 Array = NDArray[np.float64]
-#: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).
-AGREEMENT_WEIGHT = 100.0
 
 
 @dataclass(frozen=True)
@@ -117,7 +116,8 @@ class DelayedAgentPlanner:
     """Agent ``agent``'s planner of the one-step-delay protocol (no I/O: messages in, a message out)."""
 
     def __init__(self, agent: int, gait: AgentGait, bars: tuple[Bar, ...], neighbour_starts: Mapping[int, Array],
-                 settings: MPCSettings | None = None, mass: float = 35.0, height: float = 0.5, g: float = 9.81,
+                 settings: MPCSettings | None = None, mass: float = PAPER_LIP.mass,
+                 height: float = PAPER_LIP.height, g: float = PAPER_LIP.g,
                  agreement_weight: float = AGREEMENT_WEIGHT):  # fmt: skip
         if agreement_weight < 0:
             raise ValueError(f"agreement_weight must be ≥ 0, got {agreement_weight}")

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,9 +38,9 @@ from coloco.models.lip import IndependentLIP, InterconnectedLIP, LIPNetwork
 from coloco.stats import summary_stats
 from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
+from coloco.supervisor.planner_settings import EventSettings, PredictModel
 
 Array = NDArray[np.float64]
-PredictModel = Literal["lip", "const_acc"]
 #: Longest span (s) between two states from which ``const_acc`` takes an acceleration.
 MAX_ACC_SPAN_S = 0.05
 
@@ -90,11 +89,11 @@ class EventPlanner:
         samples_per_domain: int,
         n_samples: int,
         dt: float = 1e-3,
-        predict_stale: bool = False,
+        predict_stale: bool = EventSettings.predict_stale,
         network: LIPNetwork | None = None,
         lead_ticks: int = 0,
         project_velocities: bool = False,
-        predict_model: PredictModel = "lip",
+        predict_model: PredictModel = EventSettings.predict_model,
     ):
         self.planner = planner
         self.n = len(starts)

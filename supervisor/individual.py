@@ -15,8 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.models.gait import TeamGait
-from coloco.models.lip import IndependentLIP
-from coloco.supervisor.mpc import MPCSettings, Plan, SupervisoryMPC
+from coloco.models.lip import PAPER_LIP, IndependentLIP
+from coloco.supervisor.mpc import Plan, SupervisoryMPC
+from coloco.supervisor.planner_settings import MPCSettings
 
 Array = NDArray[np.float64]
 
@@ -24,8 +25,8 @@ Array = NDArray[np.float64]
 class IndividualMPC:
     """N single-agent MPCs, one per agent, with no knowledge of the coupling."""
 
-    def __init__(self, team: TeamGait, settings: MPCSettings | None = None, mass: float = 35.0,
-                 height: float = 0.5, g: float = 9.81):  # fmt: skip
+    def __init__(self, team: TeamGait, settings: MPCSettings | None = None, mass: float = PAPER_LIP.mass,
+                 height: float = PAPER_LIP.height, g: float = PAPER_LIP.g):  # fmt: skip
         self.team = team
         self.settings = settings or MPCSettings()
         self._agents = [

@@ -32,8 +32,9 @@ from numpy.typing import NDArray
 
 from coloco.models.cop import parametrize_support
 from coloco.models.gait import AgentGait
-from coloco.models.lip import expm_taylor
-from coloco.supervisor.mpc import MPCSettings, PlanningError
+from coloco.models.lip import PAPER_LIP, expm_taylor
+from coloco.supervisor.mpc import PlanningError
+from coloco.supervisor.planner_settings import MPCSettings
 from coloco.supervisor.sparse_pattern import FixedPattern
 
 Array = NDArray[np.float64]
@@ -75,7 +76,7 @@ class LocalLIPQP:
     """The node QP of one agent (fixed pattern, PIQP updated in place)."""
 
     def __init__(self, gait: AgentGait, settings: MPCSettings | None = None, n_force: int = 0,
-                 mass: float = 35.0, height: float = 0.5, g: float = 9.81):  # fmt: skip
+                 mass: float = PAPER_LIP.mass, height: float = PAPER_LIP.height, g: float = PAPER_LIP.g):  # fmt: skip
         self.settings = settings = settings or MPCSettings()
         self.gait = gait
         sched = gait.schedule

@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import piqp
@@ -36,51 +35,11 @@ from numpy.typing import NDArray
 
 from coloco.models.cop import parametrize_support
 from coloco.models.gait import TeamGait
-from coloco.models.lip import LINEARIZATIONS, LIPNetwork
+from coloco.models.lip import LIPNetwork
+from coloco.supervisor.planner_settings import MPCSettings
 from coloco.supervisor.sparse_pattern import FixedPattern
 
 Array = NDArray[np.float64]
-Discretization = Literal["euler", "rk4", "zoh"]
-
-@dataclass(frozen=True)
-class MPCSettings:
-    """Tuning of the supervisory MPC (paper values except where docs/SUPERVISOR.md says why).
-
-    Attributes:
-        horizon_domains: n_h, domains in the horizon (N_h = n_h n_g). The paper uses 1; with a
-            diagonal-segment trot support the COM offset across the diagonal is uncontrollable
-            within one domain and a one-domain horizon diverges for elongated feet, so the
-            default is 2.
-        state_weight: Q = q I (stage cost on x − x_des).
-        terminal_weight: P = p I (terminal cost).
-        input_weight: R = r I (stage cost on u).
-        friction: μ, ground friction coefficient.
-        discretization: affine prediction model (:meth:`LIPNetwork.linearize`): ``euler`` (the
-            paper's Eq. 7; it only predicts an Euler plant and diverges against continuous
-            dynamics), ``rk4`` (Jacobian of the RK4 map) or ``zoh`` (default: exact
-            discretisation of the continuous linearisation, as accurate in closed loop as
-            ``rk4`` at a fraction of the cost; docs/SUPERVISOR.md has the measurements).
-        substeps: integration substeps of the ``euler``/``rk4`` prediction map per sample.
-    """
-
-    horizon_domains: int = 2
-    state_weight: float = 1.0
-    terminal_weight: float = 1e3
-    input_weight: float = 1e-10
-    friction: float = 0.6
-    discretization: Discretization = "zoh"
-    substeps: int = 1
-
-    def __post_init__(self) -> None:
-        if self.horizon_domains < 1:
-            raise ValueError("horizon_domains must be ≥ 1")
-        for name in ("state_weight", "terminal_weight", "input_weight", "friction"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive")
-        if self.discretization not in LINEARIZATIONS:
-            raise ValueError(f"discretization must be one of {LINEARIZATIONS}")
-        if self.substeps < 1:
-            raise ValueError("substeps must be ≥ 1")
 
 
 class PlanningError(RuntimeError):

@@ -11,11 +11,12 @@ from team_shapes import GRAPHS, SHIPPED, graph_shape, shape
 from coloco.models.gait import AgentGait, GaitSchedule, TeamGait
 from coloco.models.lip import IndependentLIP, InterconnectedLIP
 from coloco.simhost.lip_world import LIPWorld
-from coloco.supervisor.admm import ADMMSettings, ADMMTeam
+from coloco.supervisor.admm import ADMMTeam
 from coloco.supervisor.direct_loop import run_closed_loop
 from coloco.supervisor.distributed import DelayedTeam, PlanMessage, shifted
 from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
 from coloco.supervisor.mpc import SupervisoryMPC
+from coloco.supervisor.planner_settings import ADMMSettings
 
 G, ELL, M = 9.81, 0.5, 35.0
 

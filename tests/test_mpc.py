@@ -13,7 +13,8 @@ from coloco.models.gait import AgentGait, GaitSchedule, TeamGait
 from coloco.models.lip import IndependentLIP, InterconnectedLIP
 from coloco.models.support import distance_outside
 from coloco.supervisor.individual import IndividualMPC
-from coloco.supervisor.mpc import MPCSettings, PlanningError, SupervisoryMPC
+from coloco.supervisor.mpc import PlanningError, SupervisoryMPC
+from coloco.supervisor.planner_settings import MPCSettings
 
 
 def make_team(starts, step=(0.05, 0.0), domains=12, phases=None) -> TeamGait:

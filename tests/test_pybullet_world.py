@@ -18,9 +18,10 @@ from PIL import Image
 
 from coloco.models.robot import RobotDescription
 from coloco.simhost.bars import MASSLESS_BAR_MASS
-from coloco.simhost.pybullet_world import Contacts, PyBulletWorld, WorldConfig
+from coloco.simhost.pybullet_world import Contacts, PyBulletWorld
 from coloco.simhost.render import save_png, snapshot, write_gif
-from coloco.simhost.terrain import StepProfile, TerrainConfig
+from coloco.simhost.terrain import StepProfile
+from coloco.simhost.world_config import TerrainConfig, WorldConfig
 
 G = 9.81
 DESC = RobotDescription()

@@ -16,13 +16,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from coloco.agents.dynamics import ROW_COM, AgentDynamics, foot_rows
+from coloco.agents.controller_settings import WbcSettings
+from coloco.agents.dynamics import AgentDynamics
 from coloco.agents.references import DomainReference, MeasuredPose, ReferenceGenerator
-from coloco.agents.wbc import EndEffectorLoadEstimator, WbcSettings, WholeBodyController
+from coloco.agents.task_rows import ROW_COM, foot_rows
+from coloco.agents.wbc import EndEffectorLoadEstimator, WholeBodyController
 from coloco.deploy.assemble import robot_foot_layout
 from coloco.models.gait import AgentGait, GaitSchedule
 from coloco.models.robot import RobotDescription
-from coloco.simhost.pybullet_world import PyBulletWorld, WorldConfig
+from coloco.simhost.pybullet_world import PyBulletWorld
+from coloco.simhost.world_config import WorldConfig
 
 DESC = RobotDescription()
 G = 9.81

@@ -27,13 +27,13 @@ from typing import Any, Literal
 
 import numpy as np
 
+from coloco.agents.controller_settings import FollowSettings, LatePlan
 from coloco.deploy.config.schema import build, load_yaml, require
 from coloco.deploy.config.world_spec import BarSpec, RobotSpec, TerrainSpec, WbcSpec
 from coloco.errors import ConfigError
-from coloco.models.lip import Edge, path_graph, validate_graph
-from coloco.supervisor.admm import ADMMSettings
-from coloco.supervisor.distributed import AGREEMENT_WEIGHT
-from coloco.supervisor.mpc import MPCSettings
+from coloco.models.gait import AgentGait, FootLayout, GaitSchedule
+from coloco.models.lip import PAPER_LIP, Edge, path_graph, validate_graph
+from coloco.supervisor.planner_settings import AGREEMENT_WEIGHT, ADMMSettings, EventSettings, MPCSettings, PredictModel
 
 Vec2 = tuple[float, float]
 
@@ -44,8 +44,8 @@ class AgentSpec:
 
     start: Vec2
     step: Vec2 | None = None
-    phase: int = 0
-    yaw: float = 0.0
+    phase: int = GaitSchedule.phase
+    yaw: float = AgentGait.yaw
     payload_kg: float = 0.0
 
     def validate(self, file: str, path: str) -> None:
@@ -57,9 +57,9 @@ class AgentSpec:
 class LipSpec:
     """Reduced-order model: agent mass (kg), COM height ℓ (m), gravity (m/s²)."""
 
-    mass: float = 35.0
-    height: float = 0.5
-    g: float = 9.81
+    mass: float = PAPER_LIP.mass
+    height: float = PAPER_LIP.height
+    g: float = PAPER_LIP.g
 
     def validate(self, file: str, path: str) -> None:
         for name in ("mass", "height", "g"):
@@ -71,8 +71,8 @@ class LipSpec:
 class GaitSpec:
     """Timing: sample time T_s (s) and samples per domain n_g."""
 
-    sample_time: float = 0.08
-    samples_per_domain: int = 4
+    sample_time: float = GaitSchedule.sample_time
+    samples_per_domain: int = GaitSchedule.samples_per_domain
 
     def validate(self, file: str, path: str) -> None:
         require(self.sample_time > 0, file, f"{path}.sample_time", f"must be positive, got {self.sample_time}")
@@ -87,8 +87,8 @@ class GaitSpec:
 class FeetSpec:
     """Nominal foot layout around the COM: half length and half width (m), heading frame."""
 
-    half_length: float = 0.30
-    half_width: float = 0.15
+    half_length: float = FootLayout.half_length
+    half_width: float = FootLayout.half_width
 
     def validate(self, file: str, path: str) -> None:
         for name in ("half_length", "half_width"):
@@ -173,11 +173,11 @@ class CommsSpec:
             or ``const_acc``, each agent's last two states' acceleration held constant.
     """
 
-    com_period_ms: int = 10
-    predict_stale: bool = True
+    com_period_ms: int = FollowSettings.com_period_ticks
+    predict_stale: bool = EventSettings.predict_stale
     plan_lead_ms: int | None = None
-    late_plan: Literal["rebuild", "keep"] = "rebuild"
-    predict_model: Literal["lip", "const_acc"] = "lip"
+    late_plan: LatePlan = FollowSettings.late_plan
+    predict_model: PredictModel = EventSettings.predict_model
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",

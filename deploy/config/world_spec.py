@@ -2,11 +2,9 @@
 """Scenario sections of the full-order world (``world: pybullet``): bars, terrain, robot, whole-body controller.
 
 Frozen dataclasses validated like the rest of a scenario (:mod:`coloco.deploy.config.schema`); every
-key has a default, so reduced-order scenarios need none of them. The robot and controller keys
-take their defaults from the settings they map onto (:class:`~coloco.models.robot.RobotParams`,
-:class:`~coloco.agents.wbc.WbcGains`, :class:`~coloco.agents.wbc.WbcSettings`,
-:class:`~coloco.agents.references.ReferenceSettings`, :class:`~coloco.simhost.pybullet_world.WorldConfig`),
-which hold the only values. docs/CONTROLLER.md explains the controller keys.
+key has a default, so reduced-order scenarios need none of them. Every key takes its default from
+the settings it maps onto (:class:`~coloco.models.robot.RobotParams`, :mod:`coloco.agents.controller_settings`,
+:mod:`coloco.simhost.world_config`), which hold the only values. docs/CONTROLLER.md explains the controller keys.
 """
 
 from __future__ import annotations
@@ -14,21 +12,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from coloco.agents.references import ReferenceSettings as _Refs
-from coloco.agents.wbc import WbcGains as _Gains
-from coloco.agents.wbc import WbcSettings as _Wbc
+from coloco.agents.controller_settings import ReferenceSettings as _Refs
+from coloco.agents.controller_settings import WbcGains as _Gains
+from coloco.agents.controller_settings import WbcSettings as _Wbc
 from coloco.deploy.config.schema import require
 from coloco.models.robot import RobotParams as _Robot
-from coloco.simhost.pybullet_world import WorldConfig as _World
+from coloco.simhost.world_config import TerrainConfig as _Terrain
+from coloco.simhost.world_config import TerrainKind
+from coloco.simhost.world_config import WorldConfig as _World
 
 
 @dataclass(frozen=True)
 class BarSpec:
     """Bars between adjacent agents' end effectors in the full-order world (unknown to the controllers)."""
 
-    enabled: bool = True
+    enabled: bool = _World.bars
     #: Bar mass (kg); 0 = massless (the paper's nominal case; 0.5 kg in its robustness runs).
-    mass_kg: float = 0.0
+    mass_kg: float = _World.bar_mass
 
     def validate(self, file: str, path: str) -> None:
         require(0 <= self.mass_kg <= 100, file, f"{path}.mass_kg", f"must be in [0, 100] kg, got {self.mass_kg}")
@@ -38,16 +38,16 @@ class BarSpec:
 class TerrainSpec:
     """Ground of the full-order world: flat, or seeded random steps along x (paper: ±1, ±2 cm)."""
 
-    kind: Literal["flat", "steps"] = "flat"
-    heights_cm: tuple[float, ...] = (-2.0, -1.0, 1.0, 2.0)
+    kind: TerrainKind = _Terrain.kind
+    heights_cm: tuple[float, ...] = tuple(round(h * 100.0, 9) for h in _Terrain.heights)
     #: Seed of the step heights; None (default): the scenario's ``seed`` (so a sweep's seeds draw the profiles).
     seed: int | None = None
     #: Length of one step cell along x (m).
-    cell_m: float = 0.25
+    cell_m: float = _Terrain.cell_length
     #: The steps start at this x (m); flat before (where the robots start).
-    start_x: float = 0.6
+    start_x: float = _Terrain.start_x
     #: Length of the stepped stretch (m).
-    length_m: float = 8.0
+    length_m: float = _Terrain.length
 
     def validate(self, file: str, path: str) -> None:
         require(bool(self.heights_cm) and all(abs(h) <= 20 for h in self.heights_cm), file, f"{path}.heights_cm",

@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Settings of the planners — the only place their defaults live: the supervisory MPC
+(:class:`MPCSettings`, :mod:`coloco.supervisor.mpc`), the distributed deployment's agreement weight
+and the ADMM deployment's iterations and penalties (:mod:`coloco.supervisor.distributed`,
+:mod:`coloco.supervisor.admm`). Plain values: importing this module loads no solver."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from coloco.models.lip import LINEARIZATIONS
+
+Discretization = Literal["euler", "rk4", "zoh"]
+PredictModel = Literal["lip", "const_acc"]
+
+
+@dataclass(frozen=True)
+class EventSettings:
+    """How a planner treats the states it holds at an event (scenario section ``comms``).
+
+    Attributes:
+        predict_stale: predict the received states to the event time.
+        predict_model: with what: ``lip``, the planner's network with the planned COPs, or ``const_acc``,
+            each agent's last two states' acceleration held constant.
+    """
+
+    predict_stale: bool = True
+    predict_model: PredictModel = "lip"
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Tuning of the supervisory MPC (paper values except where docs/SUPERVISOR.md says why).
+
+    Attributes:
+        horizon_domains: n_h, domains in the horizon (N_h = n_h n_g). The paper uses 1; with a
+            diagonal-segment trot support the COM offset across the diagonal is uncontrollable
+            within one domain and a one-domain horizon diverges for elongated feet, so the
+            default is 2.
+        state_weight: Q = q I (stage cost on x − x_des).
+        terminal_weight: P = p I (terminal cost).
+        input_weight: R = r I (stage cost on u).
+        friction: μ, ground friction coefficient.
+        discretization: affine prediction model (:meth:`LIPNetwork.linearize`): ``euler`` (the
+            paper's Eq. 7; it only predicts an Euler plant and diverges against continuous
+            dynamics), ``rk4`` (Jacobian of the RK4 map) or ``zoh`` (default: exact
+            discretisation of the continuous linearisation, as accurate in closed loop as
+            ``rk4`` at a fraction of the cost; docs/SUPERVISOR.md has the measurements).
+        substeps: integration substeps of the ``euler``/``rk4`` prediction map per sample.
+    """
+
+    horizon_domains: int = 2
+    state_weight: float = 1.0
+    terminal_weight: float = 1e3
+    input_weight: float = 1e-10
+    friction: float = 0.6
+    discretization: Discretization = "zoh"
+    substeps: int = 1
+
+    def __post_init__(self) -> None:
+        if self.horizon_domains < 1:
+            raise ValueError("horizon_domains must be ≥ 1")
+        for name in ("state_weight", "terminal_weight", "input_weight", "friction"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive")
+        if self.discretization not in LINEARIZATIONS:
+            raise ValueError(f"discretization must be one of {LINEARIZATIONS}")
+        if self.substeps < 1:
+            raise ValueError("substeps must be ≥ 1")
+
+
+#: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).
+AGREEMENT_WEIGHT = 100.0
+
+
+@dataclass(frozen=True)
+class ADMMSettings:
+    """ADMM tuning: iterations per event K, penalties ρ_r (1/m², on positions) and ρ_τ (s⁴/m², on forces)."""
+
+    iterations: int = 10
+    rho_position: float = 100.0
+    rho_force: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise ValueError(f"iterations must be ≥ 1, got {self.iterations}")
+        if not (self.rho_position > 0 and self.rho_force > 0):
+            raise ValueError("rho_position and rho_force must be positive")
