@@ -22,7 +22,7 @@ from coloco.agents.plan_book import HeldPlan, PlanBook
 from coloco.bus.protocol import ComState, PlanMessage, agent_role, com_key, sent_by_agent
 from coloco.bus.role import Delivery, Publish
 from coloco.supervisor.event_planner import EventPlanner
-from coloco.supervisor.supervisor_role import event_message, plan_message
+from coloco.supervisor.plan_messages import event_message, plan_message
 
 Array = NDArray[np.float64]
 

@@ -6,25 +6,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, PlanMessage, PlannerEvent, event_key, sent_by_agent
+from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, sent_by_agent
 from coloco.bus.role import NEVER, Delivery, Publish, Role
 from coloco.supervisor.event_planner import EventPlanner
-from coloco.supervisor.mpc import Plan
-
-
-def event_message(planner: str, events: EventPlanner) -> Publish:
-    """The :class:`PlannerEvent` of ``events``' latest event, ready to publish."""
-    e = events.events[-1]
-    finite = e.status == "solved"
-    return Publish(event_key(planner), PlannerEvent(
-        planner=planner, sample=e.sample, status=e.status, event_ms=e.event_ms if finite else 0.0,
-        solve_ms=e.solve_ms if finite else 0.0, state_age_ms=e.state_age_ms))  # fmt: skip
-
-
-def plan_message(planner: str, plan: Plan, n_agents: int, state_age_ms: float) -> PlanMessage:
-    return PlanMessage(planner=planner, sample=plan.sample, sample_time=plan.sample_time, n_agents=n_agents,
-                       status="solved", event_ms=plan.event_ms, solve_ms=plan.solve_ms, state_age_ms=state_age_ms,
-                       states=plan.states, cops=plan.cops)  # fmt: skip
+from coloco.supervisor.plan_messages import event_message, plan_message
 
 
 class SupervisorRole(Role):

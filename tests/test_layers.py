@@ -87,3 +87,30 @@ def test_the_walk_sees_the_known_edges() -> None:
     graph = package_graph()
     assert set(BELOW_DEPLOY) <= set(graph["deploy"])
     assert "deploy" in graph["cli"]
+
+
+def _role_shell_users() -> dict[str, list[str]]:
+    """Role-shell module (``*_role``) → the core modules (neither deploy/ nor a role shell) importing it."""
+    users: dict[str, list[str]] = {}
+    for folder in BELOW_DEPLOY:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            if path.stem.endswith("_role"):
+                continue
+            for module in _imports(path):
+                parts = module.split(".")
+                if len(parts) == 3 and parts[2].endswith("_role") and (ROOT / parts[1] / f"{parts[2]}.py").exists():
+                    users.setdefault(module, []).append(str(path.relative_to(ROOT)))
+    return users
+
+
+def test_cores_never_import_a_role_shell() -> None:
+    """Control logic depends on values and messages, never on the thin shells that put it on the bus."""
+    assert _role_shell_users() == {}
+
+
+def test_role_shells_are_thin() -> None:
+    """A role shell holds wiring, not control logic: about 80 lines at most."""
+    shells = [p for folder in BELOW_DEPLOY for p in (ROOT / folder).glob("*_role.py")]
+    assert len(shells) >= 6  # agent base, LIP and WBC agents, LIP and PyBullet worlds, supervisor
+    lengths = {str(p.relative_to(ROOT)): len(p.read_text(encoding="utf-8").splitlines()) for p in shells}
+    assert {p: n for p, n in lengths.items() if n > 85} == {}
