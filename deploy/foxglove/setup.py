@@ -49,8 +49,8 @@ def setup_from_scenario(scenario: Scenario, scene_hz: float = 50.0, series_hz: f
     terrain and payloads with the world's own geometry; reduced order draws COMs, plans and bars."""
     if not (0 < scene_hz <= 1000 and 0 < series_hz <= 1000):
         raise ValueError(f"rates must be in (0, 1000] Hz, got scene {scene_hz}, series {series_hz}")
-    timing = {"sample_ticks": round(scenario.gait.sample_time * 1000), "scene_period": max(1, round(1000 / scene_hz)),
-              "series_period": max(1, round(1000 / series_hz))}
+    timing = {"sample_ticks": assemble.timing(scenario).ticks_per_sample,
+              "scene_period": max(1, round(1000 / scene_hz)), "series_period": max(1, round(1000 / series_hz))}
     if scenario.world != "pybullet":
         return SceneSetup(assemble.team(scenario), scenario.lip.height, robot=None, levels=(), terrain_y=(0.0, 0.0),
                           ground=lambda x: 0.0, edges=scenario.edges(), bars=True, **timing)
