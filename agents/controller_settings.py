@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.agents.task_rows import N_TASK_ROWS, ROW_COM, ROW_EE, ROW_TORSO, ROW_WRIST, foot_rows
+from coloco.supervisor.planner_settings import MPCSettings
 
 Array = NDArray[np.float64]
 Gain = tuple[float, float]
@@ -73,7 +74,8 @@ class WbcSettings:
     Attributes:
         defect_weight: ω, the weight of the output defect δ (paper: 1e7).
         force_weight: ε, a tiny weight on ‖F‖² (N⁻²) making the forces unique.
-        friction: μ; the pyramid's faces are at μ/√2 so it lies inside the cone.
+        friction: μ the controllers assume (the planners' :class:`MPCSettings` value; a scenario sets both with
+            ``mpc.friction``); the pyramid's faces are at μ/√2 so it lies inside the cone.
         min_normal_force, max_normal_force: bounds on each stance foot's F_z (N).
         torque_scale: fraction of the URDF torque limits the QP may use (≤ 1).
         max_iter: PIQP iteration cap per tick.
@@ -94,7 +96,7 @@ class WbcSettings:
 
     defect_weight: float = 1e7
     force_weight: float = 1e-9
-    friction: float = 0.6
+    friction: float = MPCSettings.friction
     min_normal_force: float = 0.0
     max_normal_force: float = 1000.0
     torque_scale: float = 1.0
