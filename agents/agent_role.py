@@ -9,7 +9,7 @@ from typing import Any
 
 from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.keyexpr import matches
-from coloco.bus.protocol import com_key
+from coloco.bus.protocol import cmd_key, com_key
 from coloco.bus.role import NEVER, Delivery, Role
 from coloco.supervisor.event_planner import EventPlanner
 
@@ -38,19 +38,28 @@ class FollowingAgentRole(Role):
 
     def next_send_tick(self, key: str, tick: int) -> int:
         """A receiver subscribed to ``key`` hears this agent's COM reports only every ``com_period`` ticks,
-        and (homogeneous deployment) its plans and events only at its planning events; anything else
-        (commands to the world, diagnostics) may come every tick."""
+        its commands to the world when :meth:`next_command_tick` says, (homogeneous deployment) its plans
+        and events only at its planning events, its diagnostics every tick, and nothing else."""
         own = f"agent/{self.index}"
-        if not any(matches(key, k) for k in (com_key(self.index), f"plan/{own}", f"event/{own}")):
-            return tick + 1
-        if any(matches(key, k) for k in (f"cmd/{own}", f"diag/{own}", f"state/{own}")):
-            return tick + 1  # a wildcard that also covers a key sent every tick
+        cmd = cmd_key(self.index)
+        if any(matches(key, k) for k in (f"diag/{own}", f"state/{own}")):
+            return tick + 1  # a key sent every tick (or a wildcard that also covers one)
+        if not any(matches(key, k) for k in (com_key(self.index), f"plan/{own}", f"event/{own}", cmd)):
+            # A plain follower publishes on nothing else; the distributed and ADMM ones have keys of their own.
+            return NEVER if type(self.follower) is PlanFollower else tick + 1
         nxt = self.follower.next_report_tick(tick) if matches(key, com_key(self.index)) else NEVER
+        if matches(key, cmd):
+            nxt = min(nxt, self.next_command_tick(tick))
         events = self.follower.events
         if events is not None and (matches(key, f"plan/{own}") or matches(key, f"event/{own}")):
             upcoming = events.next_event_tick(tick)
             nxt = min(nxt, NEVER if upcoming is None else upcoming)
         return nxt
+
+    def next_command_tick(self, tick: int) -> int:
+        """The first tick after ``tick`` at which the agent may send the world a command, unless an input
+        named by :meth:`send_triggers` arrives earlier (default: every tick)."""
+        return tick + 1
 
     def absorb(self, inbox: Sequence[Delivery]) -> None:
         """Take the tick's inbox: the newest own state, plans, (homogeneous) the others' COM states."""

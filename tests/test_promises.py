@@ -42,7 +42,7 @@ def next_after(ticks: list[int], tick: int) -> int:
 
 @pytest.mark.parametrize(("role", "key", "tight"), [
     ("supervisor", "plan/supervisor", True), ("supervisor", "event/supervisor", True),
-    ("agent/1", "com/agent/1", True), ("agent/2", "com/agent/*", True), ("agent/2", "cmd/agent/2", False),
+    ("agent/1", "com/agent/1", True), ("agent/2", "com/agent/*", True),
 ])  # fmt: skip
 def test_a_role_promises_no_later_than_it_publishes(short_log: Path, role: str, key: str, tight: bool) -> None:
     sent = publications(short_log)
@@ -59,10 +59,40 @@ def test_a_role_promises_no_later_than_it_publishes(short_log: Path, role: str, 
     shell.close()
 
 
+def deliveries(log: Path, receiver: str, key: str) -> list[int]:
+    """Every tick at which a copy of a message on ``key`` was delivered to ``receiver``."""
+    return sorted(t for env, _raw, fates in iter_sent(log) if env.key == key for t in fates.get(receiver, []))
+
+
+@pytest.mark.parametrize("log", ["short", "lossy"])
+def test_an_agents_command_promise_holds_given_the_plans_it_names(short_log: Path, log: str) -> None:
+    """The COP changes at sample boundaries and when a plan arrives: the agent's own schedule alone is broken
+    by a plan arriving mid-sample (the first one, a late one), the earlier of it and the next plan delivery
+    (what the transport bounds from below) never is."""
+    path = short_log if log == "short" else HERE / "fixtures/short-n2-lossy.mcap"
+    shell = build_role(scenario_from_log(path), "agent/2")
+    assert list(shell.send_triggers("cmd/agent/*")) == ["plan/supervisor"]
+    assert shell.send_triggers("com/agent/*") == ()
+    commands = publications(path)[("agent/2", "cmd/agent/2")]
+    plans = deliveries(path, "agent/2", "plan/supervisor")
+    broken_alone = 0
+    for tick in range(max(commands)):
+        own = shell.next_send_tick("cmd/agent/*", tick)
+        promised, actual = min(own, next_after(plans, tick)), next_after(commands, tick)
+        assert tick < promised <= actual, (tick, promised, actual)
+        broken_alone += own > actual
+    assert broken_alone > 0
+    shell.close()
+
+
 def test_keys_a_role_never_sends_on_are_promised_never_or_the_next_tick() -> None:
     scenario = scenario_from_log(HERE / "fixtures/short-n2-lossy.mcap")
     supervisor, agent = build_role(scenario, "supervisor"), build_role(scenario, "agent/1")
     assert supervisor.next_send_tick("com/agent/*", 5) == 290  # it sends nothing but plans and events
     assert agent.next_send_tick("state/agent/1", 5) == 6  # no promise where it might send every tick
     assert agent.next_send_tick("**", 5) == 6
+    assert agent.next_send_tick("plan/supervisor", 5) == NEVER  # another agent's subscription
+    assert agent.next_send_tick("cmd/agent/1", 5) == 79  # the next sample boundary (80 ms samples)
+    world = build_role(scenario, "simhost")
+    assert world.next_send_tick("state/agent/2", 5) == 6 and world.next_send_tick("plan/supervisor", 5) == NEVER
     assert supervisor.next_send_tick("plan/supervisor", 10_000) == NEVER  # the walk's events are over
