@@ -10,6 +10,8 @@ from collections import defaultdict
 from pathlib import Path
 
 import pytest
+import yaml
+from test_cosim import log_content
 
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.role import NEVER
@@ -96,3 +98,29 @@ def test_keys_a_role_never_sends_on_are_promised_never_or_the_next_tick() -> Non
     world = build_role(scenario, "simhost")
     assert world.next_send_tick("state/agent/2", 5) == 6 and world.next_send_tick("plan/supervisor", 5) == NEVER
     assert supervisor.next_send_tick("plan/supervisor", 10_000) == NEVER  # the walk's events are over
+
+
+#: Plans reach the agents 7 ms after they are sent; the robots' own links stay ideal.
+LATE_PLANS = {"name": "late-plans", "seed": 1,
+              "links": [{"from": "supervisor", "to": "agent/*", "delay": {"base_ms": 7, "distribution": "constant"}}]}
+
+
+def test_plans_arriving_mid_sample_reach_the_world_at_the_same_tick_as_processes(tmp_path: Path) -> None:
+    """Planned at the domain start (no lead), every plan arrives 7 ms into the sample it covers and changes
+    the COP there. As processes the world runs ahead on the agents' promises, yet receives each such command
+    at the tick it does in one process: the logs are the memory bus's message for message. (A promise that
+    ignored the plans would have let the world run past them: the agent's failure, tests/test_lookahead.py.)"""
+    data = yaml.safe_load((HERE / "fixtures/short-n2.yaml").read_text())
+    data["comms"], data["domains"] = {"plan_lead_ms": 0, "predict_stale": True}, 3
+    scenario, net = tmp_path / "late.yaml", tmp_path / "late-plans.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    net.write_text(yaml.safe_dump(LATE_PLANS))
+    _, m_out = launch(scenario, LaunchOptions(transport="memory", net=net, plots=False, out=tmp_path / "m"))
+    summary, p_out = launch(scenario, LaunchOptions(transport="processes", net=net, plots=False, out=tmp_path / "p"))
+    assert summary["ok"], summary.get("failure")
+    log = m_out / "log.mcap"
+    for i in (1, 2):
+        plans = set(deliveries(log, f"agent/{i}", "plan/supervisor"))
+        mid_sample = [t for t in publications(log)[(f"agent/{i}", f"cmd/agent/{i}")] if t in plans and (t + 1) % 80]
+        assert len(mid_sample) >= 3, mid_sample  # the case is exercised: commands the plans brought forward
+    assert log_content(p_out / "log.mcap") == log_content(log)
