@@ -90,7 +90,9 @@ def test_an_agents_command_promise_holds_given_the_plans_it_names(short_log: Pat
 def test_keys_a_role_never_sends_on_are_promised_never_or_the_next_tick() -> None:
     scenario = scenario_from_log(HERE / "fixtures/short-n2-lossy.mcap")
     supervisor, agent = build_role(scenario, "supervisor"), build_role(scenario, "agent/1")
-    assert supervisor.next_send_tick("com/agent/*", 5) == 290  # it sends nothing but plans and events
+    assert supervisor.next_send_tick("com/agent/*", 5) == NEVER  # it sends nothing but plans and events
+    assert supervisor.next_send_tick("cmd/agent/*", 5) == NEVER  # so the world never waits for it
+    assert supervisor.next_send_tick("plan/**", 5) == 290
     assert agent.next_send_tick("state/agent/1", 5) == 6  # no promise where it might send every tick
     assert agent.next_send_tick("**", 5) == 6
     assert agent.next_send_tick("plan/supervisor", 5) == NEVER  # another agent's subscription
