@@ -13,6 +13,7 @@ import pytest
 import yaml
 from test_cosim import log_content
 
+from coloco.bus import conductor
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.role import NEVER
 from coloco.deploy.run.cosim import build_role
@@ -107,7 +108,11 @@ LATE_PLANS = {"name": "late-plans", "seed": 1,
               "links": [{"from": "supervisor", "to": "agent/*", "delay": {"base_ms": 7, "distribution": "constant"}}]}
 
 
-def test_plans_arriving_mid_sample_reach_the_world_at_the_same_tick_as_processes(tmp_path: Path) -> None:
+@pytest.mark.slow
+@pytest.mark.parametrize("relayed", [False, True])
+def test_plans_arriving_mid_sample_reach_the_world_at_the_same_tick_as_processes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, relayed: bool
+) -> None:
     """Planned at the domain start (no lead), every plan arrives 7 ms into the sample it covers and changes
     the COP there. As processes the world runs ahead on the agents' promises, yet receives each such command
     at the tick it does in one process: the logs are the memory bus's message for message. (A promise that
@@ -117,6 +122,8 @@ def test_plans_arriving_mid_sample_reach_the_world_at_the_same_tick_as_processes
     scenario, net = tmp_path / "late.yaml", tmp_path / "late-plans.yaml"
     scenario.write_text(yaml.safe_dump(data))
     net.write_text(yaml.safe_dump(LATE_PLANS))
+    if relayed:  # grants through the conductor's relay (the conductor runs in this process)
+        monkeypatch.setattr(conductor, "DIRECT_MAX_ROLES", 0)
     _, m_out = launch(scenario, LaunchOptions(transport="memory", net=net, plots=False, out=tmp_path / "m"))
     summary, p_out = launch(scenario, LaunchOptions(transport="processes", net=net, plots=False, out=tmp_path / "p"))
     assert summary["ok"], summary.get("failure")
