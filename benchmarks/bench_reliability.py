@@ -86,7 +86,7 @@ def launcher_kill(out: Path) -> dict:
     while time.monotonic() < deadline:
         children = procfs.children(proc.pid)
         log = out / "log.mcap"
-        if sum("spawn_main" in procfs.cmdline(p) for p in children) == 5 and log.exists() and log.stat().st_size > 20e3:
+        if sum(procfs.spawned_child(p) for p in children) == 5 and log.exists() and log.stat().st_size > 20e3:
             break
         time.sleep(0.02)
     hit = time.monotonic()

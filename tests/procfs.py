@@ -69,6 +69,34 @@ def cmdline(pid: int) -> str:
         return ""
 
 
+def spawned_child(pid: int) -> bool:
+    """True if ``pid`` is a role or recorder process a launcher spawned: ``spawn_main(...)`` while it starts,
+    then titled ``coloco <role> run=<run_id>`` (coloco/proctitle.py)."""
+    line = cmdline(pid)
+    return "spawn_main" in line or (line.startswith("coloco ") and " run=" in line)
+
+
+def titled(run_id: str) -> dict[str, int]:
+    """Role name → PID of every live process whose command line is ``coloco <role> run=<run_id>``, found by
+    scanning /proc as a user with ``ps -o pid,args`` would."""
+    out = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        words = cmdline(int(entry)).split()
+        if len(words) == 3 and words[0] == "coloco" and words[2] == f"run={run_id}" and alive(int(entry)):
+            out[words[1]] = int(entry)
+    return out
+
+
+def comm(pid: int) -> str:
+    """The kernel's name of ``pid`` (what ``top`` shows), or "" if it is gone."""
+    try:
+        return Path(f"/proc/{pid}/comm").read_text().rstrip("\n")
+    except OSError:
+        return ""
+
+
 def maps(pid: int, fragment: str) -> bool:
     """True if a file whose path contains ``fragment`` is mapped into ``pid`` (e.g. an extension module
     it imported); False if not, or if the process is gone."""

@@ -172,7 +172,7 @@ def test_the_children_of_a_killed_launcher_do_not_outlive_it(tmp_path) -> None:
         deadline = time.monotonic() + 90.0
         while time.monotonic() < deadline:  # 4 roles + the recorder spawned, and the run ticking
             children = procfs.children(proc.pid)
-            spawned = [p for p in children if "spawn_main" in procfs.cmdline(p)]
+            spawned = [p for p in children if procfs.spawned_child(p)]
             log = out / "log.mcap"
             if len(spawned) == 5 and log.exists() and log.stat().st_size > 20_000:
                 break

@@ -50,7 +50,7 @@ class Interrupted:
 
 def spawned(pid: int) -> int:
     """How many multiprocessing children (role or recorder processes) ``pid`` has."""
-    return sum(1 for c in procfs.children(pid) if "spawn_main" in procfs.cmdline(c))
+    return sum(1 for c in procfs.children(pid) if procfs.spawned_child(c))
 
 
 def _as_in_a_terminal() -> None:
@@ -148,7 +148,7 @@ def test_ctrl_c_while_the_children_start(tmp_path: Path) -> None:
     def starting(proc: subprocess.Popen, _out: Path, _t: float) -> bool:
         """Three children spawned; meanwhile every child seen must be deaf to SIGINT (blocked from its
         first instruction, then ignored): a Python still importing would print a traceback."""
-        children = [c for c in procfs.children(proc.pid) if "spawn_main" in procfs.cmdline(c)]
+        children = [c for c in procfs.children(proc.pid) if procfs.spawned_child(c)]
         exposed.extend(f"{c}: {procfs.cmdline(c)}" for c in children if procfs.sigint_shielded(c) is False)
         return len(children) >= 3
 

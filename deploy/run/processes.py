@@ -47,6 +47,7 @@ from coloco.bus.memory import MemoryBus
 from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, open_hub, open_session
+from coloco.proctitle import set_title
 from coloco.signals import held_sigint
 
 _SPAWN = multiprocessing.get_context("spawn")
@@ -111,6 +112,15 @@ def _die_with_parent(parent_pid: int) -> None:
         os.kill(os.getpid(), signal.SIGTERM)
 
 
+def _title_name(kind: str, spec: FactorySpec, index: int) -> str:
+    """What a child is called in ``ps`` before its participant is built: ``recorder``, the role name its
+    spec gives (``name``), else ``role#<launch index>``."""
+    if kind == "recorder":
+        return "recorder"
+    name = spec.kwargs.get("name")
+    return name if isinstance(name, str) and name else f"{kind}#{index}"
+
+
 def _terminate(signum: int, frame: FrameType | None) -> None:
     raise SystemExit(128 + signum)
 
@@ -145,11 +155,15 @@ def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection)
     signal.signal(signal.SIGTERM, _terminate)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     _die_with_parent(args.parent_pid)
+    set_title(_title_name(args.kind, args.spec, args.index), args.run_id)  # `ps` tells the children apart
     built = None
     try:
         try:
             links = args.links.build()
             built = args.spec.build()
+            if args.kind == "role":  # its own name, now that it is built
+                set_title(str(getattr(built, "name", "")) or _title_name(args.kind, args.spec, args.index),
+                          args.run_id)
         except Exception as exc:  # report why, then exit: the launcher names this child in its report
             errors.send(f"{args.spec.factory}: {type(exc).__name__}: {exc}")
             errors.close()
@@ -394,7 +408,10 @@ def serve_remote(run_id: str, index: int, spec: FactorySpec, links: FactorySpec,
     """
     if not endpoints.client_connect:
         raise ValueError("serve_remote needs endpoints.client_connect: the hub's address as seen from this host")
+    set_title(_title_name(kind, spec, index), run_id)
     built, link_model = spec.build(), links.build()
+    if kind == "role":
+        set_title(str(getattr(built, "name", "")) or _title_name(kind, spec, index), run_id)
     session = open_session(client_config(endpoints.client_connect, endpoints.client_session_overrides()))
     try:
         serve = serve_recorder if kind == "recorder" else serve_role
