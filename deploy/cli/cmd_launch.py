@@ -31,7 +31,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--in-process", action="store_true", help="all roles in this process (in-memory bus)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
+    p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve the run's 3-D scene while it runs over Foxglove's WebSocket protocol on "
+                   "ws://127.0.0.1:PORT (default port 8765; 0 = any free port); the run never waits for it")
+    p.add_argument("--live-host", default="127.0.0.1",
+                   help="address the live view listens on (default 127.0.0.1: this machine only)")
     p.set_defaults(func=main)
+
+
+def _live_options(args: argparse.Namespace) -> Any:
+    if args.live is None:
+        return None
+    from coloco.deploy.foxglove.live import LiveOptions
+    from coloco.errors import ConfigError
+
+    if not 0 <= args.live <= 65535:
+        raise ConfigError("coloco launch", "--live", f"port must be in 0–65535, got {args.live}")
+    return LiveOptions(host=args.live_host, port=args.live)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -42,6 +58,7 @@ def main(args: argparse.Namespace) -> int:
         net=args.net,
         seed=args.seed,
         plots=not args.no_plots,
+        live=_live_options(args),
     )
 
     tty = sys.stderr.isatty()
@@ -114,6 +131,10 @@ def format_launch_summary(s: dict[str, Any], out: Path) -> str:
                          f"{ln.get('duplicated', 0):>5}   {delay}")  # fmt: skip
     if s.get("rejected"):
         lines.append(f"  rejected payloads: {s['rejected']}")
+    if "live" in s:
+        lv = s["live"]
+        lines.append(f"  live view {lv['url']}: {lv.get('forwarded', '?')} entries forwarded, "
+                     f"{lv.get('dropped', '?')} dropped (queue full), {lv.get('emitted', '?')} Foxglove messages")
     if not s.get("log_readable", True):
         lines.append(f"  log unreadable: {s.get('log_error')}")
     files = sorted(p.name for p in out.iterdir()) if out.is_dir() else []

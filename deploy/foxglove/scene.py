@@ -130,6 +130,11 @@ class SceneBuilder:
             return self.release(envelope.tick)
         return self.on_message(envelope.key, envelope.tick, message, envelope.sender, deliveries)
 
+    def on_fates(self, key: str, tick: int, sender: str, deliveries: Mapping[str, list[int]]) -> list[Emission]:
+        """A message known only by its fates (the live view's feed forwards most per-tick messages so):
+        the link counters and series, and anything due by ``tick``; never a plan (plans come whole)."""
+        return [*self.release(tick), *self._domains(tick), *self._fates(key, tick, sender, deliveries, None)]
+
     def on_event(self, tick: int, kind: str, detail: Mapping[str, Any]) -> list[Emission]:
         """A run event of the log (``_coloco/events``: start, end, role failure, …) as a log message."""
         level = _LEVEL.Error if kind in ("failure", "error", "kill") else _LEVEL.Info
@@ -297,7 +302,7 @@ class SceneBuilder:
         return out
 
     def _fates(self, key: str, tick: int, sender: str, deliveries: Mapping[str, list[int]],
-               message: Message) -> list[Emission]:
+               message: Message | None) -> list[Emission]:
         out = []
         for receiver, ticks in sorted(deliveries.items()):
             counts = self._links.setdefault((sender, receiver, key), [0, 0])

@@ -41,7 +41,7 @@ class ViewOptions:
     series_hz: float = 1000.0
 
 
-class _Subscriptions:
+class SubscriptionWatch:
     """Server listener: notes that a viewer subscribed to a static topic (the player re-sends them)."""
 
     def __init__(self) -> None:
@@ -71,7 +71,7 @@ class LogViewer:
         self.options = options
         self.context = foxglove.Context()
         self.sink = ContextSink(self.context)
-        self.listener = _Subscriptions()
+        self.listener = SubscriptionWatch()
         self.server = foxglove.start_server(name=name, host=options.host, port=options.port,
                                             capabilities=[Capability.Time], server_listener=self.listener,
                                             context=self.context)

@@ -38,6 +38,7 @@ from coloco.deploy.records.plots import plot_paths
 from coloco.deploy.records.trajectory import summarize, write_summary, write_trajectory_csv
 from coloco.deploy.run.cosim import role_specs
 from coloco.deploy.run.processes import LinksSpec, RecorderSpec, run_processes
+from coloco.errors import ConfigError
 from coloco.models.timing import TICK_S
 from coloco.outputs import check_out_dir
 from coloco.supervisor.event_planner import summarize_events
@@ -56,6 +57,9 @@ class LaunchOptions:
     seed: int | None = None
     plots: bool = True
     extra_ticks: int = 10
+    #: Serve the scene live over Foxglove's WebSocket protocol (``--live``): a
+    #: :class:`~coloco.deploy.foxglove.live.LiveOptions`, or None.
+    live: Any = None
 
 
 def new_run_id(name: str) -> str:
@@ -87,7 +91,6 @@ def launch(scenario_path: Path, options: LaunchOptions,
     profile, profile_source = resolve_profile(scenario, options)
     run_id = new_run_id(scenario.name)
     out = options.out or options.runs_dir / run_id
-    log_path = out / "log.mcap"
     metadata = collect_metadata(
         run_id,
         scenario_yaml=Path(scenario_path).read_text(),
@@ -96,22 +99,67 @@ def launch(scenario_path: Path, options: LaunchOptions,
         command_line=" ".join(sys.argv),
         extra={"transport": options.transport, "profile_source": profile_source},
     )
-    max_ticks = total_ticks(scenario) + options.extra_ticks
-    out.mkdir(parents=True, exist_ok=True)
+    plan = _Plan(Path(scenario_path), options, scenario, data, profile, run_id, out, metadata,
+                 total_ticks(scenario) + options.extra_ticks)
     say = progress or (lambda _msg: None)
     say(f"{run_id}: {scenario.n_agents} agents, {scenario.world} world, {options.transport}, "
-        f"network {profile_source}, {max_ticks * TICK_S:.2f} s simulated")  # fmt: skip
+        f"network {profile_source}, {plan.max_ticks * TICK_S:.2f} s simulated")  # fmt: skip
+    live = _start_live(run_id, data, scenario_path, options.live, say) if options.live is not None else None
+    try:
+        return _launch(plan, say, progress, live)
+    finally:
+        if live is not None:
+            live.stop()  # idempotent: already stopped after a run that got as far as its summary
+
+
+def _start_live(run_id: str, data: dict[str, Any], scenario_path: Path, options: Any,
+                say: Callable[[str], None]) -> Any:  # fmt: skip
+    """The live view's process, listening (its URL said); a port it cannot take is bad input."""
+    from coloco.deploy.foxglove.live import LiveServer
+
+    live = LiveServer(run_id, data, str(scenario_path), options)
+    try:
+        live.start()
+    except RuntimeError as exc:
+        raise ConfigError("coloco launch", "--live", f"cannot serve the live view on {options.host}:{options.port}: "
+                          f"{exc}") from None
+    say(f"live view on {live.url}: in Foxglove, Open connection → Foxglove WebSocket → {live.url}")
+    return live
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """One launch's validated inputs."""
+
+    scenario_path: Path
+    options: LaunchOptions
+    scenario: Scenario
+    data: dict[str, Any]
+    profile: Any
+    run_id: str
+    out: Path
+    metadata: dict[str, str]
+    max_ticks: int
+
+
+def _launch(plan: _Plan, say: Callable[[str], None], progress: Callable[[str], None] | None,
+            live: Any) -> tuple[dict[str, Any], Path]:  # fmt: skip
+    options, scenario, run_id, out, metadata, max_ticks = (plan.options, plan.scenario, plan.run_id, plan.out,
+                                                           plan.metadata, plan.max_ticks)  # fmt: skip
+    profile, log_path = plan.profile, out / "log.mcap"
+    out.mkdir(parents=True, exist_ok=True)
     wall0 = time.perf_counter()
     ticker = _Ticker(scenario, max_ticks, say) if progress is not None else None
     if options.transport == "memory":
-        result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks, ticker)
+        result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks, ticker, live)
     else:
+        recorder = RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata})
         try:
             result = run_processes(
                 run_id,
-                role_specs(data, str(scenario_path)),
+                role_specs(plan.data, str(plan.scenario_path)),
                 links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
-                recorder=RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata}),
+                recorder=live.recorder(recorder) if live is not None else recorder,
                 max_ticks=max_ticks,
                 progress=ticker,
             )
@@ -123,6 +171,9 @@ def launch(scenario_path: Path, options: LaunchOptions,
     if result.ticks == 0:
         keep_metadata_log(log_path, metadata)
     summary = _summary(scenario, result, log_path, wall)
+    if live is not None:
+        failure = summary.get("failure")
+        summary["live"] = {"url": live.url, **live.stop(failure)}
     write_summary(out / "summary.json", summary)
     if summary.get("log_readable") and result.ticks:
         _write_figures(scenario, log_path, out, options.plots)
@@ -197,8 +248,10 @@ class _Ticker:
 
 
 def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, metadata: dict[str, str],
-                max_ticks: int, progress: Callable[[int], None] | None) -> RunResult:  # fmt: skip
+                max_ticks: int, progress: Callable[[int], None] | None, live: Any = None) -> RunResult:  # fmt: skip
     log = RunLog(log_path, metadata)
+    if live is not None:
+        log = live.recorder(log)
     try:
         bus = MemoryBus(run_id, build_roles(scenario), links=ProfileLinks(profile), recorder=log, progress=progress)
         return bus.run(max_ticks)

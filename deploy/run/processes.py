@@ -99,7 +99,7 @@ class _ChildArgs:
     parent_pid: int
 
 
-def _die_with_parent(parent_pid: int) -> None:
+def die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGTERM this process when its parent dies (no-op elsewhere)."""
     if not sys.platform.startswith("linux"):
         return
@@ -126,7 +126,7 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
 
 
 @contextlib.contextmanager
-def _spawning() -> Iterator[list[bool]]:
+def spawning() -> Iterator[list[bool]]:
     """Inside: SIGINT is blocked in this thread, so that a child spawned here starts with it blocked
     (the mask survives fork and exec) and sees no Ctrl-C until :func:`_child_main` ignores it — in a
     terminal, Ctrl-C reaches the whole process group, children included, and a Python still starting
@@ -147,14 +147,14 @@ def _spawning() -> Iterator[list[bool]]:
 def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection) -> None:
     """Entry point of a spawned child: build the participant, serve it, close the session.
 
-    The child starts with SIGINT blocked (:func:`_spawning`); it ignores SIGINT from here on: the
+    The child starts with SIGINT blocked (:func:`spawning`); it ignores SIGINT from here on: the
     launcher handles Ctrl-C and stops the run in order. SIGTERM (from the launcher, or the kernel
     when the launcher dies) unwinds: the role, the recorder's log and the session get closed.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # discards a Ctrl-C pending since the spawn
     signal.signal(signal.SIGTERM, _terminate)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    _die_with_parent(args.parent_pid)
+    die_with_parent(args.parent_pid)
     set_title(_title_name(args.kind, args.spec, args.index), args.run_id)  # `ps` tells the children apart
     built = None
     try:
@@ -252,7 +252,7 @@ class ProcessRun:
 
         A Ctrl-C meanwhile is held back until every child is spawned and watched, then stops the run
         through the conductor (:meth:`wait` reports it as interrupted during start-up)."""
-        with _spawning() as held:
+        with spawning() as held:
             self._start()
         if held[0]:
             if self.conductor is None:

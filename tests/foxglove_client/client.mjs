@@ -4,7 +4,8 @@
 // advertised (protobufjs with the advertised FileDescriptorSet; ajv with the advertised JSON
 // schema) and prints one JSON report on stdout.
 //
-// usage: node client.mjs ws://127.0.0.1:PORT TOPIC[,TOPIC...] SECONDS
+// usage: node client.mjs ws://127.0.0.1:PORT TOPIC[,TOPIC...] SECONDS (at most; it also reports when the server
+// closes the connection)
 import wsProtocol from "@foxglove/ws-protocol";
 import AjvModule from "ajv";
 import protobuf from "protobufjs";
@@ -85,7 +86,10 @@ client.on("message", ({ subscriptionId, data }) => {
 });
 ws.on("error", (e) => report.errors.push(`socket: ${e.message}`));
 
-setTimeout(() => {
+let reported = false;
+function finish() {
+  if (reported) return;
+  reported = true;
   for (const t of Object.values(report.topics)) {
     t.frames = Object.keys(t.frames).sort();
     t.entities = Object.keys(t.entities).sort();
@@ -93,4 +97,7 @@ setTimeout(() => {
   process.stdout.write(JSON.stringify(report) + "\n");
   client.close();
   process.exit(0);
-}, Number(seconds) * 1000);
+}
+// Report after SECONDS, or as soon as the server closes the connection (a live run that ended).
+ws.on("close", () => { report.closedByServer = !reported; finish(); });
+setTimeout(finish, Number(seconds) * 1000);

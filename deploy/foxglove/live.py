@@ -1,0 +1,261 @@
+# SPDX-License-Identifier: Apache-2.0
+"""``coloco launch SCENARIO --live [PORT]``: the run's scene served over Foxglove's WebSocket protocol while
+it runs, from a process of its own that is not a participant of the run.
+
+The recorder (:class:`~coloco.deploy.foxglove.feed.LiveFeed`) hands it what it records through a pipe,
+never waiting for it; this process decodes the messages, feeds them to the same
+:class:`~coloco.deploy.foxglove.scene.SceneBuilder` as ``coloco view`` and publishes the emissions on a
+``foxglove`` WebSocket server (127.0.0.1 unless told otherwise), which queues per client and drops
+for a slow one. Nothing in the lockstep waits for this process, for the server or for a viewer: a
+slow or absent viewer, or a slow live process, costs dropped scene messages (counted), never a tick.
+
+The launcher (:class:`LiveServer`) starts it before the run, learns the port it got, and stops it
+after the run (its failure, if any, shown as an event first); it dies with the launcher.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import multiprocessing.connection
+import os
+import signal
+import sys
+from dataclasses import dataclass
+from types import FrameType
+from typing import Any
+
+from coloco.deploy.foxglove.feed import LiveFeed
+from coloco.deploy.run.processes import RecorderSpec, die_with_parent, spawning
+from coloco.proctitle import set_title
+
+_SPAWN = multiprocessing.get_context("spawn")
+
+
+@dataclass(frozen=True)
+class LiveOptions:
+    """Where the live view listens and how densely it samples the run (simulated Hz)."""
+
+    host: str = "127.0.0.1"
+    port: int = 8765
+    scene_hz: float = 50.0
+    series_hz: float = 50.0
+    #: Most entries the recorder keeps waiting for this process (the oldest are dropped beyond).
+    queue: int = 20_000
+
+    @property
+    def period(self) -> int:
+        """Ticks between the per-tick messages forwarded whole (the finer of the two rates)."""
+        return max(1, round(1000 / max(self.scene_hz, self.series_hz)))
+
+
+@dataclass(frozen=True)
+class _LiveArgs:
+    run_id: str
+    scenario: dict[str, Any]
+    source: str
+    options: LiveOptions
+    parent_pid: int
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _live_main(args: _LiveArgs, feed: multiprocessing.connection.Connection,
+               control: multiprocessing.connection.Connection) -> None:  # fmt: skip
+    """Entry point of the live process: serve until the launcher says stop (or the launcher dies)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the launcher handles Ctrl-C and stops this process
+    signal.signal(signal.SIGTERM, _terminate)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    die_with_parent(args.parent_pid)
+    set_title("live", args.run_id)
+    try:
+        player = _LivePlayer(args)
+    except Exception as exc:  # the port is taken, the scenario cannot be drawn, …
+        control.send(("error", f"{type(exc).__name__}: {exc}"))
+        sys.exit(3)
+    control.send(("ready", player.port))
+    try:
+        player.serve(feed, control)
+    finally:
+        player.close()
+
+
+class _LivePlayer:
+    """The scene builder and the WebSocket server of one run (in the live process)."""
+
+    def __init__(self, args: _LiveArgs):
+        import foxglove
+        from foxglove.websocket import Capability
+
+        from coloco.deploy.config.scenario import parse_scenario
+        from coloco.deploy.foxglove.scene import STATIC_TOPICS, SceneBuilder
+        from coloco.deploy.foxglove.setup import setup_from_scenario
+        from coloco.deploy.foxglove.sink import ContextSink
+        from coloco.deploy.foxglove.view import SubscriptionWatch
+
+        o = args.options
+        self.static_topics = STATIC_TOPICS
+        self.builder = SceneBuilder(setup_from_scenario(parse_scenario(args.scenario, args.source), o.scene_hz,
+                                                        o.series_hz))  # fmt: skip
+        self.context = foxglove.Context()
+        self.sink = ContextSink(self.context)
+        self.watch = SubscriptionWatch()
+        self.server = foxglove.start_server(name=f"coloco live {args.run_id}", host=o.host, port=o.port,
+                                            capabilities=[Capability.Time], server_listener=self.watch,
+                                            context=self.context)  # fmt: skip
+        self.static = self.builder.static()
+        self.received = 0  # messages and fates from the feed
+        self.undecodable = 0
+        self.upstream: dict[str, int] = {}
+        self._time = -1
+        for e in self.static:
+            self.sink.emit(e)
+
+    @property
+    def port(self) -> int:
+        return int(self.server.port)
+
+    def serve(self, feed: multiprocessing.connection.Connection,
+              control: multiprocessing.connection.Connection) -> None:  # fmt: skip
+        waiting: list[Any] = [feed, control]
+        while True:
+            for ready in multiprocessing.connection.wait(waiting, 0.05):
+                if ready is control:
+                    try:
+                        request = control.recv()
+                    except EOFError:  # the launcher is gone
+                        return
+                    self._stop(request)
+                    control.send(("stats", self.stats()))
+                    return
+                try:
+                    batch = feed.recv()
+                except EOFError:  # the recorder closed its end (or died)
+                    waiting.remove(feed)
+                    continue
+                for item in batch:
+                    self._take(item)
+            self._static_if_wanted()
+
+    def _take(self, item: tuple[Any, ...]) -> None:
+        from coloco.bus.envelope import DecodeError, Envelope
+
+        kind = item[0]
+        self.received += kind != "end"
+        if kind == "m":
+            try:
+                env = Envelope.decode(item[1])
+            except DecodeError:
+                self.undecodable += 1
+                return
+            self._emit(env.tick, self.builder.on_envelope(env, item[2]))
+        elif kind == "f":
+            _, sender, key, tick, deliveries = item
+            self._emit(tick, self.builder.on_fates(key, tick, sender, deliveries))
+        elif kind == "end":
+            self.upstream = dict(item[1])
+            self._emit(self._time, self.builder.finish())
+
+    def _emit(self, tick: int, emissions: list[Any]) -> None:
+        if tick > self._time:
+            self._time = tick
+            self.server.broadcast_time(tick * 1_000_000)
+        for e in emissions:
+            self.sink.emit(e)
+
+    def _stop(self, request: tuple[Any, ...]) -> None:
+        """The launcher's stop: ``("stop", failure)`` with the run's failure (role, tick, reason) or None."""
+        failure = request[1] if len(request) > 1 else None
+        if failure:
+            tick = max(int(failure.get("tick", 0)), 0)
+            self._emit(tick, self.builder.on_event(tick, "failure", {"role": failure.get("role", ""),
+                                                                      "reason": failure.get("reason", "")}))
+        self._emit(self._time, self.builder.finish())
+
+    def _static_if_wanted(self) -> None:
+        if self.watch.static_wanted.is_set():
+            self.watch.static_wanted.clear()
+            for e in self.static:
+                self.sink.emit(e)
+
+    def stats(self) -> dict[str, Any]:
+        return {"received": self.received, "undecodable": self.undecodable, "emitted": self.sink.count,
+                "subscribed_topics": sorted(self.watch.subscribed), **self.upstream}
+
+    def close(self) -> None:
+        self.server.stop()
+        self.sink.close()
+
+
+class LiveServer:
+    """The launcher's handle on the live process: :meth:`start` (returns the port), :meth:`recorder`,
+    :meth:`stop` (returns its figures). ``scenario`` is the parsed scenario mapping (picklable)."""
+
+    def __init__(self, run_id: str, scenario: dict[str, Any], source: str, options: LiveOptions):
+        self.run_id = run_id
+        self.options = options
+        self._args = _LiveArgs(run_id, scenario, source, options, os.getpid())
+        self._feed_reader, self.feed = _SPAWN.Pipe(duplex=False)
+        self._control, self._child_control = _SPAWN.Pipe(duplex=True)
+        self.process: multiprocessing.process.BaseProcess | None = None
+        self.port: int | None = None
+
+    @property
+    def url(self) -> str:
+        return f"ws://{self.options.host}:{self.port}"
+
+    def start(self, timeout: float = 120.0) -> int:
+        """Spawn the live process and wait until its server listens; its port. Raises RuntimeError with the
+        process's reason if it could not serve (e.g. the port is taken)."""
+        with spawning():
+            self.process = _SPAWN.Process(target=_live_main, args=(self._args, self._feed_reader, self._child_control),
+                                          name="coloco-live", daemon=True)  # fmt: skip
+            self.process.start()
+        self._feed_reader.close()
+        self._child_control.close()
+        if not self._control.poll(timeout):
+            self.stop()
+            raise RuntimeError(f"the live view did not start within {timeout:g} s")
+        try:
+            kind, value = self._control.recv()
+        except EOFError:
+            self.stop()
+            raise RuntimeError(f"the live view process exited ({self.process.exitcode})") from None
+        if kind != "ready":
+            self.stop()
+            raise RuntimeError(str(value))
+        self.port = int(value)
+        return self.port
+
+    def recorder(self, inner: Any) -> Any:
+        """A recorder spec (or, given a recorder, a recorder) that logs through ``inner`` and feeds this view."""
+        kwargs = {"inner": inner, "feed": self.feed, "period": self.options.period, "queue": self.options.queue}
+        if isinstance(inner, RecorderSpec):
+            return RecorderSpec("coloco.deploy.foxglove.feed:LiveFeed", kwargs)
+        return LiveFeed(**kwargs)
+
+    def stop(self, failure: dict[str, Any] | None = None, timeout: float = 5.0) -> dict[str, Any]:
+        """Show ``failure`` (the run's, if any), stop the process and reap it; the figures it reported
+        (empty if it could not)."""
+        stats: dict[str, Any] = {}
+        proc = self.process
+        if proc is not None and proc.is_alive():
+            with contextlib.suppress(OSError, EOFError, BrokenPipeError):
+                self._control.send(("stop", failure))
+                if self._control.poll(timeout):
+                    kind, value = self._control.recv()
+                    if kind == "stats":
+                        stats = dict(value)
+        if proc is not None:
+            proc.join(timeout)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join(2.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+        for conn in (self._control, self.feed):
+            conn.close()
+        return stats
