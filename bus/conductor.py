@@ -22,7 +22,7 @@ import queue
 import signal
 import time
 from array import array
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Any
 
@@ -93,6 +93,8 @@ class Conductor:
         describe: names launch index ``i`` before its participant has joined (e.g. its factory).
         direct: grants peer to peer (True) or relayed by the conductor in gos 1, 2, … (False); None:
             peer to peer for at most :data:`DIRECT_MAX_ROLES` roles.
+        remote: launch indices served from other hosts: once every other participant has joined, they
+            get ``timeouts.remote_s`` (if set) to join.
     """
 
     def __init__(
@@ -106,6 +108,7 @@ class Conductor:
         describe: Callable[[int], str] = lambda i: f"process #{i}",
         progress: Callable[[int], None] | None = None,
         direct: bool | None = None,
+        remote: Collection[int] = (),
     ):
         if recorder_lag < 1:
             raise ValueError("recorder_lag must be >= 1")
@@ -119,6 +122,7 @@ class Conductor:
         self.describe = describe
         self.progress = progress  # called with the number of ticks done after every tick
         self.direct = direct
+        self.remote = frozenset(remote)
         self._relayed: list[tuple[str, bytes]] = []  # grants not relayed yet
         self._relaying = False
         self.q: queue.SimpleQueue[tuple[int, Any, Any]] = queue.SimpleQueue()
@@ -349,11 +353,17 @@ class Conductor:
 
     def _join(self) -> None:
         deadline = time.monotonic() + self.timeouts.startup_s
+        within = f"within {self.timeouts.startup_s:g} s"
+        waiting_remote = self.remote and self.timeouts.remote_s is not None
         while len(self.members) < self.expected:
-            if not self._pump(deadline):
+            if waiting_remote and all(i in self.by_index for i in range(self.expected) if i not in self.remote):
+                waiting_remote = False  # every local participant is in: the remote ones get remote_s from now
+                deadline = time.monotonic() + float(self.timeouts.remote_s or 0.0)
+                within = f"within {self.timeouts.remote_s:g} s of the others"
+            if not self._pump(deadline):  # every hello is an event: the check above runs after each
                 absent = [self.describe(i) for i in range(self.expected) if i not in self.by_index] or ["?"]
-                raise self._fail(absent[0], f"{len(absent)} of {self.expected} participants did not join within "
-                                            f"{self.timeouts.startup_s:g} s ({', '.join(absent)})")
+                raise self._fail(absent[0], f"{len(absent)} of {self.expected} participants did not join {within} "
+                                            f"({', '.join(absent)})")
         if not self.roles:
             raise self._fail("", "no role joined the run")
 

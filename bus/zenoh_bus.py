@@ -79,6 +79,9 @@ class Timeouts:
         shutdown_s: from the stop until every participant has said bye (and the log is closed).
         kill_grace_s: between SIGTERM and SIGKILL for processes that do not exit.
         run_s: longest wall time of the ticking phase (None: no limit).
+        remote_s: with participants served from other hosts, how long the conductor waits for them once
+            every local one has joined (None: ``startup_s`` covers all); ``startup_s`` must cover both, as
+            every participant waits that long for the run to start.
     """
 
     startup_s: float = 60.0
@@ -86,6 +89,7 @@ class Timeouts:
     shutdown_s: float = 10.0
     kill_grace_s: float = 2.0
     run_s: float | None = None
+    remote_s: float | None = None
 
 
 #: The defaults, as a module-level value (usable as a parameter default).

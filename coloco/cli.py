@@ -33,13 +33,14 @@ def command_modules() -> tuple[ModuleType, ...]:
         cmd_reduced,
         cmd_render,
         cmd_replay,
+        cmd_serve,
         cmd_study,
         cmd_sweep,
         cmd_view,
     )
 
-    return (cmd_reduced, cmd_launch, cmd_replay, cmd_full, cmd_plot, cmd_render, cmd_log, cmd_view, cmd_sweep,
-            cmd_study)  # fmt: skip
+    return (cmd_reduced, cmd_launch, cmd_serve, cmd_replay, cmd_full, cmd_plot, cmd_render, cmd_log, cmd_view,
+            cmd_sweep, cmd_study)  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -36,7 +36,40 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "ws://127.0.0.1:PORT (default port 8765; 0 = any free port); the run never waits for it")
     p.add_argument("--live-host", default="127.0.0.1",
                    help="address the live view listens on (default 127.0.0.1: this machine only)")
+    p.add_argument("--listen", default=None, metavar="ENDPOINT",
+                   help="where the run's Zenoh hub listens, e.g. tcp/127.0.0.1:7447 (default: a free port on "
+                   "127.0.0.1); roles on other hosts connect there")
+    p.add_argument("--remote", action="append", default=[], metavar="ROLE",
+                   help="a role served from another host with `coloco serve ROLE --connect … --run RUN_ID` instead "
+                   "of started here (repeatable; needs --listen)")
+    p.add_argument("--remote-timeout", type=float, default=120.0, metavar="S",
+                   help="how long to wait for the remote roles once the local ones have joined, s (default 120)")
+    p.add_argument("--zenoh-config", type=Path, default=None, metavar="HUB.yaml",
+                   help="hub-side Zenoh settings file (deploy/multihost/hub-*.yaml: listen endpoints, TLS, ACL); "
+                   "--listen overrides its listen/endpoints")
+    p.add_argument("--run-id", default=None, help="the run id (default: <scenario name>-<UTC time>-<random>)")
     p.set_defaults(func=main)
+
+
+def _endpoints(args: argparse.Namespace) -> Any:
+    """The hub's endpoints from --zenoh-config and --listen (None: coloco's loopback default)."""
+    if args.zenoh_config is None and args.listen is None:
+        return None
+    import dataclasses
+
+    from coloco.bus.zenoh_config import ZenohEndpoints
+    from coloco.bus.zenoh_files import endpoints_from_files
+    from coloco.errors import ConfigError
+
+    endpoints = endpoints_from_files(hub=args.zenoh_config) if args.zenoh_config else ZenohEndpoints()
+    if args.listen is not None:
+        proto, _, address = args.listen.partition("/")
+        host, _, port = address.rpartition(":")
+        if not proto or not host or not port.isdigit():
+            raise ConfigError("coloco launch", "--listen", f"{args.listen!r}: expected PROTOCOL/HOST:PORT, e.g. "
+                              "tcp/127.0.0.1:7447")  # fmt: skip
+        endpoints = dataclasses.replace(endpoints, hub_listen=(args.listen,))
+    return endpoints
 
 
 def _live_options(args: argparse.Namespace) -> Any:
@@ -59,6 +92,10 @@ def main(args: argparse.Namespace) -> int:
         seed=args.seed,
         plots=not args.no_plots,
         live=_live_options(args),
+        endpoints=_endpoints(args),
+        remote=tuple(args.remote),
+        remote_timeout_s=args.remote_timeout,
+        run_id=args.run_id,
     )
 
     tty = sys.stderr.isatty()

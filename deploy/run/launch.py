@@ -12,7 +12,9 @@ built) still leaves a closed log holding the run's metadata, and a summary sayin
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
+import re
 import secrets
 import sys
 import time
@@ -30,7 +32,9 @@ from coloco.bus.log_reader import inspect, repair
 from coloco.bus.mcap_log import RunLog, collect_metadata
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
-from coloco.deploy.assemble import build_roles, full_order, timing, total_ticks
+from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts
+from coloco.bus.zenoh_config import ZenohEndpoints
+from coloco.deploy.assemble import build_roles, full_order, role_names, timing, total_ticks
 from coloco.deploy.config.scenario import Scenario, load_scenario, network_profile_path
 from coloco.deploy.config.schema import load_yaml
 from coloco.deploy.records.log_record import fullorder_from_log, record_from_log
@@ -38,12 +42,14 @@ from coloco.deploy.records.plots import plot_paths
 from coloco.deploy.records.trajectory import summarize, write_summary, write_trajectory_csv
 from coloco.deploy.run.cosim import role_specs
 from coloco.deploy.run.processes import LinksSpec, RecorderSpec, run_processes
+from coloco.deploy.run.remote import role_setup
 from coloco.errors import ConfigError
 from coloco.models.timing import TICK_S
 from coloco.outputs import check_out_dir
 from coloco.supervisor.event_planner import summarize_events
 
 Transport = Literal["processes", "memory"]
+_RUN_ID = re.compile(r"[A-Za-z0-9_-]+")
 
 
 @dataclass(frozen=True)
@@ -60,6 +66,15 @@ class LaunchOptions:
     #: Serve the scene live over Foxglove's WebSocket protocol (``--live``): a
     #: :class:`~coloco.deploy.foxglove.live.LiveOptions`, or None.
     live: Any = None
+    #: Where the hub listens and what it connects to (``--listen``, ``--zenoh-config``); None: a free
+    #: loopback port.
+    endpoints: ZenohEndpoints | None = None
+    #: Roles served from other hosts (``--remote``, ``coloco serve``): the launcher waits for them instead.
+    remote: tuple[str, ...] = ()
+    #: How long the launcher waits for every participant to join when roles are remote, s.
+    remote_timeout_s: float = 120.0
+    #: The run id (``--run-id``); None: ``<scenario name>-<UTC time>-<random>``.
+    run_id: str | None = None
 
 
 def new_run_id(name: str) -> str:
@@ -89,7 +104,8 @@ def launch(scenario_path: Path, options: LaunchOptions,
     scenario = load_scenario(scenario_path)
     data = load_yaml(scenario_path)
     profile, profile_source = resolve_profile(scenario, options)
-    run_id = new_run_id(scenario.name)
+    _check_remote(scenario, options)
+    run_id = options.run_id or new_run_id(scenario.name)
     out = options.out or options.runs_dir / run_id
     metadata = collect_metadata(
         run_id,
@@ -110,6 +126,24 @@ def launch(scenario_path: Path, options: LaunchOptions,
     finally:
         if live is not None:
             live.stop()  # idempotent: already stopped after a run that got as far as its summary
+
+
+def _check_remote(scenario: Scenario, options: LaunchOptions) -> None:
+    """``--remote``/``--run-id`` that cannot work are bad input, named before anything starts."""
+    if options.run_id is not None and not _RUN_ID.fullmatch(options.run_id):
+        raise ConfigError("coloco launch", "--run-id", f"{options.run_id!r}: use letters, digits, '-' and '_' only")
+    if not options.remote:
+        return
+    if options.transport == "memory":
+        raise ConfigError("coloco launch", "--remote", "roles on other hosts need processes, not --in-process")
+    if options.endpoints is None or not options.endpoints.hub_listen:
+        raise ConfigError("coloco launch", "--remote", "needs --listen (or a --zenoh-config with listen/endpoints): "
+                          "the address the remote roles connect to")  # fmt: skip
+    names = role_names(scenario)
+    unknown = [r for r in options.remote if r not in names]
+    if unknown:
+        raise ConfigError("coloco launch", "--remote", f"{', '.join(unknown)}: not a role of this scenario (roles: "
+                          f"{', '.join(names)})")  # fmt: skip
 
 
 def _start_live(run_id: str, data: dict[str, Any], scenario_path: Path, options: Any,
@@ -154,14 +188,20 @@ def _launch(plan: _Plan, say: Callable[[str], None], progress: Callable[[str], N
         result = _run_memory(run_id, scenario, profile, log_path, metadata, max_ticks, ticker, live)
     else:
         recorder = RecorderSpec("coloco.bus.mcap_log:RunLog", {"path": str(log_path), "metadata": metadata})
+        specs = role_specs(plan.data, str(plan.scenario_path))
+        remote, setups, timeouts = _remote_roles(plan, specs, say)
         try:
             result = run_processes(
                 run_id,
-                role_specs(plan.data, str(plan.scenario_path)),
+                specs,
                 links=LinksSpec("coloco.bus.links:ProfileLinks", {"profile": profile}),
                 recorder=live.recorder(recorder) if live is not None else recorder,
                 max_ticks=max_ticks,
+                timeouts=timeouts,
+                endpoints=options.endpoints,
                 progress=ticker,
+                remote=remote,
+                remote_setups=setups,
             )
         except KeyboardInterrupt:  # before run_processes could hold Ctrl-C back: nothing was started
             result = RunResult(run_id, failure=RunFailure("", 0, f"{INTERRUPTED_AT_STARTUP} (no process started)"))
@@ -171,13 +211,40 @@ def _launch(plan: _Plan, say: Callable[[str], None], progress: Callable[[str], N
     if result.ticks == 0:
         keep_metadata_log(log_path, metadata)
     summary = _summary(scenario, result, log_path, wall)
+    failure = summary.get("failure")
+    if failure is not None and failure["role"] in options.remote and result.ticks == 0:
+        failure["reason"] += f"; start it on its host: {serve_command(failure['role'], plan)}"
     if live is not None:
-        failure = summary.get("failure")
         summary["live"] = {"url": live.url, **live.stop(failure)}
     write_summary(out / "summary.json", summary)
     if summary.get("log_readable") and result.ticks:
         _write_figures(scenario, log_path, out, options.plots)
     return summary, out
+
+
+def serve_command(role: str, plan: _Plan) -> str:
+    """The command a role host runs to serve ``role`` in this run."""
+    endpoints = plan.options.endpoints or ZenohEndpoints()
+    connect = endpoints.role_connect(endpoints.hub_listen)
+    return f"coloco serve {role} --connect {connect[0] if connect else '?'} --run {plan.run_id}"
+
+
+def _remote_roles(plan: _Plan, specs: list[Any], say: Callable[[str], None]
+                  ) -> tuple[set[int], dict[str, dict[str, Any]], Timeouts]:  # fmt: skip
+    """The launch indices of the remote roles, their setups, and the run's timeouts (a longer start-up when
+    roles come from elsewhere); says what to run on each role host."""
+    remote = plan.options.remote
+    if not remote:
+        return set(), {}, DEFAULT_TIMEOUTS
+    wait = plan.options.remote_timeout_s  # once the local participants are in; everyone waits for both
+    timeouts = dataclasses.replace(DEFAULT_TIMEOUTS, startup_s=DEFAULT_TIMEOUTS.startup_s + wait, remote_s=wait)
+    index = {spec.kwargs["name"]: i for i, spec in enumerate(specs)}
+    profile = plan.profile.to_dict()
+    setups = {name: role_setup(index[name], plan.data, str(plan.scenario_path), profile, timeouts) for name in remote}
+    for name in remote:
+        say(f"waiting up to {wait:g} s for {name} from another host; there run: "
+            f"{serve_command(name, plan)}")
+    return {index[name] for name in remote}, setups, timeouts
 
 
 def keep_metadata_log(log_path: Path, metadata: dict[str, str]) -> None:

@@ -196,6 +196,8 @@ class ProcessRun:
         progress: called with the ticks done after every tick (in the conductor's thread).
         remote: launch indices served from other hosts (:func:`serve_remote`), not spawned here; the
             conductor waits for their hello and watches them by their liveliness token and the barrier.
+        remote_setups: role name → what ``coloco serve`` asks for (:func:`~coloco.deploy.run.remote.role_setup`),
+            answered on the hub session while the run lasts (:class:`~coloco.deploy.run.remote.SetupResponder`).
     """
 
     def __init__(
@@ -210,8 +212,11 @@ class ProcessRun:
         recorder_lag: int = DEFAULT_RECORDER_LAG,
         progress: Callable[[int], None] | None = None,
         remote: Collection[int] = (),
+        remote_setups: Mapping[str, Mapping[str, Any]] | None = None,
     ):
         self.run_id = run_id
+        self.remote_setups = dict(remote_setups or {})
+        self._responder: Any = None
         self.progress = progress
         self.remote = frozenset(remote)
         self.role_specs = list(roles)
@@ -244,7 +249,11 @@ class ProcessRun:
         return {i: p.pid for i, p in self.processes.items() if p.pid is not None}
 
     def _describe(self, index: int) -> str:
+        """A participant before it joined: its role name when its spec gives one, else its kind, index and factory."""
         kind, spec = self.specs[index]
+        name = spec.kwargs.get("name") if kind == "role" else None
+        if isinstance(name, str) and name:
+            return name
         return f"{kind} process #{index} ({spec.factory})"
 
     def start(self) -> None:
@@ -262,9 +271,13 @@ class ProcessRun:
     def _start(self) -> None:
         self._session, listen = open_hub(self.endpoints)
         self.hub_endpoints = listen
+        if self.remote_setups:
+            from coloco.deploy.run.remote import SetupResponder
+
+            self._responder = SetupResponder(self._session, self.run_id, self.remote_setups)
         specs = self.specs
         self.conductor = Conductor(self._session, self.run_id, len(specs), self.max_ticks, self.timeouts,
-                                   self.recorder_lag, self._describe, self.progress)
+                                   self.recorder_lag, self._describe, self.progress, remote=self.remote)
         connect = self.endpoints.role_connect(listen)
         overrides = self.endpoints.client_session_overrides()
         readers: dict[int, multiprocessing.connection.Connection] = {}
@@ -385,6 +398,8 @@ class ProcessRun:
             self._watcher.join(5.0)
         if self.conductor is not None:
             self.conductor.close()
+        if self._responder is not None:
+            self._responder.close()
         if self._session is not None:
             self._session.close()
             self._session = None
@@ -430,10 +445,14 @@ def run_processes(
     endpoints: ZenohEndpoints | None = None,
     recorder_lag: int = DEFAULT_RECORDER_LAG,
     progress: Callable[[int], None] | None = None,
+    remote: Collection[int] = (),
+    remote_setups: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> RunResult:
-    """Run the roles, one process each, in lockstep over Zenoh; the run's result (never raises on a failed
-    run). ``progress(ticks_done)`` is called in this process after every tick."""
-    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag, progress) as run:
+    """Run the roles, one process each (but ``remote``'s, served from elsewhere), in lockstep over Zenoh; the
+    run's result (never raises on a failed run). ``progress(ticks_done)`` is called in this process after every
+    tick."""
+    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag, progress, remote,
+                    remote_setups) as run:
         try:
             run.start()
         except KeyboardInterrupt:  # before the hub was up: no process to stop yet

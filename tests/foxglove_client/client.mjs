@@ -16,7 +16,7 @@ const { FoxgloveClient } = wsProtocol;
 const Ajv = AjvModule.default ?? AjvModule;
 
 const [url, topicList, seconds] = process.argv.slice(2);
-const wanted = new Set(topicList.split(","));
+const wanted = new Set(topicList.split(",")); // "ALL": every advertised channel
 const report = { url, subprotocol: null, server: null, capabilities: [], advertised: {}, topics: {}, times: 0,
                  lastTime: null, errors: [] };
 const decoders = new Map(); // subscription id -> { topic, decode }
@@ -61,7 +61,7 @@ client.on("time", (event) => { report.times += 1; report.lastTime = Number(event
 client.on("advertise", (channels) => {
   for (const channel of channels) {
     report.advertised[channel.topic] = { schemaName: channel.schemaName, encoding: channel.encoding };
-    if (!wanted.has(channel.topic)) continue;
+    if (!wanted.has("ALL") && !wanted.has(channel.topic)) continue;
     try {
       const decode = decoderFor(channel);
       report.topics[channel.topic] = { schemaName: channel.schemaName, encoding: channel.encoding, received: 0,
