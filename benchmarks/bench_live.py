@@ -58,6 +58,8 @@ def one_run(path: Path, out: Path, mode: str) -> dict:
     proc.wait()
     for c in clients:
         c.join(60)
+    if not (out / "summary.json").exists():
+        sys.exit(f"{mode}: the launch wrote no summary (exit status {proc.returncode})")
     summary = json.loads((out / "summary.json").read_text())
     live = summary.get("live", {})
     received = sum(t.get("received", 0) for t in report.get("topics", {}).values())
