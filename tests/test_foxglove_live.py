@@ -127,6 +127,7 @@ def test_the_feed_sends_per_tick_messages_whole_only_at_sampled_ticks() -> None:
     feed = LiveFeed(_Log(), writer, period=20)
     for tick in range(40):
         feed.record_sent(_envelope(tick), b"raw", {"agent/1": [tick + 1]})
+        feed.record_sent(_envelope(tick, "diag/agent/1"), b"diag", {})  # log only: whole at samples, else nothing
     feed.record_sent(_envelope(7, "plan/supervisor"), b"plan", {"agent/1": [9]})
     feed.close()
     items = []
@@ -135,6 +136,8 @@ def test_the_feed_sends_per_tick_messages_whole_only_at_sampled_ticks() -> None:
         if items[-1][0] == "end":
             break
     whole = [i for i in items if i[0] == "m"]
-    assert [i[1] for i in whole] == [b"raw", b"raw", b"plan"]  # ticks 0 and 20, and the plan
-    assert sum(i[0] == "f" for i in items) == 38 and items[-1] == ("end", {"forwarded": 41, "dropped": 0,
-                                                                          "fates_only": 38})
+    assert [i[1] for i in whole] == [b"raw", b"diag", b"raw", b"diag", b"plan"]  # ticks 0 and 20, and the plan
+    end = items[-1][1]
+    assert sum(i[0] == "f" for i in items) == 38 and items[-1][0] == "end"
+    assert (end["forwarded"], end["dropped"], end["fates_only"], end["skipped"]) == (43, 0, 38, 38)
+    assert end["feed_cpu_s"] >= 0.0

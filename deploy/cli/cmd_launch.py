@@ -171,7 +171,8 @@ def format_launch_summary(s: dict[str, Any], out: Path) -> str:
     if "live" in s:
         lv = s["live"]
         lines.append(f"  live view {lv['url']}: {lv.get('forwarded', '?')} entries forwarded, "
-                     f"{lv.get('dropped', '?')} dropped (queue full), {lv.get('emitted', '?')} Foxglove messages")
+                     f"{lv.get('dropped', '?')} dropped (queue full), {lv.get('emitted', '?')} Foxglove messages, "
+                     f"{lv.get('cpu_s', '?')} s CPU")
     if not s.get("log_readable", True):
         lines.append(f"  log unreadable: {s.get('log_error')}")
     files = sorted(p.name for p in out.iterdir()) if out.is_dir() else []

@@ -10,7 +10,8 @@ Foxglove SDK, so the recorder process stays as light as without ``--live``.
 
 Messages sent every tick (``state/``, ``cmd/``, ``diag/``, ``truth/``: 1 kHz) are forwarded whole only
 at every ``period``-th tick — the scene and its series are sampled at that rate anyway — and otherwise
-as their fates alone (sender, key, tick, deliveries) so that the live link counters stay exact.
+as their fates alone (sender, key, tick, deliveries) so that the live link counters stay exact (or not
+at all when they have no receiver: ``diag/`` and ``truth/`` go to the log only).
 Everything else (plans, COM reports, planner events, the world's status) is forwarded whole.
 """
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import collections
 import threading
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -57,6 +59,8 @@ class LiveFeed:
         self.forwarded = 0
         self.dropped = 0
         self.fates_only = 0
+        self.skipped = 0
+        self.cpu_s = 0.0  # the forwarding thread's CPU time, s
         self._thread = threading.Thread(target=self._forward, daemon=True, name="coloco-live-feed")
         self._thread.start()
 
@@ -64,6 +68,9 @@ class LiveFeed:
     def record_sent(self, envelope: Envelope, raw: bytes, deliveries: dict[str, list[int]]) -> None:
         self.inner.record_sent(envelope, raw, deliveries)
         if envelope.key.startswith(EVERY_TICK_PREFIXES) and envelope.tick % self.period:
+            if not deliveries:  # a log-only message (diag/, truth/) between samples: nothing to show
+                self.skipped += 1
+                return
             self.fates_only += 1
             self._put(("f", envelope.sender, envelope.key, envelope.tick, deliveries))
         else:
@@ -103,10 +110,13 @@ class LiveFeed:
             self._queue.append(item)
 
     def stats(self) -> dict[str, int]:
-        return {"forwarded": self.forwarded, "dropped": self.dropped, "fates_only": self.fates_only}
+        return {"forwarded": self.forwarded, "dropped": self.dropped, "fates_only": self.fates_only,
+                "skipped": self.skipped, "feed_cpu_s": round(self.cpu_s, 3)}
 
     def _forward(self) -> None:
+        cpu0 = time.thread_time()
         while True:
+            self.cpu_s = time.thread_time() - cpu0
             self._wake.wait(BATCH_S)
             self._wake.clear()
             with self._lock:

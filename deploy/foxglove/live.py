@@ -21,6 +21,7 @@ import multiprocessing.connection
 import os
 import signal
 import sys
+import time
 from dataclasses import dataclass
 from types import FrameType
 from typing import Any
@@ -30,6 +31,9 @@ from coloco.deploy.run.processes import RecorderSpec, die_with_parent, spawning
 from coloco.proctitle import set_title
 
 _SPAWN = multiprocessing.get_context("spawn")
+#: The live process's niceness increment: the run's processes go first when the cores are busy (the feed's
+#: queue absorbs the lag, and drops beyond).
+LIVE_NICE = 10
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,8 @@ def _live_main(args: _LiveArgs, feed: multiprocessing.connection.Connection,
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     die_with_parent(args.parent_pid)
     set_title("live", args.run_id)
+    with contextlib.suppress(OSError):  # below the run's processes: on a busy machine the view yields the CPU
+        os.nice(LIVE_NICE)
     try:
         player = _LivePlayer(args)
     except Exception as exc:  # the port is taken, the scenario cannot be drawn, …
@@ -112,6 +118,7 @@ class _LivePlayer:
         self._time = -1
         for e in self.static:
             self.sink.emit(e)
+        self._cpu0 = time.process_time()  # CPU while serving the run (start-up excluded), s
 
     @property
     def port(self) -> int:
@@ -182,7 +189,8 @@ class _LivePlayer:
 
     def stats(self) -> dict[str, Any]:
         return {"received": self.received, "undecodable": self.undecodable, "emitted": self.sink.count,
-                "subscribed_topics": sorted(self.watch.subscribed), **self.upstream}
+                "subscribed_topics": sorted(self.watch.subscribed), "cpu_s": round(time.process_time() - self._cpu0, 3),
+                **self.upstream}
 
     def close(self) -> None:
         self.server.stop()

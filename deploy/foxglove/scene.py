@@ -89,6 +89,8 @@ class SceneBuilder:
         self._joints = setup.robot.description.joint_names if setup.robot else ()
         self._frames = 0
         self._last_sample: dict[str, int] = {}  # series topic -> tick of its last sample
+        self._fk: dict[int, dict[str, Array]] = {}  # agent -> link frame positions of its last q (one FK per q)
+        self._sample_seen = -1  # the gait sample index _domains last looked at
 
     # -- what is always there -------------------------------------------------------------------
     def static(self, tick: int = 0) -> list[Emission]:
@@ -157,6 +159,7 @@ class SceneBuilder:
     # -- handlers -------------------------------------------------------------------------------
     def _full_state(self, key: str, tick: int, m: FullState) -> list[Emission]:
         self._q[m.agent] = np.asarray(m.q, float)
+        self._fk.pop(m.agent, None)
         robot = self.setup.robot
         if robot is None or tick % self.setup.scene_period:
             return []
@@ -180,7 +183,7 @@ class SceneBuilder:
         out += self._coms(tick, coms)
         robot = s.robot
         if robot is not None and s.bars and len(self._q) == n:
-            ees = [robot.frame_positions(self._q[i + 1])[robot.description.ee_frame] for i in range(n)]
+            ees = [self._link_frames(i + 1)[robot.description.ee_frame] for i in range(n)]
             bars = [ws.bar_entity(k, tick, np.array([ees[a], ees[b]]), float(magnitudes[k]) if k < len(magnitudes)
                                   else 0.0, s.bar_full_scale) for k, (a, b) in enumerate(s.edges)]
             out.append(self._scene("/scene/bars", tick * NS_PER_TICK, bars))
@@ -223,7 +226,7 @@ class SceneBuilder:
             self._fallback[i] = None
         robot = self.setup.robot
         if robot is not None and tick % self.setup.scene_period == 0 and m.agent in self._q:
-            cop = _contact_cop(robot, self._q[m.agent], m.forces)
+            cop = _contact_cop(robot, self._link_frames(m.agent), m.forces)
             if cop is None:
                 self._cops.pop(m.agent, None)
             else:
@@ -281,10 +284,21 @@ class SceneBuilder:
                 ws.path_entity(i + 1, tick, path) for i, path in enumerate(self._paths)]))
         return out
 
+    def _link_frames(self, agent: int) -> dict[str, Array]:
+        """World positions of agent ``agent``'s link frames in its last configuration (m), computed once per state."""
+        frames = self._fk.get(agent)
+        if frames is None:
+            assert self.setup.robot is not None
+            frames = self._fk[agent] = self.setup.robot.frame_positions(self._q[agent])
+        return frames
+
     def _domains(self, tick: int) -> list[Emission]:
         """Support polygons when a domain starts (the gait's schedule, per agent)."""
         s = self.setup
         k = tick // s.sample_ticks
+        if k == self._sample_seen:  # domains start on sample boundaries: nothing new within a sample
+            return []
+        self._sample_seen = k
         out = []
         entities = []
         for i, gait in enumerate(s.team.agents):
@@ -353,13 +367,12 @@ class SceneBuilder:
                                                                     message=text, name=name))
 
 
-def _contact_cop(robot: RobotBody, q: Array, forces: Array) -> Array | None:
-    """The centre of pressure (3,) of the QP's foot forces (4 × xyz, N) at the contact points of
-    configuration ``q``: the normal-force-weighted mean; None when the feet carry less than 1 N."""
+def _contact_cop(robot: RobotBody, frames: Mapping[str, Array], forces: Array) -> Array | None:
+    """The centre of pressure (3,) of the QP's foot forces (4 × xyz, N) at the contact points of the link
+    frames ``frames`` (world, m): the normal-force-weighted mean; None when the feet carry less than 1 N."""
     fz = np.asarray(forces, float).reshape(4, 3)[:, 2]
     if fz.sum() < 1.0:
         return None
-    frames = robot.frame_positions(q)
     points = np.array([robot.description.contact_point(frames[f]) for f in robot.description.foot_frames])
     return (fz[:, None] * points).sum(axis=0) / fz.sum()
 
