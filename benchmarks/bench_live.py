@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import shutil
 import statistics
 import subprocess
@@ -46,6 +47,7 @@ def one_run(path: Path, out: Path, mode: str) -> dict:
     cmd = [sys.executable, "-m", "coloco", "launch", str(path), "--out", str(out), "--no-plots", "--quiet"]
     if mode != "off":
         cmd = [*cmd[:-1], "--live", "0"]  # not quiet: the URL is on stderr
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     report: dict = {}
     clients: list[threading.Thread] = []
@@ -56,6 +58,8 @@ def one_run(path: Path, out: Path, mode: str) -> dict:
             clients.append(threading.Thread(target=_client, args=(url, report), daemon=True))
             clients[-1].start()
     proc.wait()
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    run_cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)  # the launch and its children
     for c in clients:
         c.join(60)
     if not (out / "summary.json").exists():
@@ -64,7 +68,9 @@ def one_run(path: Path, out: Path, mode: str) -> dict:
     live = summary.get("live", {})
     received = sum(t.get("received", 0) for t in report.get("topics", {}).values())
     return {"rtf": summary["rtf"], "ticking_s": summary["ticking_wall_s"], "ok": summary["ok"],
-            "dropped": live.get("dropped"), "forwarded": live.get("forwarded"), "client_messages": received}
+            "dropped": live.get("dropped"), "forwarded": live.get("forwarded"), "client_messages": received,
+            "live_cpu_s": live.get("cpu_s"), "feed_cpu_s": live.get("feed_cpu_s"),
+            "run_cpu_s": run_cpu if mode != "live+client" else None}  # with a client: its CPU may be in it
 
 
 def main() -> None:
@@ -83,7 +89,8 @@ def main() -> None:
                 r = one_run(path, Path(tmp) / f"{mode}-{k}", mode)
                 runs[mode].append(r)
                 print(f"repeat {k + 1} {mode:<12} RTF {r['rtf']:.3f}  ticking {r['ticking_s']:.1f} s  "
-                      f"ok {r['ok']}  forwarded {r['forwarded']}  dropped {r['dropped']}  "
+                      f"ok {r['ok']}  forwarded {r['forwarded']}  dropped {r['dropped']}  CPU s live/feed "
+                      f"{r['live_cpu_s']}/{r['feed_cpu_s']}  launch CPU {r['run_cpu_s'] or 0:.1f} s  "
                       f"client got {r['client_messages']}  ({time.perf_counter() - t0:.0f} s)", flush=True)
     base = statistics.median(r["rtf"] for r in runs["off"])
     print(f"\nfull-n2, {args.domains} domains, processes, {args.repeat} interleaved repeats; median RTF (ratio to off)")
@@ -91,6 +98,9 @@ def main() -> None:
         rtfs = [r["rtf"] for r in runs[mode]]
         med = statistics.median(rtfs)
         print(f"  {mode:<12} {med:.3f}  (range {min(rtfs):.3f}–{max(rtfs):.3f})  ratio {med / base:.3f}")
+    cpu = {m: statistics.median(r["run_cpu_s"] for r in runs[m]) for m in MODES[:2]}
+    print(f"  CPU of the whole launch (all its processes, start-up included), median: off {cpu['off']:.1f} s, "
+          f"live {cpu['live']:.1f} s, ratio {cpu['live'] / cpu['off']:.3f}")
     for mode in MODES[1:]:
         pairs = [runs[mode][k]["rtf"] / runs["off"][k]["rtf"] for k in range(args.repeat)]
         print(f"  {mode:<12} per repeat, to that repeat's off run: {', '.join(f'{p:.3f}' for p in pairs)}")
