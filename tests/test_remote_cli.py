@@ -22,11 +22,13 @@ import zenoh
 from log_checks import content
 from procfs import sockets_of
 
+from coloco.bus.zenoh_bus import Timeouts
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, free_tcp_port, hub_config, open_hub, open_session
 from coloco.bus.zenoh_files import endpoints_from_files
 from coloco.cli import main
 from coloco.deploy.cli.cmd_launch import _endpoints
 from coloco.deploy.run.launch import LaunchOptions, launch
+from coloco.deploy.run.processes import LinksSpec, ProcessRun, RoleSpec
 from coloco.deploy.run.remote import SetupError, SetupResponder, request_setup
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,19 +80,21 @@ def test_serve_without_a_launcher_says_so(capsys) -> None:
     assert "agent/2" in err and "could not connect" in err and f"tcp/127.0.0.1:{port}" in err
 
 
-@pytest.mark.slow  # processes (≈ 12 s)
 def test_a_remote_role_that_never_comes_is_named(tmp_path: Path) -> None:
-    port = free_tcp_port()
-    run = subprocess.run([sys.executable, "-m", "coloco", "launch", str(SHORT), "--listen", f"tcp/127.0.0.1:{port}",
-                          "--remote", "agent/2", "--remote-timeout", "3", "--run-id", "lonely", "--out",
-                          str(tmp_path / "run"), "--no-plots"],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert run.returncode == 1, run.stderr
-    assert "waiting up to 3 s for agent/2 from another host; there run: coloco serve agent/2 --connect " \
-           f"tcp/127.0.0.1:{port} --run lonely" in run.stderr
-    named = ("FAILED: role agent/2 at tick 0: 1 of 5 participants did not join within 3 s of the others (agent/2); "
-             f"start it on its host: coloco serve agent/2 --connect tcp/127.0.0.1:{port} --run lonely")
-    assert named in run.stdout, run.stdout
+    """Toy roles (quick to start): the local ones join, agent/2 is remote and never comes; the run fails at
+    tick 0 naming it, ``remote_s`` after the others joined."""
+    specs = [RoleSpec("toy_roles:make_world", {"finish_at": 40}), RoleSpec("toy_roles:make_supervisor"),
+             RoleSpec("toy_roles:make_agent", {"index": 1}),  # agent/2: never built here, its name names it
+             RoleSpec("toy_roles:make_agent", {"index": 2, "name": "agent/2"})]
+    timeouts = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0, remote_s=1.0)
+    with ProcessRun("lonely", specs, LinksSpec("toy_roles:ToyLinks"), max_ticks=100, timeouts=timeouts,
+                    remote={3}) as run:  # fmt: skip
+        run.start()
+        pids = list(run.pids.values())
+        result = run.wait()
+    assert result.failure is not None and (result.failure.role, result.failure.tick) == ("agent/2", 0)
+    assert "1 of 4 participants did not join within 1 s of the others (agent/2)" in result.failure.reason
+    assert procfs.wait_gone(pids, 10.0) == []
 
 
 @pytest.fixture(scope="module")
