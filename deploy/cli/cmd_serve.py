@@ -30,12 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "cleanly for this role, 1 if it failed or gave up, 2 on bad input or when no launcher answered.",
     )
     p.add_argument("role", help="role name, e.g. agent/2, supervisor, simhost")
-    p.add_argument("--connect", default=None, help="the hub's endpoint as this host reaches it, e.g. "
-                   "tcp/127.0.0.1:7447 (required unless --zenoh-config names connect/endpoints)")
-    p.add_argument("--run", required=True, help="the run id the launcher printed")
-    p.add_argument("--zenoh-config", type=Path, default=None,
+    p.add_argument("--connect", default=None, metavar="ENDPOINT",
+                   help="the hub's endpoint as this host reaches it, e.g. tcp/127.0.0.1:7447 (required unless "
+                   "--zenoh-config names connect/endpoints)")
+    p.add_argument("--run", required=True, metavar="RUN_ID", help="the run id the launcher printed")
+    p.add_argument("--zenoh-config", type=Path, default=None, metavar="ROLES.yaml",
                    help="role-side Zenoh settings file (deploy/multihost/roles-*.yaml: TLS, …)")
-    p.add_argument("--timeout", type=float, default=120.0,
+    p.add_argument("--timeout", type=float, default=120.0, metavar="S",
                    help="how long to wait for the launcher to answer, s (default 120)")
     p.set_defaults(func=main)
 
