@@ -34,6 +34,8 @@ _SPAWN = multiprocessing.get_context("spawn")
 #: The live process's niceness increment: the run's processes go first when the cores are busy (the feed's
 #: queue absorbs the lag, and drops beyond).
 LIVE_NICE = 10
+#: Topics whose newest message a viewer gets when it subscribes (each SceneUpdate replaces its entities).
+LATCHED_PREFIX = "/scene/"
 
 
 @dataclass(frozen=True)
@@ -116,6 +118,7 @@ class _LivePlayer:
         self.undecodable = 0
         self.upstream: dict[str, int] = {}
         self._time = -1
+        self.latest: dict[str, Any] = {}  # scene topic -> its newest emission (re-sent to a new subscriber)
         for e in self.static:
             self.sink.emit(e)
         self._cpu0 = time.process_time()  # CPU while serving the run (start-up excluded), s
@@ -171,6 +174,8 @@ class _LivePlayer:
             self.server.broadcast_time(tick * 1_000_000)
         for e in emissions:
             self.sink.emit(e)
+            if e.topic.startswith(LATCHED_PREFIX):
+                self.latest[e.topic] = e
 
     def _stop(self, request: tuple[Any, ...]) -> None:
         """The launcher's stop: ``("stop", failure)`` with the run's failure (role, tick, reason) or None."""
@@ -182,9 +187,16 @@ class _LivePlayer:
         self._emit(self._time, self.builder.finish())
 
     def _static_if_wanted(self) -> None:
+        """A viewer that subscribes gets the static scene and the newest message of each scene topic at once
+        (a channel is advertised with its first message, which a viewer can only miss; a plan or a support
+        polygon may not come again for a domain)."""
         if self.watch.static_wanted.is_set():
             self.watch.static_wanted.clear()
             for e in self.static:
+                self.sink.emit(e)
+        for topic in dict.fromkeys(self.watch.take_new()):
+            e = self.latest.get(topic)
+            if e is not None and topic not in self.static_topics:
                 self.sink.emit(e)
 
     def stats(self) -> dict[str, Any]:

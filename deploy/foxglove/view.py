@@ -47,13 +47,21 @@ class SubscriptionWatch:
     def __init__(self) -> None:
         self.static_wanted = threading.Event()
         self.subscribed: set[str] = set()
+        self._new: list[str] = []
         self._lock = threading.Lock()
 
     def on_subscribe(self, client: Client, channel: ChannelView) -> None:
         with self._lock:
             self.subscribed.add(channel.topic)
+            self._new.append(channel.topic)
         if channel.topic in STATIC_TOPICS:
             self.static_wanted.set()
+
+    def take_new(self) -> list[str]:
+        """The topics subscribed to since the last call (a subscriber per entry, in order)."""
+        with self._lock:
+            new, self._new = self._new, []
+        return new
 
     def on_unsubscribe(self, client: Client, channel: ChannelView) -> None:
         return None
@@ -131,6 +139,7 @@ class LogViewer:
             self.sink.emit(e)
 
     def _static_if_wanted(self) -> None:
+        self.listener.take_new()  # (the live view re-sends more; here the static scene is enough)
         if self.listener.static_wanted.is_set():
             self.listener.static_wanted.clear()
             for e in self.static:
