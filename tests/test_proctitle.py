@@ -62,7 +62,9 @@ def test_a_role_found_by_its_title_and_killed_from_outside_is_reported_by_name(t
         os.kill(seen["agent/2"], signal.SIGKILL)
         stdout, _ = launcher.communicate(timeout=60)
         assert launcher.returncode == 1
-        assert "FAILED: role agent/2 at tick" in stdout and "SIGKILL" in stdout, stdout
+        failed = next(line for line in stdout.splitlines() if "FAILED:" in line)
+        assert "FAILED: role agent/2 at tick" in failed, stdout
+        assert "SIGKILL" in failed or "liveliness" in failed, failed  # whichever the conductor saw first
         summary = json.loads((out / "summary.json").read_text())
         assert summary["failure"]["role"] == "agent/2" and summary["run_id"] == run_id
         assert procfs.wait_gone(seen.values(), 30.0) == [] and procfs.titled(run_id) == {}
