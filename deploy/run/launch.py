@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import yaml
@@ -49,6 +49,9 @@ from coloco.models.timing import TICK_S
 from coloco.outputs import check_out_dir
 from coloco.supervisor.event_planner import summarize_events
 
+if TYPE_CHECKING:  # the live view imports the Foxglove SDK only when asked for
+    from coloco.deploy.foxglove.live import LiveOptions, LiveServer
+
 Transport = Literal["processes", "memory"]
 _RUN_ID = re.compile(r"[A-Za-z0-9_-]+")
 
@@ -66,7 +69,7 @@ class LaunchOptions:
     extra_ticks: int = 10
     #: Serve the scene live over Foxglove's WebSocket protocol (``--live``): a
     #: :class:`~coloco.deploy.foxglove.live.LiveOptions`, or None.
-    live: Any = None
+    live: LiveOptions | None = None
     #: Where the hub listens and what it connects to (``--listen``, ``--zenoh-config``); None: a free
     #: loopback port.
     endpoints: ZenohEndpoints | None = None
@@ -147,8 +150,8 @@ def _check_remote(scenario: Scenario, options: LaunchOptions) -> None:
                           f"{', '.join(names)})")  # fmt: skip
 
 
-def _start_live(run_id: str, data: dict[str, Any], scenario_path: Path, options: Any,
-                say: Callable[[str], None]) -> Any:  # fmt: skip
+def _start_live(run_id: str, data: dict[str, Any], scenario_path: Path, options: LiveOptions,
+                say: Callable[[str], None]) -> LiveServer:  # fmt: skip
     """The live view's process, listening (its URL said); a port it cannot take is bad input."""
     from coloco.deploy.foxglove.live import LiveServer
 
@@ -178,7 +181,7 @@ class _Plan:
 
 
 def _launch(plan: _Plan, say: Callable[[str], None], progress: Callable[[str], None] | None,
-            live: Any) -> tuple[dict[str, Any], Path]:  # fmt: skip
+            live: LiveServer | None) -> tuple[dict[str, Any], Path]:  # fmt: skip
     options, scenario, run_id, out, metadata, max_ticks = (plan.options, plan.scenario, plan.run_id, plan.out,
                                                            plan.metadata, plan.max_ticks)  # fmt: skip
     profile, log_path = plan.profile, out / "log.mcap"
@@ -316,7 +319,8 @@ class _Ticker:
 
 
 def _run_memory(run_id: str, scenario: Scenario, profile: Any, log_path: Path, metadata: dict[str, str],
-                max_ticks: int, progress: Callable[[int], None] | None, live: Any = None) -> RunResult:  # fmt: skip
+                max_ticks: int, progress: Callable[[int], None] | None,
+                live: LiveServer | None = None) -> RunResult:  # fmt: skip
     log = RunLog(log_path, metadata)
     if live is not None:
         log = live.recorder(log)
