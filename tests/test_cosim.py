@@ -88,8 +88,8 @@ def test_homogeneous_agents_plan_the_first_domain_at_tick_0_as_the_leader_does()
         events = agent.events.events
         assert (events[0].sample, events[0].tick) == (0, 0)
         assert [e.sample for e in events] == [d * leader.gait.samples_per_domain for d in range(leader.domains)]
-    assert [a.uncovered_samples for a in own] == [0] * len(own)  # the own plan acts from tick 0
-    assert max(a.uncovered_samples for a in led) == 1  # tick 0's command, before the leader's plan arrives
+    assert [a.summary()["uncovered_samples"] for a in own] == [0] * len(own)  # the own plan acts from tick 0
+    assert max(a.summary()["uncovered_samples"] for a in led) == 1  # tick 0's command, before the leader's plan arrives
 
 
 @pytest.mark.slow
