@@ -451,7 +451,10 @@ def test_writer_memory_holds_no_per_message_data(tmp_path):
     body = {"x": 0.5, "n": 1, "v": [0.1, 0.2, 0.3], "pad": "p" * 500}
     raw = Envelope(RUN, "state/agent/1", "agent/1", 0, 0, 0, LogProbe.TYPE, 1, body).encode()
     gc.collect()
-    log = RunLog(tmp_path / "big.mcap", {"run_id": RUN}, chunk_bytes=256 * 1024)
+    # Chunks close by size only (a frozen clock: no time-based flush), and the traced window starts and
+    # ends at a chunk boundary, so that the open chunk's buffer is in neither reading (under load the
+    # wall-clock flushes used to leave up to a whole 256 KB chunk open at the end: 292 KB / 59 chunks).
+    log = RunLog(tmp_path / "big.mcap", {"run_id": RUN}, chunk_bytes=256 * 1024, clock=lambda: 0.0)
     try:
         rss0, rss_max = _rss_bytes(), 0
         for i in range(n - traced):
@@ -459,6 +462,7 @@ def test_writer_memory_holds_no_per_message_data(tmp_path):
             log.record_sent(env, raw, {"supervisor": [i + 1]})
             if i % 10_000 == 0:
                 rss_max = max(rss_max, _rss_bytes())
+        log.flush()
         tracemalloc.start()
         try:
             start, _ = tracemalloc.get_traced_memory()
@@ -466,6 +470,7 @@ def test_writer_memory_holds_no_per_message_data(tmp_path):
             for i in range(n - traced, n):
                 env = Envelope(RUN, "state/agent/1", "agent/1", i, i, i, LogProbe.TYPE, 1, body)
                 log.record_sent(env, raw, {"supervisor": [i + 1]})
+            log.flush()
             current, peak = tracemalloc.get_traced_memory()
             chunks = log.chunks - chunks0
         finally:
