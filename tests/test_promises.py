@@ -16,6 +16,7 @@ from test_cosim import log_content
 from coloco.bus import conductor
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.role import NEVER
+from coloco.deploy.config.scenario import load_scenario
 from coloco.deploy.run.cosim import build_role
 from coloco.deploy.run.launch import LaunchOptions, launch
 from coloco.deploy.run.replay import scenario_from_log
@@ -133,3 +134,20 @@ def test_plans_arriving_mid_sample_reach_the_world_at_the_same_tick_as_processes
         mid_sample = [t for t in publications(log)[(f"agent/{i}", f"cmd/agent/{i}")] if t in plans and (t + 1) % 80]
         assert len(mid_sample) >= 3, mid_sample  # the case is exercised: commands the plans brought forward
     assert log_content(p_out / "log.mcap") == log_content(log)
+
+
+@pytest.mark.slow
+def test_homogeneous_agents_commands_wait_on_their_own_events_only(tmp_path: Path) -> None:
+    """Homogeneous deployment: an agent's plans come from its own planner at its events (its promise to the
+    world: the next sample boundary or event); as processes the log is the memory bus's, message for message."""
+    data = yaml.safe_load((HERE / "fixtures/short-n2.yaml").read_text())
+    data["deployment"], data["domains"] = "homogeneous", 3
+    scenario = tmp_path / "homogeneous.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    shell = build_role(load_scenario(scenario), "agent/1")
+    assert shell.send_triggers("cmd/agent/*") == () and shell.next_send_tick("cmd/agent/*", 100) == 159
+    assert shell.next_send_tick("cmd/agent/*", 260) == 290  # its own planning event (30 ms lead) comes first
+    _, m_out = launch(scenario, LaunchOptions(transport="memory", plots=False, out=tmp_path / "m"))
+    summary, p_out = launch(scenario, LaunchOptions(transport="processes", plots=False, out=tmp_path / "p"))
+    assert summary["ok"], summary.get("failure")
+    assert log_content(p_out / "log.mcap") == log_content(m_out / "log.mcap")
