@@ -171,11 +171,13 @@ def event_key(planner: str) -> str:
 
 # -- distributed deployments (``deployment: distributed``): agent ↔ neighbour links ------------------
 
-#: A local QP's predictions: the same solver tolerances as the supervisory MPC's (PIQP eps_abs 1e-8).
+#: A local QP's predictions and COPs (measured spread across PIQP builds and OpenBLAS kernels 1.1e-11 m,
+#: m/s; the agreement weight 90 instead of 100 moves them by 1.9e-2, docs/LOGS.md). Unlike the supervisor's
+#: COPs they have no null space: one agent's QP has a unique optimum.
 LOCAL_STATE = Tolerance(2e-6, "m, m/s")
 LOCAL_COP = Tolerance(2e-6, "m")
-#: The bar forces an agent estimates from its own and its neighbours' predictions (force = e λ, the
-#: state bound times λ, up to a few 100 N/m on the shipped scenarios). Set, not yet measured across builds.
+#: The bar forces an agent estimates from its own and its neighbours' predictions (measured spread 1.3e-9 N;
+#: the agreement weight 90 instead of 100 moves them by 4.5 N).
 LOCAL_BAR_FORCE = Tolerance(1e-3, "N")
 
 
@@ -318,8 +320,9 @@ class FullTruth(Message):
 
 # -- node–edge ADMM (``deployment: admm``) -------------------------------------------------------------
 
-#: ADMM's iterates and consensus targets: PIQP's tolerances through K iterations (not yet measured across
-#: builds; set as the local QP's state bound, and for the force copies τ in m/s² the same relative size).
+#: ADMM's iterates, consensus targets and residuals (measured spread across PIQP builds and OpenBLAS kernels:
+#: positions 1.7e-12 m, forces 1.5e-11 m/s², directions 5e-15, residuals ≤ 1.2e-12; ρ_r 90 instead of 100 or
+#: the terminal weight 900 instead of 1000 moves them by ≥ 4.7e-4 m, 6.6e-3 m/s², 2e-4, 4e-4 m: docs/LOGS.md).
 ADMM_POSITION = Tolerance(2e-6, "m")
 ADMM_FORCE = Tolerance(2e-5, "m/s²")
 ADMM_DIRECTION = Tolerance(2e-6, "-")

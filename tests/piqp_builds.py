@@ -4,7 +4,9 @@
 The piqp wheel ships three builds of the solver (generic, AVX2, AVX-512) and imports the widest
 one the CPU supports; a log recorded on a machine with another instruction set took another path.
 ``python tests/piqp_builds.py BUILD LOG COMPONENT…`` replays each component with ``BUILD`` loaded
-instead and prints one JSON object: component → {ok, verdict, mismatch}.
+instead and prints one JSON object: component → {ok, verdict, mismatch, compared, largest}, ``largest``
+holding every compared field's largest deviation (``"<type>.<field>": value``; how the replay bounds of
+docs/LOGS.md were measured).
 """
 
 from __future__ import annotations
@@ -61,7 +63,9 @@ def main(argv: list[str]) -> None:
     out = {}
     for c in components:
         r = replay(log, c)
-        out[c] = {"ok": r.ok, "verdict": r.verdict, "mismatch": r.mismatch, "compared": r.outputs_compared}
+        largest = {f"{row.type}.{row.field}": row.max_abs for row in r.ledger.table()}
+        out[c] = {"ok": r.ok, "verdict": r.verdict, "mismatch": r.mismatch, "compared": r.outputs_compared,
+                  "largest": largest}  # fmt: skip
     print(json.dumps(out))
 
 

@@ -182,3 +182,28 @@ def test_replay_command_prints_the_verdict_and_the_largest_deviations(monkeypatc
     text = capsys.readouterr().out
     assert ": behaviour changed at tick 0: plan/supervisor#0." in text
     assert "coloco/Plan.states: largest deviation" in text and "CHANGED from tick 0" in text
+
+
+@pytest.mark.parametrize(("deployment", "changed", "field"), [
+    ("distributed", {"agreement_weight": 90.0}, ("coloco/NeighbourPlan", "states")),
+    ("admm", {"admm_rho_position": 90.0}, ("coloco/ADMMTargets", "positions")),
+])  # fmt: skip
+def test_a_distributed_deployments_log_replays_per_component_and_a_changed_weight_is_caught(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, deployment: str, changed: dict, field: tuple) -> None:
+    """Every agent of a triangle over delayed, lossy neighbour links replays within its message types' bounds
+    (nplan, atarget, aiterate, admm); a planner weight changed by 10 % is a change in behaviour."""
+    from test_distributed_bus import lossy_neighbours, short
+
+    from coloco.deploy.assemble import role_names
+
+    path = short(tmp_path, "triangle-n3", deployment, domains=4)  # 3: start, trot, stop — too little walk
+    summary, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / "run", plots=False, seed=3,
+                                              net=lossy_neighbours(tmp_path)))  # fmt: skip
+    assert summary["ok"], summary.get("failure")
+    for component in role_names(load_scenario(path)):
+        r = replay(out / "log.mcap", component)
+        assert r.ok and r.outputs_compared > 0, (component, r.mismatch)
+    with_mpc(monkeypatch, **changed)
+    r = replay(out / "log.mcap", "agent/1")
+    assert not r.ok and r.ledger.rows[field].exceeded > 0, r.verdict
+    assert r.ledger.rows[field].max_abs > 10 * REGISTRY[field[0]].REPLAY_TOLERANCE[field[1]].abs_tol
