@@ -2,8 +2,8 @@
 """An agent's plans in the ``distributed`` deployment (one-step-delay protocol): it plans itself, with
 the predictions its graph neighbours sent, and sends its own to them.
 
-At each event (the first domain at tick 0 from the start, every later domain ``lead_ticks`` before
-its start) the agent predicts its own state to the domain start
+At each event (the first at tick 0 from the start, then every ``event_samples`` samples — by default every
+sample — ``lead_ticks`` before the event sample starts) the agent predicts its own state to the domain start
 (:func:`~coloco.supervisor.distributed.predict_own`), solves its local QP
 (:class:`~coloco.supervisor.distributed.DelayedAgentPlanner`) and publishes its prediction on
 ``nplan/agent/<i>`` (to its neighbours, over the wireless links) and the event on ``event/agent/<i>``.
@@ -53,11 +53,12 @@ def from_message(m: NeighbourPlan) -> dist.PlanMessage:
 
 class NeighbourFollower(PlanFollower):
     """Agent ``index`` (1-based) of ``n_agents`` planning with ``planner`` (its 0-based index is
-    ``index − 1``); ``lead_ticks`` the planning lead, ``n_samples`` the walk's samples, ``dt`` the tick (s)."""
+    ``index − 1``); ``lead_ticks`` the planning lead, ``n_samples`` the walk's samples, ``dt`` the tick (s);
+    ``event_samples`` the samples between its events (1: every sample; ``samples_per_domain``: every domain)."""
 
     def __init__(self, index: int, n_agents: int, ticks_per_sample: int, samples_per_domain: int, n_samples: int,
                  lead_ticks: int, dt: float, planner: dist.DelayedAgentPlanner, start: tuple[float, float],
-                 book: PlanBook | None = None):  # fmt: skip
+                 book: PlanBook | None = None, event_samples: int = dist.EVENT_SAMPLES):  # fmt: skip
         super().__init__(index, n_agents, ticks_per_sample, com_period=1, events=None, book=book)
         if planner.agent != index - 1:
             raise ValueError(f"planner of agent {planner.agent + 1} given to agent {index}")
@@ -65,15 +66,18 @@ class NeighbourFollower(PlanFollower):
         self.own_cols = slice(0, 2)  # the book holds the agent's own plan only
         self.planner = planner
         self.neighbours = frozenset(b.neighbour + 1 for b in planner.bars)
-        self.ticks_per_domain = ticks_per_sample * samples_per_domain
+        if not 1 <= event_samples <= samples_per_domain:
+            raise ValueError(f"event_samples must be 1 … {samples_per_domain}, got {event_samples}")
+        self.ticks_per_event = ticks_per_sample * event_samples
         self.n_samples, self.lead_ticks, self.dt = n_samples, lead_ticks, dt
         self.start = np.asarray(start, float)
         self.records: list[EventRecord] = []
         self.ignored = 0  # neighbour plans from a non-neighbour or a sender that is not the agent it names
 
     def event_sample(self, tick: int) -> int | None:
-        """The domain-start sample planned at this tick, as the leader's planner does (:func:`event_sample`)."""
-        return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
+        """The event sample planned at this tick (every ``event_samples`` samples, ``lead_ticks`` before it; the
+        first at tick 0), by the leader's rule (:func:`event_sample`) with the event period for the domain."""
+        return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_event, self.n_samples)
 
     def take(self, inbox: Sequence[Delivery]) -> None:
         for d in inbox:

@@ -78,7 +78,8 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
         return DelayedTeam(scenario.network_model(), scenario.team(), scenario.mpc.settings(),
-                           scenario.mpc.agreement_weight)  # fmt: skip
+                           scenario.mpc.agreement_weight,
+                           event_samples=scenario.mpc.distributed_event_samples)  # fmt: skip
     if scenario.deployment == "admm":
         return ADMMTeam(scenario.network_model(), scenario.team(), scenario.mpc.settings(), scenario.mpc.admm())
     return scenario.planner()
@@ -211,7 +212,8 @@ def _neighbour_follower(scenario: Scenario, index: int) -> NeighbourFollower:
     tm = timing(scenario)
     return NeighbourFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                              scenario.plan_lead_ms(), tm.dt, delayed_planner(scenario, index),
-                             scenario.agents[index - 1].start)  # fmt: skip
+                             scenario.agents[index - 1].start,
+                             event_samples=scenario.mpc.distributed_event_samples)  # fmt: skip
 
 
 def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:

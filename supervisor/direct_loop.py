@@ -2,7 +2,8 @@
 """A team planner in closed loop against the reduced-order world, in one process, without any bus.
 
 The idealised loop of the paper (``coloco reduced --direct`` does the same from a scenario): at every
-event sample (a domain start) the planner plans from the exact network state; the COPs of the plan
+event sample (a domain start; every ``planner.event_samples`` samples if the planner has that attribute, as
+the one-step-delay driver does) the planner plans from the exact network state; the COPs of the plan
 are applied sample by sample (zero-order hold) to :class:`~coloco.simhost.lip_world.LIPWorld`, the
 interconnected LIP network integrated with RK4 at ``dt``. Any planner with the
 :class:`~coloco.supervisor.mpc.SupervisoryMPC` call shape ``solve(sample, x, u_prev) -> Plan`` fits:
@@ -64,13 +65,14 @@ def run_closed_loop(planner: TeamPlanner, world: LIPWorld, team: TeamGait, n_dom
     sched = team.schedule
     n = team.n_agents
     n_g = sched.samples_per_domain
+    every = int(getattr(planner, "event_samples", n_g))  # a planner may plan more often than per domain
     ticks = round(sched.sample_time / world.dt)
     total = (n_domains if n_domains is not None else sched.n_domains) * n_g
     out = LoopResult(states=[world.x.copy()])
     u_prev = world.x[: 2 * n].copy()  # COP under the COM: no horizontal force
     plan: Plan | None = None
     for k in range(total):
-        if k % n_g == 0:
+        if k % every == 0:
             try:
                 plan = planner.solve(k, world.x.copy(), u_prev)
                 out.event_ms.append(plan.event_ms)

@@ -43,6 +43,11 @@ from coloco.supervisor.mpc import MPCSettings, Plan, PlanningError
 Array = NDArray[np.float64]
 #: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).
 AGREEMENT_WEIGHT = 100.0
+#: Default samples between two events of the one-step-delay planner: every sample (80 ms), so that the
+#: neighbours' predictions an agent plans with are one sample old. With one event per domain (n_g = 4
+#: samples, as the centralised MPC) they are a domain old and half of the two-domain horizon is
+#: extrapolated: coupled-n4 and chain-n16 diverge, the star ends 32 mm off (docs/SUPERVISOR.md).
+EVENT_SAMPLES = 1
 
 
 @dataclass(frozen=True)
@@ -234,14 +239,18 @@ class DelayedTeam:
     :meth:`solve` has the :class:`~coloco.supervisor.mpc.SupervisoryMPC` call shape; each agent plans from its
     own rows of ``x`` only, and the returned team plan holds each agent's own COPs and prediction. A message
     sent at event e over the link i → j is delivered before event ``e + 1 + delay(i, j)`` (``delays``: one
-    number of events for every link, or per directed link (i, j), 0-based).
+    number of events for every link, or per directed link (i, j), 0-based). ``event_samples``: samples
+    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples).
     """
 
     def __init__(self, model: InterconnectedLIP, team: TeamGait, settings: MPCSettings | None = None,
                  agreement_weight: float = AGREEMENT_WEIGHT,
-                 delays: int | Mapping[tuple[int, int], int] = 0):  # fmt: skip
+                 delays: int | Mapping[tuple[int, int], int] = 0, event_samples: int = EVENT_SAMPLES):  # fmt: skip
         if model.n_agents != team.n_agents:
             raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
+        if event_samples < 1:
+            raise ValueError(f"event_samples must be ≥ 1, got {event_samples}")
+        self.event_samples = int(event_samples)
         self.model, self.team = model, team
         n = model.n_agents
         starts = team.starts()

@@ -179,10 +179,18 @@ def test_admm_converges_to_the_centralised_plan_within_an_event() -> None:
 
 # Shapes on which the one-step-delay planner does not reach 1 cm (measured, docs/SUPERVISOR.md).
 DELAYED_FAILS = {
-    "coupled-n4": "diverges (≈ 98 m, 20 failed local QPs): the zig-zag's alternating diagonals need coordinated COPs",
-    "chain-n16": "diverges (≈ 11 m, 48 failed local QPs)",
-    "star-n5": "ends 32 mm off (hub with four bars)",
+    "chain-n16": "ends ≈ 44 mm off (15 mm with agreement weight 0 … 10): the 16-chain in alternating phases",
 }
+
+
+@pytest.mark.slow
+def test_one_step_delay_planner_planning_once_per_domain_diverges_on_the_zig_zag() -> None:
+    """The cause of the one-step-delay failures: with one event per domain the neighbours' predictions are a
+    domain old and half of the horizon is extrapolated (coupled-n4: ≈ 98 m off); every sample: 1.5 mm."""
+    s = shape("coupled-n4")
+    planner = DelayedTeam(s.model(), s.team(), event_samples=4)
+    res = run_closed_loop(planner, LIPWorld(s.model(), s.x0()), s.team())
+    assert planner.failures and res.max_error_m > 1.0, (res.outcome, res.final_error_m)
 
 
 @pytest.mark.slow

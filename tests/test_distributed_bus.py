@@ -78,6 +78,10 @@ def test_distributed_deployments_are_reduced_order_only() -> None:
         parse_scenario({**TRIANGLE, "deployment": "admm", "world": "pybullet"}, "bad.yaml")
     with pytest.raises(ConfigError, match="admm_iterations"):
         parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_iterations": 0}}, "bad.yaml")
+    with pytest.raises(ConfigError, match="at most the samples per domain"):
+        parse_scenario({**TRIANGLE, "deployment": "distributed", "mpc": {"distributed_event_samples": 5}}, "bad.yaml")
+    with pytest.raises(ConfigError, match="distributed event period"):
+        parse_scenario({**TRIANGLE, "deployment": "distributed", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
 
 
 # -- the topic table --------------------------------------------------------------------------------
@@ -104,6 +108,8 @@ def test_a_distributed_run_logs_only_what_the_table_says_on_neighbour_links(tmp_
                     if env.key.startswith(("nplan", "atarget", "aiterate")) for rcv in fates)  # fmt: skip
     hub_links = {("agent/1", f"agent/{j}") for j in range(2, 6)} | {(f"agent/{j}", "agent/1") for j in range(2, 6)}
     assert set(links) == hub_links  # spokes never talk to each other
+    if deployment == "distributed":  # one prediction per sample (3 domains of 4), to each of the hub's 4 spokes
+        assert all(links[("agent/1", f"agent/{j}")] == 12 for j in range(2, 6)), links
 
 
 def lossy_neighbours(tmp_path: Path, base_ms: float = 2.0, jitter_ms: float = 1.0, loss: float = 0.05) -> Path:
@@ -154,9 +160,7 @@ def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_pa
 # -- convergence over the bus with ideal links --------------------------------------------------------
 # Where the bus-free drivers do not reach 1 cm (tests/test_distributed.py, docs/SUPERVISOR.md).
 FAILS = {
-    ("distributed", "coupled-n4"): "the one-step-delay planner diverges on coupled-n4 (bus-free: ≈ 98 m)",
-    ("distributed", "chain-n16"): "the one-step-delay planner diverges on chain-n16 (bus-free: ≈ 11 m)",
-    ("distributed", "star-n5"): "the one-step-delay planner ends ≈ 32 mm off on the star (bus-free)",
+    ("distributed", "chain-n16"): "the one-step-delay planner ends ≈ 44 mm off on chain-n16 (bus-free: 43.5 mm)",
 }
 
 

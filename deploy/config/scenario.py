@@ -33,7 +33,7 @@ from coloco.errors import ConfigError
 from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
 from coloco.models.lip import Edge, InterconnectedLIP, path_graph, validate_graph
 from coloco.supervisor.admm import ADMMSettings
-from coloco.supervisor.distributed import AGREEMENT_WEIGHT
+from coloco.supervisor.distributed import AGREEMENT_WEIGHT, EVENT_SAMPLES
 from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import MPCSettings, SupervisoryMPC
 
@@ -116,6 +116,10 @@ class MPCSpec:
     #: ρ (1/m²) of the distributed deployment's agreement term on the shared bars
     #: (:data:`coloco.supervisor.distributed.AGREEMENT_WEIGHT`; docs/SUPERVISOR.md).
     agreement_weight: float = AGREEMENT_WEIGHT
+    #: Samples between two events of the distributed deployment's agents (1: every sample, the default;
+    #: ``samples_per_domain``: once per domain as the centralised MPC, which diverges on coupled-n4;
+    #: :data:`coloco.supervisor.distributed.EVENT_SAMPLES`, docs/SUPERVISOR.md).
+    distributed_event_samples: int = EVENT_SAMPLES
     #: ``deployment: admm``: iterations per event K and the penalties ρ_r (1/m²) and ρ_τ (s⁴/m²)
     #: (:class:`coloco.supervisor.admm.ADMMSettings`, which holds the defaults).
     admm_iterations: int = ADMMSettings.iterations
@@ -128,6 +132,8 @@ class MPCSpec:
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
             require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
+        require(self.distributed_event_samples >= 1, file, f"{path}.distributed_event_samples",
+                f"must be ≥ 1, got {self.distributed_event_samples}")  # fmt: skip
         require(self.agreement_weight >= 0, file, f"{path}.agreement_weight",
                 f"must be ≥ 0, got {self.agreement_weight}")  # fmt: skip
         require(self.horizon_domains >= 1, file, f"{path}.horizon_domains", f"must be ≥ 1, got {self.horizon_domains}")
@@ -234,6 +240,13 @@ class Scenario:
                     f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
             require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
                     f"the {d} deployment's local QPs have no link hold: must be 0")  # fmt: skip
+        if self.deployment == "distributed":
+            every, n_g = self.mpc.distributed_event_samples, self.gait.samples_per_domain
+            require(every <= n_g, file, "mpc.distributed_event_samples",
+                    f"must be at most the samples per domain ({n_g}), got {every}")  # fmt: skip
+            event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
+            require(lead < event_ms, file, "comms.plan_lead_ms",
+                    f"must be shorter than the distributed event period ({event_ms} ms), got {lead}")  # fmt: skip
         edges = path_graph(self.n_agents)
         if self.graph is not None:
             try:
