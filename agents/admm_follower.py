@@ -154,7 +154,7 @@ class ADMMFollower(PlanFollower):
         self._sums: list[Array] = []
         self._plan_it = -1
         self._held = False
-        self.node.solve_ms = self.node.event_ms = self.node.cpu_ms = 0.0
+        self.node.solve_ms = self.node.event_ms = 0.0
         for edge in self.hosted.values():
             edge.start_event(k)
         return self._send_targets(list(self.hosted), 0)

@@ -66,14 +66,14 @@ class Timed:
         plan = self.planner.solve(sample, x, u_prev)
         cpu = (time.process_time() - c0) * 1e3
         p = self.planner
-        if isinstance(p, DelayedTeam):
+        if isinstance(p, DelayedTeam):  # the agents plan one after another here: CPU time per agent = team's / N
             self.event_ms += p.agent_event_ms.tolist()
             self.solve_ms += p.agent_solve_ms.tolist()
-            self.cpu_ms += p.agent_cpu_ms.tolist()
-        elif isinstance(p, ADMMTeam):
+            self.cpu_ms.append(cpu / len(p.agents))
+        elif isinstance(p, ADMMTeam):  # (includes the hosts' edge updates)
             self.event_ms += [node.event_ms for node in p.nodes]
             self.solve_ms += [node.event_ms / p.admm.iterations for node in p.nodes]
-            self.cpu_ms += [node.cpu_ms for node in p.nodes]
+            self.cpu_ms.append(cpu / len(p.nodes))
         else:
             self.event_ms.append(plan.event_ms)
             self.solve_ms.append(plan.solve_ms)

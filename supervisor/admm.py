@@ -183,17 +183,16 @@ class ADMMNode:
         self.agent, self.qp, self.bars, self.settings = agent, qp, bars, settings
         self.last_plan: LocalPlan | None = None
         self.targets: dict[int, EdgeTarget] = {}
-        #: This event's sums over its iterations (ms): PIQP solves, node steps (wall, CPU).
+        #: This event's sums over its iterations (wall ms): PIQP solves, node steps.
         self.solve_ms = 0.0
         self.event_ms = 0.0
-        self.cpu_ms = 0.0
 
     def receive(self, target: EdgeTarget) -> None:
         self.targets[target.edge] = target
 
     def iterate(self, sample: int, iteration: int, x_own: Array) -> list[NodeIterate]:
         """Solve the node QP with the held targets; returns one iterate per incident bar."""
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0 = time.perf_counter()
         s, Nh = self.settings, self.qp.horizon
         nf = len(self.bars)
         dirs = np.empty((Nh, 2, nf))
@@ -211,7 +210,6 @@ class ADMMNode:
         self.last_plan = plan
         self.solve_ms += plan.solve_ms
         self.event_ms += (time.perf_counter() - t0) * 1e3
-        self.cpu_ms += (time.process_time() - c0) * 1e3
         pos = plan.states[1:, :2]
         return [NodeIterate(bar.edge, self.agent, sample, iteration, pos, plan.forces[:, c])
                 for c, bar in enumerate(self.bars)]  # fmt: skip
@@ -269,7 +267,7 @@ class ADMMTeam:
         self.sent = []
         report = ADMMReport(sample)
         for node in self.nodes:
-            node.solve_ms = node.event_ms = node.cpu_ms = 0.0
+            node.solve_ms = node.event_ms = 0.0
         for edge in self.edges:
             edge.start_event(sample)
         failed: set[int] = set()

@@ -97,18 +97,18 @@ def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int
     """A prediction made at sample k0 (states (H0 + 1, 4), COPs (H0, 2)) seen from sample k ≥ k0 over
     ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2); stages past its end are extrapolated
     at constant velocity, the COP keeping its last offset from the COM."""
-    h0 = len(cops)
-    idx = k - k0 + np.arange(horizon + 1)
-    inside = np.minimum(idx, h0)
-    out = states[inside].copy()
-    beyond = np.maximum(idx - h0, 0) * Ts
-    out[:, :2] += beyond[:, None] * states[h0, 2:]
-    cidx = idx[:-1]
-    u = cops[np.minimum(cidx, h0 - 1)].copy()
-    past = cidx > h0 - 1
-    if np.any(past):
-        offset = cops[h0 - 1] - states[h0 - 1, :2]
-        u[past] = out[:-1][past, :2] + offset
+    h0, d = len(cops), k - k0
+    out = np.empty((horizon + 1, 4))
+    n_in = max(min(h0 - d + 1, horizon + 1), 0)  # rows the prediction covers (its stages d … h0)
+    out[:n_in] = states[d : d + n_in]
+    if n_in <= horizon:  # beyond its end: constant velocity from its last state
+        out[n_in:] = states[h0]
+        out[n_in:, :2] += ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None] * states[h0, 2:]
+    u = np.empty((horizon, 2))
+    c_in = max(min(h0 - d, horizon), 0)
+    u[:c_in] = cops[d : d + c_in]
+    if c_in < horizon:  # the COP keeps its last offset from the COM
+        u[c_in:] = out[c_in:horizon, :2] + (cops[h0 - 1] - states[h0 - 1, :2])
     return out, u
 
 
@@ -135,13 +135,14 @@ class DelayedAgentPlanner:
         self.agreement_weight = float(agreement_weight)
         self._start = np.asarray(gait.start, float)
         self._neighbour_starts = {j: np.asarray(p, float) for j, p in neighbour_starts.items()}
+        self._signs = np.array([bar.sign for bar in bars], float).reshape(-1, 1, 1)
+        self._lengths = np.array([bar.length for bar in bars], float).reshape(-1, 1)
         self.heard: dict[int, PlanMessage] = {}
         self.last_plan: LocalPlan | None = None
         self._bar_forces: dict[int, Array] = {}
         self._forces_sample = 0
-        #: Timing of the last event (ms): the whole local event (wall and CPU time), and PIQP's solve.
+        #: Timing of the last event (wall ms): the whole local event, and PIQP's update and solve.
         self.event_ms = 0.0
-        self.cpu_ms = 0.0
         self.solve_ms = 0.0
 
     def receive(self, message: PlanMessage) -> None:
@@ -156,44 +157,44 @@ class DelayedAgentPlanner:
         Raises :class:`PlanningError` if the QP fails (nothing is sent then: the neighbours keep the last
         message, and the agent keeps executing its previous plan).
         """
-        t0, c0 = time.perf_counter(), time.process_time()
-        Nh = self.horizon
+        t0 = time.perf_counter()  # (no CPU clock here: process_time costs 4–60 µs a call on a loaded VM)
+        Nh, bars = self.horizon, self.bars
         x_own = np.asarray(x_own, float)
         own_x, own_u = self._own_nominal(sample, x_own)
-        acc = np.zeros((Nh, 2))
-        H = np.zeros((Nh, 2, 2))
-        gl = np.zeros((Nh, 2))
+        acc = H = gl = None
         forces: dict[int, Array] = {}
-        own_other = {bar.edge: self._held_force(bar.edge, sample) for bar in self.bars}
-        for bar in self.bars:
-            nb_x, nb_u, nb_forces = self._neighbour_nominal(bar.neighbour, sample)
-            s = bar.sign
-            e = s * (own_x[:-1, :2] - nb_x[:-1, :2])  # e_k = r_a − r_b per stage (Nh, 2)
-            ed = s * (own_x[:-1, 2:] - nb_x[:-1, 2:])
-            du = s * (own_u - nb_u)
-            ee = np.einsum("ij,ij->i", e, e)
-            b = self.mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
-            f_own = sum((f for k, f in own_other.items() if k != bar.edge), np.zeros((Nh, 2)))
-            f_nb = sum((f for k, f in nb_forces.items() if k != bar.edge), np.zeros((Nh, 2)))
-            f_a, f_b = (f_own, f_nb) if s > 0 else (f_nb, f_own)
-            lam = (b - np.einsum("ij,ij->i", e, f_a - f_b)) / (2.0 * ee)
-            forces[bar.edge] = s * e * lam[:, None]
-            acc += forces[bar.edge] / self.mass
+        if bars:  # every incident bar at once: arrays (bars, stages, …)
+            nominal = [self._neighbour_nominal(bar.neighbour, sample) for bar in bars]
+            nb_x = np.stack([n[0] for n in nominal])
+            nb_u = np.stack([n[1] for n in nominal])
+            held = np.stack([self._held_force(bar.edge, sample) for bar in bars])
+            f_own = held.sum(axis=0) - held  # the forces of the agent's other bars, per bar
+            f_nb = np.stack([_other_forces(n[2], bar.edge, Nh) for n, bar in zip(nominal, bars, strict=True)])
+            sign = self._signs
+            e = sign * (own_x[None, :-1, :2] - nb_x[:, :-1, :2])  # e_k = r_a − r_b per bar and stage
+            ed = sign * (own_x[None, :-1, 2:] - nb_x[:, :-1, 2:])
+            du = sign * (own_u[None] - nb_u)
+            ee = (e * e).sum(axis=2)
+            b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
+            df = sign * (f_own - f_nb)  # F_a^other − F_b^other
+            lam = (b - (e * df).sum(axis=2)) / (2.0 * ee)
+            bar_forces = sign * e * lam[:, :, None]
+            forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
+            acc = bar_forces.sum(axis=0) / self.mass
             # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h.
             rho = self.agreement_weight
             if rho > 0:
-                p = nb_x[1:, :2]
-                d = own_x[1:, :2] - p
-                n_hat = d / np.linalg.norm(d, axis=1, keepdims=True)
-                H += 2.0 * rho * np.einsum("ti,tj->tij", n_hat, n_hat)
-                gl -= 2.0 * rho * (np.einsum("ti,ti->t", n_hat, p) + bar.length)[:, None] * n_hat
+                p = nb_x[:, 1:, :2]
+                d = own_x[None, 1:, :2] - p
+                n_hat = d / np.sqrt((d * d).sum(axis=2, keepdims=True))
+                H = 2.0 * rho * np.einsum("bti,btj->tij", n_hat, n_hat)
+                gl = -2.0 * rho * (((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat).sum(axis=0)
         plan = self.qp.solve(sample, x_own, known_acc=acc, pos_hess=H, pos_lin=gl)
         self.last_plan = plan
         self._bar_forces, self._forces_sample = forces, sample
         message = PlanMessage(self.agent, sample, plan.states, plan.cops, forces)
         self.solve_ms = plan.solve_ms
         self.event_ms = (time.perf_counter() - t0) * 1e3
-        self.cpu_ms = (time.process_time() - c0) * 1e3
         return plan, message
 
     # -- nominal trajectories ---------------------------------------------------------------------
@@ -223,6 +224,15 @@ class DelayedAgentPlanner:
         if f is None:
             return np.zeros((self.horizon, 2))
         return shifted_rows(f, self._forces_sample, sample, self.horizon)
+
+
+def _other_forces(forces: Mapping[int, Array], edge: int, horizon: int) -> Array:
+    """The sum (horizon, 2) of a neighbour's bar forces on itself over its bars other than ``edge``."""
+    total = np.zeros((horizon, 2))
+    for k, f in forces.items():
+        if k != edge:
+            total += f
+    return total
 
 
 def team_bars(model: InterconnectedLIP, starts: Array) -> list[tuple[Bar, ...]]:
@@ -267,10 +277,9 @@ class DelayedTeam:
         self._event = 0
         #: Messages of the last event as (sender, receiver, message).
         self.sent: list[tuple[int, int, PlanMessage]] = []
-        #: Per-agent local event (wall, CPU) and PIQP solve times (ms) of the last event.
+        #: Per-agent local event and PIQP solve times (wall ms) of the last event.
         self.agent_event_ms = np.zeros(n)
         self.agent_solve_ms = np.zeros(n)
-        self.agent_cpu_ms = np.zeros(n)
         #: Failed local QPs as (sample, agent, PIQP status).
         self.failures: list[tuple[int, int, str]] = []
 
@@ -299,7 +308,6 @@ class DelayedTeam:
                 self.failures.append((sample, i, exc.status))
                 continue
             self.agent_event_ms[i], self.agent_solve_ms[i] = agent.event_ms, agent.solve_ms
-            self.agent_cpu_ms[i] = agent.cpu_ms
             for bar in agent.bars:
                 j = bar.neighbour
                 self._mail[j].append((self._event + 1 + self.delay(i, j), msg))

@@ -106,6 +106,7 @@ class LocalLIPQP:
             self._centers[d], self._axes[d] = par.center, par.axes
             self._lower[d], self._upper[d] = par.lower, par.upper
         self._ref = gait.reference_line()
+        self._tabulate(sched.n_domains * sched.samples_per_domain + Nh + 1)
         # -- the fixed pattern --
         nz = Nh * ns
         self._wc = np.array([j * ns + c for j in range(Nh) for c in range(2)])
@@ -169,18 +170,37 @@ class LocalLIPQP:
         sched = self.gait.schedule
         return np.minimum(np.arange(sample, sample + self.horizon) // sched.samples_per_domain + 1, sched.n_domains)
 
+    def _tabulate(self, n_samples: int) -> None:
+        """Per-sample tables of everything the fill takes from the walk (support, bounds, reference, the
+        support-dependent matrix blocks), for samples 0 … n_samples − 1: an event at sample k reads the
+        rows k … k + N_h − 1, so planning every sample costs slices, not a rebuild."""
+        sched, R = self.gait.schedule, self.settings.input_weight
+        doms = np.minimum(np.arange(n_samples) // sched.samples_per_domain + 1, sched.n_domains)
+        self._dom_s = doms
+        self._centers_s, self._axes_s = centers, axes = self._centers[doms], self._axes[doms]
+        self._lower_s, self._upper_s = self._lower[doms], self._upper[doms]
+        self._beqc_s = centers @ self.Bu.T
+        self._BT_s = -np.einsum("rb,jbc->jrc", self.Bu, axes)
+        self._TtT_s = (np.einsum("jab,jac->jbc", axes, axes) * (2.0 * R)).reshape(n_samples, 4)[:, [0, 1, 3]]
+        self._cw_s = (2.0 * R * np.einsum("jab,ja->jb", axes, centers)).reshape(n_samples, 2)
+        pos, vel = self.reference(np.arange(n_samples + 1) * self.sample_time)
+        self._ref_s = np.concatenate([pos, vel], axis=1)  # at the start of each sample, (n_samples + 1, 4)
+
     def _per_sample(self, sample: int) -> None:
         """Everything of the fill that depends on the event sample only (reused by repeated solves, ADMM)."""
-        Nh, s = self.horizon, self.settings
+        Nh = self.horizon
+        if sample + Nh + 1 > len(self._dom_s):
+            self._tabulate(sample + Nh + 1)
         self._sample = sample
-        self._doms = doms = self.domains(sample)
-        self._centers_h, self._axes_h = centers, axes = self._centers[doms], self._axes[doms]
-        self._beq_c = centers @ self.Bu.T
-        self._x_l[self._wc] = self._lower[doms].ravel()
-        self._x_u[self._wc] = self._upper[doms].ravel()
-        pos, vel = self.reference((sample + 1 + np.arange(Nh)) * self.sample_time)
-        self._cx = -2.0 * self._wx[:, None] * np.concatenate([pos, vel], axis=1)
-        self._c[self._wc] = (2.0 * s.input_weight * np.einsum("jab,ja->jb", axes, centers)).ravel()
+        rows = slice(sample, sample + Nh)
+        self._rows = rows
+        self._doms = self._dom_s[rows]
+        self._centers_h, self._axes_h = self._centers_s[rows], self._axes_s[rows]
+        self._beq_c = self._beqc_s[rows]
+        self._x_l[self._wc] = self._lower_s[rows].ravel()
+        self._x_u[self._wc] = self._upper_s[rows].ravel()
+        self._cx = -2.0 * self._wx[:, None] * self._ref_s[sample + 1 : sample + 1 + Nh]
+        self._c[self._wc] = self._cw_s[rows].ravel()
 
     def solve(self, sample: int, x0: Array, known_acc: Array | None = None, force_dirs: Array | None = None,
               pos_hess: Array | None = None, pos_lin: Array | None = None, force_weight: float = 0.0,
@@ -192,7 +212,7 @@ class LocalLIPQP:
         extra position cost on r_1 … r_{N_h}; ``force_weight`` ρ_τ and ``force_lin`` (N_h, n_force): the
         force cost. Raises :class:`PlanningError` if PIQP does not solve the QP.
         """
-        Nh, nf, s = self.horizon, self.n_force, self.settings
+        Nh, nf = self.horizon, self.n_force
         x0 = np.asarray(x0, float)
         if sample != self._sample:
             self._per_sample(sample)
@@ -200,11 +220,10 @@ class LocalLIPQP:
         shapes_changed = self._last_doms is None or not np.array_equal(doms, self._last_doms)
         P_changed = shapes_changed
         if shapes_changed:
-            self._eq.set(self._slot_BT, -np.einsum("rb,jbc->jrc", self.Bu, axes))
+            self._eq.set(self._slot_BT, self._BT_s[self._rows])
             self._ineq.set(self._slot_T, -axes)
             self._ineq.commit()
-            TtT = np.einsum("jab,jac->jbc", axes, axes) * (2.0 * s.input_weight)
-            self._cost.set(self._slot_Pw, TtT.reshape(Nh, 4)[:, [0, 1, 3]])
+            self._cost.set(self._slot_Pw, self._TtT_s[self._rows])
             self._last_doms = doms
         eq_changed = shapes_changed
         if nf:
