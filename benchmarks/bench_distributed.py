@@ -4,10 +4,11 @@
 For each team size N, a chain of agents 1 m apart along y (step 0.05 m, 24 domains; all in the same
 trot phase by default, ``--alternate`` puts every other agent out of phase, which loads the bars and
 makes the one-step-delay planner diverge for N ≥ 4) walks in closed loop against the reduced-order
-world (RK4, 1 ms) once per planner, and every event of the planner's own walk is timed:
+world (RK4, 1 ms) once per planner, and every event of the planner's own walk is timed (CPU time: the
+team's planning call / N, the agents planning one after another in this process):
 
-- ``delayed``: the one-step-delay planner, per agent and event: the whole local event (bar forces,
-  agreement terms, fill, PIQP) and PIQP's solve alone;
+- ``delayed``: the one-step-delay planner, per agent and event (it plans every sample, four times per domain):
+  the whole local event (bar forces, agreement terms, fill, PIQP) and PIQP's update and solve alone;
 - ``admm``: the node–edge ADMM planner (K = 10), per agent and event (its K node solves; the edge updates
   at the hosts are not included) and per iteration;
 - ``central``: :class:`SupervisoryMPC` (the leader's event: linearise, fill, solve).
@@ -57,6 +58,8 @@ class Timed:
 
     def __init__(self, planner) -> None:
         self.planner = planner
+        if hasattr(planner, "event_samples"):  # the one-step-delay team plans every sample
+            self.event_samples = planner.event_samples
         self.event_ms: list[float] = []
         self.solve_ms: list[float] = []
         self.cpu_ms: list[float] = []
