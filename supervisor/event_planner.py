@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,9 +38,9 @@ from coloco.models.lip import IndependentLIP, InterconnectedLIP, LIPNetwork
 from coloco.stats import summary_stats
 from coloco.supervisor.individual import IndividualMPC
 from coloco.supervisor.mpc import Plan, PlanningError, SupervisoryMPC
+from coloco.supervisor.planner_settings import EventSettings, PredictModel
 
 Array = NDArray[np.float64]
-PredictModel = Literal["lip", "const_acc"]
 #: Longest span (s) between two states from which ``const_acc`` takes an acceleration.
 MAX_ACC_SPAN_S = 0.05
 
@@ -90,11 +89,11 @@ class EventPlanner:
         samples_per_domain: int,
         n_samples: int,
         dt: float = 1e-3,
-        predict_stale: bool = False,
+        predict_stale: bool = EventSettings.predict_stale,
         network: LIPNetwork | None = None,
         lead_ticks: int = 0,
         project_velocities: bool = False,
-        predict_model: PredictModel = "lip",
+        predict_model: PredictModel = EventSettings.predict_model,
     ):
         self.planner = planner
         self.n = len(starts)
@@ -112,7 +111,7 @@ class EventPlanner:
         self.predict_model = predict_model
         self.predict_stale = predict_stale or lead_ticks > 0
         self.lead_ticks = lead_ticks
-        self._network = network
+        self.network = network
         self._single = IndependentLIP(1)
         self.state_time = np.zeros(self.n)
         self.com = np.asarray(starts, float).copy()
@@ -156,7 +155,7 @@ class EventPlanner:
             com, vel = self._predict(com, vel, target)
         x = np.concatenate([com.ravel(), vel.ravel()])
         if self.project_velocities:
-            x = self._network.project_velocities(x)  # type: ignore[union-attr]
+            x = self.network.project_velocities(x)  # type: ignore[union-attr]
         age_ms = float(ages.max() * 1e3)
         try:
             plan = self.planner.solve(k, x, self._u_prev(k, com))
@@ -198,11 +197,11 @@ class EventPlanner:
             com[i], vel[i] = self._alone(i, com[i], vel[i], float(self.state_time[i]), newest, fallback)
         if target <= newest + 0.5 * self.dt:
             return com, vel
-        if self._network is None:
+        if self.network is None:
             for i in range(self.n):
                 com[i], vel[i] = self._alone(i, com[i], vel[i], newest, target, fallback)
             return com, vel
-        x = self._flow(self._network, np.concatenate([com.ravel(), vel.ravel()]),
+        x = self._flow(self.network, np.concatenate([com.ravel(), vel.ravel()]),
                        lambda t: self._planned_cop(t, fallback), newest, target)  # fmt: skip
         return x[: 2 * self.n].reshape(self.n, 2), x[2 * self.n :].reshape(self.n, 2)
 
