@@ -17,6 +17,13 @@ sections:
     command: coloco sweep deploy/studies/comms-reduced.yaml --jobs 2 --out studies/comms-reduced
     out: studies/comms-reduced
     claim: None (the paper assumes ideal communication); issue 5 asks where delay and loss break the scheme.
+  - id: comms-distributed
+    title: Communication effects on the distributed deployments (beyond the paper; issue 14), reduced order
+    command: coloco sweep deploy/studies/comms-distributed.yaml --jobs 2 --out studies/comms-distributed
+    out: studies/comms-distributed
+    claim: >-
+      None (the paper plans centrally). Issue 14 asks where the one-step-delay protocol and node-edge ADMM break
+      under delay and loss on the agent-to-agent links, against the leader, which breaks at 50 ms.
   - id: payload
     title: Unknown torso payload, full order (Sec. 6.1.1)
     command: coloco study deploy/studies/payload.yaml --jobs 2
