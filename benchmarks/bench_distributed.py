@@ -4,10 +4,11 @@
 For each team size N, a chain of agents 1 m apart along y (step 0.05 m, 24 domains; all in the same
 trot phase by default, ``--alternate`` puts every other agent out of phase, which loads the bars and
 makes the one-step-delay planner diverge for N ≥ 4) walks in closed loop against the reduced-order
-world (RK4, 1 ms) once per planner, and every event of the planner's own walk is timed:
+world (RK4, 1 ms) once per planner, and every event of the planner's own walk is timed (CPU time: the
+team's planning call / N, the agents planning one after another in this process):
 
-- ``delayed``: the one-step-delay planner, per agent and event: the whole local event (bar forces,
-  agreement terms, fill, PIQP) and PIQP's solve alone;
+- ``delayed``: the one-step-delay planner, per agent and event (it plans every sample, four times per domain):
+  the whole local event (bar forces, agreement terms, fill, PIQP) and PIQP's update and solve alone;
 - ``admm``: the node–edge ADMM planner (K = 10), per agent and event (its K node solves; the edge updates
   at the hosts are not included) and per iteration;
 - ``central``: :class:`SupervisoryMPC` (the leader's event: linearise, fill, solve).
@@ -57,6 +58,8 @@ class Timed:
 
     def __init__(self, planner) -> None:
         self.planner = planner
+        if hasattr(planner, "event_samples"):  # the one-step-delay team plans every sample
+            self.event_samples = planner.event_samples
         self.event_ms: list[float] = []
         self.solve_ms: list[float] = []
         self.cpu_ms: list[float] = []
@@ -66,14 +69,14 @@ class Timed:
         plan = self.planner.solve(sample, x, u_prev)
         cpu = (time.process_time() - c0) * 1e3
         p = self.planner
-        if isinstance(p, DelayedTeam):
+        if isinstance(p, DelayedTeam):  # the agents plan one after another here: CPU time per agent = team's / N
             self.event_ms += p.agent_event_ms.tolist()
             self.solve_ms += p.agent_solve_ms.tolist()
-            self.cpu_ms += p.agent_cpu_ms.tolist()
-        elif isinstance(p, ADMMTeam):
+            self.cpu_ms.append(cpu / len(p.agents))
+        elif isinstance(p, ADMMTeam):  # (includes the hosts' edge updates)
             self.event_ms += [node.event_ms for node in p.nodes]
             self.solve_ms += [node.event_ms / p.admm.iterations for node in p.nodes]
-            self.cpu_ms += [node.cpu_ms for node in p.nodes]
+            self.cpu_ms.append(cpu / len(p.nodes))
         else:
             self.event_ms.append(plan.event_ms)
             self.solve_ms.append(plan.solve_ms)
