@@ -14,6 +14,13 @@ trot domain d is at index d − 2; a swing in domain d lands on index d − 1, e
 m_d − 3 steps, and the target — the centre of the stop domain's contacts — is
 ``start + (m_d − 3) s``.
 
+A walk may change direction: ``turns`` lists (domain D, step s_D) pairs, meaning that every trot step
+that lands in domain D or later (until the next turn) is s_D. Foothold index n lands in domain n + 1,
+so index n stands for ``start + s_(1) + … + s_(n)`` with s_(k) the step in force in domain k + 1.
+The COM reference then follows the polyline through those points at the straight walk's pace (one
+foothold index per (m_d − 2)/(m_d − 3) domains). Without turns everything is the straight walk above,
+computed by the same expressions.
+
 Feet are ordered FL, FR, RL, RR everywhere (front/rear, left/right in the agent's heading frame:
 x forward, y left).
 """
@@ -128,16 +135,21 @@ class FootLayout:
         return local @ np.array([[c, s], [-s, c]])
 
 
+Turn = tuple[int, tuple[float, float]]
+
+
 @dataclass(frozen=True)
 class AgentGait:
     """Everything about one agent's planned walk: schedule, footholds, support, COM reference.
 
     Attributes:
         start: initial COM position (x, y), m, world frame.
-        step: advance per trot step (x, y), m, world frame.
+        step: advance per trot step (x, y), m, world frame (until the first turn).
         schedule: the gait schedule.
         layout: nominal foot layout.
-        yaw: heading of the foot layout, rad (0 = facing +x).
+        yaw: heading of the foot layout, rad (0 = facing +x; kept through turns).
+        turns: direction changes ((domain D, step (x, y) m), …), D strictly increasing in
+            3 … m_d − 2: the trot steps landing in domain D or later use the new step.
     """
 
     start: tuple[float, float]
@@ -145,15 +157,41 @@ class AgentGait:
     schedule: GaitSchedule
     layout: FootLayout = FootLayout()
     yaw: float = 0.0
+    turns: tuple[Turn, ...] = ()
+
+    def __post_init__(self) -> None:
+        domains = [d for d, _ in self.turns]
+        last = self.schedule.n_domains - 2
+        if any(not 3 <= d <= last for d in domains) or domains != sorted(set(domains)):
+            raise ValueError(f"turn domains must increase strictly within 3 … {last} (m_d − 2), got {domains}")
+
+    def step_in(self, d: int) -> Array:
+        """The step (x, y) m of the swing that lands in domain d: the last turn at or before d, else ``step``."""
+        step = self.step
+        for domain, s in self.turns:
+            if domain <= d:
+                step = s
+        return np.asarray(step, float)
+
+    def knots(self) -> Array:
+        """COM positions (m_d − 2, 2) m of foothold indices 0 … m_d − 3 (the walk's polyline)."""
+        n = self.schedule.n_domains - 3
+        steps = np.array([self.step_in(k + 1) for k in range(1, n + 1)]).reshape(n, 2)
+        return np.asarray(self.start, float) + np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
 
     @property
     def target(self) -> Array:
         """Target COM position: centre of the stop domain's contacts, start + (m_d − 3) step (m)."""
+        if self.turns:
+            return self.knots()[-1]
         return np.asarray(self.start, float) + (self.schedule.n_domains - 3) * np.asarray(self.step, float)
 
     def foothold(self, foot: int, index: int) -> Array:
         """World position (x, y) of ``foot`` on foothold ``index``, m."""
-        base = np.asarray(self.start, float) + index * np.asarray(self.step, float)
+        if self.turns:
+            base = self.knots()[index]
+        else:
+            base = np.asarray(self.start, float) + index * np.asarray(self.step, float)
         return base + self.layout.offsets(self.yaw)[foot]
 
     def feet(self, d: int) -> tuple[Array, Array]:
@@ -175,7 +213,9 @@ class AgentGait:
         return lift, np.array(self.schedule.stance(d))
 
     def reference_line(self) -> tuple[Array, Array, float, float]:
-        """The COM reference line: from ``p0`` at time ``t1`` to ``p1`` at ``t2`` (m, s)."""
+        """The COM reference line: from ``p0`` at time ``t1`` to ``p1`` at ``t2`` (m, s).
+
+        With turns the reference bends (:meth:`com_references`); this is then its chord."""
         T = self.schedule.domain_duration
         return np.asarray(self.start, float), self.target, T, (self.schedule.n_domains - 1) * T
 
@@ -184,8 +224,11 @@ class AgentGait:
 
         A constant-velocity line from the start (at the end of the start domain) to the target
         (at the beginning of the stop domain); at rest before and after. Aiming straight at the
-        target from t = 0 diverges (docs/SUPERVISOR.md).
+        target from t = 0 diverges (docs/SUPERVISOR.md). With turns, the polyline of :meth:`knots`.
         """
+        if self.turns:
+            p, v = self.com_references(np.array([t]))
+            return p[0], v[0]
         p0, p1, t1, t2 = self.reference_line()
         if t <= t1 or t2 <= t1:
             return (p0.copy() if t <= t1 else p1.copy()), np.zeros(2)
@@ -193,6 +236,28 @@ class AgentGait:
             return p1.copy(), np.zeros(2)
         v = (p1 - p0) / (t2 - t1)
         return p0 + v * (t - t1), v
+
+    def com_references(self, times: Array) -> tuple[Array, Array]:
+        """Desired COM positions and velocities (len(times), 2) at ``times`` (s), as the planners use them.
+
+        Straight walks: ``p0 + s (p1 − p0)`` with s = clip((t − t1) / (t2 − t1), 0, 1), velocity
+        (p1 − p0) / (t2 − t1) strictly between t1 and t2. With turns: the polyline through :meth:`knots`,
+        passed at the same pace (σ = (m_d − 3) s foothold indices), velocity its segment's slope.
+        """
+        p0, p1, t1, t2 = self.reference_line()
+        t = np.asarray(times, float)[:, None]
+        span = max(t2 - t1, 1e-12)
+        s = np.clip((t - t1) / span, 0.0, 1.0)
+        moving = (t > t1) & (t < t2)
+        if not self.turns:
+            return p0 + s * (p1 - p0), np.where(moving, (p1 - p0) / span, 0.0)
+        knots = self.knots()
+        n = len(knots) - 1
+        sigma = s[:, 0] * n
+        seg = np.minimum(np.floor(sigma).astype(int), n - 1)
+        slope = knots[seg + 1] - knots[seg]
+        pos = knots[seg] + (sigma - seg)[:, None] * slope
+        return pos, np.where(moving, slope * n / span, 0.0)
 
 
 @dataclass(frozen=True)

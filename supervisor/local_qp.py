@@ -105,7 +105,6 @@ class LocalLIPQP:
             par = parametrize_support(*gait.support(d))
             self._centers[d], self._axes[d] = par.center, par.axes
             self._lower[d], self._upper[d] = par.lower, par.upper
-        self._ref = gait.reference_line()
         # -- the fixed pattern --
         nz = Nh * ns
         self._wc = np.array([j * ns + c for j in range(Nh) for c in range(2)])
@@ -156,13 +155,8 @@ class LocalLIPQP:
         return self.horizon * self._ns
 
     def reference(self, times: Array) -> tuple[Array, Array]:
-        """Own desired COM positions and velocities (len(times), 2) (the MPC's reference line)."""
-        p0, p1, t1, t2 = self._ref
-        t = np.asarray(times, float)[:, None]
-        span = max(t2 - t1, 1e-12)
-        s = np.clip((t - t1) / span, 0.0, 1.0)
-        moving = (t > t1) & (t < t2)
-        return p0 + s * (p1 - p0), np.where(moving, (p1 - p0) / span, 0.0)
+        """Own desired COM positions and velocities (len(times), 2): the gait's (``AgentGait.com_references``)."""
+        return self.gait.com_references(times)
 
     def domains(self, sample: int) -> Array:
         """The domain (1-based) of each stage j = 0 … N_h − 1 from event sample ``sample``."""

@@ -167,9 +167,13 @@ class SupervisoryMPC:
         self._ref_p0 = np.array([ln[0] for ln in lines])
         self._ref_p1 = np.array([ln[1] for ln in lines])
         self._ref_t = np.array([[ln[2], ln[3]] for ln in lines])
+        self._turning = any(a.turns for a in self.team.agents)
 
     def reference(self, times: Array) -> tuple[Array, Array]:
-        """Desired COM positions and velocities (len(times), N, 2) of every agent."""
+        """Desired COM positions and velocities (len(times), N, 2) of every agent (their gaits' references)."""
+        if self._turning:
+            refs = [a.com_references(times) for a in self.team.agents]
+            return np.stack([p for p, _ in refs], axis=1), np.stack([v for _, v in refs], axis=1)
         t = np.asarray(times, float)[:, None]
         t1, t2 = self._ref_t[:, 0], self._ref_t[:, 1]
         span = np.maximum(t2 - t1, 1e-12)

@@ -113,3 +113,40 @@ def test_non_parallelogram_support_is_rejected() -> None:
     V = np.array([[0.3, 0.15], [0.3, -0.15], [-0.3, 0.2], [-0.3, -0.15]])
     with pytest.raises(ValueError, match="parallelogram"):
         parametrize_support(V, np.ones(4, bool))
+
+
+def test_a_turn_bends_footholds_target_and_reference_as_computed_by_hand() -> None:
+    # m_d = 7: foothold indices 1 … 4 land in domains 2 … 5; from domain 4 on the step is (0, 0.02).
+    g = AgentGait((0.0, 0.0), (0.03, 0.0), GaitSchedule(7), turns=((4, (0.0, 0.02)),))
+    np.testing.assert_allclose(g.knots(), [[0, 0], [0.03, 0], [0.06, 0], [0.06, 0.02], [0.06, 0.04]], atol=1e-15)
+    np.testing.assert_allclose(g.target, [0.06, 0.04], atol=1e-15)
+    # domain 5 (phase 0): FR+RL stand on index 3, FL swings from index 2 to index 4
+    lift, touch = g.feet(5)
+    np.testing.assert_allclose(lift[0], [0.36, 0.15], atol=1e-15)
+    np.testing.assert_allclose(touch[0], [0.36, 0.19], atol=1e-15)
+    np.testing.assert_allclose(lift[1], [0.36, -0.13], atol=1e-15)
+    # the reference passes index σ = 2.5 (between the corner and the next knot) at t1 + 2.5/4 (t2 − t1)
+    t1, t2 = 0.32, 6 * 0.32
+    p, v = g.com_references(np.array([0.0, t1 + 0.25 * (t2 - t1), t1 + 0.625 * (t2 - t1), 3.0]))
+    np.testing.assert_allclose(p, [[0, 0], [0.03, 0], [0.06, 0.01], [0.06, 0.04]], atol=1e-15)
+    np.testing.assert_allclose(v, [[0, 0], [0.03 * 4 / 1.6, 0], [0, 0.02 * 4 / 1.6], [0, 0]], atol=1e-15)
+    np.testing.assert_allclose(g.com_reference(t1 + 0.625 * (t2 - t1))[0], [0.06, 0.01], atol=1e-15)
+
+
+def test_without_turns_the_references_are_the_straight_line_bit_for_bit() -> None:
+    g = AgentGait((0.1, -0.2), (0.03, 0.01), GaitSchedule(9))
+    t = np.linspace(0.0, 3.5, 57)
+    p0, p1, t1, t2 = g.reference_line()
+    s = np.clip((t - t1) / (t2 - t1), 0.0, 1.0)
+    p, v = g.com_references(t)
+    assert np.array_equal(p, p0 + s[:, None] * (p1 - p0))
+    assert np.array_equal(v[(t > t1) & (t < t2)][0], (p1 - p0) / (t2 - t1))
+    same = AgentGait((0.1, -0.2), (0.03, 0.01), GaitSchedule(9), turns=((5, (0.03, 0.01)),))
+    np.testing.assert_allclose(same.com_references(t)[0], p, atol=1e-15)
+    np.testing.assert_allclose(same.foothold(2, 6), g.foothold(2, 6), atol=1e-15)
+
+
+@pytest.mark.parametrize("turns", [((2, (0.0, 0.1)),), ((6, (0.0, 0.1)),), ((4, (0, 0)), (4, (0, 1)))])
+def test_turns_outside_the_trot_steps_or_out_of_order_are_refused(turns) -> None:
+    with pytest.raises(ValueError, match="turn domains"):
+        AgentGait((0.0, 0.0), (0.03, 0.0), GaitSchedule(7), turns=turns)

@@ -34,6 +34,15 @@ def test_shipped_scenario_converges_within_1_cm(name: str) -> None:
     assert s["events"] == load_scenario(SCENARIOS / f"{name}.yaml").domains
 
 
+def test_a_team_that_turns_mid_walk_arrives_in_the_corner_targets() -> None:
+    scenario = load_scenario(SCENARIOS / "corner-n3.yaml")
+    s = run(scenario)
+    assert s["converged"], s
+    np.testing.assert_allclose(scenario.team().targets(), [[0.035 * 9, 0.28], [0.315, 1.28], [0.315, 2.28]], atol=1e-12)
+    assert max(s["final_error_m"]) < 0.01
+    assert s["qp_failures"] == 0
+
+
 @pytest.mark.slow
 def test_coupling_scenarios_load_the_bars_and_paper_scenarios_barely_do() -> None:
     paper = run(load_scenario(SCENARIOS / "paper-n2.yaml"))

@@ -69,6 +69,11 @@ def test_every_shipped_scenario_loads(name: str) -> None:
     (with_("feet.half_width", -0.1), "feet.half_width", "(0, 1]"),
     (with_("agents.0.phase", 2), "agents[0].phase", "0 or 1"),
     (with_("lip.mass", float("nan")), "lip.mass", "finite"),
+    (with_("turns", [{"domain": 2, "step": [0, 0.05]}]), "turns[0].domain", "after 2"),
+    (with_("turns", [{"domain": 9, "step": [0, 0.05]}]), "turns[0].domain", "≤ 8"),
+    (with_("turns", [{"domain": 5, "step": [0, 0.05]}, {"domain": 5, "step": [0.05, 0]}]), "turns[1].domain",
+     "after 5"),
+    (with_("agents.1.turns", [{"domain": 4}]), "agents[1].turns[0].step", "missing"),
     ({k: v for k, v in GOOD.items() if k != "step"}, "step", "missing"),
 ])  # fmt: skip
 def test_bad_scenarios_get_one_line_naming_file_and_field(tmp_path: Path, data, field: str, reason: str) -> None:
@@ -95,3 +100,12 @@ def test_unparsable_files(tmp_path: Path, text: str, reason: str) -> None:
 def test_missing_file(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="file not found"):
         load_scenario(tmp_path / "nope.yaml")
+
+
+def test_turns_reach_the_gait_agents_own_first(tmp_path: Path) -> None:
+    data = with_("turns", [{"domain": 5, "step": [0.0, 0.05]}])
+    data["agents"][1]["turns"] = [{"domain": 4, "step": [0.02, 0.02]}]
+    team = load_scenario(write(tmp_path, data)).team()
+    assert team.agents[0].turns == ((5, (0.0, 0.05)),)
+    assert team.agents[1].turns == ((4, (0.02, 0.02)),)
+    assert load_scenario(write(tmp_path, GOOD)).team().agents[0].turns == ()

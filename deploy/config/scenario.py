@@ -41,11 +41,20 @@ Vec2 = tuple[float, float]
 
 
 @dataclass(frozen=True)
+class TurnSpec:
+    """A direction change: the trot steps landing in domain ``domain`` or later use ``step`` (x, y) m, world."""
+
+    domain: int
+    step: Vec2
+
+
+@dataclass(frozen=True)
 class AgentSpec:
-    """One agent: start COM (x, y) in m (world), optional own step (m), phase (0 / 1), yaw (rad)."""
+    """One agent: start COM (x, y) in m (world), optional own step (m) and turns, phase (0 / 1), yaw (rad)."""
 
     start: Vec2
     step: Vec2 | None = None
+    turns: tuple[TurnSpec, ...] | None = None
     phase: int = 0
     yaw: float = 0.0
     payload_kg: float = 0.0
@@ -197,6 +206,8 @@ class Scenario:
     step: Vec2
     domains: int
     description: str = ""
+    #: Direction changes of agents without their own ``turns`` (models/gait.py); () = straight walks.
+    turns: tuple[TurnSpec, ...] = ()
     world: Literal["lip", "pybullet"] = "lip"
     controller: Literal["supervisory", "individual"] = "supervisory"
     deployment: Literal["leader", "homogeneous", "distributed", "admm"] = "leader"
@@ -234,6 +245,7 @@ class Scenario:
                     f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
             require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
                     f"the {d} deployment's local QPs have no link hold: must be 0")  # fmt: skip
+        self._validate_turns(file)
         edges = path_graph(self.n_agents)
         if self.graph is not None:
             try:
@@ -244,6 +256,22 @@ class Scenario:
             gap = math.dist(self.agents[a].start, self.agents[b].start)
             reason = f"coincides with agents[{min(a, b)}].start: linked agents must not share a COM (Theorem 1)"
             require(gap > 1e-6, file, f"agents[{max(a, b)}].start", reason)
+
+    def _validate_turns(self, file: str) -> None:
+        last = self.domains - 2
+        lists = [("turns", self.turns)] + [(f"agents[{i}].turns", a.turns) for i, a in enumerate(self.agents)]
+        for path, turns in lists:
+            previous = 2
+            for k, turn in enumerate(turns or ()):
+                require(previous < turn.domain <= last, file, f"{path}[{k}].domain",
+                        f"must be after {previous} and ≤ {last} (m_d − 2: the last domain a trot step lands in),"
+                        f" got {turn.domain}")  # fmt: skip
+                previous = turn.domain
+
+    def agent_turns(self, i: int) -> tuple[tuple[int, Vec2], ...]:
+        """Agent i's (0-based) direction changes as (domain, step) pairs: its own, else the team's."""
+        own = self.agents[i].turns
+        return tuple((t.domain, t.step) for t in (own if own is not None else self.turns))
 
     # -- what the scenario builds ---------------------------------------------------------------
     def plan_lead_ms(self) -> int:
@@ -279,8 +307,9 @@ class Scenario:
                 schedule=GaitSchedule(self.domains, self.gait.samples_per_domain, self.gait.sample_time, a.phase),
                 layout=layout,
                 yaw=a.yaw,
+                turns=self.agent_turns(i),
             )
-            for a in self.agents
+            for i, a in enumerate(self.agents)
         ))  # fmt: skip
 
     def network_model(self, for_planner: bool = False) -> InterconnectedLIP:

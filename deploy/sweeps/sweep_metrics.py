@@ -29,9 +29,7 @@ def com_reference(scenario: Scenario, t: Array) -> Array:
     """Reference COM positions (len(t), N, 2) at times ``t`` (s), m, world frame."""
     out = np.empty((len(t), scenario.n_agents, 2))
     for i, agent in enumerate(scenario.team().agents):
-        p0, p1, t1, t2 = agent.reference_line()
-        s = np.clip((t - t1) / max(t2 - t1, 1e-12), 0.0, 1.0)
-        out[:, i] = p0 + s[:, None] * (p1 - p0)
+        out[:, i] = agent.com_references(t)[0]
     return out
 
 
