@@ -30,7 +30,13 @@ from coloco.deploy.sweeps.sweep_executors import DaskExecutor, InlineExecutor, L
 from coloco.deploy.sweeps.sweep_grid import expand, grid_points
 from coloco.deploy.sweeps.sweep_metrics import arrival_time_s, com_reference, tracking_rms_m
 from coloco.deploy.sweeps.sweep_net import template_profile
-from coloco.deploy.sweeps.sweep_report import outcome_class, wilson_interval, write_report, write_results_csv
+from coloco.deploy.sweeps.sweep_report import (
+    outcome_class,
+    pooled,
+    wilson_interval,
+    write_report,
+    write_results_csv,
+)
 from coloco.deploy.sweeps.sweep_run import execute_run
 from coloco.deploy.sweeps.sweep_spec import load_spec
 from coloco.errors import ConfigError
@@ -75,6 +81,8 @@ def quiet() -> io.StringIO:
         ({"grid": {"net.loss": [0.1]}, "figures": [{"x": "net.delay_ms"}]}, "figures[0].x", "not an axis"),
         ({"grid": {"net.loss": [0.1]}, "figures": [{"x": "net.loss", "blocks": [1]}]}, "figures[0].blocks[0]",
          "no grid block 1"),
+        ({"grid": {"net.loss": [0.1]}, "pools": [["controller"]]}, "pools[0][0]", "not an axis"),
+        ({"grid": {"net.loss": [0.1]}, "pools": [[]]}, "pools[0]", "at least one axis"),
     ],
 )
 def test_spec_errors_name_the_field(tmp_path: Path, body: dict[str, Any], field: str, reason: str) -> None:
@@ -267,6 +275,28 @@ def test_outcome_map_figure_and_the_success_interval_in_the_table(tmp_path: Path
     table = (tmp_path / "out" / "results.md").read_text()
     assert "| leader | 3 | 33% (6–79) |" in table and "| homogeneous | 3 (1 failed) | 67% (21–94) |" in table
     assert "![fig-map](fig-map.png)" in table
+
+
+def test_pooled_tables_rate_each_kept_combination_over_the_other_axes_with_its_interval(tmp_path: Path) -> None:
+    grid = [{"deployment": ["leader", "homogeneous"], "comms.predict_stale": [True, False]},
+            {"deployment": ["leader"], "net.loss": [0.1]}]  # the second block has no comms axis
+    spec = load_spec(write_spec(tmp_path, {"seeds": [1, 2], "grid": grid,
+                                           "pools": [["deployment"], ["deployment", "comms.predict_stale"]]}))
+    rows = []
+    for r in expand(spec, tmp_path):
+        ok = r.point.labels()["deployment"] == "homogeneous" or r.seed == 1
+        rows.append({"key": r.key, "label": r.label, "point": r.point.label, "block": r.point.block,
+                     "axes": r.point.labels(), "values": {}, "seed": r.seed, "status": "ok", "converged": ok,
+                     "max_final_error_m": 0.002 if ok else 0.2, "peak_leg_torque_nm": 50.0})  # fmt: skip
+    by_deployment = {p["axes"]["deployment"]: p for p in pooled(rows, ("deployment",))}
+    assert by_deployment["leader"]["runs"] == 6 and by_deployment["leader"]["success_rate"] == pytest.approx(0.5)
+    assert by_deployment["leader"]["success_ci_low"] == pytest.approx(wilson_interval(3, 6)[0])
+    assert by_deployment["homogeneous"]["runs"] == 4 and by_deployment["homogeneous"]["success_rate"] == 1.0
+    assert by_deployment["leader"]["final_error_max_m"] == pytest.approx(0.2)
+    write_report(tmp_path / "out", spec, rows, {}, figures=False)
+    md = (tmp_path / "out" / "results.md").read_text()
+    assert "## Pooled" in md and "| leader | 6 | 50% (19–81) | 101 / 200 |" in md
+    assert "| leader |  | 2 | 50% (9–91) |" in md  # the block without the comms axis pools apart
 
 
 def test_an_outcomes_figure_needs_no_axis_but_a_metrics_figure_does(tmp_path: Path) -> None:

@@ -33,7 +33,7 @@ FOLD_LINES = 30
 DEFAULT_INCLUDE = {
     "bisect": ("Summary", "Figures", "Trials"),
     "reduced": ("Summary", "Figures"),
-    "sweep": ("Per grid point (over seeds)", "Figures"),
+    "sweep": ("Per grid point (over seeds)", "Pooled", "Figures"),
 }
 _LINK = re.compile(r"(\]\()([^)\s]+)(\))")
 

@@ -127,6 +127,33 @@ def points(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [{"point": p, "axes": g[0]["axes"], **aggregate(g)} for p, g in groups.items()]
 
 
+def pooled(rows: list[dict[str, Any]], keep: tuple[str, ...]) -> list[dict[str, Any]]:
+    """Per combination of the ``keep`` axes' labels (in order of appearance; "" where a block lacks the axis):
+    :func:`aggregate` over every other axis and seed, each run once."""
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
+    for r in unique_runs(rows):
+        groups.setdefault(tuple(r["axes"].get(a, "") for a in keep), []).append(r)
+    return [{"axes": dict(zip(keep, k, strict=True)), **aggregate(g)} for k, g in groups.items()]
+
+
+def pooled_markdown(rows: list[dict[str, Any]], pools: tuple[tuple[str, ...], ...]) -> list[str]:
+    """One table per pool: runs, success with its Wilson interval, final error, bar forces, peak leg torque."""
+    text: list[str] = []
+    for keep in pools:
+        text += [f"Kept: {', '.join(keep)} (pooled over the other axes and the seeds)", ""]
+        text += markdown_table(
+            [*keep, "runs", "success (95 % CI)", "final err. mean / max (mm)", "peak bar force (N)",
+             "RMS bar force (N)", "link drift (mm)", "peak leg torque (N·m)"],
+            ([*(p["axes"][a] for a in keep), str(p["runs"]) + (f" ({p['failed']} failed)" if p["failed"] else ""),
+              _success(p), f"{_mm(p['final_error_mean_m'])} / {_mm(p['final_error_max_m'])}",
+              _num(p["peak_bar_force_mean_n"], ".1f"), _num(p["rms_bar_force_mean_n"], ".1f"),
+              _mm(p["link_drift_mean_m"]), _num(p["peak_leg_torque_mean_nm"], ".1f")]
+             for p in pooled(rows, keep)),
+        )  # fmt: skip
+        text.append("")
+    return text
+
+
 def write_points_csv(path: Path, spec: SweepSpec, table: list[dict[str, Any]]) -> None:
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
@@ -361,6 +388,8 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
              _mm(p["link_drift_mean_m"]), _num(p["peak_leg_torque_mean_nm"], ".1f")] if coupled else [])]
          for p in table),
     )  # fmt: skip
+    if spec.pools:
+        text += ["", "## Pooled", "", *pooled_markdown(rows, spec.pools)]
     if figures:
         text += ["", "## Figures", ""]
         text += [f"![{f.stem}]({f.name})" for f in figures]

@@ -105,6 +105,7 @@ class _Options:
     keep_trajectories: bool = True
     plots: bool = False
     figures: tuple[FigureSpec, ...] = ()
+    pools: tuple[tuple[str, ...], ...] = ()
 
     def validate(self, file: str, path: str) -> None:
         require(bool(self.name.strip()), file, "name", "must not be empty")
@@ -131,6 +132,9 @@ class SweepSpec:
     network: dict[str, Any] | None
     blocks: tuple[tuple[Axis, ...], ...]
     figures: tuple[FigureSpec, ...]
+    #: Pooled tables: each lists the axes it keeps; its rows pool every run over the other axes and the seeds
+    #: (e.g. the success rate of a planner × arm stiffness over all scenarios and ground profiles).
+    pools: tuple[tuple[str, ...], ...] = ()
 
     @property
     def axes(self) -> tuple[str, ...]:
@@ -337,9 +341,15 @@ def load_spec(path: str | Path) -> SweepSpec:
         file=file, name=opts.name, scenario=str(base), description=opts.description, seeds=opts.seeds,
         transport=opts.transport, keep_logs=opts.keep_logs, keep_trajectories=opts.keep_trajectories,
         plots=opts.plots, overrides=tuple(overrides), network=network_raw, blocks=blocks, figures=opts.figures,
+        pools=opts.pools,
     )  # fmt: skip
     for i, fig in enumerate(spec.figures):
         _check_figure(spec, fig, f"figures[{i}]")
+    for i, pool in enumerate(spec.pools):
+        require(bool(pool), file, f"pools[{i}]", "must keep at least one axis")
+        for j, name in enumerate(pool):
+            require(name in spec.axes, file, f"pools[{i}][{j}]",
+                    f"{name!r} is not an axis of the grid (axes: {', '.join(spec.axes)})")  # fmt: skip
     return spec
 
 
