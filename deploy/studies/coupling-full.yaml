@@ -9,15 +9,15 @@
 # (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
 # to the torso); the same gains for every planner of a point.
 #
-# Blocks 0-3 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
+# Blocks 0, 1, 4, 5 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
 # a flat point gives the same figures): 6 scenarios — the straight walk as the control, out of phase
 # (N = 2), the turn in place (N = 3), the direction change (N = 3), the zig-zag with alternating phases
 # (N = 4), the heavy bars (4.5 kg each, N = 3) — × 3 planners × 3 arms = 54 runs.
-# Blocks 4, 5 (unknown ±1 cm steps, 0.25 m cells from x = 0.35 m, so the front feet meet them from the first
+# Blocks 2, 3 (unknown ±1 cm steps, 0.25 m cells from x = 0.35 m, so the front feet meet them from the first
 # steps): the ground profile is what a seed changes, terrain.seed 0 … 9, so each point is a rate over
-# 10 profiles: out of phase N = 2 × 3 planners × compliant / locked = 60 runs.
-# 114 runs; estimated ≈ 20 s (N = 2), 35 s (N = 3), 50 s (N = 4) per run here at load ≈ 3 (from one N = 3
-# run of 20 domains: 47-63 s). Left out for the budget: the turning chain coupled-full-steps-n3 (like the
+# 10 profiles: out of phase N = 2 × network MPC / baseline × locked arms = 20 runs (with compliant arms
+# the flat runs and the terrain study already show both walking; link hold left out for the budget).
+# 74 runs; measured ≈ 63 s per N = 3 run here at load ≈ 7 (N = 2 and N = 4 proportionally less / more). Left out for the budget: the turning chain coupled-full-steps-n3 (like the
 # turn in place, milder), heavy-full-n2 (symmetric: both planners identical) and heavy-full-n4.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
@@ -51,6 +51,20 @@ grid:
     controller: [individual]
     mpc: &none {none: {link_hold: 0.0}}
     wbc.arm: *arms
+  # 2, 3: out of phase on 10 unknown step profiles, locked arms
+  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
+    terrain.kind: [steps]
+    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    controller: [individual]
+    mpc: *none
+    wbc.arm: [locked]
+  # 4, 5: the second half of the flat manoeuvres
   - scenario: &second
       turn-n3: ../scenarios/turn-full-n3.yaml
       zigzag-n4: ../scenarios/coupled-full-n4.yaml
@@ -64,21 +78,8 @@ grid:
     controller: [individual]
     mpc: *none
     wbc.arm: *arms
-  # 4, 5: out of phase on 10 unknown step profiles
-  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
-    terrain.kind: [steps]
-    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-    controller: [supervisory]
-    mpc: *network
-    wbc.arm: [compliant, locked]
-  - scenario: *phase
-    terrain.kind: [steps]
-    terrain.seed: *profiles
-    controller: [individual]
-    mpc: *none
-    wbc.arm: [compliant, locked]
 pools:
   - [terrain.kind, controller, mpc, wbc.arm]
   - [scenario, terrain.kind, controller, mpc]
 figures:
-  - {kind: outcomes, blocks: [0, 1, 2, 3], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [0, 1, 4, 5], name: fig-outcomes-flat}
