@@ -9,7 +9,7 @@
 # (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
 # to the torso); the same gains for every planner of a point.
 #
-# Blocks 0, 1, 4, 5 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
+# Blocks 0, 1, 4 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
 # a flat point gives the same figures): 6 scenarios — the straight walk as the control, out of phase
 # (N = 2), the turn in place (N = 3), the direction change (N = 3), the zig-zag with alternating phases
 # (N = 4), the heavy bars (4.5 kg each, N = 3) — × 3 planners × 3 arms = 54 runs.
@@ -37,7 +37,7 @@ overrides:
   domains: 12
   terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.25, start_x: 0.35}
 grid:
-  # 0 … 3: flat ground, one run per point (in two halves, so that a cut-off sweep holds whole comparisons)
+  # 0, 1: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
   - scenario: &first
       straight-n3: ../scenarios/straight-full-n3.yaml
       phase-n2: ../scenarios/coupled-full-phase-n2.yaml
@@ -64,16 +64,33 @@ grid:
     controller: [individual]
     mpc: *none
     wbc.arm: [locked]
-  # 4, 5: the second half of the flat manoeuvres
-  - scenario: &second
-      turn-n3: ../scenarios/turn-full-n3.yaml
-      zigzag-n4: ../scenarios/coupled-full-n4.yaml
-      heavy-n3: ../scenarios/heavy-full-n3.yaml
+  # 4 … 9: the second half of the flat manoeuvres, one scenario at a time
+  - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
     terrain.kind: [flat]
     controller: [supervisory]
     mpc: *network
     wbc.arm: *arms
-  - scenario: *second
+  - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: *none
+    wbc.arm: *arms
+  - scenario: {zigzag-n4: ../scenarios/coupled-full-n4.yaml}
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: *network
+    wbc.arm: *arms
+  - scenario: {zigzag-n4: ../scenarios/coupled-full-n4.yaml}
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: *none
+    wbc.arm: *arms
+  - scenario: {heavy-n3: ../scenarios/heavy-full-n3.yaml}
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: *network
+    wbc.arm: *arms
+  - scenario: {heavy-n3: ../scenarios/heavy-full-n3.yaml}
     terrain.kind: [flat]
     controller: [individual]
     mpc: *none
@@ -82,4 +99,4 @@ pools:
   - [terrain.kind, controller, mpc, wbc.arm]
   - [scenario, terrain.kind, controller, mpc]
 figures:
-  - {kind: outcomes, blocks: [0, 1, 4, 5], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [0, 1, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
