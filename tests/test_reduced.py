@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import MPCSpec, Scenario, load_scenario
 from coloco.deploy.records.trajectory import summarize
 from coloco.deploy.run.reduced import run_reduced
@@ -38,7 +39,8 @@ def test_a_team_that_turns_mid_walk_arrives_in_the_corner_targets() -> None:
     scenario = load_scenario(SCENARIOS / "corner-n3.yaml")
     s = run(scenario)
     assert s["converged"], s
-    np.testing.assert_allclose(scenario.team().targets(), [[0.035 * 9, 0.28], [0.315, 1.28], [0.315, 2.28]], atol=1e-12)
+    targets = [[0.035 * 9, 0.28], [0.315, 1.28], [0.315, 2.28]]
+    np.testing.assert_allclose(assemble.team(scenario).targets(), targets, atol=1e-12)
     assert max(s["final_error_m"]) < 0.01
     assert s["qp_failures"] == 0
 

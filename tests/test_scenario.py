@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import load_scenario
 from coloco.errors import ConfigError
 
@@ -105,7 +106,7 @@ def test_missing_file(tmp_path: Path) -> None:
 def test_turns_reach_the_gait_agents_own_first(tmp_path: Path) -> None:
     data = with_("turns", [{"domain": 5, "step": [0.0, 0.05]}])
     data["agents"][1]["turns"] = [{"domain": 4, "step": [0.02, 0.02]}]
-    team = load_scenario(write(tmp_path, data)).team()
+    team = assemble.team(load_scenario(write(tmp_path, data)))
     assert team.agents[0].turns == ((5, (0.0, 0.05)),)
     assert team.agents[1].turns == ((4, (0.02, 0.02)),)
-    assert load_scenario(write(tmp_path, GOOD)).team().agents[0].turns == ()
+    assert assemble.team(load_scenario(write(tmp_path, GOOD))).agents[0].turns == ()

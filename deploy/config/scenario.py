@@ -27,15 +27,13 @@ from typing import Any, Literal
 
 import numpy as np
 
+from coloco.agents.controller_settings import FollowSettings, LatePlan
 from coloco.deploy.config.schema import build, load_yaml, require
 from coloco.deploy.config.world_spec import BarSpec, RobotSpec, TerrainSpec, WbcSpec
 from coloco.errors import ConfigError
-from coloco.models.gait import AgentGait, FootLayout, GaitSchedule, TeamGait
-from coloco.models.lip import Edge, InterconnectedLIP, path_graph, validate_graph
-from coloco.supervisor.admm import ADMMSettings
-from coloco.supervisor.distributed import AGREEMENT_WEIGHT
-from coloco.supervisor.individual import IndividualMPC
-from coloco.supervisor.mpc import MPCSettings, SupervisoryMPC
+from coloco.models.gait import AgentGait, FootLayout, GaitSchedule
+from coloco.models.lip import PAPER_LIP, Edge, path_graph, validate_graph
+from coloco.supervisor.planner_settings import AGREEMENT_WEIGHT, ADMMSettings, EventSettings, MPCSettings, PredictModel
 
 Vec2 = tuple[float, float]
 
@@ -55,8 +53,8 @@ class AgentSpec:
     start: Vec2
     step: Vec2 | None = None
     turns: tuple[TurnSpec, ...] | None = None
-    phase: int = 0
-    yaw: float = 0.0
+    phase: int = GaitSchedule.phase
+    yaw: float = AgentGait.yaw
     payload_kg: float = 0.0
 
     def validate(self, file: str, path: str) -> None:
@@ -68,9 +66,9 @@ class AgentSpec:
 class LipSpec:
     """Reduced-order model: agent mass (kg), COM height ℓ (m), gravity (m/s²)."""
 
-    mass: float = 35.0
-    height: float = 0.5
-    g: float = 9.81
+    mass: float = PAPER_LIP.mass
+    height: float = PAPER_LIP.height
+    g: float = PAPER_LIP.g
 
     def validate(self, file: str, path: str) -> None:
         for name in ("mass", "height", "g"):
@@ -82,8 +80,8 @@ class LipSpec:
 class GaitSpec:
     """Timing: sample time T_s (s) and samples per domain n_g."""
 
-    sample_time: float = 0.08
-    samples_per_domain: int = 4
+    sample_time: float = GaitSchedule.sample_time
+    samples_per_domain: int = GaitSchedule.samples_per_domain
 
     def validate(self, file: str, path: str) -> None:
         require(self.sample_time > 0, file, f"{path}.sample_time", f"must be positive, got {self.sample_time}")
@@ -98,8 +96,8 @@ class GaitSpec:
 class FeetSpec:
     """Nominal foot layout around the COM: half length and half width (m), heading frame."""
 
-    half_length: float = 0.30
-    half_width: float = 0.15
+    half_length: float = FootLayout.half_length
+    half_width: float = FootLayout.half_width
 
     def validate(self, file: str, path: str) -> None:
         for name in ("half_length", "half_width"):
@@ -184,11 +182,11 @@ class CommsSpec:
             or ``const_acc``, each agent's last two states' acceleration held constant.
     """
 
-    com_period_ms: int = 10
-    predict_stale: bool = True
+    com_period_ms: int = FollowSettings.com_period_ticks
+    predict_stale: bool = EventSettings.predict_stale
     plan_lead_ms: int | None = None
-    late_plan: Literal["rebuild", "keep"] = "rebuild"
-    predict_model: Literal["lip", "const_acc"] = "lip"
+    late_plan: LatePlan = FollowSettings.late_plan
+    predict_model: PredictModel = EventSettings.predict_model
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.com_period_ms <= 10_000, file, f"{path}.com_period_ms",
@@ -207,7 +205,7 @@ class Scenario:
     domains: int
     description: str = ""
     #: Direction changes of agents without their own ``turns`` (models/gait.py); () = straight walks.
-    turns: tuple[TurnSpec, ...] = ()
+    turns: tuple[TurnSpec, ...] = AgentGait.turns
     world: Literal["lip", "pybullet"] = "lip"
     controller: Literal["supervisory", "individual"] = "supervisory"
     deployment: Literal["leader", "homogeneous", "distributed", "admm"] = "leader"
@@ -273,7 +271,7 @@ class Scenario:
         own = self.agents[i].turns
         return tuple((t.domain, t.step) for t in (own if own is not None else self.turns))
 
-    # -- what the scenario builds ---------------------------------------------------------------
+    # -- derived values (deploy/assemble.py builds the models, planners and roles) -------------
     def plan_lead_ms(self) -> int:
         """The planners' lead (ms): ``comms.plan_lead_ms``, or the default: 1 in the distributed deployment
         (its plans use the neighbours' previous predictions, so it needs no lead for the links; one tick
@@ -296,45 +294,6 @@ class Scenario:
     def starts(self) -> np.ndarray:
         """Start COM positions (N, 2) m, world frame."""
         return np.array([a.start for a in self.agents], float)
-
-    def team(self) -> TeamGait:
-        """The agents' walks."""
-        layout = FootLayout(self.feet.half_length, self.feet.half_width)
-        return TeamGait(tuple(
-            AgentGait(
-                start=a.start,
-                step=a.step if a.step is not None else self.step,
-                schedule=GaitSchedule(self.domains, self.gait.samples_per_domain, self.gait.sample_time, a.phase),
-                layout=layout,
-                yaw=a.yaw,
-                turns=self.agent_turns(i),
-            )
-            for i, a in enumerate(self.agents)
-        ))  # fmt: skip
-
-    def network_model(self, for_planner: bool = False) -> InterconnectedLIP:
-        """The interconnected LIP network of the team: the plant of reduced-order runs, or with
-        ``for_planner`` the planners' model, whose links ``mpc.link_hold`` pulls back to their start lengths."""
-        lip = (self.n_agents, self.lip.mass, self.lip.height, self.lip.g)
-        graph = self.edges()
-        if not for_planner or self.mpc.link_hold == 0.0:
-            return InterconnectedLIP(*lip, graph=graph)
-        starts = self.starts()
-        heads, tails = [a for a, _ in graph], [b for _, b in graph]
-        lengths = np.linalg.norm(starts[heads] - starts[tails], axis=1)
-        return InterconnectedLIP(*lip, link_lengths=lengths, link_hold=self.mpc.link_hold, graph=graph)
-
-    def planner(self) -> SupervisoryMPC | IndividualMPC:
-        """A fresh planner of the scenario's controller kind."""
-        team, settings = self.team(), self.mpc.settings()
-        if self.controller == "individual":
-            return IndividualMPC(team, settings, self.lip.mass, self.lip.height, self.lip.g)
-        return SupervisoryMPC(self.network_model(for_planner=True), team, settings)
-
-    def initial_state(self) -> np.ndarray:
-        """Network state at rest at the start positions (4N,)."""
-        starts = np.array([a.start for a in self.agents], float)
-        return np.concatenate([starts.ravel(), np.zeros(2 * self.n_agents)])
 
 
 def parse_scenario(data: dict[str, Any], file: str = "<scenario>") -> Scenario:
