@@ -50,7 +50,7 @@ sections:
     claim: None (the paper assumes ideal communication).
   - id: coupling-full
     title: Full order where the coupling matters (beyond the paper; issue 15)
-    command: coloco sweep deploy/studies/coupling-full.yaml --jobs 2 --out studies/coupling-full
+    command: coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
     out: studies/coupling-full
     claim: >-
       Without the supervisory MPC the agents cannot depart from their initial positions and fail on terrain;
