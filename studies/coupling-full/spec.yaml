@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: Apache-2.0
+# Full order where the coupling matters (issue 15), sized to one core of this shared 2-core machine
+# (about an hour at nice 19). Every run walks 12 domains (3.84 s simulated; the scenario files have 20,
+# corner-full-n3 has 12; the steps of turn-full-n3 were derived for 20, so over 12 its end links would
+# shorten by ≈ 5 mm mid-way: far inside the 5 cm tolerance).
+#
+# Planners: the paper's network MPC (controller: supervisory, link hold 0), the network MPC with link hold
+# 5 rad/s (mpc: link-hold), the individual baseline (controller: individual). Arms: wbc.arm compliant
+# (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
+# to the torso); the same gains for every planner of a point.
+#
+# Blocks 0, 1, 4 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
+# a flat point gives the same figures): 6 scenarios — the straight walk as the control, out of phase
+# (N = 2), the turn in place (N = 3), the direction change (N = 3), the zig-zag with alternating phases
+# (N = 4), the heavy bars (4.5 kg each, N = 3) — × 3 planners × 3 arms = 54 runs.
+# Blocks 2, 3 (unknown ±1 cm steps, 0.25 m cells from x = 0.35 m, so the front feet meet them from the first
+# steps): the ground profile is what a seed changes, terrain.seed 0 … 9, so each point is a rate over
+# 10 profiles: out of phase N = 2 × network MPC / baseline × locked arms = 20 runs (with compliant arms
+# the flat runs and the terrain study already show both walking; link hold left out for the budget).
+# 74 runs; measured ≈ 63 s per N = 3 run here at load ≈ 7 (N = 2 and N = 4 proportionally less / more). Left out for the budget: the turning chain coupled-full-steps-n3 (like the
+# turn in place, milder), heavy-full-n2 (symmetric: both planners identical) and heavy-full-n4.
+# The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
+# Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
+#       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
+
+name: coupling-full
+description: >-
+  Full-order coupled manoeuvres (straight control, out of phase, turn in place, direction change, zig-zag,
+  heavy bars; 12 domains) on flat ground, and out of phase on 10 unknown ±1 cm step profiles: network MPC vs
+  link hold vs the individual baseline × compliant / stiff / locked arms; success (Wilson 95 %), final
+  error, peak / RMS bar force, link drift, peak leg torque.
+scenario: ../scenarios/coupled-full-phase-n2.yaml
+seeds: [0]
+keep_logs: false
+keep_trajectories: false
+overrides:
+  domains: 12
+  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.25, start_x: 0.35}
+grid:
+  # 0, 1: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
+  - scenario: &first
+      straight-n3: ../scenarios/straight-full-n3.yaml
+      phase-n2: ../scenarios/coupled-full-phase-n2.yaml
+      corner-n3: ../scenarios/corner-full-n3.yaml
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: &network {network: {link_hold: 0.0}, link-hold: {link_hold: 5.0}}
+    wbc.arm: &arms [compliant, stiff, locked]
+  - scenario: *first
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: &none {none: {link_hold: 0.0}}
+    wbc.arm: *arms
+  # 2, 3: out of phase on 10 unknown step profiles, locked arms
+  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
+    terrain.kind: [steps]
+    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    controller: [individual]
+    mpc: *none
+    wbc.arm: [locked]
+  # 4 … 9: the second half of the flat manoeuvres, one scenario at a time
+  - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: *network
+    wbc.arm: *arms
+  - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: *none
+    wbc.arm: *arms
+  - scenario: {zigzag-n4: ../scenarios/coupled-full-n4.yaml}
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: *network
+    wbc.arm: *arms
+  - scenario: {zigzag-n4: ../scenarios/coupled-full-n4.yaml}
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: *none
+    wbc.arm: *arms
+  - scenario: {heavy-n3: ../scenarios/heavy-full-n3.yaml}
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: *network
+    wbc.arm: *arms
+  - scenario: {heavy-n3: ../scenarios/heavy-full-n3.yaml}
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: *none
+    wbc.arm: *arms
+pools:
+  - [terrain.kind, controller, mpc, wbc.arm]
+  - [scenario, terrain.kind, controller, mpc]
+figures:
+  - {kind: outcomes, blocks: [0, 1, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
