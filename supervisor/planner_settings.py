@@ -72,6 +72,11 @@ class MPCSettings:
 
 #: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).
 AGREEMENT_WEIGHT = 100.0
+#: Default samples between two events of the one-step-delay planner: every sample (80 ms), so that the
+#: neighbours' predictions an agent plans with are one sample old. With one event per domain (n_g = 4
+#: samples, as the centralised MPC) they are a domain old and half of the two-domain horizon is
+#: extrapolated: coupled-n4 and chain-n16 diverge, the star ends 32 mm off (docs/SUPERVISOR.md).
+EVENT_SAMPLES = 1
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,7 @@ from coloco.bus.memory import MemoryBus
 from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
 from coloco.bus.zenoh_config import ZenohEndpoints, client_config, open_hub, open_session
+from coloco.proctitle import set_title
 from coloco.signals import held_sigint
 
 _SPAWN = multiprocessing.get_context("spawn")
@@ -98,7 +99,7 @@ class _ChildArgs:
     parent_pid: int
 
 
-def _die_with_parent(parent_pid: int) -> None:
+def die_with_parent(parent_pid: int) -> None:
     """Ask Linux to SIGTERM this process when its parent dies (no-op elsewhere)."""
     if not sys.platform.startswith("linux"):
         return
@@ -111,12 +112,21 @@ def _die_with_parent(parent_pid: int) -> None:
         os.kill(os.getpid(), signal.SIGTERM)
 
 
+def _title_name(kind: str, spec: FactorySpec, index: int) -> str:
+    """What a child is called in ``ps`` before its participant is built: ``recorder``, the role name its
+    spec gives (``name``), else ``role#<launch index>``."""
+    if kind == "recorder":
+        return "recorder"
+    name = spec.kwargs.get("name")
+    return name if isinstance(name, str) and name else f"{kind}#{index}"
+
+
 def _terminate(signum: int, frame: FrameType | None) -> None:
     raise SystemExit(128 + signum)
 
 
 @contextlib.contextmanager
-def _spawning() -> Iterator[list[bool]]:
+def spawning() -> Iterator[list[bool]]:
     """Inside: SIGINT is blocked in this thread, so that a child spawned here starts with it blocked
     (the mask survives fork and exec) and sees no Ctrl-C until :func:`_child_main` ignores it — in a
     terminal, Ctrl-C reaches the whole process group, children included, and a Python still starting
@@ -137,19 +147,23 @@ def _spawning() -> Iterator[list[bool]]:
 def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection) -> None:
     """Entry point of a spawned child: build the participant, serve it, close the session.
 
-    The child starts with SIGINT blocked (:func:`_spawning`); it ignores SIGINT from here on: the
+    The child starts with SIGINT blocked (:func:`spawning`); it ignores SIGINT from here on: the
     launcher handles Ctrl-C and stops the run in order. SIGTERM (from the launcher, or the kernel
     when the launcher dies) unwinds: the role, the recorder's log and the session get closed.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # discards a Ctrl-C pending since the spawn
     signal.signal(signal.SIGTERM, _terminate)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    _die_with_parent(args.parent_pid)
+    die_with_parent(args.parent_pid)
+    set_title(_title_name(args.kind, args.spec, args.index), args.run_id)  # `ps` tells the children apart
     built = None
     try:
         try:
             links = args.links.build()
             built = args.spec.build()
+            if args.kind == "role":  # its own name, now that it is built
+                set_title(str(getattr(built, "name", "")) or _title_name(args.kind, args.spec, args.index),
+                          args.run_id)
         except Exception as exc:  # report why, then exit: the launcher names this child in its report
             errors.send(f"{args.spec.factory}: {type(exc).__name__}: {exc}")
             errors.close()
@@ -182,6 +196,8 @@ class ProcessRun:
         progress: called with the ticks done after every tick (in the conductor's thread).
         remote: launch indices served from other hosts (:func:`serve_remote`), not spawned here; the
             conductor waits for their hello and watches them by their liveliness token and the barrier.
+        remote_setups: role name → what ``coloco serve`` asks for (:func:`~coloco.deploy.run.remote.role_setup`),
+            answered on the hub session while the run lasts (:class:`~coloco.deploy.run.remote.SetupResponder`).
     """
 
     def __init__(
@@ -196,8 +212,11 @@ class ProcessRun:
         recorder_lag: int = DEFAULT_RECORDER_LAG,
         progress: Callable[[int], None] | None = None,
         remote: Collection[int] = (),
+        remote_setups: Mapping[str, Mapping[str, Any]] | None = None,
     ):
         self.run_id = run_id
+        self.remote_setups = dict(remote_setups or {})
+        self._responder: Any = None
         self.progress = progress
         self.remote = frozenset(remote)
         self.role_specs = list(roles)
@@ -230,7 +249,11 @@ class ProcessRun:
         return {i: p.pid for i, p in self.processes.items() if p.pid is not None}
 
     def _describe(self, index: int) -> str:
+        """A participant before it joined: its role name when its spec gives one, else its kind, index and factory."""
         kind, spec = self.specs[index]
+        name = spec.kwargs.get("name") if kind == "role" else None
+        if isinstance(name, str) and name:
+            return name
         return f"{kind} process #{index} ({spec.factory})"
 
     def start(self) -> None:
@@ -238,7 +261,7 @@ class ProcessRun:
 
         A Ctrl-C meanwhile is held back until every child is spawned and watched, then stops the run
         through the conductor (:meth:`wait` reports it as interrupted during start-up)."""
-        with _spawning() as held:
+        with spawning() as held:
             self._start()
         if held[0]:
             if self.conductor is None:
@@ -248,9 +271,13 @@ class ProcessRun:
     def _start(self) -> None:
         self._session, listen = open_hub(self.endpoints)
         self.hub_endpoints = listen
+        if self.remote_setups:
+            from coloco.deploy.run.remote import SetupResponder
+
+            self._responder = SetupResponder(self._session, self.run_id, self.remote_setups)
         specs = self.specs
         self.conductor = Conductor(self._session, self.run_id, len(specs), self.max_ticks, self.timeouts,
-                                   self.recorder_lag, self._describe, self.progress)
+                                   self.recorder_lag, self._describe, self.progress, remote=self.remote)
         connect = self.endpoints.role_connect(listen)
         overrides = self.endpoints.client_session_overrides()
         readers: dict[int, multiprocessing.connection.Connection] = {}
@@ -371,6 +398,8 @@ class ProcessRun:
             self._watcher.join(5.0)
         if self.conductor is not None:
             self.conductor.close()
+        if self._responder is not None:
+            self._responder.close()
         if self._session is not None:
             self._session.close()
             self._session = None
@@ -394,7 +423,10 @@ def serve_remote(run_id: str, index: int, spec: FactorySpec, links: FactorySpec,
     """
     if not endpoints.client_connect:
         raise ValueError("serve_remote needs endpoints.client_connect: the hub's address as seen from this host")
+    set_title(_title_name(kind, spec, index), run_id)
     built, link_model = spec.build(), links.build()
+    if kind == "role":
+        set_title(str(getattr(built, "name", "")) or _title_name(kind, spec, index), run_id)
     session = open_session(client_config(endpoints.client_connect, endpoints.client_session_overrides()))
     try:
         serve = serve_recorder if kind == "recorder" else serve_role
@@ -413,10 +445,14 @@ def run_processes(
     endpoints: ZenohEndpoints | None = None,
     recorder_lag: int = DEFAULT_RECORDER_LAG,
     progress: Callable[[int], None] | None = None,
+    remote: Collection[int] = (),
+    remote_setups: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> RunResult:
-    """Run the roles, one process each, in lockstep over Zenoh; the run's result (never raises on a failed
-    run). ``progress(ticks_done)`` is called in this process after every tick."""
-    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag, progress) as run:
+    """Run the roles, one process each (but ``remote``'s, served from elsewhere), in lockstep over Zenoh; the
+    run's result (never raises on a failed run). ``progress(ticks_done)`` is called in this process after every
+    tick."""
+    with ProcessRun(run_id, roles, links, recorder, max_ticks, timeouts, endpoints, recorder_lag, progress, remote,
+                    remote_setups) as run:
         try:
             run.start()
         except KeyboardInterrupt:  # before the hub was up: no process to stop yet
