@@ -62,14 +62,14 @@ def total_ticks(scenario: Scenario) -> int:
 
 # -- the team's walks and models ------------------------------------------------------------------
 def team(scenario: Scenario) -> TeamGait:
-    """The agents' walks: gait schedules, foot layout, steps and yaws of the scenario."""
+    """The agents' walks: gait schedules, foot layout, steps, turns and yaws of the scenario."""
     layout = FootLayout(scenario.feet.half_length, scenario.feet.half_width)
     g = scenario.gait
     return TeamGait(tuple(
         AgentGait(start=a.start, step=a.step if a.step is not None else scenario.step,
                   schedule=GaitSchedule(scenario.domains, g.samples_per_domain, g.sample_time, a.phase),
-                  layout=layout, yaw=a.yaw)
-        for a in scenario.agents
+                  layout=layout, yaw=a.yaw, turns=scenario.agent_turns(i))
+        for i, a in enumerate(scenario.agents)
     ))  # fmt: skip
 
 

@@ -21,9 +21,10 @@ SPEC_FILES = (ROOT / "deploy" / "config" / "scenario.py", ROOT / "deploy" / "con
 #: Keys that exist only in scenario files (what to run, not how a core computes): their defaults are the
 #: scenario's own. Everything else must take its default from a core's settings.
 SCENARIO_ONLY = {
-    "AgentSpec.step", "AgentSpec.payload_kg", "MPCSpec.link_hold", "CommsSpec.plan_lead_ms", "TerrainSpec.seed",
-    "WbcSpec.arm", *(f"Scenario.{k}" for k in ("description", "world", "controller", "deployment", "seed",
-                                                "tolerance_m", "settle_domains", "network", "graph")),
+    "AgentSpec.step", "AgentSpec.turns", "AgentSpec.payload_kg", "MPCSpec.link_hold", "CommsSpec.plan_lead_ms",
+    "TerrainSpec.seed", "WbcSpec.arm",
+    *(f"Scenario.{k}" for k in ("description", "world", "controller", "deployment", "seed", "tolerance_m",
+                                "settle_domains", "network", "graph")),
 }  # fmt: skip
 FULL_ORDER = {"name": "defaults", "world": "pybullet", "agents": [{"start": [0, 0]}, {"start": [0, 1]}],
               "step": [0.03, 0], "domains": 3}  # fmt: skip

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coloco.deploy import assemble
 from coloco.deploy.config.scenario import MPCSpec, Scenario, load_scenario
 from coloco.deploy.records.trajectory import summarize
 from coloco.deploy.run.reduced import run_reduced
@@ -32,6 +33,16 @@ def test_shipped_scenario_converges_within_1_cm(name: str) -> None:
     assert s["max_cop_violation_m"] < 1e-9
     assert s["qp_failures"] == 0
     assert s["events"] == load_scenario(SCENARIOS / f"{name}.yaml").domains
+
+
+def test_a_team_that_turns_mid_walk_arrives_in_the_corner_targets() -> None:
+    scenario = load_scenario(SCENARIOS / "corner-n3.yaml")
+    s = run(scenario)
+    assert s["converged"], s
+    targets = [[0.035 * 9, 0.28], [0.315, 1.28], [0.315, 2.28]]
+    np.testing.assert_allclose(assemble.team(scenario).targets(), targets, atol=1e-12)
+    assert max(s["final_error_m"]) < 0.01
+    assert s["qp_failures"] == 0
 
 
 @pytest.mark.slow
