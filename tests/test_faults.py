@@ -78,12 +78,19 @@ def signal_at(launch_: LiveLaunch, name: str, sig: signal.Signals, tick: int = K
     return before, launch_.tick
 
 
+#: Ticks a role may be ahead of the conductor's tick when it is hit (conservative lookahead, docs/COSIM.md
+#: "Promises"): the supervisor hears only the agents' COM reports, promised every ``com_period_ms`` (10 ticks),
+#: so it may run up to the next report tick plus its link's delay before it waits; the others wait every tick.
+LOOKAHEAD = {"supervisor": 20}
+
+
 def assert_named(summary: dict, role: str, before: int, after: int) -> int:
-    """The run failed, naming ``role`` at the tick it was hit (or the next: the hit may land after its done)."""
+    """The run failed, naming ``role`` at the tick it was hit (or the next: the hit may land after its done;
+    or a few later for a role whose inputs let it run ahead, :data:`LOOKAHEAD`)."""
     assert summary["ok"] is False
     failure = summary["failure"]
     assert failure["role"] == role, failure
-    assert before <= failure["tick"] <= after + 1, (failure, before, after)
+    assert before <= failure["tick"] <= after + 1 + LOOKAHEAD.get(role, 0), (failure, before, after)
     assert summary["ticks"] == failure["tick"]  # ticks 0 … T − 1 completed
     return failure["tick"]
 

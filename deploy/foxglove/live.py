@@ -137,6 +137,7 @@ class _LivePlayer:
                         request = control.recv()
                     except EOFError:  # the launcher is gone
                         return
+                    self._drain(feed if feed in waiting else None)
                     self._stop(request)
                     control.send(("stats", self.stats()))
                     return
@@ -148,6 +149,19 @@ class _LivePlayer:
                 for item in batch:
                     self._take(item)
             self._static_if_wanted()
+
+    def _drain(self, feed: multiprocessing.connection.Connection | None) -> None:
+        """Before stopping: take every batch the recorder forwarded and not yet read, and answer the newest
+        subscriptions, so that a viewer gets the run up to its end (a lagging live process — it runs at a
+        lower priority — would otherwise stop with the end of the run still in its pipe)."""
+        while feed is not None and feed.poll(0):
+            try:
+                batch = feed.recv()
+            except EOFError:
+                break
+            for item in batch:
+                self._take(item)
+        self._static_if_wanted()
 
     def _take(self, item: tuple[Any, ...]) -> None:
         from coloco.bus.envelope import DecodeError, Envelope
