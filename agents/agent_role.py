@@ -9,7 +9,7 @@ from typing import Any
 
 from coloco.agents.plan_follower import PlanFollower
 from coloco.bus.keyexpr import matches
-from coloco.bus.protocol import com_key
+from coloco.bus.protocol import cmd_key, com_key
 from coloco.bus.role import NEVER, Delivery, Role
 from coloco.supervisor.event_planner import EventPlanner
 
@@ -27,6 +27,7 @@ class FollowingAgentRole(Role):
         self.index = follower.index
         self._subscriptions = list(subscriptions)
         self.state: Any = None
+        self._key_kinds: dict[str, tuple[bool, bool, bool, bool]] = {}
 
     @property
     def events(self) -> EventPlanner | None:
@@ -38,19 +39,37 @@ class FollowingAgentRole(Role):
 
     def next_send_tick(self, key: str, tick: int) -> int:
         """A receiver subscribed to ``key`` hears this agent's COM reports only every ``com_period`` ticks,
-        and (homogeneous deployment) its plans and events only at its planning events; anything else
-        (commands to the world, diagnostics) may come every tick."""
-        own = f"agent/{self.index}"
-        if not any(matches(key, k) for k in (com_key(self.index), f"plan/{own}", f"event/{own}")):
-            return tick + 1
-        if any(matches(key, k) for k in (f"cmd/{own}", f"diag/{own}", f"state/{own}")):
-            return tick + 1  # a wildcard that also covers a key sent every tick
-        nxt = self.follower.next_report_tick(tick) if matches(key, com_key(self.index)) else NEVER
+        its commands to the world when :meth:`next_command_tick` says, (homogeneous deployment) its plans
+        and events only at its planning events, its diagnostics every tick, and nothing else."""
+        every, com, cmd, plan = self._kinds(key)
+        if every:
+            return tick + 1  # a key sent every tick (or a wildcard that also covers one)
+        if not (com or cmd or plan):
+            # A plain follower publishes on nothing else; the distributed and ADMM ones have keys of their own.
+            return NEVER if type(self.follower) is PlanFollower else tick + 1
+        nxt = self.follower.next_report_tick(tick) if com else NEVER
+        if cmd:
+            nxt = min(nxt, self.next_command_tick(tick))
         events = self.follower.events
-        if events is not None and (matches(key, f"plan/{own}") or matches(key, f"event/{own}")):
+        if events is not None and plan:
             upcoming = events.next_event_tick(tick)
             nxt = min(nxt, NEVER if upcoming is None else upcoming)
         return nxt
+
+    def _kinds(self, key: str) -> tuple[bool, bool, bool, bool]:
+        """Which of its keys a receiver expression covers: (diagnostics or state, COM, command, plan or event)."""
+        kinds = self._key_kinds.get(key)
+        if kinds is None:
+            own = f"agent/{self.index}"
+            kinds = self._key_kinds[key] = (
+                matches(key, f"diag/{own}") or matches(key, f"state/{own}"), matches(key, com_key(self.index)),
+                matches(key, cmd_key(self.index)), matches(key, f"plan/{own}") or matches(key, f"event/{own}"))
+        return kinds
+
+    def next_command_tick(self, tick: int) -> int:
+        """The first tick after ``tick`` at which the agent may send the world a command, unless an input
+        named by :meth:`send_triggers` arrives earlier (default: every tick)."""
+        return tick + 1
 
     def absorb(self, inbox: Sequence[Delivery]) -> None:
         """Take the tick's inbox: the newest own state, plans, (homogeneous) the others' COM states."""

@@ -31,6 +31,11 @@ class CopSchedule:
         self.uncovered_samples = 0
         self._last_uncovered = -1
 
+    def next_sample_tick(self, tick: int) -> int:
+        """The first tick after ``tick`` whose command takes effect in a new sample (the only ticks, besides
+        those at which the plans held change, at which :meth:`command` can return a new COP)."""
+        return ((tick + 1) // self.ticks_per_sample + 1) * self.ticks_per_sample - 1
+
     def command(self, tick: int, covering: Callable[[int], HeldPlan | None]) -> tuple[int, Array] | None:
         """The (sample, COP) to send at ``tick`` if it differs from the last one sent, else None;
         ``covering(sample)`` is the newest plan held that covers a sample."""

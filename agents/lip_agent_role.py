@@ -14,8 +14,9 @@ from typing import Any
 from coloco.agents.agent_role import FollowingAgentRole
 from coloco.agents.cop_schedule import CopSchedule
 from coloco.agents.plan_follower import PlanFollower
-from coloco.bus.protocol import AgentState, CopCommand, cmd_key
-from coloco.bus.role import Delivery, Publish
+from coloco.bus.keyexpr import matches
+from coloco.bus.protocol import AgentState, CopCommand, cmd_key, state_key
+from coloco.bus.role import NEVER, Delivery, Publish
 
 
 class LIPAgentRole(FollowingAgentRole):
@@ -41,6 +42,26 @@ class LIPAgentRole(FollowingAgentRole):
         if self.state is not None:
             out += f.com_report(tick, self.state.t, self.state.com, self.state.com_vel)
         return out
+
+    def next_command_tick(self, tick: int) -> int:
+        """The COP changes only where its sample changes or its plan does: at the next sample boundary, at the
+        agent's own next planning event (homogeneous), or when a plan arrives (:meth:`send_triggers`). The
+        distributed and ADMM followers change their plans in their own ways: no promise (every tick)."""
+        if type(self.follower) is not PlanFollower:
+            return tick + 1
+        nxt = self.cops.next_sample_tick(tick)
+        events = self.follower.events
+        if events is not None:
+            upcoming = events.next_event_tick(tick)
+            nxt = min(nxt, NEVER if upcoming is None else upcoming)
+        return nxt
+
+    def send_triggers(self, key: str) -> Sequence[str]:
+        """Following the supervisor's plans, a command may follow any delivery but the agent's own state (the COP
+        depends only on the tick and the plans held); its own planner's plans come at its events."""
+        if self.follower.homogeneous or not matches(key, cmd_key(self.index)):
+            return ()
+        return [s for s in self.subscriptions() if s != state_key(self.index)]
 
     def summary(self) -> dict[str, Any]:
         return {**self.follower.summary(), "uncovered_samples": self.cops.uncovered_samples}

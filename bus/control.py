@@ -15,7 +15,8 @@ run on ``_clock/done/<name>`` instead, to the conductor and the recorder only):
 
 - ``_clock/tick/<name>``   :class:`Done` — a grant: ticks up to ``tick`` done, the
   :class:`Announcement` s of every message published since the previous grant, whether the role
-  finished, and its promises (per receiver, the first tick it may publish on that receiver's keys).
+  finished, and its promises (per receiver, the first tick it may publish on that receiver's keys;
+  per receiver subscription where that is later).
 
 Conductor → participants:
 
@@ -86,6 +87,9 @@ class Done:
     announcements: tuple[Announcement, ...]  # this participant's messages since its previous grant
     finished: bool = False
     promises: tuple[tuple[str, int], ...] = ()  # (receiver, first tick it may publish on its keys), if > tick + 1
+    #: (receiver, one of its subscriptions, first tick it may publish on that expression), if later than the
+    #: receiver's promise above (its least over the receiver's subscriptions).
+    key_promises: tuple[tuple[str, str, int], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -139,6 +143,8 @@ def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
         out = {"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished}
         if msg.promises:
             out["prom"] = [[n, t] for n, t in msg.promises]
+        if msg.key_promises:
+            out["kprom"] = [[n, k, t] for n, k, t in msg.key_promises]
         return _pack(out)
     if isinstance(msg, Hello):
         return _pack({"index": msg.index, "pid": msg.pid, "kind": msg.kind, "subs": list(msg.subscriptions),
@@ -223,7 +229,13 @@ def decode_done(data: bytes, sender: str) -> Done:
         if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], str) and _int(entry[1])):
             raise _bad("bad promise")
         promises.append((entry[0], entry[1]))
-    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"], tuple(promises))
+    key_promises = []
+    for entry in raw.get("kprom", []):
+        if not (isinstance(entry, list) and len(entry) == 3 and isinstance(entry[0], str)
+                and isinstance(entry[1], str) and _int(entry[2])):  # fmt: skip
+            raise _bad("bad key promise")
+        key_promises.append((entry[0], entry[1], entry[2]))
+    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"], tuple(promises), tuple(key_promises))
 
 
 def decode_hello(data: bytes) -> Hello:

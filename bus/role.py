@@ -82,6 +82,19 @@ class Role(ABC):
         """
         return tick + 1
 
+    def send_triggers(self, key: str) -> Sequence[str]:
+        """Which of this role's own subscriptions can make it publish on a key matching ``key`` earlier than
+        :meth:`next_send_tick` says: that answer then assumes no message on them is delivered before it.
+
+        Optional (default: none, the answer of :meth:`next_send_tick` is unconditional). A role whose output
+        reacts to an input at once (an agent whose COP changes the tick a new plan arrives) names that input
+        here; the transport, which knows the senders' grants, promises and the links' least delays, then
+        promises the earlier of :meth:`next_send_tick` and the first tick a message on one of these
+        subscriptions could still be delivered (docs/COSIM.md, "Promises"). Must be entries of
+        :meth:`subscriptions` and a pure function of the role's configuration.
+        """
+        return ()
+
     def summary(self) -> dict[str, Any]:
         """Figures for the run summary (JSON-serialisable)."""
         return {}

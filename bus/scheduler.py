@@ -39,7 +39,7 @@ from coloco.bus.envelope import KEY_ROOT, DecodeError, Envelope
 from coloco.bus.keyexpr import KeyExprError, KeyMatcher, check_key
 from coloco.bus.messages import Message, decode_message
 from coloco.bus.result import LinkCounts
-from coloco.bus.role import Delivery, LinkModel, Publish
+from coloco.bus.role import NEVER, Delivery, LinkModel, Publish
 
 #: Most unannounced payloads one receiver holds before rejecting more as ``overflow``.
 MAX_HELD = 4096
@@ -451,6 +451,15 @@ class RoleInbox:
         for _, d in entries:
             self.counts[d.envelope.sender].delivered += 1
         return [d for _, d in entries]
+
+    def first_pending(self, accepts: Callable[[str], bool]) -> int:
+        """The first tick not yet taken at which a delivery on a key ``accepts`` takes is scheduled
+        (:data:`~coloco.bus.role.NEVER`: none)."""
+        first = NEVER
+        for tick, entries in self._pending.items():
+            if tick < first and any(accepts(d.envelope.key) for _, d in entries):
+                first = tick
+        return first
 
     def pending(self) -> int:
         """Delivery copies scheduled for ticks not yet taken."""

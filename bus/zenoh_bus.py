@@ -38,7 +38,7 @@ import zenoh
 
 from coloco.bus import control
 from coloco.bus.envelope import DecodeError, Envelope
-from coloco.bus.keyexpr import KeyMatcher
+from coloco.bus.keyexpr import KeyMatcher, matches
 from coloco.bus.role import NEVER, LinkModel, Recorder, Role
 from coloco.bus.scheduler import (
     MAX_HELD,
@@ -144,6 +144,8 @@ class _Participant:
         # Per role of the roster: its last grant's tick, and the tick it promised us it will not publish before.
         self.known: dict[str, int] = {}
         self.promised: dict[str, int] = {}
+        # Per role: promises on single subscriptions of ours, where later than its promise above.
+        self.promised_on: dict[str, dict[str, int]] = {}
         self.finishers: frozenset[str] = frozenset()
         self.fin_at: float = math.inf  # the first tick at which a role finished
         self.limit: float = math.inf  # no tick at or beyond runs
@@ -292,6 +294,7 @@ class _Participant:
             self.roster = go.roster
             self.known = {n: -1 for n, _ in go.roster if n != self.name}
             self.promised = dict.fromkeys(self.known, 0)
+            self.promised_on = {n: {} for n in self.known}
             self.finishers = frozenset(go.finishers) & frozenset(self.known)
             self.limit = go.limit or math.inf
             self.window = go.window
@@ -331,6 +334,7 @@ class _Participant:
             if receiver == self.name:
                 promise = tick
         self.promised[name] = promise
+        self.promised_on[name] = {expr: tick for receiver, expr, tick in grant.key_promises if receiver == self.name}
         if grant.finished and grant.tick < self.fin_at:
             self.fin_at = grant.tick
 
@@ -411,6 +415,9 @@ class ZenohRoleRunner(_Participant):
         self._unsent: list[Sent] = []  # published since the last grant
         self._granted = -1  # tick of the last grant sent
         self._told: dict[str, int] = {}  # per receiver: the first tick it may need to hear from us about
+        self._told_on: dict[tuple[str, str], int] = {}  # (receiver, its subscription): the same, where later
+        self._triggers: dict[str, tuple[str, ...]] = {}  # receiver's expression -> our subscriptions it hangs on
+        self._trigger_matchers: dict[tuple[str, ...], KeyMatcher] = {}
         self._peer_subs: dict[str, tuple[str, ...]] = {}
         self._routing: Routing | None = None
 
@@ -529,38 +536,90 @@ class ZenohRoleRunner(_Participant):
     def _check_promises(self, tick: int, sent: list[Sent]) -> None:
         assert self._routing is not None
         for s in sent:
-            for receiver in self._routing.receivers(self.name, s.envelope.key):
-                if tick < self._told.get(receiver, 0):
-                    raise PublishError(f"{self.name} published on {s.envelope.key!r} at tick {tick}, before the "
-                                       f"tick {self._told[receiver]} it promised {receiver}")
+            key = s.envelope.key
+            for receiver in self._routing.receivers(self.name, key):
+                promised = self._told.get(receiver, 0)
+                for expr in self._peer_subs[receiver]:
+                    on = self._told_on.get((receiver, expr), 0)
+                    if on > promised and matches(expr, key):
+                        promised = on
+                if tick < promised:
+                    raise PublishError(f"{self.name} published on {key!r} at tick {tick}, before the "
+                                       f"tick {promised} it promised {receiver}")
 
-    def _promises(self, tick: int) -> dict[str, int]:
+    def _trigger_exprs(self, expr: str) -> tuple[str, ...]:
+        triggers = self._triggers.get(expr)
+        if triggers is None:
+            triggers = self._triggers[expr] = tuple(sorted(set(self.role.send_triggers(expr))))
+        return triggers
+
+    def earliest_delivery(self, exprs: tuple[str, ...]) -> int:
+        """The first tick at which a message on one of our subscriptions ``exprs`` could still be delivered to
+        us: one already scheduled (announced, fated), or one a sender has not announced yet — sent no earlier
+        than the tick after its last grant and than its promise on those subscriptions, and delivered no
+        earlier than its link's least delay after that. (Asked right after a tick: every announced message is in.)"""
+        matcher = self._trigger_matchers.get(exprs)
+        if matcher is None:
+            matcher = self._trigger_matchers[exprs] = KeyMatcher(exprs)
+        first = self.inbox.first_pending(matcher)
+        for name, known in self.known.items():
+            least, on = self.promised[name], self.promised_on.get(name, {})
+            p = min(max(least, on.get(e, 0)) for e in exprs)
+            first = min(first, max(known + 1, p) + self._delay[name])
+        return first
+
+    def _promises(self, tick: int) -> dict[str, tuple[int, dict[str, int]]]:
+        """Per receiver: the first tick we may publish on any of its subscriptions, and on those of its
+        subscriptions where that is later. A promise that hangs on inputs (:meth:`Role.send_triggers`) holds
+        until the first tick such an input could be delivered."""
         out = {}
+        earliest: dict[tuple[str, ...], int] = {}
         for name, subs in self._peer_subs.items():
-            p: int = NEVER
+            per: dict[str, int] = {}
             for expr in subs:
-                p = min(p, int(self.role.next_send_tick(expr, tick)))
-            out[name] = max(tick + 1, p)
+                p = int(self.role.next_send_tick(expr, tick))
+                if p > tick + 1:
+                    triggers = self._trigger_exprs(expr)
+                    if triggers:
+                        first = earliest.get(triggers)
+                        if first is None:
+                            first = earliest[triggers] = self.earliest_delivery(triggers)
+                        p = min(p, first)
+                per[expr] = max(tick + 1, p)
+            least = min(per.values(), default=NEVER)
+            out[name] = (least, {expr: p for expr, p in per.items() if p > least})
         return out
 
     def _grant(self, tick: int, finished: bool, force: bool = False) -> None:
         """Tell every other participant that ticks ``≤ tick`` are done, unless no receiver could use it:
         a role that promised silence beyond the next tick to every receiver skips grants until a
         promise would run out (the conductor and the recorder still hear every ``_GRANT_EVERY`` ticks)."""
-        told = []
+        told: list[tuple[str, int]] = []
+        told_on: list[tuple[str, str, int]] = []
         if self.promising:
             promises = self._promises(tick)
             skip = not force and not self.relay and tick - self._granted < _GRANT_EVERY
-            if skip and all(p <= self._told[name] for name, p in promises.items()):
+            if skip and not any(self._tells_more(name, p, on) for name, (p, on) in promises.items()):
                 return
-            for name, p in promises.items():
-                self._told[name] = p
+            for name, (p, on) in promises.items():
+                # A promise once given holds (a later, smaller one does not lift it): the check uses the largest.
+                self._told[name] = max(self._told[name], p)
                 if p > tick + 1:
                     told.append((name, p))
+                for expr, pe in on.items():
+                    self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
+                    told_on.append((name, expr, pe))
         unsent, self._unsent = self._unsent, []
-        grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told)))
+        grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told), tuple(told_on)))
         (self._done_pub if self.relay else self._tick_pub).put(grant)
         self._granted = tick
+
+    def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
+        """Would this promise to ``name`` let it run further than the ones it already has?"""
+        told = self._told[name]
+        if least > told:
+            return True
+        return any(p > max(told, self._told_on.get((name, expr), 0)) for expr, p in on.items())
 
     def bye(self) -> control.Bye:
         """Close the role and build the farewell (summary and counts)."""

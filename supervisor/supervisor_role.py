@@ -6,7 +6,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, sent_by_agent
+from coloco.bus.keyexpr import matches
+from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, event_key, sent_by_agent
 from coloco.bus.role import NEVER, Delivery, Publish, Role
 from coloco.supervisor.event_planner import EventPlanner
 from coloco.supervisor.plan_messages import event_message, plan_message
@@ -39,7 +40,10 @@ class SupervisorRole(Role):
         return out
 
     def next_send_tick(self, key: str, tick: int) -> int:
-        """It publishes (plan and event) only at its planning events."""
+        """It publishes its plan and event only at its planning events, and nothing else (so the world, which
+        subscribes to commands only, never waits for it)."""
+        if not any(matches(key, k) for k in (PLAN_SUPERVISOR, event_key(self.name))):
+            return NEVER
         nxt = self.events.next_event_tick(tick)
         return NEVER if nxt is None else nxt
 

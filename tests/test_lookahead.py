@@ -14,6 +14,7 @@ import pytest
 import toy_roles as toy
 
 from coloco.bus import control
+from coloco.bus.keyexpr import matches
 from coloco.bus.role import NEVER, Delivery, Publish, Role
 from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
 from coloco.bus.zenoh_config import open_hub
@@ -138,6 +139,79 @@ def test_a_broken_promise_is_the_roles_failure(session) -> None:
         runner.execute(control.Go(tick, ()))
     assert runner.failed and runner.ticks == 3 and runner.aborted_at == 3
     assert len(sent) == 1  # tick 0's grant; tick 3 published nothing
+
+
+class _Reactor(Role):
+    """agent/1: answers the world every ``period`` ticks and at once whenever a plan arrives; promises the
+    period, naming the plans as what can bring its answer forward (or, ``lie``, naming nothing)."""
+
+    def __init__(self, period: int, lie: bool = False):
+        self.name = "agent/1"
+        self.period = period
+        self.lie = lie
+
+    def subscriptions(self) -> Sequence[str]:
+        return ["state/world", "plan/agent/1"]
+
+    def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
+        if tick % self.period == 0 or any(isinstance(d.message, toy.ToyPlan) for d in inbox):
+            return [Publish("answer/agent/1", toy.ToyAnswer(tick, 1, 1.0))]
+        return []
+
+    def next_send_tick(self, key: str, tick: int) -> int:
+        return (tick // self.period + 1) * self.period if matches(key, "answer/agent/1") else NEVER
+
+    def send_triggers(self, key: str) -> Sequence[str]:
+        return [] if self.lie or not matches(key, "answer/agent/1") else ["plan/agent/1"]
+
+
+def _reactor_runner(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done]]:
+    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
+    runner.start(control.Go(0, (), ROSTER))
+    capture = _Capture(runner._tick_pub)
+    runner._tick_pub = capture
+    return runner, capture.sent
+
+
+def _plan_from_supervisor(runner: ZenohRoleRunner, tick: int, promise: int) -> None:
+    """The supervisor publishes its first plan for agent/1 at ``tick`` (delivered 2 and 4 ticks later on
+    ToyLinks) and grants ``tick`` with no plan before ``promise``; the payload reaches agent/1 first."""
+    from coloco.bus.scheduler import Outbox, announce
+
+    sent = Outbox(runner.run_id, "supervisor").publish(tick, [Publish("plan/agent/1", toy.ToyPlan(1, "p"))])
+    runner.on_data("plan/agent/1", sent[0].raw)
+    runner.on_grant("supervisor", control.encode(control.Done(tick, tuple(announce(sent)), False,
+                                                              (("agent/1", promise),))))  # fmt: skip
+
+
+def test_a_promise_hanging_on_inputs_holds_until_the_first_tick_one_could_be_delivered(session) -> None:
+    runner, sent = _reactor_runner(session, _Reactor(period=30))
+    # The world sends on state/world every tick, never on plan/agent/1; the supervisor: no plan before 20.
+    runner.on_grant("simhost", control.encode(control.Done(0, (), False, (), (("agent/1", "plan/agent/1", NEVER),))))
+    runner.on_grant("supervisor", grant(3, promises=[("agent/1", 20)]))
+    assert runner.earliest_delivery(("plan/agent/1",)) == 20 + 2  # its promise, the link's least delay 2
+    assert runner.earliest_delivery(("state/world",)) == 1 + 2  # the world may send states at its next tick
+    runner.execute(control.Go(0, ()))
+    assert dict(sent[-1].promises)["simhost"] == 22  # not 30: a plan could arrive at 22 and be answered at once
+    _plan_from_supervisor(runner, 20, promise=40)  # it does send one at 20
+    runner.on_grant("simhost", grant(30))
+    assert runner.earliest_delivery(("plan/agent/1",)) == 22  # scheduled: the plan's first copy
+    for tick in range(1, 30):
+        runner.execute(control.Go(tick, ()))
+    assert not runner.failed  # answers at 22 and 24 (the copy), each promised
+    # Granted at 0, then only where the promise grows: after each answer (the copy at 24, then the period).
+    assert [(g.tick, dict(g.promises)["simhost"]) for g in sent] == [(0, 22), (22, 24), (24, 30)]
+
+
+def test_an_input_a_role_did_not_name_breaks_its_promise_and_fails_it(session) -> None:
+    runner, _sent = _reactor_runner(session, _Reactor(period=30, lie=True))
+    runner.on_grant("simhost", grant(10))
+    runner.on_grant("supervisor", grant(0, promises=[("agent/1", 2)]))
+    runner.execute(control.Go(0, ()))  # promises 30 to the world: it does not say a plan can bring it forward
+    _plan_from_supervisor(runner, 2, promise=40)  # delivered at 4
+    for tick in range(1, 5):
+        runner.execute(control.Go(tick, ()))
+    assert runner.failed and runner.aborted_at == 4  # it answered the plan at 4: the role's failure, not a silent race
 
 
 def test_a_profiles_least_delay_bounds_every_delivery_on_the_link() -> None:
