@@ -368,6 +368,9 @@ class _Participant:
     def waiting_at(self) -> float:
         return -1
 
+    def flush_grant(self) -> None:
+        """Before a failure report: grant whatever ran and was not granted yet (roles only)."""
+
     def missing(self) -> list[tuple[str, str, int]]:
         return []
 
@@ -496,6 +499,7 @@ class ZenohRoleRunner(_Participant):
         """After the last tick: send the last grant, then close once every role's last grant is in."""
         end = self.end_tick
         if self.aborted_at is not None:
+            self.flush_grant()  # a promising role may have skipped its last grants: the recorder needs them
             self.closed = True  # aborted: ticks before the abort are run; nothing more to wait for
             return True
         if self._granted < end:
@@ -517,6 +521,7 @@ class ZenohRoleRunner(_Participant):
             if self.promising:
                 self._check_promises(tick, sent)
         except Exception as exc:  # the role's bug ends the run with a report naming it
+            self.flush_grant()  # first: ticks < ``tick`` ran, and the recorder logs them once granted
             self.put_control(control.FAIL, control.Fail(tick, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
             self.failed = True
             self.closed = True
@@ -613,6 +618,18 @@ class ZenohRoleRunner(_Participant):
         grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told), tuple(told_on)))
         (self._done_pub if self.relay else self._tick_pub).put(grant)
         self._granted = tick
+
+    def flush_grant(self) -> None:
+        """Grant every tick run, announcing what was published since the last grant — the last word of a
+        role that fails: a promising role skips grants, and without this the recorder (which logs tick t once
+        every role has granted it) would end the log at the failing role's last grant, ticks before the
+        failure. It promises nothing: the run is ending."""
+        if self.started and self._granted < self.ticks - 1:
+            unsent, self._unsent = self._unsent, []
+            grant = control.encode(control.Done(self.ticks - 1, tuple(announce(unsent)), False))
+            with contextlib.suppress(zenoh.ZError):
+                (self._done_pub if self.relay else self._tick_pub).put(grant)
+            self._granted = self.ticks - 1
 
     def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
         """Would this promise to ``name`` let it run further than the ones it already has?"""
@@ -801,6 +818,7 @@ class ZenohRecorderRunner(_Participant):
 
 def _farewell(runner: ZenohRoleRunner | ZenohRecorderRunner, close: Callable[[], None], failed: str) -> None:
     if failed:
+        runner.flush_grant()
         tick = int(runner.waiting_at()) if runner.started else 0
         with contextlib.suppress(zenoh.ZError):
             runner.put_control(control.FAIL, control.Fail(tick, failed))

@@ -79,18 +79,27 @@ def signal_at(launch_: LiveLaunch, name: str, sig: signal.Signals, tick: int = K
 
 
 #: Ticks a role may be ahead of the conductor's tick when it is hit (conservative lookahead, docs/COSIM.md
-#: "Promises"): the supervisor hears only the agents' COM reports, promised every ``com_period_ms`` (10 ticks),
-#: so it may run up to the next report tick plus its link's delay before it waits; the others wait every tick.
-LOOKAHEAD = {"supervisor": 20}
+#: "Promises"). An agent promises the world its next command at the next COP sample boundary, so the world, and
+#: with the world's states every agent, may run up to that boundary; the supervisor hears only the agents' COM
+#: reports (every ``com_period_ms``, 10 ticks), so it may run one report and its link's delay beyond that.
+SUPERVISOR_BEYOND_AGENTS = 20
+
+
+def latest_failure_tick(role: str, after: int) -> int:
+    """The last tick a failure of ``role`` hit when the conductor was at ``after`` may be reported at: the
+    role may have run to the next sample boundary (the supervisor a few ticks more), and the hit may land
+    after its done of that tick."""
+    boundary = ((after + 1) // TICKS_PER_SAMPLE + 1) * TICKS_PER_SAMPLE
+    return boundary + 1 + (SUPERVISOR_BEYOND_AGENTS if role == "supervisor" else 0)
 
 
 def assert_named(summary: dict, role: str, before: int, after: int) -> int:
-    """The run failed, naming ``role`` at the tick it was hit (or the next: the hit may land after its done;
-    or a few later for a role whose inputs let it run ahead, :data:`LOOKAHEAD`)."""
+    """The run failed, naming ``role`` at a tick between the one it was hit at and
+    :func:`latest_failure_tick`."""
     assert summary["ok"] is False
     failure = summary["failure"]
     assert failure["role"] == role, failure
-    assert before <= failure["tick"] <= after + 1 + LOOKAHEAD.get(role, 0), (failure, before, after)
+    assert before <= failure["tick"] <= latest_failure_tick(role, after), (failure, before, after)
     assert summary["ticks"] == failure["tick"]  # ticks 0 … T − 1 completed
     return failure["tick"]
 
@@ -250,10 +259,6 @@ def poison_agent_1(specs: list[FactorySpec]) -> list[FactorySpec]:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "open defect (found under CI's parallel load, passes alone): the log sometimes ends the world's truth a few "
-    "ticks before the failing tick (395 of 398) — the recorder, off the critical path, records only up to the "
-    "lowest grant it holds, and the failing agent's last grants may not reach it before it exits"))
 def test_nan_from_a_controller_stops_at_the_sender_over_processes(live, tmp_path) -> None:
     launch_ = live(tmp_path / "run", transform=poison_agent_1)
     summary, out = launch_.join()

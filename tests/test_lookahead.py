@@ -138,7 +138,20 @@ def test_a_broken_promise_is_the_roles_failure(session) -> None:
     for tick in range(4):
         runner.execute(control.Go(tick, ()))
     assert runner.failed and runner.ticks == 3 and runner.aborted_at == 3
-    assert len(sent) == 1  # tick 0's grant; tick 3 published nothing
+    # Tick 0's grant, then — before the failure report — ticks 1 and 2 (skipped while the promise held), so the
+    # recorder can log every tick before the failing one; tick 3 published nothing.
+    assert [g.tick for g in sent] == [0, 2] and sent[1].promises == () and sent[1].announcements == ()
+
+
+def test_an_aborted_role_grants_every_tick_it_ran_before_it_closes(session) -> None:
+    runner, sent = _world_runner(session, _Promiser(at=[0, 5]))
+    for tick in range(9):
+        runner.execute(control.Go(tick, ()))
+    assert [g.tick for g in sent] == [0, 5]  # ticks 6 … 8 skipped: agent/1 was promised silence
+    runner.on_go(control.Go(9, (), stop=True, abort="agent/1 failed"))  # the run stops at tick 9
+    assert runner.end_tick == 8
+    assert runner._advance() and runner.closed
+    assert [g.tick for g in sent] == [0, 5, 8]  # the recorder, which logs tick t once all granted t, needs 8
 
 
 class _Reactor(Role):
