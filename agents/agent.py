@@ -51,6 +51,8 @@ class StepSettings:
             after it started, or ``keep`` the previous plan for it (a domain no plan covered takes
             the late plan at once).
         predict_delay: control the state one tick ahead (when the torques will act behind the bus).
+        own_plans: the plans put into the book are the agent's own (states (N_h + 1, 4), COPs (N_h, 2):
+            the distributed deployment, where it plans for itself), not the team's (4N and 2N columns).
     """
 
     timing: Timing
@@ -58,6 +60,7 @@ class StepSettings:
     walk_domains: int
     late_plan: LatePlan
     predict_delay: bool
+    own_plans: bool = False
 
 
 class LocomotionAgent:
@@ -152,7 +155,8 @@ class LocomotionAgent:
         else:
             self.late_rebuilds += late
         com = self.measure(q, v)
-        times, pos, vel = plan_samples(plan, self.index, s.n_agents, k, n_g, s.timing.sample_time,
+        column, columns = (0, 1) if s.own_plans else (self.index, s.n_agents)
+        times, pos, vel = plan_samples(plan, column, columns, k, n_g, s.timing.sample_time,
                                        com.position, com.velocity)  # fmt: skip
         self.start_domain(domain, (domain - 1) * s.timing.ticks_per_domain * s.timing.dt, times, pos, vel, q, v)
         self.domain = domain

@@ -79,6 +79,10 @@ class NeighbourFollower(PlanFollower):
         first at tick 0), by the leader's rule (:func:`event_sample`) with the event period for the domain."""
         return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_event, self.n_samples)
 
+    def plans_at(self, tick: int) -> bool:
+        """Only at its events does the agent need its own state."""
+        return self.event_sample(tick) is not None
+
     def take(self, inbox: Sequence[Delivery]) -> None:
         for d in inbox:
             m = d.message

@@ -77,6 +77,11 @@ class PlanFollower:
             out.append(Publish(f"plan/{self.name}", plan_message(self.name, plan, self.n_agents, age)))
         return out
 
+    def plans_at(self, tick: int) -> bool:
+        """Does the agent need its own state at this tick to plan (every tick for the homogeneous planner,
+        which observes it; never when following the supervisor)?"""
+        return self.events is not None
+
     def covering(self, sample: int) -> HeldPlan | None:
         """The newest plan held that covers ``sample``, if any."""
         return self.book.covering(sample)

@@ -5,8 +5,9 @@ Each tick the agent takes its own full state from the world (onboard link) and i
 (:class:`~coloco.agents.plan_follower.PlanFollower`, into the agent's plan book), runs the
 per-robot step (:meth:`LocomotionAgent.tick`) and sends the torques (applied by the world from
 the next tick) with the tick's diagnostics; every ``com_period`` ticks it reports its COM x-y
-state from its own kinematic model. In the homogeneous deployment it plans first, on the COM it
-measures at that tick.
+state from its own kinematic model. In the homogeneous and distributed deployments it plans first, on
+the COM it measures at that tick (distributed: its :class:`~coloco.agents.neighbour_follower.NeighbourFollower`
+plans its own COPs with the neighbours' predictions and sends them its own; no COM reports).
 """
 
 from __future__ import annotations
@@ -41,8 +42,9 @@ class WBCAgentRole(FollowingAgentRole):
             return f.plan_if_event(tick)
         q, v, t = self.state.q, self.state.v, self.state.t
         out: list[Publish] = []
-        com = self.agent.measure(q, v) if f.homogeneous or f.report_due(tick) else None
-        if com is not None and f.homogeneous:
+        planning = f.plans_at(tick)
+        com = self.agent.measure(q, v) if planning or f.report_due(tick) else None
+        if com is not None and planning:
             out += f.plan_if_event(tick, (t, com.position, com.velocity))
         diag = self.agent.tick(tick, q, v, t)
         dyn, ref = self.agent.dynamics, self.agent.reference

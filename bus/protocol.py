@@ -416,6 +416,8 @@ BOTH_WORLDS: tuple[World, ...] = ("lip", "pybullet")
 ALL_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous", "distributed", "admm")
 #: The deployments in which every agent reports its COM state and plans are team plans.
 BOTH_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous")
+#: The deployments the full-order world runs (ADMM is reduced-order only).
+FULL_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous", "distributed")
 
 
 @dataclass(frozen=True)
@@ -439,22 +441,22 @@ class Topic:
 
 TOPICS: tuple[Topic, ...] = (
     Topic("state/agent/<i>", AgentState, "simhost", ("agent/<i>",), "onboard", ("lip",), ALL_DEPLOYMENTS),
-    Topic("state/agent/<i>", FullState, "simhost", ("agent/<i>",), "onboard", ("pybullet",)),
+    Topic("state/agent/<i>", FullState, "simhost", ("agent/<i>",), "onboard", ("pybullet",), FULL_DEPLOYMENTS),
     Topic("cmd/agent/<i>", CopCommand, "agent/<i>", ("simhost",), "onboard", ("lip",), ALL_DEPLOYMENTS),
-    Topic("cmd/agent/<i>", TorqueCommand, "agent/<i>", ("simhost",), "onboard", ("pybullet",)),
+    Topic("cmd/agent/<i>", TorqueCommand, "agent/<i>", ("simhost",), "onboard", ("pybullet",), FULL_DEPLOYMENTS),
     Topic("com/agent/<i>", ComState, "agent/<i>", ("supervisor",), "wireless", deployments=("leader",)),
     Topic("com/agent/<i>", ComState, "agent/<i>", ("agent/*",), "wireless", deployments=("homogeneous",)),
     Topic(PLAN_SUPERVISOR, PlanMessage, "supervisor", ("agent/*",), "wireless", deployments=("leader",)),
     Topic("plan/agent/<i>", PlanMessage, "agent/<i>", (), "log", deployments=("homogeneous",)),
-    Topic("nplan/agent/<i>", NeighbourPlan, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",),
+    Topic("nplan/agent/<i>", NeighbourPlan, "agent/<i>", ("agent/<neighbour>",), "wireless", BOTH_WORLDS,
           ("distributed",)),
     Topic("atarget/agent/<i>", ADMMTargets, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",), ("admm",)),
     Topic("aiterate/agent/<i>", ADMMIterate, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",), ("admm",)),
     Topic("admm/agent/<i>", ADMMEvent, "agent/<i>", (), "log", ("lip",), ("admm",)),
     Topic("event/<planner>", PlannerEvent, "<planner>", (), "log", deployments=ALL_DEPLOYMENTS),
-    Topic("diag/agent/<i>", AgentDiagnostics, "agent/<i>", (), "log", ("pybullet",)),
+    Topic("diag/agent/<i>", AgentDiagnostics, "agent/<i>", (), "log", ("pybullet",), FULL_DEPLOYMENTS),
     Topic(TRUTH_WORLD, WorldTruth, "simhost", (), "log", ("lip",), ALL_DEPLOYMENTS),
-    Topic(TRUTH_FULL, FullTruth, "simhost", (), "log", ("pybullet",)),
+    Topic(TRUTH_FULL, FullTruth, "simhost", (), "log", ("pybullet",), FULL_DEPLOYMENTS),
     Topic(STATUS_WORLD, WorldStatus, "simhost", (), "log", deployments=ALL_DEPLOYMENTS),
 )
 

@@ -183,12 +183,15 @@ def controller_parts(scenario: Scenario) -> tuple[WbcGains, WbcSettings, Referen
 def agent_controller(full: Scenario, description: RobotDescription, i: int, *, behind_bus: bool) -> LocomotionAgent:
     """Agent i's (0-based) controller in the full-order scenario ``full`` (:func:`full_order`). Behind the
     bus (``behind_bus``) the torques act from the tick after the state they were computed from, so the
-    agent controls the state predicted one tick ahead; in the one-process loop they act at once."""
+    agent controls the state predicted one tick ahead; in the one-process loop they act at once. Behind
+    the bus in the distributed deployment its plan book holds its own local plans (its
+    :class:`NeighbourFollower` plans them); the one-process loop fills it with team plans."""
     from coloco.agents.agent import LocomotionAgent, StepSettings
 
     gains, settings, refs = controller_parts(full)
     settings = dataclasses.replace(settings, actuation_delay_ticks=1 if behind_bus else 0)
-    step = StepSettings(timing(full), full.n_agents, full.domains, full.comms.late_plan, predict_delay=behind_bus)
+    step = StepSettings(timing(full), full.n_agents, full.domains, full.comms.late_plan, predict_delay=behind_bus,
+                        own_plans=behind_bus and full.deployment == "distributed")  # fmt: skip
     return LocomotionAgent(i, team(full).agents[i], description, gains, settings, refs, step)
 
 
@@ -243,11 +246,11 @@ def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
                                scenario.mpc.agreement_weight)  # fmt: skip
 
 
-def _neighbour_follower(scenario: Scenario, index: int) -> NeighbourFollower:
+def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> NeighbourFollower:
     tm = timing(scenario)
     return NeighbourFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                              scenario.plan_lead_ms(), tm.dt, delayed_planner(scenario, index),
-                             scenario.agents[index - 1].start,
+                             scenario.agents[index - 1].start, book=agent.book if agent is not None else None,
                              event_samples=scenario.mpc.distributed_event_samples)  # fmt: skip
 
 
@@ -286,4 +289,5 @@ def _wbc_agent_role(scenario: Scenario, index: int, subs: list[str]) -> Role:
 
     full, desc = full_order(scenario)
     agent = agent_controller(full, desc, index - 1, behind_bus=True)
-    return WBCAgentRole(_follower(full, index, agent), agent, subs)
+    make = _neighbour_follower if full.deployment == "distributed" else _follower
+    return WBCAgentRole(make(full, index, agent), agent, subs)

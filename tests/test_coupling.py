@@ -35,3 +35,15 @@ def test_shortening_is_negative_and_empty_runs_give_empty_lists() -> None:
     assert m["rms_bar_force_n"] == pytest.approx([np.sqrt(3.0)])
     assert coupling_metrics(com, np.zeros((2, 0, 2, 3)))["rms_bar_force_n"] == []
     assert coupling_metrics(com[:0], np.zeros((0, 1, 2, 3)))["link_drift_max_m"] == []
+
+
+def test_a_cycle_measures_its_closing_bar_between_the_last_and_the_first_agent() -> None:
+    # A triangle 1 m a side; agent 3 moves 1 cm away from agent 1 along their bar (the third edge, (2, 0)).
+    start = np.array([[0.0, 0.0], [0.0, 1.0], [np.sqrt(0.75), 0.5]])
+    moved = start.copy()
+    moved[2] += 0.01 * start[2] / np.linalg.norm(start[2])
+    m = coupling_metrics(np.stack([start, moved]), np.ones((2, 3, 2, 3)), [(0, 1), (1, 2), (2, 0)])
+    assert m["link_drift_final_m"][2] == pytest.approx(0.01, abs=1e-12)
+    assert m["link_drift_final_m"][0] == 0.0
+    with pytest.raises(ValueError, match="name agent 4"):  # the default path of 3 bars needs 4 agents
+        coupling_metrics(np.stack([start, moved]), np.ones((2, 3, 2, 3)))

@@ -258,7 +258,7 @@ def summarize(scenario: Scenario, record: FullOrderRecord, targets: Array, final
         "com_rms_error_m": np.sqrt(np.mean(com_err**2, axis=0)).tolist(),
         "com_max_error_m": com_err.max(axis=0).tolist(),
         "peak_bar_force_n": float(bar_force.max()) if bar_force.size else 0.0,
-        **coupling_metrics(record.com[:n], record.bar_forces[:n]),
+        **coupling_metrics(record.com[:n], record.bar_forces[:n], scenario.edges()),
         "agent_tick_ms": summary_stats(record.tick_ms[:n]),
         "qp_solve_ms": summary_stats(record.solve_ms[:n]),
         "model_ms": summary_stats(record.model_ms[:n]),
