@@ -252,8 +252,8 @@ class Scenario:
         if self.deployment in ("distributed", "admm"):
             d = self.deployment
             require(d == "distributed" or self.world == "lip", file, "deployment",
-                    "admm runs in the reduced-order world only (world: lip): no full-order ADMM agent is built "
-                    "yet (docs/SUPERVISOR.md); the full-order world runs leader, homogeneous or distributed")  # fmt: skip
+                    "admm runs in the reduced-order world only (world: lip): no full-order ADMM agent is "
+                    "built yet (docs/SUPERVISOR.md); full order runs leader, homogeneous or distributed")  # fmt: skip
             require(self.controller == "supervisory", file, "controller",
                     f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
             require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
