@@ -37,6 +37,7 @@ from coloco.simhost.lip_team import LIPTeamWorld
 from coloco.simhost.lip_world_role import LIPWorldRole
 from coloco.simhost.world_config import TerrainConfig, WorldConfig
 from coloco.supervisor.admm import ADMMNode, ADMMTeam, EdgeConsensus
+from coloco.supervisor.delayed_events import DelayedEvents
 from coloco.supervisor.distributed import DelayedAgentPlanner, DelayedTeam, team_bars
 from coloco.supervisor.event_planner import EventPlanner
 from coloco.supervisor.individual import IndividualMPC
@@ -124,6 +125,16 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     if scenario.deployment == "admm":
         return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
     return planner(scenario)
+
+
+def delayed_events(scenario: Scenario) -> DelayedEvents:
+    """The distributed deployment's agents in one process on the :class:`EventPlanner` call shape, for the
+    one-process full-order loop (an event every ``mpc.distributed_event_samples`` samples, no lead)."""
+    tm = timing(scenario)
+    team_planner_ = team_planner(scenario)
+    if not isinstance(team_planner_, DelayedTeam):
+        raise ValueError(f"scenario {scenario.source}: delayed events need deployment: distributed")
+    return DelayedEvents(team_planner_, tm.ticks_per_sample, tm.total_samples, tm.dt)
 
 
 # -- the full-order robot, world and controller ---------------------------------------------------

@@ -28,7 +28,8 @@ from coloco.stats import median_p99
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "full",
-        help="run the full-order closed loop (PyBullet agents + whole-body QP + supervisory MPC) in one process",
+        help="run the full-order closed loop (PyBullet agents + whole-body QP + supervisory MPC or the distributed "
+        "agents' local QPs) in one process",
         description="Full-order closed loop: N 22-DOF agents in PyBullet, each under the whole-body QP "
         "controller at 1 kHz, the supervisory MPC at every domain start. Writes summary.json and record.npz.",
     )
@@ -79,7 +80,8 @@ def format_summary(s: dict, out: Path) -> str:
     tick, ev = s["agent_tick_ms"], s["event_ms"]
     verdict = "SUCCESS" if s["success"] else "FAILURE"
     return "\n".join([
-        f"{s['scenario']}: {verdict} ({s['outcome']}), N = {s['n_agents']}, {s['controller']}, {s['domains']} domains",
+        f"{s['scenario']}: {verdict} ({s['outcome']}), N = {s['n_agents']}, {s['controller']} "
+        f"({s['deployment']}), {s['domains']} domains",
         f"  final COM error per agent (mm): {errs}  (tolerance {s['tolerance_m'] * 1000:.0f} mm)",
         f"  peak |τ| (N·m): {peak}; peak ‖δ‖ {s['peak_delta_norm']:.2f}; QP failures {s['qp_failures']}",
         f"  agent tick {median_p99(tick)} ms median / p99; MPC event {median_p99(ev, '.2f')} ms; "

@@ -12,6 +12,12 @@ domain, the QP (19)) and the world applies its torques and steps. This is the pa
 loop: no communication delay, the torques act at once (no one-tick prediction). A domain no plan
 covers (the first event failed) is walked holding the measured COM, as on the bus.
 
+``deployment: distributed``: no supervisor; every ``mpc.distributed_event_samples`` samples (default every
+sample, on the sample's first tick) each agent solves its own local QP from its own measured COM state and
+the predictions its neighbours sent at the previous event (:class:`~coloco.supervisor.delayed_events.DelayedEvents`
+over :class:`~coloco.supervisor.distributed.DelayedTeam`: the one-step delay is the protocol's, the links are
+ideal); each agent's references come from its own prediction made at its domain start, as on the bus.
+
 Footholds: the team's walks use the robot's nominal stance
 (:func:`coloco.deploy.assemble.robot_foot_layout`).
 
@@ -32,12 +38,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.agents.agent import MeasuredCom
-from coloco.deploy.assemble import agent_controller, full_order, make_event_planner, team, timing, world_config
+from coloco.deploy.assemble import (
+    agent_controller,
+    delayed_events,
+    full_order,
+    make_event_planner,
+    team,
+    timing,
+    world_config,
+)
 from coloco.deploy.config.scenario import Scenario
 from coloco.deploy.records.coupling import coupling_metrics
 from coloco.simhost.falls import FallWatch
 from coloco.simhost.pybullet_world import PyBulletWorld
 from coloco.stats import summary_stats
+from coloco.supervisor.delayed_events import DelayedEvents
 from coloco.supervisor.event_planner import EventPlanner, EventRecord, summarize_events
 from coloco.supervisor.mpc import Plan
 
@@ -93,8 +108,9 @@ class FullOrderRecord:
     bar_forces: Array  # (T, n_bars, 2, 3) forces of each bar on its two end effectors
     ticks: int = 0
     events: list[EventRecord] = field(default_factory=list)
-    #: Per domain: the measured network state x (4N,) (before :meth:`InterconnectedLIP.project_velocities`)
-    #: and the leader's (or agent 0's) plan, if that event was solved.
+    #: Per event (a domain start; every distributed event): the measured network state x (4N,) (before
+    #: :meth:`InterconnectedLIP.project_velocities`) and the leader's (or agent 0's, or the distributed team's)
+    #: plan, if that event was solved.
     measured_states: list[Array] = field(default_factory=list)
     plans: list[Plan | None] = field(default_factory=list)
     outcome: str = "completed"
@@ -161,8 +177,11 @@ def run_fullorder(
         n_ticks = n_domains * tm.ticks_per_domain
         agents = [agent_controller(scenario, desc, i, behind_bus=False) for i in range(n)]
         homogeneous = scenario.deployment == "homogeneous"
-        # The idealised loop plans at the domain starts from states measured there (no lead, age 0).
-        planners = [make_event_planner(scenario, lead_ms=0) for _ in range(n if homogeneous else 1)]
+        # The idealised loop plans at the domain starts from states measured there (no lead, age 0); the
+        # distributed agents plan every mpc.distributed_event_samples samples, each from its own state.
+        planners: list[EventPlanner | DelayedEvents] = (
+            [delayed_events(scenario)] if scenario.deployment == "distributed"
+            else [make_event_planner(scenario, lead_ms=0) for _ in range(n if homogeneous else 1)])  # fmt: skip
         record = FullOrderRecord.allocate(n_ticks, n, len(world.bars), tm.dt)
         falls = FallWatch(world, fall_check_ticks)
         wall0 = time.perf_counter()
@@ -212,7 +231,7 @@ def run_fullorder(
         world.close()
 
 
-def _plan(planner: EventPlanner, tick: int, t: float, com: list[MeasuredCom]) -> Plan | None:
+def _plan(planner: EventPlanner | DelayedEvents, tick: int, t: float, com: list[MeasuredCom]) -> Plan | None:
     """``planner``'s plan at event ``tick`` from the COM states measured at time ``t`` (s), or None if
     its QP failed (recorded in its events)."""
     for i, c in enumerate(com):
