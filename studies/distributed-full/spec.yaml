@@ -1,0 +1,25 @@
+# SPDX-License-Identifier: Apache-2.0
+# Full-order distributed planning (issue 14): the one-step-delay protocol (each agent's own local QP, its
+# neighbours' predictions over the agent <-> agent links) against the leader (the supervisory MPC) on the same
+# scenario: N = 2, 3, 4 straight walks and a rigid triangle carrying a frame of three bars (a cycle), 50 domains
+# each (16 s simulated), flat ground, ideal links. A flat run on ideal links is deterministic: one seed per point.
+# 8 runs in one process each (the memory bus); about 1 min (N = 2) to 3 min (N = 4) per run on this machine.
+# Run:  coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
+#       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
+
+name: distributed-full
+description: >-
+  Full-order N = 2, 3, 4 straight walks and the triangle (N = 3 cycle) carrying 0.5 kg bars over 50 domains:
+  deployment leader (supervisory MPC) vs distributed (one-step-delay local QPs); success, final error, peak / RMS
+  bar force, link drift, per-agent planning time.
+scenario: ../scenarios/distributed-full-n2.yaml
+seeds: [0]
+keep_logs: false
+keep_trajectories: false
+grid:
+  scenario:
+    n2: ../scenarios/distributed-full-n2.yaml
+    n3: ../scenarios/distributed-full-n3.yaml
+    n4: ../scenarios/distributed-full-n4.yaml
+    triangle: ../scenarios/triangle-full-n3.yaml
+  deployment: [leader, distributed]
