@@ -120,8 +120,8 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
         return DelayedTeam(network_model(scenario), team(scenario), scenario.mpc.settings(),
-                           scenario.mpc.agreement_weight,
-                           event_samples=scenario.mpc.distributed_event_samples)  # fmt: skip
+                           scenario.mpc.agreement_weight, event_samples=scenario.distributed_event_samples(),
+                           project_velocity=scenario.world == "pybullet")  # fmt: skip
     if scenario.deployment == "admm":
         return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
     return planner(scenario)
@@ -129,7 +129,7 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
 
 def delayed_events(scenario: Scenario) -> DelayedEvents:
     """The distributed deployment's agents in one process on the :class:`EventPlanner` call shape, for the
-    one-process full-order loop (an event every ``mpc.distributed_event_samples`` samples, no lead)."""
+    one-process full-order loop (an event every :meth:`Scenario.distributed_event_samples` samples, no lead)."""
     tm = timing(scenario)
     team_planner_ = team_planner(scenario)
     if not isinstance(team_planner_, DelayedTeam):
@@ -247,14 +247,15 @@ def neighbours(scenario: Scenario, index: int) -> tuple[int, ...]:
 
 
 def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
-    """Agent ``index``'s (1-based) planner of the one-step-delay protocol on the scenario's graph."""
+    """Agent ``index``'s (1-based) planner of the one-step-delay protocol on the scenario's graph; a full-order
+    agent removes its share of its bars' measured stretch rates (as the leader projects the velocities)."""
     model, walks = network_model(scenario), team(scenario)
     starts = walks.starts()
     bars = team_bars(model, starts)[index - 1]
     heard = {b.neighbour: starts[b.neighbour] for b in bars}
     return DelayedAgentPlanner(index - 1, walks.agents[index - 1], bars, heard,
                                scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
-                               scenario.mpc.agreement_weight)  # fmt: skip
+                               scenario.mpc.agreement_weight, scenario.world == "pybullet")  # fmt: skip
 
 
 def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> NeighbourFollower:
@@ -262,7 +263,7 @@ def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent |
     return NeighbourFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                              scenario.plan_lead_ms(), tm.dt, delayed_planner(scenario, index),
                              scenario.agents[index - 1].start, book=agent.book if agent is not None else None,
-                             event_samples=scenario.mpc.distributed_event_samples)  # fmt: skip
+                             event_samples=scenario.distributed_event_samples())  # fmt: skip
 
 
 def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:

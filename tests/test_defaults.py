@@ -22,6 +22,7 @@ SPEC_FILES = (ROOT / "deploy" / "config" / "scenario.py", ROOT / "deploy" / "con
 #: scenario's own. Everything else must take its default from a core's settings.
 SCENARIO_ONLY = {
     "AgentSpec.step", "AgentSpec.turns", "AgentSpec.payload_kg", "MPCSpec.link_hold", "CommsSpec.plan_lead_ms",
+    "MPCSpec.distributed_event_samples",  # None: by world (Scenario.distributed_event_samples), as plan_lead_ms
     "TerrainSpec.seed", "WbcSpec.arm",
     *(f"Scenario.{k}" for k in ("description", "world", "controller", "deployment", "seed", "tolerance_m",
                                 "settle_domains", "network", "graph")),

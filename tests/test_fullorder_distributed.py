@@ -62,7 +62,8 @@ def test_processes_log_what_one_process_logs_byte_for_byte(tmp_path: Path) -> No
 def test_a_full_order_distributed_walk_arrives_on_the_bus_and_in_coloco_full(tmp_path: Path) -> None:
     """distributed-full-n2 cut to 6 domains: both loops bring both agents to their targets (the scenario's
     5 cm full-order tolerance, and within 1 cm here), the bar loaded, no QP failing; over the bus the
-    predictions go once per sample to the one neighbour only, and nothing is sent off the topic table."""
+    predictions go once per domain (the full-order default) to the one neighbour only, and nothing is sent
+    off the topic table."""
     path = cut(tmp_path, "distributed-full-n2", 6)
     summary, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / "run", plots=False))
     assert summary["ok"] and summary["success"], summary.get("failure")
@@ -70,16 +71,16 @@ def test_a_full_order_distributed_walk_arrives_on_the_bus_and_in_coloco_full(tmp
     assert max(summary["final_error_m"]) < 0.01
     assert summary["peak_bar_force_n"] > 1.0  # a 0.5 kg bar: about half its weight at each end
     assert summary["roles"]["agent/1"]["domains_without_plan"] == 0
-    assert summary["roles"]["agent/2"]["planner"]["events"] == 6 * 4
+    assert summary["roles"]["agent/2"]["planner"]["events"] == 6
     s = load_scenario(path)
     roles = role_names(s)
     assert topic_violations(out / "log.mcap", "pybullet", "distributed", roles,
                             {r: neighbours(s, i) for i, r in enumerate(roles)}) == []  # fmt: skip
-    assert nplan_links(out / "log.mcap") == {("agent/1", "agent/2"): 24, ("agent/2", "agent/1"): 24}
+    assert nplan_links(out / "log.mcap") == {("agent/1", "agent/2"): 6, ("agent/2", "agent/1"): 6}
     full = run_fullorder(s)
     assert full.summary["success"] and full.summary["plan_failures"] == 0
     assert max(full.summary["final_error_m"]) < 0.01
-    assert len(full.record.events) == 6 * 4  # an event every sample
+    assert len(full.record.events) == 6  # an event per domain
 
 
 def test_the_triangle_carries_a_bar_on_every_edge_and_arrives(tmp_path: Path) -> None:

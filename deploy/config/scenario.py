@@ -130,10 +130,11 @@ class MPCSpec:
     #: ρ (1/m²) of the distributed deployment's agreement term on the shared bars
     #: (:data:`coloco.supervisor.distributed.AGREEMENT_WEIGHT`; docs/SUPERVISOR.md).
     agreement_weight: float = AGREEMENT_WEIGHT
-    #: Samples between two events of the distributed deployment's agents (1: every sample, the default;
-    #: ``samples_per_domain``: once per domain as the centralised MPC, which diverges on coupled-n4;
-    #: :data:`coloco.supervisor.planner_settings.EVENT_SAMPLES`, docs/SUPERVISOR.md).
-    distributed_event_samples: int = EVENT_SAMPLES
+    #: Samples between two events of the distributed deployment's agents (1: every sample; ``samples_per_domain``:
+    #: once per domain as the centralised MPC, which diverges on coupled-n4); None: the world's default
+    #: (:meth:`Scenario.distributed_event_samples`; :data:`coloco.supervisor.planner_settings.EVENT_SAMPLES`,
+    #: docs/SUPERVISOR.md).
+    distributed_event_samples: int | None = None
     #: ``deployment: admm``: iterations per event K and the penalties ρ_r (1/m²) and ρ_τ (s⁴/m²)
     #: (:class:`coloco.supervisor.admm.ADMMSettings`, which holds the defaults).
     admm_iterations: int = ADMMSettings.iterations
@@ -146,7 +147,8 @@ class MPCSpec:
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
             require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
-        require(self.distributed_event_samples >= 1, file, f"{path}.distributed_event_samples",
+        require(self.distributed_event_samples is None or self.distributed_event_samples >= 1, file,
+                f"{path}.distributed_event_samples",
                 f"must be ≥ 1, got {self.distributed_event_samples}")  # fmt: skip
         require(self.agreement_weight >= 0, file, f"{path}.agreement_weight",
                 f"must be ≥ 0, got {self.agreement_weight}")  # fmt: skip
@@ -260,7 +262,7 @@ class Scenario:
                     f"the {d} deployment's local QPs have no link hold: must be 0")  # fmt: skip
         self._validate_turns(file)
         if self.deployment == "distributed":
-            every, n_g = self.mpc.distributed_event_samples, self.gait.samples_per_domain
+            every, n_g = self.distributed_event_samples(), self.gait.samples_per_domain
             require(every <= n_g, file, "mpc.distributed_event_samples",
                     f"must be at most the samples per domain ({n_g}), got {every}")  # fmt: skip
             event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
@@ -302,6 +304,16 @@ class Scenario:
         if lead is not None:
             return lead
         return 1 if self.deployment == "distributed" else 30 if self.world == "lip" else 0
+
+    def distributed_event_samples(self) -> int:
+        """Samples between the distributed agents' events: ``mpc.distributed_event_samples``, or the default:
+        every sample in the reduced-order world (:data:`~coloco.supervisor.planner_settings.EVENT_SAMPLES`), once
+        per domain in the full-order one, whose agents follow the plan of their domain start only (a prediction
+        made mid-domain is not what the agent walks; docs/SUPERVISOR.md)."""
+        every = self.mpc.distributed_event_samples
+        if every is not None:
+            return every
+        return self.gait.samples_per_domain if self.world == "pybullet" else EVENT_SAMPLES
 
     @property
     def n_agents(self) -> int:

@@ -12,8 +12,8 @@ domain, the QP (19)) and the world applies its torques and steps. This is the pa
 loop: no communication delay, the torques act at once (no one-tick prediction). A domain no plan
 covers (the first event failed) is walked holding the measured COM, as on the bus.
 
-``deployment: distributed``: no supervisor; every ``mpc.distributed_event_samples`` samples (default every
-sample, on the sample's first tick) each agent solves its own local QP from its own measured COM state and
+``deployment: distributed``: no supervisor; every ``mpc.distributed_event_samples`` samples (in full order by
+default once per domain, at the domain start) each agent solves its own local QP from its own measured COM state and
 the predictions its neighbours sent at the previous event (:class:`~coloco.supervisor.delayed_events.DelayedEvents`
 over :class:`~coloco.supervisor.distributed.DelayedTeam`: the one-step delay is the protocol's, the links are
 ideal); each agent's references come from its own prediction made at its domain start, as on the bus.
@@ -178,7 +178,7 @@ def run_fullorder(
         agents = [agent_controller(scenario, desc, i, behind_bus=False) for i in range(n)]
         homogeneous = scenario.deployment == "homogeneous"
         # The idealised loop plans at the domain starts from states measured there (no lead, age 0); the
-        # distributed agents plan every mpc.distributed_event_samples samples, each from its own state.
+        # distributed agents plan every distributed_event_samples() samples, each from its own state.
         planners: list[EventPlanner | DelayedEvents] = (
             [delayed_events(scenario)] if scenario.deployment == "distributed"
             else [make_event_planner(scenario, lead_ms=0) for _ in range(n if homogeneous else 1)])  # fmt: skip
