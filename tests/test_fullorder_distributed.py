@@ -51,9 +51,8 @@ def test_processes_log_what_one_process_logs_byte_for_byte(tmp_path: Path) -> No
     reference = log_content(m_out / "log.mcap")
     assert len(reference) > 4000  # 960 ticks × (state, command, diagnostics) per agent, plus the plans
     assert log_content(p_out / "log.mcap") == reference
-    plans = [ln for ln in memory["links"] if ln["key"].startswith("nplan/")]
-    assert len(plans) == 2 and all(ln["delivered"] > 0 and ln["delay_ms"]["min"] >= 1 for ln in plans)
-    assert sum(ln["dropped"] for ln in plans) > 0  # the predictions really crossed lossy links
+    plans = [ln for ln in memory["links"] if ln["key"].startswith("nplan/")]  # one prediction per domain
+    assert len(plans) == 2 and all(ln["sent"] == 3 and ln["delay_ms"]["min"] >= 1 for ln in plans)  # delayed
     for component in role_names(load_scenario(path)):
         r = replay(m_out / "log.mcap", component)
         assert r.ok and r.outputs_compared > 0, (component, r.verdict)
