@@ -24,6 +24,13 @@ sections:
     claim: >-
       None (the paper plans centrally). Issue 14 asks where the one-step-delay protocol and node-edge ADMM break
       under delay and loss on the agent-to-agent links, against the leader, which breaks at 50 ms.
+  - id: distributed-full
+    title: Distributed planning in full order (beyond the paper; issue 14)
+    command: coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
+    out: studies/distributed-full
+    claim: >-
+      None (the paper plans centrally). Issue 14 asks that N = 2, 3, 4 straight walks and a triangle carrying a
+      frame reach their targets with the one-step-delay protocol, each whole-body agent planning its own COPs.
   - id: payload
     title: Unknown torso payload, full order (Sec. 6.1.1)
     command: coloco study deploy/studies/payload.yaml --jobs 2
