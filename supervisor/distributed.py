@@ -118,13 +118,10 @@ class DelayedAgentPlanner:
     def __init__(self, agent: int, gait: AgentGait, bars: tuple[Bar, ...], neighbour_starts: Mapping[int, Array],
                  settings: MPCSettings | None = None, mass: float = PAPER_LIP.mass,
                  height: float = PAPER_LIP.height, g: float = PAPER_LIP.g,
-                 agreement_weight: float = AGREEMENT_WEIGHT, project_velocity: bool = False):  # fmt: skip
+                 agreement_weight: float = AGREEMENT_WEIGHT):  # fmt: skip
         if agreement_weight < 0:
             raise ValueError(f"agreement_weight must be ≥ 0, got {agreement_weight}")
         self.agent = agent
-        #: Remove the agent's share of the measured stretch rate of its bars before planning
-        #: (:meth:`projected_velocity`; full-order agents, whose arms let the COM distances breathe).
-        self.project_velocity = bool(project_velocity)
         self.bars = bars
         self.qp = LocalLIPQP(gait, settings, 0, mass, height, g)
         self.horizon = self.qp.horizon
@@ -158,13 +155,11 @@ class DelayedAgentPlanner:
         t0 = time.perf_counter()  # (no CPU clock here: process_time costs 4–60 µs a call on a loaded VM)
         Nh, bars = self.horizon, self.bars
         x_own = np.asarray(x_own, float)
-        nominal = [self._neighbour_nominal(bar.neighbour, sample) for bar in bars]
-        if self.project_velocity and bars:
-            x_own = np.concatenate([x_own[:2], self.projected_velocity(x_own, np.stack([n[0][0] for n in nominal]))])
         own_x, own_u = self._own_nominal(sample, x_own)
         acc = H = gl = None
         forces: dict[int, Array] = {}
         if bars:  # every incident bar at once: arrays (bars, stages, …)
+            nominal = [self._neighbour_nominal(bar.neighbour, sample) for bar in bars]
             nb_x = np.stack([n[0] for n in nominal])
             nb_u = np.stack([n[1] for n in nominal])
             held = np.stack([self._held_force(bar.edge, sample) for bar in bars])
@@ -196,19 +191,6 @@ class DelayedAgentPlanner:
         self.solve_ms = plan.solve_ms
         self.event_ms = (time.perf_counter() - t0) * 1e3
         return plan, message
-
-    def projected_velocity(self, x_own: Array, neighbours: Array) -> Array:
-        """The agent's velocity (2,) m/s without its share of its bars' stretch rates: with n̂_k the unit vector
-        from neighbour k's state (``neighbours`` (bars, 4), its prediction for this event) to the agent and
-        c_k = n̂_kᵀ(ṙ − ṙ_k), the least-norm δ with n̂_kᵀ δ = −c_k / 2 on every bar (each end removes half).
-
-        The local analogue of the leader's :meth:`~coloco.models.lip.InterconnectedLIP.project_velocities`: the
-        local QP's bar forces keep a measured stretch rate in every prediction (the bars are held by compliant
-        arms in full order, so the COM distances breathe), and the agreement term would fight it."""
-        d = x_own[None, :2] - neighbours[:, :2]
-        n_hat = d / np.linalg.norm(d, axis=1, keepdims=True)
-        rate = (n_hat * (x_own[None, 2:] - neighbours[:, 2:])).sum(axis=1)
-        return x_own[2:] - np.linalg.lstsq(n_hat, 0.5 * rate, rcond=None)[0]
 
     # -- nominal trajectories ---------------------------------------------------------------------
     def _own_nominal(self, sample: int, x_own: Array) -> tuple[Array, Array]:
@@ -263,14 +245,12 @@ class DelayedTeam:
     own rows of ``x`` only, and the returned team plan holds each agent's own COPs and prediction. A message
     sent at event e over the link i → j is delivered before event ``e + 1 + delay(i, j)`` (``delays``: one
     number of events for every link, or per directed link (i, j), 0-based). ``event_samples``: samples
-    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples); ``project_velocity``: each
-    agent's :attr:`DelayedAgentPlanner.project_velocity`.
+    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples).
     """
 
     def __init__(self, model: InterconnectedLIP, team: TeamGait, settings: MPCSettings | None = None,
                  agreement_weight: float = AGREEMENT_WEIGHT,
-                 delays: int | Mapping[tuple[int, int], int] = 0, event_samples: int = EVENT_SAMPLES,
-                 project_velocity: bool = False):  # fmt: skip
+                 delays: int | Mapping[tuple[int, int], int] = 0, event_samples: int = EVENT_SAMPLES):  # fmt: skip
         if model.n_agents != team.n_agents:
             raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
         if event_samples < 1:
@@ -282,7 +262,7 @@ class DelayedTeam:
         self.bars = team_bars(model, starts)
         self.agents = [
             DelayedAgentPlanner(i, team.agents[i], self.bars[i], {b.neighbour: starts[b.neighbour] for b in bars},
-                                settings, model.mass, model.height, model.g, agreement_weight, project_velocity)
+                                settings, model.mass, model.height, model.g, agreement_weight)
             for i, bars in enumerate(self.bars)
         ]  # fmt: skip
         self.sample_time = self.agents[0].sample_time
