@@ -41,9 +41,6 @@ def short_full(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-PLAN_TOPIC = "/scene/plan/supervisor"
-
-
 @pytest.mark.slow  # a full-order run as processes (≈ 20 s) with a Node client
 def test_a_foxglove_client_receives_the_scene_of_a_running_launch(short_full: Path, client_dir: Path,  # noqa: F811
                                                                   tmp_path: Path) -> None:  # fmt: skip
@@ -73,13 +70,9 @@ def test_a_foxglove_client_receives_the_scene_of_a_running_launch(short_full: Pa
     assert report["server"] == f"coloco live {run_id}" and "time" in report["capabilities"]
     assert report["closedByServer"]  # the run ended, and the live view with it
     assert 0 < report["lastTime"] <= 970_000_000  # simulated ns of the run, not wall clock
-    missed_plans = False
     for topic, schema in LIVE_TOPICS.items():
         got = report["topics"][topic]
         assert got["schemaName"] == schema, topic
-        if topic == PLAN_TOPIC and got["received"] == 0:
-            missed_plans = True  # the open defect below; every other check still holds
-            continue
         assert got["received"] > 0 and got["decoded"] == got["received"], (topic, got["failures"])
     assert {"agent1/torso", "agent2/arm_wrist"} <= set(report["topics"]["/tf"]["frames"])
     assert report["topics"]["/scene/bars"]["entities"] == ["bar/1"]
@@ -88,9 +81,6 @@ def test_a_foxglove_client_receives_the_scene_of_a_running_launch(short_full: Pa
     assert summary["live"]["received"] == summary["live"]["forwarded"] > 0
     assert set(LIVE_TOPICS) <= set(summary["live"]["subscribed_topics"])
     assert "live view ws://127.0.0.1:" in stdout
-    if missed_plans:
-        pytest.xfail("open defect (under CI's parallel load only): the viewer got none of the run's 3 plans on "
-                     f"{PLAN_TOPIC} (plans are held until their arrival tick and latched; cause not found)")
 
 
 def _envelope(tick: int, key: str = "state/agent/1") -> Envelope:
@@ -151,3 +141,36 @@ def test_the_feed_sends_per_tick_messages_whole_only_at_sampled_ticks() -> None:
     assert sum(i[0] == "f" for i in items) == 38 and items[-1][0] == "end"
     assert (end["forwarded"], end["dropped"], end["fates_only"], end["skipped"]) == (43, 0, 38, 38)
     assert end["feed_cpu_s"] >= 0.0
+
+
+def test_a_channel_no_viewer_took_is_advertised_once_more() -> None:
+    """The workaround of the SDK's advertise-before-register race (deploy/foxglove/live.py): a channel first
+    advertised while a viewer is connected and not subscribed to within READVERTISE_S is closed and opened
+    again, once; a subscribed one is left alone, and so is every channel while no viewer is there."""
+    from coloco.deploy.foxglove import live
+    from coloco.deploy.foxglove.scene import Emission
+
+    scenario = yaml.safe_load((ROOT / "tests/fixtures/short-n2.yaml").read_text())
+    player = live._LivePlayer(live._LiveArgs("r", scenario, "short-n2.yaml", live.LiveOptions(port=0), 0))
+    try:
+        log = Emission("/events", 0, __import__("foxglove").messages.Log(message="x"))
+        plan = log._replace(topic="/scene/plan/supervisor")
+        player._emit(0, [log, plan])
+        assert set(player._fresh) == {"/events", "/scene/plan/supervisor"}
+        before, emitted = dict(player.sink.channels), player.sink.count
+        for topic in player._fresh:
+            player._fresh[topic] -= live.READVERTISE_S
+        player.watch.subscribed.add("/events")  # a viewer took /events, not the plan topic
+        player._readvertise_unheard()
+        assert player.readvertised == 1 and not player._fresh
+        assert player.sink.channels["/events"] is before["/events"]
+        assert player.sink.channels["/scene/plan/supervisor"] is not before["/scene/plan/supervisor"]
+        player._emit(1, [plan])  # the reopened channel carries on
+        assert player.sink.count == emitted + 1
+        player.watch.subscribed.clear()
+        player._emit(2, [log._replace(topic="/scene/support")])
+        player._fresh["/scene/support"] -= live.READVERTISE_S
+        player._readvertise_unheard()  # nobody connected: nothing to repair
+        assert player.readvertised == 1
+    finally:
+        player.close()

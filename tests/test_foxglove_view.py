@@ -64,11 +64,20 @@ class _Lines:
     def __init__(self, stream) -> None:
         self.lines: queue.Queue[str] = queue.Queue()
         self.seen: list[str] = []
+        self._done = threading.Event()
         threading.Thread(target=self._pump, args=(stream,), daemon=True).start()
 
     def _pump(self, stream) -> None:
         for line in stream:
             self.lines.put(line)
+        self._done.set()
+
+    def rest(self, timeout: float) -> list[str]:
+        """Every line not yet taken, once the stream has ended (or ``timeout`` s passed)."""
+        self._done.wait(timeout)
+        while not self.lines.empty():
+            self.seen.append(self.lines.get())
+        return self.seen
 
     def until(self, prefix: str, timeout: float) -> str:
         while True:
@@ -86,7 +95,7 @@ def test_a_foxglove_client_receives_and_decodes_the_scene(full_log: Path, client
     view = subprocess.Popen([sys.executable, "-m", "coloco", "view", str(full_log), "--port", "0", "--speed", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     try:
-        out = _Lines(view.stdout)
+        out, err = _Lines(view.stdout), _Lines(view.stderr)  # both drained: a full pipe would block the server
         line = out.until("serving ", timeout=120)
         url = line.split(" on ", 1)[1].split()[0]
         host, port = url.removeprefix("ws://").rsplit(":", 1)
@@ -116,8 +125,8 @@ def test_a_foxglove_client_receives_and_decodes_the_scene(full_log: Path, client
         assert view.poll() is None  # still serving
 
         view.send_signal(signal.SIGINT)  # Ctrl-C
-        assert view.wait(timeout=30) == 0
-        assert "stopped" in view.stderr.read()
+        assert view.wait(timeout=120) == 0  # a hang detector: seconds on a loaded machine
+        assert any("stopped" in line for line in err.rest(timeout=10))
     finally:
         if view.poll() is None:
             view.kill()

@@ -36,6 +36,13 @@ _SPAWN = multiprocessing.get_context("spawn")
 LIVE_NICE = 10
 #: Topics whose newest message a viewer gets when it subscribes (each SceneUpdate replaces its entities).
 LATCHED_PREFIX = "/scene/"
+#: A channel first advertised while a viewer is connected and not subscribed to by any viewer this long after
+#: is advertised once more, s (see :meth:`_LivePlayer._readvertise_unheard`).
+READVERTISE_S = 1.0
+#: At the stop, after channels were first advertised while draining the pipe: how long the live process goes on
+#: answering subscriptions once none came, and at most, s (a viewer needs a round trip to subscribe).
+LINGER_QUIET_S = 0.3
+LINGER_MAX_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -121,6 +128,8 @@ class _LivePlayer:
         self.latest: dict[str, Any] = {}  # scene topic -> its newest emission (re-sent to a new subscriber)
         for e in self.static:
             self.sink.emit(e)
+        self._fresh: dict[str, float] = {}  # topic -> when its channel was first advertised while serving
+        self.readvertised = 0
         self._cpu0 = time.process_time()  # CPU while serving the run (start-up excluded), s
 
     @property
@@ -137,8 +146,11 @@ class _LivePlayer:
                         request = control.recv()
                     except EOFError:  # the launcher is gone
                         return
+                    known = set(self.sink.channels)
                     self._drain(feed if feed in waiting else None)
                     self._stop(request)
+                    if set(self.sink.channels) - known:
+                        self._linger()
                     control.send(("stats", self.stats()))
                     return
                 try:
@@ -149,6 +161,7 @@ class _LivePlayer:
                 for item in batch:
                     self._take(item)
             self._static_if_wanted()
+            self._readvertise_unheard()
 
     def _drain(self, feed: multiprocessing.connection.Connection | None) -> None:
         """Before stopping: take every batch the recorder forwarded and not yet read, and answer the newest
@@ -162,6 +175,19 @@ class _LivePlayer:
             for item in batch:
                 self._take(item)
         self._static_if_wanted()
+
+    def _linger(self) -> None:
+        """Channels first advertised while draining (this process lagged behind the run, e.g. on a busy machine,
+        where it runs at a lower priority): a connected viewer has not had the time to subscribe to them (or has
+        not even connected: its handshake waited for this process too). Answer its subscriptions (with the
+        newest message of each scene topic) until none came for :data:`LINGER_QUIET_S`, at most
+        :data:`LINGER_MAX_S`."""
+        start = last = time.monotonic()
+        while (now := time.monotonic()) - last < LINGER_QUIET_S and now - start < LINGER_MAX_S:
+            if self._static_if_wanted():
+                last = time.monotonic()
+            self._readvertise_unheard()
+            time.sleep(0.02)
 
     def _take(self, item: tuple[Any, ...]) -> None:
         from coloco.bus.envelope import DecodeError, Envelope
@@ -187,6 +213,8 @@ class _LivePlayer:
             self._time = tick
             self.server.broadcast_time(tick * 1_000_000)
         for e in emissions:
+            if e.topic not in self.sink.channels:
+                self._fresh[e.topic] = time.monotonic()
             self.sink.emit(e)
             if e.topic.startswith(LATCHED_PREFIX):
                 self.latest[e.topic] = e
@@ -200,21 +228,43 @@ class _LivePlayer:
                                                                       "reason": failure.get("reason", "")}))
         self._emit(self._time, self.builder.finish())
 
-    def _static_if_wanted(self) -> None:
+    def _static_if_wanted(self) -> bool:
         """A viewer that subscribes gets the static scene and the newest message of each scene topic at once
         (a channel is advertised with its first message, which a viewer can only miss; a plan or a support
-        polygon may not come again for a domain)."""
+        polygon may not come again for a domain). Whether a viewer subscribed since the last call."""
         if self.watch.static_wanted.is_set():
             self.watch.static_wanted.clear()
             for e in self.static:
                 self.sink.emit(e)
-        for topic in dict.fromkeys(self.watch.take_new()):
+        new = dict.fromkeys(self.watch.take_new())
+        for topic in new:
             e = self.latest.get(topic)
             if e is not None and topic not in self.static_topics:
                 self.sink.emit(e)
+        return bool(new)
+
+    def _readvertise_unheard(self) -> None:
+        """Advertise once more each channel that appeared while a viewer was connected and that no viewer
+        subscribed to within :data:`READVERTISE_S`. The SDK (foxglove-sdk 0.30) sends a new channel's
+        advertisement before it registers the channel for the client, so a fast viewer's subscription can be
+        refused as "unknown channel" — the viewer then believes it is subscribed and gets nothing. Seen under
+        load (this process runs niced, and can be preempted in between), for about one channel in a few runs;
+        a second advertisement makes that a second, independent chance. A viewer that wants none of the
+        topic sees it unadvertised and advertised again."""
+        if not self._fresh:
+            return
+        now = time.monotonic()
+        for topic, since in list(self._fresh.items()):
+            if now - since < READVERTISE_S:
+                continue
+            del self._fresh[topic]
+            if self.watch.subscribed and topic not in self.watch.subscribed:
+                self.sink.reopen(topic)
+                self.readvertised += 1
 
     def stats(self) -> dict[str, Any]:
         return {"received": self.received, "undecodable": self.undecodable, "emitted": self.sink.count,
+                "readvertised": self.readvertised,
                 "subscribed_topics": sorted(self.watch.subscribed), "cpu_s": round(time.process_time() - self._cpu0, 3),
                 **self.upstream}
 

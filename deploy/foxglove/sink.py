@@ -21,12 +21,19 @@ class ContextSink:
     def __init__(self, context: foxglove.Context):
         self.context = context
         self.channels: dict[str, Any] = {}
+        self._first: dict[str, Emission] = {}  # topic -> the emission its channel was made for (its type)
         self.count = 0
 
     def declare(self, e: Emission) -> None:
         """Create the channel of ``e``'s topic now (a server advertises it) without logging ``e``."""
         if e.topic not in self.channels:
             self.channels[e.topic] = self._channel(e)
+            self._first[e.topic] = e
+
+    def reopen(self, topic: str) -> None:
+        """Close ``topic``'s channel and open it again (a server unadvertises it and advertises it anew)."""
+        self.channels.pop(topic).close()
+        self.channels[topic] = self._channel(self._first[topic])
 
     def emit(self, e: Emission) -> None:
         self.declare(e)
