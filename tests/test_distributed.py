@@ -217,3 +217,30 @@ def test_admm_planner_reaches_the_targets(name: str) -> None:
     assert res.max_error_m < 0.01, res.final_error_m
     assert res.constraint_drift < 1e-9
     assert len(planner.reports) == s.domains and all(len(r.primal_m) == 10 for r in planner.reports)
+
+
+def test_delayed_events_plan_what_the_team_plans_from_the_observed_states_on_its_event_ticks() -> None:
+    """DelayedEvents (the one-process full-order loop's distributed planner): events on the first tick of every
+    event sample within the walk, each the DelayedTeam's plan from the states observed there, age 0."""
+    from coloco.deploy import assemble
+    from coloco.deploy.config.scenario import parse_scenario
+
+    data = {"name": "e", "agents": [{"start": [0, 0]}, {"start": [0, 1]}], "step": [0.04, 0], "domains": 4,
+            "deployment": "distributed"}  # fmt: skip
+    reduced = parse_scenario(data, "e.yaml")
+    full = parse_scenario({**data, "world": "pybullet"}, "e.yaml")
+    assert reduced.distributed_event_samples() == 1 and full.distributed_event_samples() == 4
+    events, twin = assemble.delayed_events(full), assemble.team_planner(full)
+    ticks = [t for t in range(4 * 320) if events.is_event(t)]
+    assert ticks == [0, 320, 640, 960]
+    x = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    for tick in ticks:
+        for i in range(2):
+            events.observe(i, tick * 1e-3, x[2 * i : 2 * i + 2], x[4 + 2 * i : 6 + 2 * i])
+        plan, expected = events.plan(tick), twin.solve(tick // 80, x)
+        np.testing.assert_array_equal(plan.states, expected.states)
+        x = plan.states[4]  # walk on along the plan
+    assert [e.sample for e in events.events] == [0, 4, 8, 12]
+    assert all(e.status == "solved" and e.state_age_ms == 0.0 for e in events.events)
+    with pytest.raises(ValueError, match="not a planning tick"):
+        events.plan(1)
