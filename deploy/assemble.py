@@ -120,8 +120,8 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
         return DelayedTeam(network_model(scenario), team(scenario), scenario.mpc.settings(),
-                           scenario.mpc.agreement_weight,
-                           event_samples=scenario.distributed_event_samples())  # fmt: skip
+                           scenario.mpc.agreement_weight, event_samples=scenario.distributed_event_samples(),
+                           bar_forces_in_plan=scenario.world == "lip")  # fmt: skip
     if scenario.deployment == "admm":
         return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
     return planner(scenario)
@@ -247,14 +247,15 @@ def neighbours(scenario: Scenario, index: int) -> tuple[int, ...]:
 
 
 def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
-    """Agent ``index``'s (1-based) planner of the one-step-delay protocol on the scenario's graph."""
+    """Agent ``index``'s (1-based) planner of the one-step-delay protocol on the scenario's graph; in full order
+    it plans without its estimated bar forces (docs/SUPERVISOR.md, "Full order")."""
     model, walks = network_model(scenario), team(scenario)
     starts = walks.starts()
     bars = team_bars(model, starts)[index - 1]
     heard = {b.neighbour: starts[b.neighbour] for b in bars}
     return DelayedAgentPlanner(index - 1, walks.agents[index - 1], bars, heard,
                                scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
-                               scenario.mpc.agreement_weight)  # fmt: skip
+                               scenario.mpc.agreement_weight, scenario.world == "lip")  # fmt: skip
 
 
 def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> NeighbourFollower:

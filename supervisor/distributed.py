@@ -118,10 +118,14 @@ class DelayedAgentPlanner:
     def __init__(self, agent: int, gait: AgentGait, bars: tuple[Bar, ...], neighbour_starts: Mapping[int, Array],
                  settings: MPCSettings | None = None, mass: float = PAPER_LIP.mass,
                  height: float = PAPER_LIP.height, g: float = PAPER_LIP.g,
-                 agreement_weight: float = AGREEMENT_WEIGHT):  # fmt: skip
+                 agreement_weight: float = AGREEMENT_WEIGHT, bar_forces_in_plan: bool = True):  # fmt: skip
         if agreement_weight < 0:
             raise ValueError(f"agreement_weight must be ≥ 0, got {agreement_weight}")
         self.agent = agent
+        #: Plan with the estimated bar forces as a known input (the rigid bars of the reduced-order world); if
+        #: False they are still estimated and sent, but the agent plans its own LIP with the agreement term only
+        #: (full order, whose compliant arms let the bars carry a few newtons: docs/SUPERVISOR.md).
+        self.bar_forces_in_plan = bool(bar_forces_in_plan)
         self.bars = bars
         self.qp = LocalLIPQP(gait, settings, 0, mass, height, g)
         self.horizon = self.qp.horizon
@@ -175,7 +179,7 @@ class DelayedAgentPlanner:
             lam = (b - (e * df).sum(axis=2)) / (2.0 * ee)
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
-            acc = bar_forces.sum(axis=0) / self.mass
+            acc = bar_forces.sum(axis=0) / self.mass if self.bar_forces_in_plan else None
             # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h.
             rho = self.agreement_weight
             if rho > 0:
@@ -245,12 +249,14 @@ class DelayedTeam:
     own rows of ``x`` only, and the returned team plan holds each agent's own COPs and prediction. A message
     sent at event e over the link i → j is delivered before event ``e + 1 + delay(i, j)`` (``delays``: one
     number of events for every link, or per directed link (i, j), 0-based). ``event_samples``: samples
-    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples).
+    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples); ``bar_forces_in_plan``:
+    each agent's :attr:`DelayedAgentPlanner.bar_forces_in_plan`.
     """
 
     def __init__(self, model: InterconnectedLIP, team: TeamGait, settings: MPCSettings | None = None,
                  agreement_weight: float = AGREEMENT_WEIGHT,
-                 delays: int | Mapping[tuple[int, int], int] = 0, event_samples: int = EVENT_SAMPLES):  # fmt: skip
+                 delays: int | Mapping[tuple[int, int], int] = 0, event_samples: int = EVENT_SAMPLES,
+                 bar_forces_in_plan: bool = True):  # fmt: skip
         if model.n_agents != team.n_agents:
             raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
         if event_samples < 1:
@@ -262,7 +268,7 @@ class DelayedTeam:
         self.bars = team_bars(model, starts)
         self.agents = [
             DelayedAgentPlanner(i, team.agents[i], self.bars[i], {b.neighbour: starts[b.neighbour] for b in bars},
-                                settings, model.mass, model.height, model.g, agreement_weight)
+                                settings, model.mass, model.height, model.g, agreement_weight, bar_forces_in_plan)
             for i, bars in enumerate(self.bars)
         ]  # fmt: skip
         self.sample_time = self.agents[0].sample_time
