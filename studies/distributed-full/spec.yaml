@@ -3,7 +3,8 @@
 # neighbours' predictions over the agent <-> agent links) against the leader (the supervisory MPC) on the same
 # scenario: N = 2, 3, 4 straight walks and a rigid triangle carrying a frame of three bars (a cycle), 50 domains
 # each (16 s simulated), flat ground, ideal links. A flat run on ideal links is deterministic: one seed per point.
-# 8 runs in one process each (the memory bus); about 1 min (N = 2) to 3 min (N = 4) per run on this machine.
+# 8 runs in one process each (the memory bus): the leader's took 677-1264 s each at load 12-24 on this shared
+# 2-core machine; the distributed ones 49-144 s (every one falls between 2.3 and 8.9 s simulated).
 # Run:  coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
 
