@@ -47,6 +47,9 @@ DEFAULT_RECORDER_LAG = 1000
 #: per tick against 2 N relayed); measured: docs/BENCHMARKS.md.
 DIRECT_MAX_ROLES = 4
 
+#: A relayed run passes on the grants it holds once no event is queued, or once it holds this many.
+_RELAY_MAX = 64
+
 #: How long a participant that seems gone (token vanished, process exited) may still have its
 #: fail or bye in flight before the conductor decides, s.
 _GRACE_S = 0.3
@@ -123,8 +126,9 @@ class Conductor:
         self.progress = progress  # called with the number of ticks done after every tick
         self.direct = direct
         self.remote = frozenset(remote)
-        self._relayed: list[tuple[str, bytes]] = []  # grants not relayed yet
+        self._relayed: list[tuple[str, control.Done]] = []  # grants not relayed yet
         self._relaying = False
+        self._batch = 0  # the last relayed go's number
         self.q: queue.SimpleQueue[tuple[int, Any, Any]] = queue.SimpleQueue()
         self.members: dict[str, _Member] = {}
         self.by_index: dict[int, str] = {}
@@ -205,6 +209,20 @@ class Conductor:
             except queue.Empty:
                 continue
             break
+        try:
+            self._handle(kind, a, b)
+        finally:  # grants received before a failure are passed on too: survivors run the ticks before it
+            if self._relayed and (len(self._relayed) >= _RELAY_MAX or self.q.empty()):
+                self._relay()
+        return True
+
+    def _relay(self) -> None:
+        """Pass on, in one go, every grant received since the previous one (a relayed run)."""
+        self._batch += 1
+        grants, self._relayed = tuple(self._relayed), []
+        self._publish_go(control.Go(self._batch, (), grants=grants))
+
+    def _handle(self, kind: int, a: Any, b: Any) -> None:
         if kind == _SAMPLE:
             self._on_control(a[len(self.prefix):], b)
         elif kind == _DEAD:
@@ -218,7 +236,6 @@ class Conductor:
             raise self._fail(self.by_index.get(a, self.describe(a)), b)
         elif kind == _INTERRUPT:
             raise KeyboardInterrupt
-        return True
 
     def _suspect(self, name: str, reason: str) -> None:
         """``name`` seems gone; its fail or bye may still be in flight: decide after a grace period."""
@@ -310,7 +327,7 @@ class Conductor:
             self._reject(prefix + name, "control")
             return
         if self._relaying:
-            self._relayed.append((name, payload))
+            self._relayed.append((name, grant))
         member.done = grant.tick
         self.announced += sum(len(a.crcs) for a in grant.announcements)
         if grant.finished and member.fin_at < 0:
@@ -376,7 +393,6 @@ class Conductor:
         self._relaying = not (self.direct if self.direct is not None else len(roles) <= DIRECT_MAX_ROLES)
         self._publish_go(control.Go(0, (), roster, finishers=finishers, limit=self.max_ticks, window=window,
                                     relay=self._relaying))
-        batch = 0
         run_deadline = time.monotonic() + self.timeouts.run_s if self.timeouts.run_s else float("inf")
         progress_at = time.monotonic()
         granted = -1  # every role has granted every tick up to this one
@@ -384,6 +400,8 @@ class Conductor:
             fins = [m.fin_at for m in members if m.fin_at >= 0]
             end = min(min(fins, default=self.max_ticks - 1), self.max_ticks - 1)
             if granted >= end:
+                if self._relayed:  # every role's last grant, before the stop
+                    self._relay()
                 result.ticks = end + 1
                 result.finished_by = tuple(m.name for m in members if m.fin_at == end)
                 return
@@ -400,10 +418,6 @@ class Conductor:
                                                           f"{self.timeouts.tick_s:g} s (waiting for {', '.join(late)})")
             now_granted = min(m.done for m in members)
             if now_granted > granted:
-                if self._relaying:  # every role has granted one more tick: pass on what came since the last go
-                    batch += 1
-                    self._publish_go(control.Go(batch, (), grants=tuple(self._relayed)))
-                    self._relayed.clear()
                 granted = now_granted
                 progress_at = time.monotonic()
                 self.tick = granted + 1

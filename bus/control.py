@@ -21,7 +21,8 @@ run on ``_clock/done/<name>`` instead, to the conductor and the recorder only):
 Conductor → participants:
 
 - ``_clock/go``     :class:`Go` — go 0 with the roster (start), or stop (end of run, or abort); in a
-  relayed run (``Go.relay``) also go 1, 2, …, each carrying the grants received since the previous one.
+  relayed run (``Go.relay``) also go 1, 2, …, each carrying the grants received since the previous one
+  (re-encoded: one msgpack map per go, each grant a map inside it).
 - ``_clock/finish`` :class:`Finish` — to the recorder: every role has said bye; close the log.
 
 Liveliness tokens: ``_alive/<name>`` per participant, ``_alive/_conductor`` for the hub.
@@ -78,7 +79,7 @@ class Go:
     limit: int = 0  # go 0: tick limit (0 = none): no role runs tick ``limit``
     window: int = 0  # go 0: most ticks a role may run beyond the recorder's acknowledgement (0 = no recorder)
     relay: bool = False  # go 0: roles grant to the conductor (``_clock/done/<name>``), which relays them in gos
-    grants: tuple[tuple[str, bytes], ...] = ()  # go 1, 2, … of a relayed run: (role, its grant's bytes)
+    grants: tuple[tuple[str, Done], ...] = ()  # go 1, 2, … of a relayed run: (role, one of its grants)
 
 
 @dataclass(frozen=True)
@@ -132,20 +133,24 @@ def _anns_out(anns: tuple[Announcement, ...], with_sender: bool) -> list[list[An
     return [[a.key, a.first_seq, list(a.crcs)] for a in anns]
 
 
+def _done_map(msg: Done) -> dict[str, Any]:
+    out: dict[str, Any] = {"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished}
+    if msg.promises:
+        out["prom"] = [[n, t] for n, t in msg.promises]
+    if msg.key_promises:
+        out["kprom"] = [[n, k, t] for n, k, t in msg.key_promises]
+    return out
+
+
 def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
     """Wire bytes of a control message."""
     if isinstance(msg, Go):
         return _pack({"tick": msg.tick, "ann": _anns_out(msg.announcements, True),
                       "roster": [[n, list(s)] for n, s in msg.roster], "stop": msg.stop, "abort": msg.abort,
                       "fins": list(msg.finishers), "limit": msg.limit, "win": msg.window, "relay": msg.relay,
-                      "grants": [[n, g] for n, g in msg.grants]})
+                      "grants": [[n, _done_map(g)] for n, g in msg.grants]})
     if isinstance(msg, Done):
-        out = {"tick": msg.tick, "ann": _anns_out(msg.announcements, False), "fin": msg.finished}
-        if msg.promises:
-            out["prom"] = [[n, t] for n, t in msg.promises]
-        if msg.key_promises:
-            out["kprom"] = [[n, k, t] for n, k, t in msg.key_promises]
-        return _pack(out)
+        return _pack(_done_map(msg))
     if isinstance(msg, Hello):
         return _pack({"index": msg.index, "pid": msg.pid, "kind": msg.kind, "subs": list(msg.subscriptions),
                       "fin": msg.may_finish})
@@ -166,11 +171,15 @@ def _bad(what: str) -> DecodeError:
     return DecodeError("control", what)
 
 
-def _map(data: bytes, fields: dict[str, type | tuple[type, ...]]) -> dict[str, Any]:
-    try:
-        raw = msgpack.unpackb(data, raw=False, strict_map_key=True)
-    except Exception as exc:  # msgpack raises several unrelated types
-        raise _bad(f"not msgpack ({type(exc).__name__})") from None
+def _map(data: bytes | dict[str, Any], fields: dict[str, type | tuple[type, ...]]) -> dict[str, Any]:
+    """The msgpack map ``data`` (or one already unpacked), its ``fields`` checked."""
+    if isinstance(data, dict):
+        raw = data
+    else:
+        try:
+            raw = msgpack.unpackb(data, raw=False, strict_map_key=True)
+        except Exception as exc:  # msgpack raises several unrelated types
+            raise _bad(f"not msgpack ({type(exc).__name__})") from None
     if not isinstance(raw, dict):
         raise _bad("not a map")
     for name, kind in fields.items():
@@ -215,14 +224,15 @@ def decode_go(data: bytes) -> Go:
     if not _str_list(fins) or not _int(limit) or not _int(window) or not isinstance(relay, bool):
         raise _bad("bad go 0 fields")
     if not isinstance(grants, list) or not all(
-        isinstance(g, list) and len(g) == 2 and isinstance(g[0], str) and isinstance(g[1], bytes) for g in grants
+        isinstance(g, list) and len(g) == 2 and isinstance(g[0], str) and isinstance(g[1], dict) for g in grants
     ):
         raise _bad("bad relayed grants")
     return Go(raw["tick"], _anns_in(raw["ann"], None), tuple(roster), raw["stop"], raw["abort"], tuple(fins), limit,
-              window, relay, tuple((n, g) for n, g in grants))
+              window, relay, tuple((n, decode_done(g, n)) for n, g in grants))
 
 
-def decode_done(data: bytes, sender: str) -> Done:
+def decode_done(data: bytes | dict[str, Any], sender: str) -> Done:
+    """A grant (or acknowledgement) of ``sender``: its wire bytes, or its map inside a relayed go."""
     raw = _map(data, {"tick": int, "ann": list, "fin": bool})
     promises = []
     for entry in raw.get("prom", []):

@@ -283,9 +283,9 @@ class _Participant:
 
     def on_batch(self, go: control.Go) -> None:
         """A relayed run's go 1, 2, …: the grants the conductor received since the previous one."""
-        for name, payload in go.grants:
+        for name, grant in go.grants:
             if name != self.name:
-                self.on_grant(name, payload)
+                self.take_grant(name, grant)
 
     def start(self, go: control.Go) -> None:
         """Take up a go: go 0's roster, then every role's grant of tick ``go.tick - 1`` (its announcements)."""
@@ -316,16 +316,25 @@ class _Participant:
             if len(self._early_grants) < MAX_HELD:
                 self._early_grants.append((name, payload))
             return
-        last = self.known.get(name)
-        if last is None:
+        if name not in self.known:
             self.grant_rejections += 1
             return
         try:
             grant = control.decode_done(payload, name)
-            if grant.tick <= last:
-                raise DecodeError("control", "grant out of sequence")
+        except DecodeError:
+            self.grant_rejections += 1
+            return
+        self.take_grant(name, grant)
+
+    def take_grant(self, name: str, grant: control.Done) -> None:
+        """A decoded grant of role ``name`` (direct, or out of a relayed go)."""
+        last = self.known.get(name)
+        if last is None or grant.tick <= last:
+            self.grant_rejections += 1
+            return
+        try:
             self.announce(grant.announcements)
-        except (DecodeError, ValueError):
+        except ValueError:
             self.grant_rejections += 1
             return
         self.known[name] = grant.tick
@@ -603,7 +612,7 @@ class ZenohRoleRunner(_Participant):
         told_on: list[tuple[str, str, int]] = []
         if self.promising:
             promises = self._promises(tick)
-            skip = not force and not self.relay and tick - self._granted < _GRANT_EVERY
+            skip = not force and tick - self._granted < _GRANT_EVERY
             if skip and not any(self._tells_more(name, p, on) for name, (p, on) in promises.items()):
                 return
             for name, (p, on) in promises.items():
