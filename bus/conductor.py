@@ -33,7 +33,7 @@ from coloco.bus.envelope import DecodeError
 from coloco.bus.keyexpr import KeyExprError, check_expr
 from coloco.bus.result import INTERRUPTED, INTERRUPTED_AT_STARTUP, LinkCounts, RunFailure, RunResult
 from coloco.bus.scheduler import check_role_name
-from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts
+from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, EXPRESS, Timeouts
 
 _SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR, _INTERRUPT = range(6)
 
@@ -153,7 +153,7 @@ class Conductor:
         )
         self._entities.append(session.liveliness().declare_token(self.prefix + control.ALIVE + control.CONDUCTOR))
         self._go = session.declare_publisher(
-            self.prefix + control.GO, congestion_control=zenoh.CongestionControl.BLOCK, express=True
+            self.prefix + control.GO, congestion_control=zenoh.CongestionControl.BLOCK, express=EXPRESS
         )
         self._finish = session.declare_publisher(
             self.prefix + control.FINISH, congestion_control=zenoh.CongestionControl.BLOCK, express=True

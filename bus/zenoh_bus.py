@@ -58,6 +58,9 @@ _HUB_GONE = -3
 _GRANT = -4
 _ACK = -5
 
+#: Zenoh ``express`` for the run's publishers (data, grants, gos): False lets a put return once queued.
+EXPRESS = False
+
 #: The recorder process's GIL switch interval, s (Python's default: 5 ms).
 RECORDER_SWITCH_S = 1e-4
 
@@ -102,8 +105,10 @@ class ParticipantAbortError(Exception):
 
 def _publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     # BLOCK: the lockstep protocol relies on every message arriving; never drop under load.
-    # express: send at once, do not wait to batch (one tick's messages are few and small).
-    return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=True)
+    # express=False: the put only queues the message for Zenoh's transmit task (≈ 5 µs against ≈ 65 µs for an
+    # express put, which writes its own batch in the caller), and that task sends at once when the link is
+    # idle: a loopback round trip measured the same either way (docs/BENCHMARKS.md, "Issue 13, session 7").
+    return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=EXPRESS)
 
 
 class _Participant:

@@ -24,6 +24,7 @@ from log_checks import content, rejections, seq_gaps
 from mcap.reader import make_reader
 
 from coloco.agents.plan_follower import PlanFollower
+from coloco.bus import conductor
 from coloco.bus.envelope import DecodeError
 from coloco.bus.log_reader import inspect, iter_sent
 from coloco.bus.messages import decode_message
@@ -115,9 +116,12 @@ def assert_log_holds_every_message_before(log: Path, reference: list, tick: int)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("role", ["agent/1", "supervisor"])
+@pytest.mark.parametrize(("role", "relayed"), [("agent/1", False), ("supervisor", False), ("agent/1", True)])
 def test_a_killed_role_ends_the_run_at_its_tick_and_the_log_holds_everything_before(live, reference, tmp_path,
-                                                                                     role) -> None:  # fmt: skip
+                                                                                     monkeypatch, role,
+                                                                                     relayed) -> None:  # fmt: skip
+    if relayed:  # grants through the conductor's relay (the conductor runs in this process)
+        monkeypatch.setattr(conductor, "DIRECT_MAX_ROLES", 0)
     launch_ = live(tmp_path / "run")
     before, after = signal_at(launch_, role, signal.SIGKILL)
     summary, out = launch_.join()
