@@ -105,9 +105,8 @@ class ParticipantAbortError(Exception):
 
 def _publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     # BLOCK: the lockstep protocol relies on every message arriving; never drop under load.
-    # express=False: the put only queues the message for Zenoh's transmit task (≈ 5 µs against ≈ 65 µs for an
-    # express put, which writes its own batch in the caller), and that task sends at once when the link is
-    # idle: a loopback round trip measured the same either way (docs/BENCHMARKS.md, "Issue 13, session 7").
+    # express=False: measured ≈ 5 µs per put against ≈ 65 µs for an express put, with the same loopback round
+    # trip (nothing waited for a batch; docs/BENCHMARKS.md, "Issue 13, session 7").
     return session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK, express=EXPRESS)
 
 
