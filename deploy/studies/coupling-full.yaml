@@ -56,12 +56,14 @@ grid:
   # 2, 3: out of phase on 10 unknown step profiles, locked arms
   - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
     terrain.kind: [steps]
+    terrain.cell_m: [0.25]
     terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
     controller: [supervisory]
     mpc: {network: {link_hold: 0.0}}
     wbc.arm: [locked]
   - scenario: *phase
     terrain.kind: [steps]
+    terrain.cell_m: [0.25]
     terrain.seed: *profiles
     controller: [individual]
     mpc: *none
@@ -97,8 +99,25 @@ grid:
     controller: [individual]
     mpc: *none
     wbc.arm: *arms
+  # 10, 11: the same on 0.05 m cells (the smallest the scenario allows), so that every step of the pair
+  # lands on a cell of its own and the seed changes the ground under every step
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.cell_m: [0.05]
+    terrain.seed: &fine [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.cell_m: [0.05]
+    terrain.seed: *fine
+    controller: [individual]
+    mpc: *none
+    wbc.arm: [locked]
 pools:
-  - [terrain.kind, controller, mpc, wbc.arm]
-  - [scenario, terrain.kind, controller, mpc]
+  - [terrain.kind, terrain.cell_m, controller, mpc, wbc.arm]
+  - [scenario, terrain.kind, terrain.cell_m, controller, mpc]
 figures:
   - {kind: outcomes, blocks: [0, 1, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [10, 11], name: fig-outcomes-steps-fine}
