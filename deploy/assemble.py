@@ -211,7 +211,9 @@ def build_role(scenario: Scenario, name: str, keep_record: bool = True) -> Role:
                              tm.ticks_per_sample, tm.dt)  # fmt: skip
         return LIPWorldRole(world, tm.total_ticks, subs, keep_record)
     if name == "supervisor" and scenario.deployment == "leader":
-        return SupervisorRole(make_event_planner(scenario), scenario.n_agents, subs)
+        # In the full-order world the team walks on the robot's footholds (:func:`full_order`), as its agents do.
+        planned = full_order(scenario)[0] if scenario.world == "pybullet" else scenario
+        return SupervisorRole(make_event_planner(planned), scenario.n_agents, subs)
     index = agent_number(name)
     if 1 <= index <= scenario.n_agents:
         if scenario.world == "pybullet":

@@ -37,13 +37,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--domains", type=int, default=None, help="simulate only the first N domains")
     p.add_argument("--controller", choices=("supervisory", "individual"), default=None,
                    help="override the scenario's planner")  # fmt: skip
+    p.add_argument("--loop", choices=("ideal", "bus"), default="ideal",
+                   help="ideal: the paper's idealised loop (default); bus: the timing of `coloco launch` over ideal "
+                   "links (torques act a tick later, COM reports every comms.com_period_ms, plans a tick late)")
     p.add_argument("--no-record", action="store_true", help="skip record.npz")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
-    from coloco.deploy.run.fullorder import run_fullorder  # PyBullet and Pinocchio only when used
+    from coloco.deploy.run.fullorder import BUS_TIMING, IDEAL_TIMING, run_fullorder  # PyBullet, Pinocchio: here
 
     scenario = load_scenario(args.scenario)
     if args.controller is not None:
@@ -55,7 +58,8 @@ def main(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"\r{scenario.name}: domain {done}/{total}", end="", file=sys.stderr, flush=True)
 
-    result = run_fullorder(scenario, domains=args.domains, progress=progress)
+    loop = BUS_TIMING if args.loop == "bus" else IDEAL_TIMING
+    result = run_fullorder(scenario, domains=args.domains, progress=progress, loop=loop)
     if not args.quiet:
         print(file=sys.stderr)
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")

@@ -31,7 +31,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from coloco.agents.agent import MeasuredCom
+from coloco.agents.agent import LocomotionAgent, MeasuredCom
 from coloco.deploy.assemble import agent_controller, full_order, make_event_planner, team, timing, world_config
 from coloco.deploy.config.scenario import Scenario
 from coloco.deploy.records.coupling import coupling_metrics
@@ -131,6 +131,36 @@ class FullOrderRecord:
         return dataclasses.replace(self, **arrays)
 
 
+@dataclass(frozen=True)
+class LoopTiming:
+    """When the one-process loop's controllers see their inputs and when their torques act.
+
+    The default is the paper's idealised loop: each planning event plans from the COM states measured at
+    the domain start (age 0, no lead), the plan is in every agent's book before its tick, and each tick's
+    torques act over that same tick. :data:`BUS_TIMING` sets both flags and reproduces what ``coloco launch``
+    does over ideal links (docs/COSIM.md, "Full-order world"), message for message:
+
+    Attributes:
+        actuation_delay: the onboard link's tick: an agent's first state is the world's state of tick 1
+            (it does not tick at tick 0), the torques it computes from the state of tick k act over
+            [k + 1, k + 2] (the world holds zero torques over ticks 0 and 1), and it controls the state
+            predicted one tick ahead.
+        bus_planning: the planners hear the agents' COM reports, sent every ``comms.com_period_ms`` at the
+            ticks before the period boundaries, one tick after they were sent; they plan with the scenario's
+            ``comms`` (lead and prediction of the stale states); a leader's plan reaches the agents one tick
+            after its event (the homogeneous agent's own plan at once, its state of the event tick fresh).
+    """
+
+    actuation_delay: bool = False
+    bus_planning: bool = False
+
+
+#: The paper's idealised loop (``coloco full``).
+IDEAL_TIMING = LoopTiming()
+#: The timing of ``coloco launch`` over ideal links.
+BUS_TIMING = LoopTiming(actuation_delay=True, bus_planning=True)
+
+
 @dataclass
 class FullOrderResult:
     """A full-order run: the scenario actually simulated, its record and summary."""
@@ -148,10 +178,12 @@ def run_fullorder(
     fall_check_ticks: int = 10,
     progress: Callable[[int, int], None] | None = None,
     observe: Callable[[PyBulletWorld, int], None] | None = None,
+    loop: LoopTiming = IDEAL_TIMING,
 ) -> FullOrderResult:
     """Simulate ``scenario`` in PyBullet (its ``domains`` plus ``settle_domains``, or only the first
     ``domains`` if given) and summarise; ``progress(done, total)`` after each domain, ``observe(world, tick)``
-    after each world step (for tests that read the world)."""
+    after each world step (for tests that read the world); ``loop``: the idealised loop's timing, or the
+    bus's (:class:`LoopTiming`)."""
     scenario, desc = full_order(scenario)
     n = scenario.n_agents
     tm = timing(scenario)
@@ -159,17 +191,22 @@ def run_fullorder(
     try:
         n_domains = tm.domains if domains is None else min(domains, tm.domains)
         n_ticks = n_domains * tm.ticks_per_domain
-        agents = [agent_controller(scenario, desc, i, behind_bus=False) for i in range(n)]
+        agents = [agent_controller(scenario, desc, i, behind_bus=loop.actuation_delay) for i in range(n)]
         homogeneous = scenario.deployment == "homogeneous"
         # The idealised loop plans at the domain starts from states measured there (no lead, age 0).
-        planners = [make_event_planner(scenario, lead_ms=0) for _ in range(n if homogeneous else 1)]
+        lead = None if loop.bus_planning else 0
+        planners = [make_event_planner(scenario, lead_ms=lead) for _ in range(n if homogeneous else 1)]
         record = FullOrderRecord.allocate(n_ticks, n, len(world.bars), tm.dt)
         falls = FallWatch(world, fall_check_ticks)
         wall0 = time.perf_counter()
         states = [world.state(i) for i in range(n)]
+        held = np.zeros((n, len(desc.joint_names)))  # behind the onboard link: the torques acting this tick
+        bus = _BusPlanning(planners, agents, homogeneous, scenario.comms.com_period_ms) if loop.bus_planning else None
         for tick in range(n_ticks):
             t = tick * tm.dt
-            if planners[0].is_event(tick):
+            if bus is not None:
+                bus.before_agents(tick, t, states, record, fresh=not loop.actuation_delay or tick > 0)
+            elif planners[0].is_event(tick):
                 com = [agents[i].measure(*states[i]) for i in range(n)]
                 record.measured_states.append(np.concatenate([np.concatenate([c.position for c in com]),
                                                               np.concatenate([c.velocity for c in com])]))
@@ -180,10 +217,21 @@ def run_fullorder(
                             agent.book.hold(plan.sample, plan.states, plan.cops)
                 record.plans.append(solved[0])
             for i, agent in enumerate(agents):
+                if loop.actuation_delay and tick == 0:  # the world's first state reaches the agent at tick 1
+                    world.apply_torques(i, held[i])
+                    continue
+                report = bus.report_due(tick) if bus is not None else False
+                com_now = agent.measure(*states[i]) if report else None
                 diag = agent.tick(tick, *states[i], t)
-                world.apply_torques(i, diag.tau)
+                if loop.actuation_delay:
+                    world.apply_torques(i, held[i])
+                    held[i] = diag.tau
+                else:
+                    world.apply_torques(i, diag.tau)
                 record.store(tick, i, diag, agent.dynamics.com, agent.reference.position[:3])  # type: ignore[union-attr]
                 record.tau[tick, i] = diag.tau
+                if bus is not None and com_now is not None:
+                    bus.report(i, t, com_now)
             t_world = time.perf_counter()
             world.step()
             states = [world.state(i) for i in range(n)]
@@ -200,6 +248,8 @@ def run_fullorder(
             if fell:
                 record.outcome = falls.outcome((tick + 1) * tm.dt)
                 break
+        if loop.actuation_delay and record.ticks > 1:  # tick 0 holds the first tracked COM, as the log's record
+            record.com[0], record.com_ref[0] = record.com[1], record.com_ref[1]
         record.events = [e for per_domain in zip(*(p.events for p in planners), strict=True) for e in per_domain]
         wall = time.perf_counter() - wall0
         final = np.array([agents[i].measure(*states[i], with_load=False).position for i in range(n)])
@@ -210,6 +260,54 @@ def run_fullorder(
         return FullOrderResult(scenario, record.trimmed(), summary)
     finally:
         world.close()
+
+
+class _BusPlanning:
+    """The planners' side of :attr:`LoopTiming.bus_planning`: COM reports heard a tick after they were sent,
+    a leader's plans delivered a tick after they were solved (what the bus does over ideal links)."""
+
+    def __init__(self, planners: list[EventPlanner], agents: list[LocomotionAgent], homogeneous: bool,
+                 com_period: int):  # fmt: skip
+        self.planners, self.agents, self.homogeneous, self.com_period = planners, agents, homogeneous, com_period
+        self._reports: list[tuple[int, float, MeasuredCom]] = []  # sent this tick, heard the next
+        self._plans: list[Plan] = []  # the leader's, sent this tick, delivered the next
+
+    def report_due(self, tick: int) -> bool:
+        """Is a COM report due at this tick (:meth:`~coloco.agents.plan_follower.PlanFollower.report_due`)?"""
+        return (tick + 1) % self.com_period == 0
+
+    def report(self, i: int, t: float, com: MeasuredCom) -> None:
+        """Agent ``i``'s COM report of time ``t`` (s), heard from the next tick on."""
+        self._reports.append((i, t, com))
+
+    def before_agents(self, tick: int, t: float, states: list[tuple[Array, Array]], record: FullOrderRecord,
+                      fresh: bool) -> None:  # fmt: skip
+        """Tick ``tick``'s deliveries and planning events, before the agents' ticks; ``fresh``: the agents
+        hold a state of this tick (not so at tick 0 behind the onboard link)."""
+        for plan in self._plans:
+            for agent in self.agents:
+                agent.book.hold(plan.sample, plan.states, plan.cops)
+        self._plans = []
+        for i, t_sent, com in self._reports:
+            for p, planner in enumerate(self.planners):
+                if not self.homogeneous or p != i:
+                    planner.observe(i, t_sent, com.position, com.velocity)
+        self._reports = []
+        if self.homogeneous and fresh:  # each agent's own state of this tick, before its own event
+            for p, planner in enumerate(self.planners):
+                own = self.agents[p].measure(*states[p])
+                planner.observe(p, t, own.position, own.velocity)
+        if not self.planners[0].is_event(tick):
+            return
+        solved = [planner.plan(tick) for planner in self.planners]
+        held = self.planners[0]
+        record.measured_states.append(np.concatenate([held.com.ravel(), held.com_vel.ravel()]))
+        record.plans.append(solved[0])
+        for p, plan in enumerate(solved):
+            if plan is not None and self.homogeneous:
+                self.agents[p].book.hold(plan.sample, plan.states, plan.cops)
+            elif plan is not None:
+                self._plans.append(plan)
 
 
 def _plan(planner: EventPlanner, tick: int, t: float, com: list[MeasuredCom]) -> Plan | None:
