@@ -37,9 +37,22 @@ keep_logs: false
 keep_trajectories: false
 overrides:
   domains: 12
-  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.25, start_x: 0.35}
+  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.05, start_x: 0.35}
 grid:
-  # 0, 1: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
+  # 0, 1: out of phase on 10 unknown step profiles of 0.05 m cells, locked arms (first: the rates need them)
+  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
+    terrain.kind: [steps]
+    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    controller: [individual]
+    mpc: &none {none: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  # 2, 3: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
   - scenario: &first
       straight-n3: ../scenarios/straight-full-n3.yaml
       phase-n2: ../scenarios/coupled-full-phase-n2.yaml
@@ -51,23 +64,8 @@ grid:
   - scenario: *first
     terrain.kind: [flat]
     controller: [individual]
-    mpc: &none {none: {link_hold: 0.0}}
-    wbc.arm: *arms
-  # 2, 3: out of phase on 10 unknown step profiles, locked arms
-  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
-    terrain.kind: [steps]
-    terrain.cell_m: [0.25]
-    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-    controller: [supervisory]
-    mpc: {network: {link_hold: 0.0}}
-    wbc.arm: [locked]
-  - scenario: *phase
-    terrain.kind: [steps]
-    terrain.cell_m: [0.25]
-    terrain.seed: *profiles
-    controller: [individual]
     mpc: *none
-    wbc.arm: [locked]
+    wbc.arm: *arms
   # 4 … 9: the second half of the flat manoeuvres, one scenario at a time
   - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
     terrain.kind: [flat]
@@ -99,25 +97,9 @@ grid:
     controller: [individual]
     mpc: *none
     wbc.arm: *arms
-  # 10, 11: the same on 0.05 m cells (the smallest the scenario allows), so that every step of the pair
-  # lands on a cell of its own and the seed changes the ground under every step
-  - scenario: *phase
-    terrain.kind: [steps]
-    terrain.cell_m: [0.05]
-    terrain.seed: &fine [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-    controller: [supervisory]
-    mpc: {network: {link_hold: 0.0}}
-    wbc.arm: [locked]
-  - scenario: *phase
-    terrain.kind: [steps]
-    terrain.cell_m: [0.05]
-    terrain.seed: *fine
-    controller: [individual]
-    mpc: *none
-    wbc.arm: [locked]
 pools:
-  - [terrain.kind, terrain.cell_m, controller, mpc, wbc.arm]
-  - [scenario, terrain.kind, terrain.cell_m, controller, mpc]
+  - [terrain.kind, controller, mpc, wbc.arm]
+  - [scenario, terrain.kind, controller, mpc]
 figures:
-  - {kind: outcomes, blocks: [0, 1, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
-  - {kind: outcomes, blocks: [10, 11], name: fig-outcomes-steps-fine}
+  - {kind: outcomes, blocks: [2, 3, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [0, 1], name: fig-outcomes-steps}
