@@ -3,7 +3,8 @@
 # 8 domains, network MPC vs the individual baseline, compliant vs locked arms: 4 runs of 2.56 s simulated
 # (≈ 95 s each in one process on this 2-core machine at load ≈ 15; well under 2 min for all four with
 # --jobs 2 at the load ≈ 4 of the benchmarks, docs/BENCHMARKS.md). Already here the baseline misses with
-# locked arms (62 mm) and arrives with compliant ones.
+# locked arms (62 mm, measured before the supervisor-footholds fix of docs/COSIM.md; not rerun) and arrives
+# with compliant ones.
 # Run:  coloco sweep deploy/studies/coupling-full-quick.yaml --jobs 2      (format: docs/SWEEPS.md)
 
 name: coupling-full-quick

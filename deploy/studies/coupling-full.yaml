@@ -9,18 +9,20 @@
 # (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
 # to the torso); the same gains for every planner of a point.
 #
-# Blocks 0, 1, 4 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
+# Blocks 0, 1 (unknown ±1 cm steps on 0.05 m cells from x = 0.35 m, so the front feet meet them from the
+# first steps and each step of 0.05 m lands on a cell of its own): the ground profile is what a seed
+# changes, terrain.seed 0 … 9, so each point is a rate over 10 profiles: out of phase N = 2 × network MPC /
+# baseline × locked arms = 20 runs (with compliant arms the flat runs and the terrain study already show
+# both walking; link hold left out for the budget). The first version used 0.25 m cells: in 12 domains the
+# pair crossed only two of them, and the 10 seeds gave three distinct outcomes.
+# Blocks 2 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
 # a flat point gives the same figures): 6 scenarios — the straight walk as the control, out of phase
 # (N = 2), the turn in place (N = 3), the direction change (N = 3), the zig-zag with alternating phases
 # (N = 4), the heavy bars (4.5 kg each, N = 3) — × 3 planners × 3 arms = 54 runs.
-# Blocks 2, 3 (unknown ±1 cm steps, 0.25 m cells from x = 0.35 m, so the front feet meet them from the first
-# steps): the ground profile is what a seed changes, terrain.seed 0 … 9, so each point is a rate over
-# 10 profiles: out of phase N = 2 × network MPC / baseline × locked arms = 20 runs (with compliant arms
-# the flat runs and the terrain study already show both walking; link hold left out for the budget).
-# 74 runs: 4043 s of worker time here (one worker at nice 19, load 3-18; 17-107 s per run). Left out for
+# 74 runs: the first version took 4043 s of worker time (one worker at nice 19, load 3-18; 17-107 s per run);
+# it was rerun from scratch after the supervisor-footholds fix (docs/COSIM.md), terrain first. Left out for
 # the budget: the turning chain coupled-full-steps-n3 (like the turn in place, milder), heavy-full-n2
-# (symmetric: both planners identical) and heavy-full-n4. In 12 domains the pair crosses only two 0.25 m
-# cells, so the 10 profiles gave three distinct outcomes: a rerun should use finer cells.
+# (symmetric: both planners identical) and heavy-full-n4.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
