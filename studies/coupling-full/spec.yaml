@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Full order where the coupling matters (issue 15), sized to one core of this shared 2-core machine
-# (about an hour at nice 19). Every run walks 12 domains (3.84 s simulated; the scenario files have 20,
+# (67 min of worker time at nice 19). Every run walks 12 domains (3.84 s simulated; the scenario files have 20,
 # corner-full-n3 has 12; the steps of turn-full-n3 were derived for 20, so over 12 its end links would
 # shorten by ≈ 5 mm mid-way: far inside the 5 cm tolerance).
 #
@@ -17,8 +17,10 @@
 # steps): the ground profile is what a seed changes, terrain.seed 0 … 9, so each point is a rate over
 # 10 profiles: out of phase N = 2 × network MPC / baseline × locked arms = 20 runs (with compliant arms
 # the flat runs and the terrain study already show both walking; link hold left out for the budget).
-# 74 runs; measured ≈ 63 s per N = 3 run here at load ≈ 7 (N = 2 and N = 4 proportionally less / more). Left out for the budget: the turning chain coupled-full-steps-n3 (like the
-# turn in place, milder), heavy-full-n2 (symmetric: both planners identical) and heavy-full-n4.
+# 74 runs: 4043 s of worker time here (one worker at nice 19, load 3-18; 17-107 s per run). Left out for
+# the budget: the turning chain coupled-full-steps-n3 (like the turn in place, milder), heavy-full-n2
+# (symmetric: both planners identical) and heavy-full-n4. In 12 domains the pair crosses only two 0.25 m
+# cells, so the 10 profiles gave three distinct outcomes: a rerun should use finer cells.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
@@ -35,9 +37,22 @@ keep_logs: false
 keep_trajectories: false
 overrides:
   domains: 12
-  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.25, start_x: 0.35}
+  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.05, start_x: 0.35}
 grid:
-  # 0, 1: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
+  # 0, 1: out of phase on 10 unknown step profiles of 0.05 m cells, locked arms (first: the rates need them)
+  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
+    terrain.kind: [steps]
+    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    controller: [individual]
+    mpc: &none {none: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  # 2, 3: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
   - scenario: &first
       straight-n3: ../scenarios/straight-full-n3.yaml
       phase-n2: ../scenarios/coupled-full-phase-n2.yaml
@@ -49,21 +64,8 @@ grid:
   - scenario: *first
     terrain.kind: [flat]
     controller: [individual]
-    mpc: &none {none: {link_hold: 0.0}}
-    wbc.arm: *arms
-  # 2, 3: out of phase on 10 unknown step profiles, locked arms
-  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
-    terrain.kind: [steps]
-    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-    controller: [supervisory]
-    mpc: {network: {link_hold: 0.0}}
-    wbc.arm: [locked]
-  - scenario: *phase
-    terrain.kind: [steps]
-    terrain.seed: *profiles
-    controller: [individual]
     mpc: *none
-    wbc.arm: [locked]
+    wbc.arm: *arms
   # 4 … 9: the second half of the flat manoeuvres, one scenario at a time
   - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
     terrain.kind: [flat]
@@ -99,4 +101,5 @@ pools:
   - [terrain.kind, controller, mpc, wbc.arm]
   - [scenario, terrain.kind, controller, mpc]
 figures:
-  - {kind: outcomes, blocks: [0, 1, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [2, 3, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [0, 1], name: fig-outcomes-steps}
