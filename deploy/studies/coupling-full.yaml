@@ -9,18 +9,20 @@
 # (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
 # to the torso); the same gains for every planner of a point.
 #
-# Blocks 0, 1, 4 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
+# Blocks 0, 1 (unknown ±1 cm steps on 0.05 m cells from x = 0.35 m, so the front feet meet them from the
+# first steps and each step of 0.05 m lands on a cell of its own): the ground profile is what a seed
+# changes, terrain.seed 0 … 9, so each point is a rate over 10 profiles: out of phase N = 2 × network MPC /
+# baseline × locked arms = 20 runs (with compliant arms the flat runs and the terrain study already show
+# both walking; link hold left out for the budget). The first version used 0.25 m cells: in 12 domains the
+# pair crossed only two of them, and the 10 seeds gave three distinct outcomes.
+# Blocks 2 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
 # a flat point gives the same figures): 6 scenarios — the straight walk as the control, out of phase
 # (N = 2), the turn in place (N = 3), the direction change (N = 3), the zig-zag with alternating phases
 # (N = 4), the heavy bars (4.5 kg each, N = 3) — × 3 planners × 3 arms = 54 runs.
-# Blocks 2, 3 (unknown ±1 cm steps, 0.25 m cells from x = 0.35 m, so the front feet meet them from the first
-# steps): the ground profile is what a seed changes, terrain.seed 0 … 9, so each point is a rate over
-# 10 profiles: out of phase N = 2 × network MPC / baseline × locked arms = 20 runs (with compliant arms
-# the flat runs and the terrain study already show both walking; link hold left out for the budget).
-# 74 runs: 4043 s of worker time here (one worker at nice 19, load 3-18; 17-107 s per run). Left out for
+# 74 runs: the first version took 4043 s of worker time (one worker at nice 19, load 3-18; 17-107 s per run);
+# it was rerun from scratch after the supervisor-footholds fix (docs/COSIM.md), terrain first. Left out for
 # the budget: the turning chain coupled-full-steps-n3 (like the turn in place, milder), heavy-full-n2
-# (symmetric: both planners identical) and heavy-full-n4. In 12 domains the pair crosses only two 0.25 m
-# cells, so the 10 profiles gave three distinct outcomes: a rerun should use finer cells.
+# (symmetric: both planners identical) and heavy-full-n4.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
@@ -37,9 +39,22 @@ keep_logs: false
 keep_trajectories: false
 overrides:
   domains: 12
-  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.25, start_x: 0.35}
+  terrain: {heights_cm: [-1.0, 1.0], cell_m: 0.05, start_x: 0.35}
 grid:
-  # 0, 1: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
+  # 0, 1: out of phase on 10 unknown step profiles of 0.05 m cells, locked arms (first: the rates need them)
+  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
+    terrain.kind: [steps]
+    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    controller: [individual]
+    mpc: &none {none: {link_hold: 0.0}}
+    wbc.arm: [locked]
+  # 2, 3: flat ground, one run per point (the first half; a cut-off sweep holds whole comparisons)
   - scenario: &first
       straight-n3: ../scenarios/straight-full-n3.yaml
       phase-n2: ../scenarios/coupled-full-phase-n2.yaml
@@ -51,21 +66,8 @@ grid:
   - scenario: *first
     terrain.kind: [flat]
     controller: [individual]
-    mpc: &none {none: {link_hold: 0.0}}
-    wbc.arm: *arms
-  # 2, 3: out of phase on 10 unknown step profiles, locked arms
-  - scenario: &phase {phase-n2: ../scenarios/coupled-full-phase-n2.yaml}
-    terrain.kind: [steps]
-    terrain.seed: &profiles [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-    controller: [supervisory]
-    mpc: {network: {link_hold: 0.0}}
-    wbc.arm: [locked]
-  - scenario: *phase
-    terrain.kind: [steps]
-    terrain.seed: *profiles
-    controller: [individual]
     mpc: *none
-    wbc.arm: [locked]
+    wbc.arm: *arms
   # 4 … 9: the second half of the flat manoeuvres, one scenario at a time
   - scenario: {turn-n3: ../scenarios/turn-full-n3.yaml}
     terrain.kind: [flat]
@@ -101,4 +103,5 @@ pools:
   - [terrain.kind, controller, mpc, wbc.arm]
   - [scenario, terrain.kind, controller, mpc]
 figures:
-  - {kind: outcomes, blocks: [0, 1, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [2, 3, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
+  - {kind: outcomes, blocks: [0, 1], name: fig-outcomes-steps}
