@@ -156,7 +156,10 @@ def test_a_foreign_zenoh_session_fuzzing_a_process_run_is_counted_and_changes_no
                 time.sleep(1.0)  # let the last samples reach every participant
             finally:
                 foreign.close()
-            assert first_tick < last_tick  # the run ticked while the payloads flowed
+            # The run goes on after the payloads (the gate holds it short of its end until then). The
+            # conductor sees progress in steps (roles skip grants while their promises hold, up to 50 ticks),
+            # so a short burst may fall within one step: the check is that it moves on, not when.
+            assert live.wait_tick(last_tick + 1, timeout=60.0) > first_tick
             gate.touch()
             summary, out = live.join()
         finally:
