@@ -90,10 +90,18 @@ class _Lines:
                 return line
 
 
+def _as_in_a_terminal() -> None:
+    """SIGINT at its default in the child, as a terminal's foreground job has it: a shell that starts the tests
+    in the background (``cmd &``) leaves it ignored, an ignored SIGINT is inherited, and the view's Ctrl-C
+    below would never arrive (tests/test_interrupt.py does the same)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.slow  # a full-order walk, a server process and a Node client
 def test_a_foxglove_client_receives_and_decodes_the_scene(full_log: Path, client_dir: Path) -> None:
     view = subprocess.Popen([sys.executable, "-m", "coloco", "view", str(full_log), "--port", "0", "--speed", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            preexec_fn=_as_in_a_terminal)  # fmt: skip
     try:
         out, err = _Lines(view.stdout), _Lines(view.stderr)  # both drained: a full pipe would block the server
         line = out.until("serving ", timeout=120)
@@ -125,7 +133,13 @@ def test_a_foxglove_client_receives_and_decodes_the_scene(full_log: Path, client
         assert view.poll() is None  # still serving
 
         view.send_signal(signal.SIGINT)  # Ctrl-C
-        assert view.wait(timeout=120) == 0  # a hang detector: seconds on a loaded machine
+        try:
+            code = view.wait(timeout=120)  # a hang detector: seconds on a loaded machine
+        except subprocess.TimeoutExpired:
+            status = Path(f"/proc/{view.pid}/status").read_text().splitlines()
+            pytest.fail(f"coloco view ignored SIGINT for 120 s: {[s for s in status if s.startswith(('State', 'Sig'))]}"
+                        f"; stderr {err.seen[-5:]}")  # fmt: skip
+        assert code == 0
         assert any("stopped" in line for line in err.rest(timeout=10))
     finally:
         if view.poll() is None:
