@@ -27,6 +27,12 @@ from coloco.supervisor.plan_messages import event_message, plan_message
 Array = NDArray[np.float64]
 
 
+def com_report_due(tick: int, com_period: int) -> bool:
+    """Is an agent's COM report due at ``tick``: the last tick of every ``com_period`` ticks (so it is heard at
+    the period boundary over a one-tick link)?"""
+    return (tick + 1) % com_period == 0
+
+
 class PlanFollower:
     """Plan bookkeeping of agent ``index`` (1-based) of ``n_agents``; ``events`` is its own planner in the
     homogeneous deployment (None: it follows the supervisor's plans)."""
@@ -88,7 +94,7 @@ class PlanFollower:
 
     def report_due(self, tick: int) -> bool:
         """Is a COM report due at this tick (every ``com_period`` ticks)?"""
-        return (tick + 1) % self.com_period == 0
+        return com_report_due(tick, self.com_period)
 
     def next_report_tick(self, after: int) -> int:
         """The first tick later than ``after`` at which a COM report is due."""

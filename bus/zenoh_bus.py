@@ -627,8 +627,13 @@ class ZenohRoleRunner(_Participant):
                 for expr, pe in on.items():
                     self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
                     told_on.append((name, expr, pe))
+        self._put_grant(tick, finished, tuple(told), tuple(told_on))
+
+    def _put_grant(self, tick: int, finished: bool, told: tuple[tuple[str, int], ...] = (),
+                   told_on: tuple[tuple[str, str, int], ...] = ()) -> None:  # fmt: skip
+        """Send the grant of ``tick``: what was published since the last one, and the promises given."""
         unsent, self._unsent = self._unsent, []
-        grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, tuple(told), tuple(told_on)))
+        grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, told, told_on))
         (self._done_pub if self.relay else self._tick_pub).put(grant)
         self._granted = tick
 
@@ -638,11 +643,8 @@ class ZenohRoleRunner(_Participant):
         every role has granted it) would end the log at the failing role's last grant, ticks before the
         failure. It promises nothing: the run is ending."""
         if self.started and self._granted < self.ticks - 1:
-            unsent, self._unsent = self._unsent, []
-            grant = control.encode(control.Done(self.ticks - 1, tuple(announce(unsent)), False))
             with contextlib.suppress(zenoh.ZError):
-                (self._done_pub if self.relay else self._tick_pub).put(grant)
-            self._granted = self.ticks - 1
+                self._put_grant(self.ticks - 1, False)
 
     def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
         """Would this promise to ``name`` let it run further than the ones it already has?"""

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coloco.agents.agent import LocomotionAgent, MeasuredCom
+from coloco.agents.plan_follower import com_report_due
 from coloco.deploy.assemble import (
     agent_controller,
     delayed_events,
@@ -297,8 +298,8 @@ class _BusPlanning:
         self._plans: list[Plan] = []  # the leader's, sent this tick, delivered the next
 
     def report_due(self, tick: int) -> bool:
-        """Is a COM report due at this tick (:meth:`~coloco.agents.plan_follower.PlanFollower.report_due`)?"""
-        return (tick + 1) % self.com_period == 0
+        """Is a COM report due at this tick (the agents' rule, :func:`~coloco.agents.plan_follower.com_report_due`)?"""
+        return com_report_due(tick, self.com_period)
 
     def report(self, i: int, t: float, com: MeasuredCom) -> None:
         """Agent ``i``'s COM report of time ``t`` (s), heard from the next tick on."""
