@@ -18,6 +18,7 @@ message the roles announced.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import queue
 import signal
 import time
@@ -459,6 +460,8 @@ class Conductor:
                 result.links[(sender, m.name)] = LinkCounts.from_list(list(counts))
         if self.rejections:
             result.rejections[control.CONDUCTOR] = dict(self.rejections)
+        if result.failure is not None and recorder is not None and recorder.bye is not None:
+            self._count_logged_ticks(result, recorder.bye.summary.get("recorded_upto"))
         if result.failure is None:
             unclean = sorted(m.name for m in self.members.values() if m.bye is None)
             if unclean:
@@ -469,6 +472,16 @@ class Conductor:
                 if recorded != self.announced:  # the recorder fell behind and lost something: say so
                     result.failure = RunFailure(control.RECORDER, result.ticks,
                                                 f"logged {recorded} of the {self.announced} messages announced")
+
+    def _count_logged_ticks(self, result: RunResult, recorded_upto: object) -> None:
+        """A stopped run's ticks are at least those the recorder logged: it logs a tick once every role
+        granted it, and at a Ctrl-C the roles (ahead by their promises) may have granted ticks beyond the
+        conductor's tick, their grants still queued here. The user's stop is then counted at the log's end."""
+        if not isinstance(recorded_upto, int) or recorded_upto + 1 <= result.ticks:
+            return
+        result.ticks = min(recorded_upto + 1, self.max_ticks)
+        if result.failure is not None and result.failure.interrupted == "run":
+            result.failure = dataclasses.replace(result.failure, tick=result.ticks)
 
     def _drain(self, deadline: float, done: Callable[[], bool]) -> None:
         """Handle events until ``done()`` or the deadline; later failures no longer change the result."""

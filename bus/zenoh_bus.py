@@ -828,7 +828,7 @@ class ZenohRecorderRunner(_Participant):
         rejections = tuple((k, r, n) for (k, r), n in sorted(self.inbound.rejections.items()))
         if self.control_rejections:
             rejections += (("_clock", "control", self.control_rejections),)
-        return control.Bye(0, {"recorded": self.recorded}, rejections, (), 0)
+        return control.Bye(0, {"recorded": self.recorded, "recorded_upto": self.recorded_upto}, rejections, (), 0)
 
 
 def _farewell(runner: ZenohRoleRunner | ZenohRecorderRunner, close: Callable[[], None], failed: str) -> None:

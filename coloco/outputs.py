@@ -69,10 +69,9 @@ def _check_folder(folder: Path, named: Path, option: str) -> bool:
     if not os.path.isdir(probe):
         what = "exists and is not a folder" if probe == named else f"needs the folder {probe}, which is a file"
         raise ConfigError(str(named), option, what)
-    if missing is not None:  # create the first missing folder, as the command would, and remove it
-        try:
-            os.mkdir(missing)
-            os.rmdir(missing)
+    if missing is not None:  # create a folder where the first missing one would go, and remove it: the
+        try:  # named folder itself never appears before the command makes it
+            os.rmdir(tempfile.mkdtemp(prefix=".coloco-create-check-", dir=probe))
         except OSError as exc:
             raise ConfigError(str(named), option, f"cannot create the folder {missing}: {_why(exc)}") from None
         return False

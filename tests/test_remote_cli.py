@@ -125,17 +125,19 @@ def test_a_role_served_by_coloco_serve_gives_the_all_local_run(tmp_path: Path, l
         serve = subprocess.Popen([sys.executable, "-m", *command], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                  text=True, start_new_session=True)  # a separate command, as on another host
         deadline = time.monotonic() + 90
+        served: set[tuple[int, procfs.InetSocket]] = set()  # every socket seen while it serves: the run is short
         while (titles := procfs.titled("split-1")).keys() != {"simhost", "supervisor", "agent/1", "agent/2",
                                                               "recorder"} or not (out / "log.mcap").exists():
             assert launcher.poll() is None and serve.poll() is None and time.monotonic() < deadline, titles
+            served.update(sockets_of([serve.pid]))
             time.sleep(0.05)
+        served.update(sockets_of([serve.pid]))
         assert titles["agent/2"] == serve.pid  # the remote role is the serve command itself, not a child here
         pids = [launcher.pid, serve.pid, *titles.values()]
         # Closed: nothing off loopback, no UDP; the hub listens on --listen only; the role host listens on
         # nothing and talks to the hub's endpoint only.
         assert procfs.exposure(pids) == []
         assert {s.local_port for _, s in sockets_of([launcher.pid]) if s.listening} == {port}
-        served = sockets_of([serve.pid])
         assert served and not any(s.listening for _, s in served)
         assert {(s.remote, s.remote_port) for _, s in served} == {("0100007F", port)}
         stdout, _ = launcher.communicate(timeout=120)

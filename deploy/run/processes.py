@@ -121,7 +121,17 @@ def _title_name(kind: str, spec: FactorySpec, index: int) -> str:
     return name if isinstance(name, str) and name else f"{kind}#{index}"
 
 
+_unwind_on_sigterm = False
+"""False while a child builds its participant: a SIGTERM then exits at once (:func:`os._exit`). Building
+imports modules, and a ``SystemExit`` raised inside one of importlib's weakref callbacks is printed as
+"Exception ignored" and lost; the launcher completes a recorder's log that was left open
+(:func:`~coloco.deploy.run.launch.keep_metadata_log`). True once built: SIGTERM unwinds, closing the role,
+the recorder's log and the session."""
+
+
 def _terminate(signum: int, frame: FrameType | None) -> None:
+    if not _unwind_on_sigterm:
+        os._exit(128 + signum)
     raise SystemExit(128 + signum)
 
 
@@ -151,6 +161,7 @@ def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection)
     launcher handles Ctrl-C and stops the run in order. SIGTERM (from the launcher, or the kernel
     when the launcher dies) unwinds: the role, the recorder's log and the session get closed.
     """
+    global _unwind_on_sigterm
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # discards a Ctrl-C pending since the spawn
     signal.signal(signal.SIGTERM, _terminate)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
@@ -169,6 +180,7 @@ def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection)
             errors.close()
             sys.exit(3)
         errors.close()
+        _unwind_on_sigterm = True
         session = open_session(client_config(args.connect, args.overrides))
         try:
             serve = serve_recorder if args.kind == "recorder" else serve_role
