@@ -4,7 +4,7 @@
 # scenario: N = 2, 3, 4 straight walks and a rigid triangle carrying a frame of three bars (a cycle), 50 domains
 # each (16 s simulated), flat ground, ideal links. A flat run on ideal links is deterministic: one seed per point.
 # 8 runs in one process each (the memory bus): the leader's took 677-1264 s each at load 12-24 on this shared
-# 2-core machine; the distributed ones 49-144 s (every one falls between 2.3 and 8.9 s simulated).
+# 2-core machine, the distributed ones 111-381 s at load 6-11.
 # Run:  coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
 
