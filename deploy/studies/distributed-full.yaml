@@ -3,8 +3,9 @@
 # neighbours' predictions over the agent <-> agent links) against the leader (the supervisory MPC) on the same
 # scenario: N = 2, 3, 4 straight walks and a rigid triangle carrying a frame of three bars (a cycle), 50 domains
 # each (16 s simulated), flat ground, ideal links. A flat run on ideal links is deterministic: one seed per point.
-# 8 runs in one process each (the memory bus): the leader's took 677-1264 s each at load 12-24 on this shared
-# 2-core machine, the distributed ones 111-381 s at load 6-11.
+# 8 runs in one process each (the memory bus): the leader's took 45-64 s each at load 2-3.5 (rerun after the
+# footholds fix; 677-1264 s at load 12-24 before) on this shared 2-core machine, the distributed ones 111-381 s
+# at load 6-11.
 # Run:  coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
 
