@@ -17,5 +17,5 @@ step:
 - 0.0
 domains: 50
 bars:
-  mass_kg: 2.0
+  mass_kg: 3.0
 seed: 0
