@@ -472,9 +472,7 @@ class InterconnectedLIP(LIPNetwork):
     def multipliers(self, r: Array, rdot: Array, u: Array) -> Array:
         """Lagrange multipliers λ (n_edges,) in N/m, one per edge (Eq. 5, Theorem 1)."""
         rf, rdf, uf = self._flat(r, rdot, u)
-        e = self.edges(rf)
-        self._check_edges(np.einsum("ij,ij->i", e, e))
-        return np.linalg.solve(self._lambda_matrix(e), self.b(rf, rdf, uf))
+        return self._edge_multipliers(self.edges(rf), self.edges(rdf), self.edges(uf))
 
     def laplacian(self, lam: Array) -> Array:
         """Weighted Laplacian L(λ) (2N, 2N) of Eq. (6); ``L(λ) r`` are the interaction forces (N)."""
@@ -538,20 +536,44 @@ class InterconnectedLIP(LIPNetwork):
                 f"{np.sqrt(ee[k]) if ee[k] >= 0 else ee[k]:.3g} m): Λ_N is singular and λ is undefined (Theorem 1)"
             )
 
+    def _edge_multipliers(self, e: Array, ed: Array, du: Array) -> Array:
+        """λ (n_edges,) N/m from the edge vectors of positions, velocities and COPs (each (n_edges, 2)):
+        Λ λ = b of Eq. (5), written out per component (the world's RK4 evaluates it four times a tick)."""
+        ex, ey = e[:, 0], e[:, 1]
+        ee = ex * ex + ey * ey
+        if not (ee >= self.min_edge_length**2).all():
+            self._check_edges(ee)
+        mg_l = self.mass * self.omega2
+        b = mg_l * (ex * du[:, 0] + ey * du[:, 1] - ee) - self.mass * (ed[:, 0] * ed[:, 0] + ed[:, 1] * ed[:, 1])
+        if self.link_hold != 0.0:
+            b -= self._hold_term(e, ed)
+        if self.n_edges == 1:
+            return b / (2.0 * ee)  # Λ = 2‖e‖²
+        return np.linalg.solve(self._lambda_matrix(e), b)
+
+    def _interaction(self, e: Array, lam: Array) -> Array:
+        """Jᵀλ (2N,) N: ``+λ_k e_k`` at edge k's first agent, ``−λ_k e_k`` at its second."""
+        f = e * lam[:, None]
+        if self.is_path:
+            phi = np.zeros((self.n_agents, 2))
+            phi[:-1] += f
+            phi[1:] -= f
+            return phi.ravel()
+        return (self._D.T @ f).ravel()
+
     def _accel_jac(self, r, rdot, u, jac):
         n = self.n_agents
         R, Rd, U = r.reshape(n, 2), rdot.reshape(n, 2), u.reshape(n, 2)
         e, ed, du = self._edge_diff(R), self._edge_diff(Rd), self._edge_diff(U)
+        if not jac:
+            lam = self._edge_multipliers(e, ed, du)
+            return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, None, None, None
         ee = np.einsum("ij,ij->i", e, e)
         self._check_edges(ee)
         mg_l = self.mass * self.omega2
         b = mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
         b -= self._hold_term(e, ed)
         Lam = self._lambda_matrix(e)
-        if not jac:
-            lam = np.linalg.solve(Lam, b)
-            J = self._edge_rows(e)
-            return self.omega2 * (r - u) + (J.T @ lam) / self.mass, None, None, None
         J = self._edge_rows(e)
         Lam_inv = np.linalg.inv(Lam)
         lam = Lam_inv @ b

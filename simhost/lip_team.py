@@ -38,6 +38,10 @@ class LIPTeamWorld:
         self._team = team
         self._ticks_per_sample = ticks_per_sample
         self._hulls: dict[int, list[Array]] = {}
+        # The COPs are held for a sample and the supports change per domain: the last projection is reused
+        # while its (domain, held COPs) repeat — (key, feasible COPs, clipped, largest gap m).
+        self._last_feasible: tuple[tuple[int, bytes], Array, bool, float] | None = None
+        self._well_at = -1  # the last tick at which every robot's state was finite and bounded
 
     @property
     def n_robots(self) -> int:
@@ -68,6 +72,13 @@ class LIPTeamWorld:
         return r[i], rd[i]
 
     def fall_reason(self, i: int) -> str | None:
+        tick = self.lip.tick
+        if self._well_at == tick:
+            return None
+        x = self.lip.x
+        if np.isfinite(x).all() and np.abs(x[: 2 * self.n]).max() <= DIVERGENCE_M:
+            self._well_at = tick  # every robot is well: asked for each robot in turn, checked once
+            return None
         r, rd = self.state(i)
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(rd))) or np.max(np.abs(r)) > DIVERGENCE_M:
             return "diverged"
@@ -76,18 +87,28 @@ class LIPTeamWorld:
     def _feasible(self, tick: int) -> Array:
         """The held COPs, each moved onto its agent's current support polygon if outside it."""
         domain = self._team.schedule.domain(tick // self._ticks_per_sample)
+        key = (domain, self.cops.tobytes())
+        last = self._last_feasible
+        if last is None or last[0] != key:
+            last = self._last_feasible = (key, *self._project(domain))
+        _, u, clipped, gap = last
+        if clipped:
+            self.clipped_ticks += 1
+            self.max_commanded_violation = max(self.max_commanded_violation, gap)
+        return u.copy()
+
+    def _project(self, domain: int) -> tuple[Array, bool, float]:
+        """The held COPs on domain ``domain``'s supports: (COPs (N, 2) m, any moved, largest move m)."""
         hulls = self._hulls.get(domain)
         if hulls is None:
             hulls = self._hulls[domain] = [convex_hull(V[active]) for V, active in
                                            (a.support(domain) for a in self._team.agents)]  # fmt: skip
         u = self.cops.copy()
-        clipped = False
+        largest = 0.0
         for i, hull in enumerate(hulls):
             c = closest_point_on_hull(u[i], hull)
             gap = float(np.linalg.norm(c - u[i]))
             if gap > 1e-9:
-                clipped = True
-                self.max_commanded_violation = max(self.max_commanded_violation, gap)
+                largest = max(largest, gap)
                 u[i] = c
-        self.clipped_ticks += clipped
-        return u
+        return u, largest > 0.0, largest

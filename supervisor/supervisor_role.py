@@ -21,6 +21,7 @@ class SupervisorRole(Role):
         self.n_agents = n_agents
         self.events = events
         self._subscriptions = list(subscriptions)
+        self._sends_on: dict[str, bool] = {}  # receiver expression → covers the plan or event key
 
     def subscriptions(self) -> Sequence[str]:
         return self._subscriptions
@@ -42,7 +43,10 @@ class SupervisorRole(Role):
     def next_send_tick(self, key: str, tick: int) -> int:
         """It publishes its plan and event only at its planning events, and nothing else (so the world, which
         subscribes to commands only, never waits for it)."""
-        if not any(matches(key, k) for k in (PLAN_SUPERVISOR, event_key(self.name))):
+        sends = self._sends_on.get(key)
+        if sends is None:
+            sends = self._sends_on[key] = any(matches(key, k) for k in (PLAN_SUPERVISOR, event_key(self.name)))
+        if not sends:
             return NEVER
         nxt = self.events.next_event_tick(tick)
         return NEVER if nxt is None else nxt
