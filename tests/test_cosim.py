@@ -15,6 +15,7 @@ import pytest
 from coloco.bus.links import ProfileLinks, load_profile
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.memory import MemoryBus
+from coloco.deploy.assemble import initial_state, network_model, team, timing
 from coloco.deploy.config.scenario import CommsSpec, load_scenario
 from coloco.deploy.records.log_record import record_from_log
 from coloco.deploy.records.trajectory import summarize
@@ -22,6 +23,8 @@ from coloco.deploy.run.cosim import build_roles, total_ticks
 from coloco.deploy.run.launch import LaunchOptions, launch
 from coloco.deploy.run.reduced import run_reduced, run_reduced_bus
 from coloco.deploy.run.replay import wall_clock_fields
+from coloco.models.support import closest_point_on_hull, convex_hull
+from coloco.simhost.lip_team import LIPTeamWorld
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "deploy/scenarios"
@@ -147,3 +150,24 @@ def test_processes_give_the_memory_bus_messages_byte_for_byte_and_repeat_exactly
     assert log_content(p1 / "log.mcap") == reference
     assert log_content(p2 / "log.mcap") == reference
     assert first["final_error_m"] == memory["final_error_m"] == second["final_error_m"]
+
+
+def test_the_world_moves_a_command_outside_the_support_onto_it_and_counts_every_tick() -> None:
+    """A held COP outside the support polygon is applied at its nearest point, tick after tick (the projection is
+    reused while the command and the domain repeat), and counted once per tick until a feasible one replaces it."""
+    scenario = load_scenario(ROOT / "deploy/scenarios/paper-n2.yaml")
+    tm = timing(scenario)
+    world = LIPTeamWorld(network_model(scenario), initial_state(scenario), team(scenario), tm.ticks_per_sample, tm.dt)
+    far = world.x[:2] + np.array([0.5, 0.0])  # 0.5 m ahead of agent 1's COM: far outside its feet
+    world.apply(0, far)
+    V, active = team(scenario).agents[0].support(0)
+    nearest = closest_point_on_hull(far, convex_hull(V[active]))
+    for k in range(1, 4):
+        world.step()
+        np.testing.assert_allclose(world.applied[:2], nearest, atol=1e-12)
+        assert world.clipped_ticks == k
+    assert world.max_commanded_violation == pytest.approx(float(np.linalg.norm(far - nearest)), abs=1e-12)
+    world.apply(0, nearest)  # a feasible command: applied as it is, no longer counted
+    world.step()
+    np.testing.assert_allclose(world.applied[:2], nearest, atol=1e-12)
+    assert world.clipped_ticks == 3

@@ -105,6 +105,26 @@ def test_laplacian_times_r_is_the_interaction_force() -> None:
     np.testing.assert_allclose(lip.accel(r, rd, u), G / ELL * (r - u) + force.reshape(4, 2) / M, atol=1e-10)
 
 
+SHAPES = [(2, None, 0.0), (5, None, 0.0), (5, None, 4.0), (3, [(0, 1), (1, 2), (2, 0)], 0.0),
+          (5, [(0, k) for k in range(1, 5)], 2.0)]  # paths with and without the link hold, a triangle, a star
+
+
+@pytest.mark.parametrize(("n", "graph", "hold"), SHAPES)
+def test_the_world_s_acceleration_is_equation_6_with_lambda_from_equation_5(n: int, graph, hold: float) -> None:
+    """The no-Jacobian path (the world's RK4) against Λ = J Jᵀ, b and r̈ = (g/ℓ)(r − u) + Jᵀλ/m assembled here."""
+    rng = np.random.default_rng(n + int(hold))
+    r = rng.normal(size=(n, 2)) * 1.5
+    rd, u = rng.normal(scale=0.3, size=(n, 2)), r + rng.normal(scale=0.1, size=(n, 2))
+    edges = graph or [(k, k + 1) for k in range(n - 1)]
+    lengths = np.array([np.linalg.norm(r[a] - r[b]) for a, b in edges]) * 0.98
+    lip = InterconnectedLIP(n, graph=graph, link_hold=hold, link_lengths=lengths if hold else None)
+    J = lip.constraint_jacobian(r.ravel())
+    lam = np.linalg.solve(J @ J.T, lip.b(r, rd, u))
+    np.testing.assert_allclose(lip.multipliers(r, rd, u), lam, rtol=1e-12, atol=1e-12)
+    expected = G / ELL * (r - u).ravel() + J.T @ lam / M
+    np.testing.assert_allclose(lip.accel(r, rd, u).ravel(), expected, rtol=1e-12, atol=1e-12)
+
+
 def test_coincident_neighbours_raise_a_clear_error() -> None:
     lip = InterconnectedLIP(3)
     r = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
