@@ -432,6 +432,7 @@ class ZenohRoleRunner(_Participant):
         self._granted = -1  # tick of the last grant sent
         self._told: dict[str, int] = {}  # per receiver: the first tick it may need to hear from us about
         self._told_on: dict[tuple[str, str], int] = {}  # (receiver, its subscription): the same, where later
+        self._told_on_max: dict[str, int] = {}  # per receiver: the largest of its ``_told_on`` promises
         self._triggers: dict[str, tuple[str, ...]] = {}  # receiver's expression -> our subscriptions it hangs on
         self._trigger_matchers: dict[tuple[str, ...], KeyMatcher] = {}
         self._peer_subs: dict[str, tuple[str, ...]] = {}
@@ -557,6 +558,8 @@ class ZenohRoleRunner(_Participant):
             key = s.envelope.key
             for receiver in self._routing.receivers(self.name, key):
                 promised = self._told.get(receiver, 0)
+                if tick >= max(promised, self._told_on_max.get(receiver, 0)):
+                    continue  # no promise to this receiver reaches beyond this tick
                 for expr in self._peer_subs[receiver]:
                     on = self._told_on.get((receiver, expr), 0)
                     if on > promised and matches(expr, key):
@@ -626,6 +629,7 @@ class ZenohRoleRunner(_Participant):
                     told.append((name, p))
                 for expr, pe in on.items():
                     self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
+                    self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
                     told_on.append((name, expr, pe))
         self._put_grant(tick, finished, tuple(told), tuple(told_on))
 
