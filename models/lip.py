@@ -451,15 +451,7 @@ class InterconnectedLIP(LIPNetwork):
     def b(self, r: Array, rdot: Array, u: Array) -> Array:
         """b(r, ṙ, u) (n_edges,) of Eq. (5), in N·m: ``(mg/ℓ)e_kᵀ(u_a − u_b) − (mg/ℓ)‖e_k‖² − m‖ė_k‖²``,
         minus ``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` with the link hold."""
-        e, ed = self.edges(r), self.edges(rdot)
-        du = self.edges(u)
-        mg_l = self.mass * self.omega2
-        return (
-            mg_l * np.einsum("ij,ij->i", e, du)
-            - mg_l * np.einsum("ij,ij->i", e, e)
-            - self.mass * np.einsum("ij,ij->i", ed, ed)
-            - self._hold_term(e, ed)
-        )
+        return self._edge_b(self.edges(r), self.edges(rdot), self.edges(u))[1]
 
     def _hold_term(self, e: Array, ed: Array) -> Array | float:
         """``m(2ω_h e_kᵀė_k + ω_h² φ_k)`` (n_edges,) N·m, the link hold's part of −b (0.0 when off)."""
@@ -536,9 +528,10 @@ class InterconnectedLIP(LIPNetwork):
                 f"{np.sqrt(ee[k]) if ee[k] >= 0 else ee[k]:.3g} m): Λ_N is singular and λ is undefined (Theorem 1)"
             )
 
-    def _edge_multipliers(self, e: Array, ed: Array, du: Array) -> Array:
-        """λ (n_edges,) N/m from the edge vectors of positions, velocities and COPs (each (n_edges, 2)):
-        Λ λ = b of Eq. (5), written out per component (the world's RK4 evaluates it four times a tick)."""
+    def _edge_b(self, e: Array, ed: Array, du: Array) -> tuple[Array, Array]:
+        """(‖e_k‖², b_k) per edge from the edge vectors of positions, velocities and COPs (each (n_edges, 2)):
+        b of Eq. (5), N·m, written out per component (the world's RK4 evaluates it four times a tick); raises
+        :class:`CoincidentNeighboursError` for a vanishing edge."""
         ex, ey = e[:, 0], e[:, 1]
         ee = ex * ex + ey * ey
         if not (ee >= self.min_edge_length**2).all():
@@ -547,6 +540,11 @@ class InterconnectedLIP(LIPNetwork):
         b = mg_l * (ex * du[:, 0] + ey * du[:, 1] - ee) - self.mass * (ed[:, 0] * ed[:, 0] + ed[:, 1] * ed[:, 1])
         if self.link_hold != 0.0:
             b -= self._hold_term(e, ed)
+        return ee, b
+
+    def _edge_multipliers(self, e: Array, ed: Array, du: Array) -> Array:
+        """λ (n_edges,) N/m solving Λ λ = b (Eq. 5) from the edge vectors (each (n_edges, 2))."""
+        ee, b = self._edge_b(e, ed, du)
         if self.n_edges == 1:
             return b / (2.0 * ee)  # Λ = 2‖e‖²
         return np.linalg.solve(self._lambda_matrix(e), b)
@@ -568,11 +566,8 @@ class InterconnectedLIP(LIPNetwork):
         if not jac:
             lam = self._edge_multipliers(e, ed, du)
             return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, None, None, None
-        ee = np.einsum("ij,ij->i", e, e)
-        self._check_edges(ee)
+        _, b = self._edge_b(e, ed, du)
         mg_l = self.mass * self.omega2
-        b = mg_l * (np.einsum("ij,ij->i", e, du) - ee) - self.mass * np.einsum("ij,ij->i", ed, ed)
-        b -= self._hold_term(e, ed)
         Lam = self._lambda_matrix(e)
         J = self._edge_rows(e)
         Lam_inv = np.linalg.inv(Lam)

@@ -119,7 +119,13 @@ def test_the_world_s_acceleration_is_equation_6_with_lambda_from_equation_5(n: i
     lengths = np.array([np.linalg.norm(r[a] - r[b]) for a, b in edges]) * 0.98
     lip = InterconnectedLIP(n, graph=graph, link_hold=hold, link_lengths=lengths if hold else None)
     J = lip.constraint_jacobian(r.ravel())
-    lam = np.linalg.solve(J @ J.T, lip.b(r, rd, u))
+    b = []
+    for (a, c), length in zip(edges, lengths, strict=True):  # Eq. (5) with the link hold's term, edge by edge
+        e, ed, du = r[a] - r[c], rd[a] - rd[c], u[a] - u[c]
+        phi = 0.5 * (e @ e - length**2)
+        b.append(M * G / ELL * (e @ du - e @ e) - M * (ed @ ed) - M * (2 * hold * (e @ ed) + hold**2 * phi))
+    lam = np.linalg.solve(J @ J.T, np.array(b))
+    np.testing.assert_allclose(lip.b(r, rd, u), b, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(lip.multipliers(r, rd, u), lam, rtol=1e-12, atol=1e-12)
     expected = G / ELL * (r - u).ravel() + J.T @ lam / M
     np.testing.assert_allclose(lip.accel(r, rd, u).ravel(), expected, rtol=1e-12, atol=1e-12)
