@@ -89,6 +89,24 @@ class Message:
             body[f.name] = np.asarray(value, float).tolist() if "shape" in f.metadata else value
         return body
 
+    def checked_body(self) -> tuple[dict[str, Any], str | None]:
+        """:meth:`to_body` and the first float or array field holding NaN or ±Inf (None if none), in one pass:
+        a flat array's finiteness is read off its list (cheaper than a numpy reduction for short arrays)."""
+        body: dict[str, Any] = {}
+        bad: str | None = None
+        for f, is_array, is_float in _kinds(type(self)):
+            value = getattr(self, f.name)
+            if is_array:
+                arr = np.asarray(value, float)
+                listed = body[f.name] = arr.tolist()
+                if bad is None and not (all(map(math.isfinite, listed)) if arr.ndim == 1 else np.isfinite(arr).all()):
+                    bad = f.name
+            else:
+                body[f.name] = value
+                if is_float and bad is None and isinstance(value, (float, np.floating)) and not math.isfinite(value):
+                    bad = f.name
+        return body, bad
+
     @classmethod
     def from_body(cls: type[M], body: dict[str, Any]) -> M:
         """Validate a body and build the message; raise :class:`DecodeError` if it does not fit."""
@@ -117,6 +135,13 @@ def _fields(cls: type) -> tuple[tuple[dataclasses.Field, ...], frozenset[str]]:
     """A message class's fields and their names (cached: ``dataclasses.fields`` costs ~5 µs a call)."""
     fields = dataclasses.fields(cls)
     return fields, frozenset(f.name for f in fields)
+
+
+@functools.cache
+def _kinds(cls: type) -> tuple[tuple[dataclasses.Field, bool, bool], ...]:
+    """A message class's fields with (is an array, is a float)."""
+    hints = _hints(cls)
+    return tuple((f, "shape" in f.metadata, hints[f.name] is float) for f in _fields(cls)[0])
 
 
 @functools.cache
@@ -164,9 +189,20 @@ def _check_array(where: str, value: Any, shape: tuple[int, ...], max_elements: i
         raise DecodeError("schema", f"{where}: more than {max_elements} elements")
     if arr.ndim != len(shape) or any(s not in (-1, a) for s, a in zip(shape, arr.shape, strict=True)):
         raise DecodeError("schema", f"{where}: shape {arr.shape} does not fit {shape}")
-    if not np.isfinite(arr).all():
+    if not _finite(value, arr):
         raise DecodeError("nonfinite", f"{where}: NaN or Inf")
     return arr
+
+
+def _finite(value: list[Any], arr: np.ndarray) -> bool:
+    """Every element finite: read off a flat list of numbers (cheaper than a numpy reduction for short arrays),
+    else (nested lists, numeric strings) off the array."""
+    if arr.ndim == 1:
+        try:
+            return all(map(math.isfinite, value))
+        except TypeError:
+            pass
+    return bool(np.isfinite(arr).all())
 
 
 def decode_message(env: Envelope) -> Message:

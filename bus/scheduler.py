@@ -24,16 +24,11 @@ announced by the end of the run), ``overflow`` (too many unannounced payloads he
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-import math
 import time
 import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, get_type_hints
-
-import numpy as np
+from typing import Any
 
 from coloco.bus.envelope import KEY_ROOT, DecodeError, Envelope
 from coloco.bus.keyexpr import KeyExprError, KeyMatcher, check_key
@@ -67,37 +62,6 @@ def check_role_name(name: str) -> str:
 
 class PublishError(ValueError):
     """A role returned something that cannot be published (a programming error in the role)."""
-
-
-@functools.cache
-def _float_fields(cls: type[Message]) -> tuple[tuple[str, bool], ...]:
-    """``(name, is_array)`` of every float or array field of a message type."""
-    hints = get_type_hints(cls)
-    return tuple(
-        (f.name, "shape" in f.metadata)
-        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
-        if "shape" in f.metadata or hints.get(f.name) is float
-    )
-
-
-def nonfinite_field(msg: Message) -> str | None:
-    """The first float or array field of ``msg`` holding NaN or ±Inf, or None if every one is finite.
-
-    Receivers reject such a message (reason ``nonfinite``), so a sender that published it would
-    leave them silently holding the previous value; the :class:`Outbox` refuses it instead.
-    """
-    for name, is_array in _float_fields(type(msg)):
-        value = getattr(msg, name)
-        if is_array:
-            try:
-                finite = bool(np.isfinite(np.asarray(value, float)).all())
-            except (TypeError, ValueError):
-                continue  # not numeric: the encoder reports it
-            if not finite:
-                return name
-        elif isinstance(value, (float, np.floating)) and not math.isfinite(value):
-            return name
-    return None
 
 
 @dataclass(frozen=True, slots=True)
@@ -150,11 +114,11 @@ class Outbox:
                 seq = 0
             self._next_seq[p.key] = seq + 1
             msg = p.message
-            bad = nonfinite_field(msg)
+            body, bad = msg.checked_body()
             if bad is not None:
                 raise PublishError(f"{self.sender}: {msg.TYPE} on {p.key!r} at tick {tick}: field {bad!r} is not "
                                    "finite (NaN or Inf); refused before any receiver saw it")
-            env = Envelope(self.run_id, p.key, self.sender, seq, tick, wall, msg.TYPE, msg.VERSION, msg.to_body())
+            env = Envelope(self.run_id, p.key, self.sender, seq, tick, wall, msg.TYPE, msg.VERSION, body)
             try:
                 raw = env.encode()
             except (TypeError, ValueError, OverflowError) as exc:
