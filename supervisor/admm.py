@@ -167,6 +167,11 @@ class ADMMNode:
 
     def __init__(self, agent: int, qp: LocalLIPQP, bars: tuple[Bar, ...], settings: ADMMSettings):
         self.agent, self.qp, self.bars, self.settings = agent, qp, bars, settings
+        # ρ_r I per incident bar, as the upper triangles [xx, xy, yy] of H_t (the same at every stage and event).
+        hess = np.zeros((qp.horizon, 3))
+        for _ in bars:
+            hess += settings.rho_position * np.array([1.0, 0.0, 1.0])
+        self._hess = hess
         self.last_plan: LocalPlan | None = None
         self.targets: dict[int, EdgeTarget] = {}
         #: This event's sums over its iterations (wall ms): PIQP solves, node steps.
@@ -182,17 +187,15 @@ class ADMMNode:
         s, Nh = self.settings, self.qp.horizon
         nf = len(self.bars)
         dirs = np.empty((Nh, 2, nf))
-        H = np.zeros((Nh, 2, 2))
         gl = np.zeros((Nh, 2))
         fl = np.empty((Nh, nf))
         for c, bar in enumerate(self.bars):
             t = self.targets[bar.edge]
             dirs[:, :, c] = bar.sign * t.directions
-            H += s.rho_position * np.eye(2)
             gl -= s.rho_position * t.positions
             fl[:, c] = -s.rho_force * t.force
-        plan = self.qp.solve(sample, x_own, force_dirs=dirs, pos_hess=H, pos_lin=gl, force_weight=s.rho_force,
-                             force_lin=fl)  # fmt: skip
+        plan = self.qp.solve(sample, x_own, force_dirs=dirs, pos_hess=self._hess, pos_lin=gl,
+                             force_weight=s.rho_force, force_lin=fl)  # fmt: skip
         self.last_plan = plan
         self.solve_ms += plan.solve_ms
         self.event_ms += (time.perf_counter() - t0) * 1e3

@@ -87,29 +87,34 @@ class PlanMessage:
         return len(msgpack.packb(self.to_body(), use_bin_type=True))
 
 
-def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int) -> tuple[Array, Array]:
+def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int,
+            out: tuple[Array, Array] | None = None) -> tuple[Array, Array]:  # fmt: skip
     """A prediction made at sample k0 (states (H0 + 1, 4), COPs (H0, 2)) seen from sample k ≥ k0 over
-    ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2); stages past its end are extrapolated
-    at constant velocity, the COP keeping its last offset from the COM."""
+    ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2), written into ``out`` if given;
+    stages past its end are extrapolated at constant velocity, the COP keeping its last offset from the COM."""
     h0, d = len(cops), k - k0
-    out = np.empty((horizon + 1, 4))
+    st, u = (np.empty((horizon + 1, 4)), np.empty((horizon, 2))) if out is None else out
     n_in = max(min(h0 - d + 1, horizon + 1), 0)  # rows the prediction covers (its stages d … h0)
-    out[:n_in] = states[d : d + n_in]
+    st[:n_in] = states[d : d + n_in]
     if n_in <= horizon:  # beyond its end: constant velocity from its last state
-        out[n_in:] = states[h0]
-        out[n_in:, :2] += ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None] * states[h0, 2:]
-    u = np.empty((horizon, 2))
+        last = states[h0]
+        st[n_in:] = last
+        st[n_in:, :2] += ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None] * last[2:]
     c_in = max(min(h0 - d, horizon), 0)
     u[:c_in] = cops[d : d + c_in]
     if c_in < horizon:  # the COP keeps its last offset from the COM
-        u[c_in:] = out[c_in:horizon, :2] + (cops[h0 - 1] - states[h0 - 1, :2])
-    return out, u
+        u[c_in:] = st[c_in:horizon, :2] + (cops[h0 - 1] - states[h0 - 1, :2])
+    return st, u
 
 
 def shifted_rows(rows: Array, k0: int, k: int, horizon: int) -> Array:
     """Per-stage rows (H0, …) made at sample k0 seen from sample k over ``horizon`` stages (last one held)."""
     idx = np.minimum(k - k0 + np.arange(horizon), len(rows) - 1)
     return rows[idx]
+
+
+#: Index pairs of a symmetric 2 × 2 matrix's upper triangle [xx, xy, yy].
+_UPPER_I, _UPPER_J = np.array([0, 0, 1]), np.array([0, 1, 1])
 
 
 class DelayedAgentPlanner:
@@ -140,6 +145,10 @@ class DelayedAgentPlanner:
         self.last_plan: LocalPlan | None = None
         self._bar_forces: dict[int, Array] = {}
         self._forces_sample = 0
+        # Per-event buffers: the neighbours' shifted predictions and their other bars' forces, per bar.
+        self._nb_x = np.empty((len(bars), self.horizon + 1, 4))
+        self._nb_u = np.empty((len(bars), self.horizon, 2))
+        self._f_nb = np.empty((len(bars), self.horizon, 2))
         #: Timing of the last event (wall ms): the whole local event, and PIQP's update and solve.
         self.event_ms = 0.0
         self.solve_ms = 0.0
@@ -157,21 +166,20 @@ class DelayedAgentPlanner:
         message, and the agent keeps executing its previous plan).
         """
         t0 = time.perf_counter()  # (no CPU clock here: process_time costs 4–60 µs a call on a loaded VM)
-        Nh, bars = self.horizon, self.bars
+        bars = self.bars
         x_own = np.asarray(x_own, float)
         own_x, own_u = self._own_nominal(sample, x_own)
         acc = H = gl = None
         forces: dict[int, Array] = {}
         if bars:  # every incident bar at once: arrays (bars, stages, …)
-            nominal = [self._neighbour_nominal(bar.neighbour, sample) for bar in bars]
-            nb_x = np.stack([n[0] for n in nominal])
-            nb_u = np.stack([n[1] for n in nominal])
-            held = np.stack([self._held_force(bar.edge, sample) for bar in bars])
+            nb_x, nb_u, f_nb = self._nb_x, self._nb_u, self._f_nb
+            for j, bar in enumerate(bars):
+                self._neighbour_nominal_into(j, bar, sample)
+            held = self._held_forces(sample)
             f_own = held.sum(axis=0) - held  # the forces of the agent's other bars, per bar
-            f_nb = np.stack([_other_forces(n[2], bar.edge, Nh) for n, bar in zip(nominal, bars, strict=True)])
             sign = self._signs
-            e = sign * (own_x[None, :-1, :2] - nb_x[:, :-1, :2])  # e_k = r_a − r_b per bar and stage
-            ed = sign * (own_x[None, :-1, 2:] - nb_x[:, :-1, 2:])
+            sd = sign * (own_x[None, :-1] - nb_x[:, :-1])
+            e, ed = sd[:, :, :2], sd[:, :, 2:]  # e_k = r_a − r_b per bar and stage, and its rate
             du = sign * (own_u[None] - nb_u)
             ee = (e * e).sum(axis=2)
             b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
@@ -180,13 +188,13 @@ class DelayedAgentPlanner:
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
             acc = bar_forces.sum(axis=0) / self.mass if self.bar_forces_in_plan else None
-            # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h.
+            # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h; H_t as upper triangles [xx, xy, yy].
             rho = self.agreement_weight
             if rho > 0:
                 p = nb_x[:, 1:, :2]
                 d = own_x[None, 1:, :2] - p
                 n_hat = d / np.sqrt((d * d).sum(axis=2, keepdims=True))
-                H = 2.0 * rho * np.einsum("bti,btj->tij", n_hat, n_hat)
+                H = (2.0 * rho) * (n_hat[:, :, _UPPER_I] * n_hat[:, :, _UPPER_J]).sum(axis=0)
                 gl = -2.0 * rho * (((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat).sum(axis=0)
         plan = self.qp.solve(sample, x_own, known_acc=acc, pos_hess=H, pos_lin=gl)
         self.last_plan = plan
@@ -207,31 +215,32 @@ class DelayedAgentPlanner:
         states[0] = x_own
         return states, cops
 
-    def _neighbour_nominal(self, j: int, sample: int) -> tuple[Array, Array, dict[int, Array]]:
-        Nh, Ts = self.horizon, self.sample_time
-        msg = self.heard.get(j)
+    def _neighbour_nominal_into(self, j: int, bar: Bar, sample: int) -> None:
+        """Bar j's neighbour's shifted prediction and the sum of its other bars' forces on it, written into
+        row j of the event buffers (``_nb_x``, ``_nb_u``, ``_f_nb``)."""
+        msg = self.heard.get(bar.neighbour)
         if msg is None:
-            start = self._neighbour_starts[j]
-            states = np.tile(np.concatenate([start, np.zeros(2)]), (Nh + 1, 1))
-            return states, np.tile(start, (Nh, 1)), {}
-        states, cops = shifted(msg.states, msg.cops, msg.sample, sample, Ts, Nh)
-        forces = {k: shifted_rows(np.asarray(f, float), msg.sample, sample, Nh) for k, f in msg.bar_forces.items()}
-        return states, cops, forces
+            start = self._neighbour_starts[bar.neighbour]
+            self._nb_x[j, :, :2], self._nb_x[j, :, 2:] = start, 0.0
+            self._nb_u[j] = start
+            self._f_nb[j] = 0.0
+            return
+        shifted(msg.states, msg.cops, msg.sample, sample, self.sample_time, self.horizon,
+                out=(self._nb_x[j], self._nb_u[j]))  # fmt: skip
+        others = [np.asarray(f, float) for k, f in msg.bar_forces.items() if k != bar.edge]
+        if not others:
+            self._f_nb[j] = 0.0
+            return
+        total = others[0] if len(others) == 1 else np.sum(others, axis=0)
+        self._f_nb[j] = shifted_rows(total, msg.sample, sample, self.horizon)
 
-    def _held_force(self, edge: int, sample: int) -> Array:
-        f = self._bar_forces.get(edge)
-        if f is None:
-            return np.zeros((self.horizon, 2))
-        return shifted_rows(f, self._forces_sample, sample, self.horizon)
-
-
-def _other_forces(forces: Mapping[int, Array], edge: int, horizon: int) -> Array:
-    """The sum (horizon, 2) of a neighbour's bar forces on itself over its bars other than ``edge``."""
-    total = np.zeros((horizon, 2))
-    for k, f in forces.items():
-        if k != edge:
-            total += f
-    return total
+    def _held_forces(self, sample: int) -> Array:
+        """The agent's own bar forces of its last event (bars, N_h, 2), shifted to ``sample`` (zero before)."""
+        if not self._bar_forces:
+            return np.zeros((len(self.bars), self.horizon, 2))
+        Nh, held = self.horizon, self._bar_forces
+        rows = np.stack([held[bar.edge] for bar in self.bars])
+        return rows[:, np.minimum(sample - self._forces_sample + np.arange(Nh), Nh - 1)]
 
 
 def team_bars(model: InterconnectedLIP, starts: Array) -> list[tuple[Bar, ...]]:

@@ -13,11 +13,11 @@ Constraints as in :class:`~coloco.supervisor.mpc.SupervisoryMPC` for one agent: 
 the support polygon (box on w) and the friction pyramid ``|r − u|_{x,y} ≤ μℓ/√2``.
 Cost: the MPC's ``Σ_j ‖x_{j+1} − x^des‖²_W + R‖u_j‖²`` (W = Q I, P I at the last stage) plus
 caller-given terms on the predicted positions, ``½ r_tᵀ H_t r_t + g_tᵀ r_t`` (t = 1 … N_h, H_t
-(2, 2) symmetric), and on the forces, ``½ ρ_τ ‖τ_j‖² + h_jᵀ τ_j``: the agreement term of the
-one-step-delay planner and the augmented-Lagrangian terms of ADMM both take this form. The
-sparsity pattern never changes (H_t and N_j are full 2 × 2 and 2 × n_force blocks), so PIQP is
-set up once and updated in place; the QP's size, (6 + n_force) N_h variables, does not grow
-with the team.
+(2, 2) symmetric, passed as its upper triangle), and on the forces, ``½ ρ_τ ‖τ_j‖² + h_jᵀ τ_j``:
+the agreement term of the one-step-delay planner and the augmented-Lagrangian terms of ADMM both
+take this form. The sparsity pattern never changes (H_t and N_j are full 2 × 2 and 2 × n_force
+blocks), so PIQP is set up once and updated in place, an event writing its values straight into
+the CSC data; the QP's size, (6 + n_force) N_h variables, does not grow with the team.
 """
 
 from __future__ import annotations
@@ -138,18 +138,32 @@ class LocalLIPQP:
                          np.repeat(2.0 * wx, 2))  # fmt: skip
         self._slot_Pt = cost.add_entries(self._tc, self._tc, np.ones(len(self._tc))) if nf else None
         self._cost, self._P = cost, cost.freeze()
+        # Where each refilled block's values sit in the CSC data (an event writes them there directly).
+        self._idx_BT = eq.data_index(self._slot_BT).reshape(Nh, 4, 2)
+        self._idx_BN = eq.data_index(self._slot_BN).reshape(Nh, 4, nf) if nf else None
+        self._idx_T = ineq.data_index(self._slot_T).reshape(Nh, 2, 2)
+        self._idx_Pw = cost.data_index(self._slot_Pw).reshape(Nh, 3)
+        self._idx_Pr = cost.data_index(self._slot_Pr).reshape(Nh, 3)
+        self._idx_Pt = cost.data_index(self._slot_Pt) if nf else None
+        #: The position block's constant part 2W I as upper triangles [xx, xy, yy] per stage.
+        self._Pr0 = np.stack([2.0 * wx, np.zeros(Nh), 2.0 * wx], axis=1)
+        self._zero_H = np.zeros((Nh, 3))
+        # The vectors, and per-stage views of them (stage j's variables are one row of ``ns``).
         self._beq = np.zeros(Nh * 4)
         self._c = np.zeros(nz)
         self._h_l = np.zeros(Nh * 2)
         self._h_u = np.zeros(Nh * 2)
         self._x_l = np.full(nz, -np.inf)
         self._x_u = np.full(nz, np.inf)
+        self._beq_st = self._beq.reshape(Nh, 4)
+        self._c_st = self._c.reshape(Nh, ns)
+        self._h_l_st, self._h_u_st = self._h_l.reshape(Nh, 2), self._h_u.reshape(Nh, 2)
+        self._x_l_st, self._x_u_st = self._x_l.reshape(Nh, ns), self._x_u.reshape(Nh, ns)
         self._solver: piqp.SparseSolver | None = None
-        self._last_doms: Array | None = None
+        self._last_doms: bytes | None = None
         self._last_dirs: Array | None = None
         self._last_rho: float | None = None
         self._last_H: Array | None = None
-        self._zero_H = np.zeros((Nh, 2, 2))
         self._sample: int | None = None
 
     @property
@@ -176,6 +190,9 @@ class LocalLIPQP:
         self._lower_s, self._upper_s = self._lower[doms], self._upper[doms]
         self._beqc_s = centers @ self.Bu.T
         self._BT_s = -np.einsum("rb,jbc->jrc", self.Bu, axes)
+        self._negT_s = -axes
+        bound = self._friction_bound
+        self._hl_s, self._hu_s = centers - bound, centers + bound
         self._TtT_s = (np.einsum("jab,jac->jbc", axes, axes) * (2.0 * R)).reshape(n_samples, 4)[:, [0, 1, 3]]
         self._cw_s = (2.0 * R * np.einsum("jab,ja->jb", axes, centers)).reshape(n_samples, 2)
         pos, vel = self.reference(np.arange(n_samples + 1) * self.sample_time)
@@ -183,19 +200,23 @@ class LocalLIPQP:
 
     def _per_sample(self, sample: int) -> None:
         """Everything of the fill that depends on the event sample only (reused by repeated solves, ADMM)."""
-        Nh = self.horizon
+        Nh, nf = self.horizon, self.n_force
         if sample + Nh + 1 > len(self._dom_s):
             self._tabulate(sample + Nh + 1)
         self._sample = sample
         rows = slice(sample, sample + Nh)
         self._rows = rows
-        self._doms = self._dom_s[rows]
+        self._doms_key = self._dom_s[rows].tobytes()
         self._centers_h, self._axes_h = self._centers_s[rows], self._axes_s[rows]
         self._beq_c = self._beqc_s[rows]
-        self._x_l[self._wc] = self._lower_s[rows].ravel()
-        self._x_u[self._wc] = self._upper_s[rows].ravel()
+        self._x_l_st[:, :2] = self._lower_s[rows]
+        self._x_u_st[:, :2] = self._upper_s[rows]
         self._cx = -2.0 * self._wx[:, None] * self._ref_s[sample + 1 : sample + 1 + Nh]
-        self._c[self._wc] = self._cw_s[rows].ravel()
+        self._c_st[:, 2 + nf :] = self._cx
+        self._c_st[:, :2] = self._cw_s[rows]
+        # Friction rows r_j − c_j − T_j w_j ∈ [−b, b]; only row 0 (r_0 = x0 known) changes with the state.
+        self._h_l_st[:] = self._hl_s[rows]
+        self._h_u_st[:] = self._hu_s[rows]
 
     def solve(self, sample: int, x0: Array, known_acc: Array | None = None, force_dirs: Array | None = None,
               pos_hess: Array | None = None, pos_lin: Array | None = None, force_weight: float = 0.0,
@@ -203,64 +224,61 @@ class LocalLIPQP:
         """Plan from own state ``x0`` (4,) at event sample ``sample``.
 
         ``known_acc`` (N_h, 2) m/s²: the known interaction acceleration per stage; ``force_dirs`` (N_h, 2,
-        n_force): directions of the force variables; ``pos_hess`` (N_h, 2, 2) and ``pos_lin`` (N_h, 2): the
-        extra position cost on r_1 … r_{N_h}; ``force_weight`` ρ_τ and ``force_lin`` (N_h, n_force): the
-        force cost. Raises :class:`PlanningError` if PIQP does not solve the QP.
+        n_force): directions of the force variables; ``pos_hess`` (N_h, 3), the upper triangles
+        ``[H_xx, H_xy, H_yy]`` of the symmetric H_t, and ``pos_lin`` (N_h, 2): the extra position cost on
+        r_1 … r_{N_h}; ``force_weight`` ρ_τ and ``force_lin`` (N_h, n_force): the force cost. The fill writes
+        only what changed since the last call into the fixed-pattern data, and P, A, G reach PIQP only when
+        they changed. Raises :class:`PlanningError` if PIQP does not solve the QP.
         """
         Nh, nf = self.horizon, self.n_force
         x0 = np.asarray(x0, float)
         if sample != self._sample:
             self._per_sample(sample)
-        doms, centers, axes = self._doms, self._centers_h, self._axes_h
-        shapes_changed = self._last_doms is None or not np.array_equal(doms, self._last_doms)
-        P_changed = shapes_changed
+        rows, centers, axes = self._rows, self._centers_h, self._axes_h
+        A_data, G_data, P_data = self._Aeq.data, self._G.data, self._P.data
+        shapes_changed = self._doms_key != self._last_doms
+        P_changed = eq_changed = shapes_changed
         if shapes_changed:
-            self._eq.set(self._slot_BT, self._BT_s[self._rows])
-            self._ineq.set(self._slot_T, -axes)
-            self._ineq.commit()
-            self._cost.set(self._slot_Pw, self._TtT_s[self._rows])
-            self._last_doms = doms
-        eq_changed = shapes_changed
+            A_data[self._idx_BT] = self._BT_s[rows]
+            G_data[self._idx_T] = self._negT_s[rows]
+            P_data[self._idx_Pw] = self._TtT_s[rows]
+            self._last_doms = self._doms_key
         if nf:
             dirs = np.asarray(force_dirs, float).reshape(Nh, 2, nf)
             if self._last_dirs is None or not np.array_equal(dirs, self._last_dirs):
-                self._eq.set(self._slot_BN, -np.einsum("rb,jbc->jrc", self.Ba, dirs))
+                A_data[self._idx_BN] = -np.einsum("rb,jbc->jrc", self.Ba, dirs)
                 self._last_dirs = dirs.copy()
                 eq_changed = True
             if force_weight != self._last_rho:
-                self._cost.set(self._slot_Pt, np.full(Nh * nf, max(force_weight, 1e-9)))
+                P_data[self._idx_Pt] = max(force_weight, 1e-9)
                 self._last_rho = force_weight
                 P_changed = True
-        if eq_changed:
-            self._eq.commit()
         # Position block of the cost: 2W I plus the caller's H_t (rewritten only when it changes).
-        H = self._zero_H if pos_hess is None else np.asarray(pos_hess, float).reshape(Nh, 2, 2)
+        H = self._zero_H if pos_hess is None else np.asarray(pos_hess, float).reshape(Nh, 3)
         if self._last_H is None or not np.array_equal(H, self._last_H):
-            Pr = H + 2.0 * self._wx[:, None, None] * np.eye(2)
-            self._cost.set(self._slot_Pr, Pr.reshape(Nh, 4)[:, [0, 1, 3]])
+            P_data[self._idx_Pr] = H + self._Pr0
             self._last_H = H.copy()
             P_changed = True
-        if P_changed:
-            self._cost.commit()
         # Equality right-hand side: B_u c_j + B_a â_j (+ A x0 at j = 0).
-        beq = self._beq_c.copy()
-        if known_acc is not None:
-            beq += np.asarray(known_acc, float).reshape(Nh, 2) @ self.Ba.T
+        beq = self._beq_st
+        if known_acc is None:
+            beq[:] = self._beq_c
+        else:
+            np.add(self._beq_c, np.asarray(known_acc, float).reshape(Nh, 2) @ self.Ba.T, out=beq)
         beq[0] += self.A @ x0
-        self._beq[:] = beq.ravel()
-        # Friction rows: r_j − c_j − T_j w_j ∈ [−b, b] (r_0 = x0 is known).
+        # Friction row 0: (c_0 − r_0) ∓ b.
+        shift0 = centers[0] - x0[:2]
         bound = self._friction_bound
-        shift = centers.copy()
-        shift[0] -= x0[:2]
-        self._h_l[:] = (shift - bound).ravel()
-        self._h_u[:] = (shift + bound).ravel()
-        # Linear cost: −2 W x_des on the states, 2R Tᵀc on w (set per sample), the caller's terms.
-        cx = self._cx.copy()
-        if pos_lin is not None:
-            cx[:, :2] += np.asarray(pos_lin, float).reshape(Nh, 2)
-        self._c[self._xc] = cx.ravel()
+        self._h_l_st[0] = shift0 - bound
+        self._h_u_st[0] = shift0 + bound
+        # Linear cost: −2 W x_des on the states and 2R Tᵀc on w (set per sample), the caller's terms.
+        c = self._c_st
+        if pos_lin is None:
+            c[:, 2 + nf : 4 + nf] = self._cx[:, :2]
+        else:
+            np.add(self._cx[:, :2], np.asarray(pos_lin, float).reshape(Nh, 2), out=c[:, 2 + nf : 4 + nf])
         if nf:
-            self._c[self._tc] = 0.0 if force_lin is None else np.asarray(force_lin, float).ravel()
+            c[:, 2 : 2 + nf] = 0.0 if force_lin is None else np.asarray(force_lin, float).reshape(Nh, nf)
         t1 = time.perf_counter()
         solver = self._solver
         if solver is None:
@@ -282,11 +300,10 @@ class LocalLIPQP:
         t2 = time.perf_counter()
         if status != piqp.PIQP_SOLVED:
             raise PlanningError(getattr(status, "name", str(status)), sample)
-        z = np.asarray(solver.result.x)
+        z = np.asarray(solver.result.x).reshape(Nh, self._ns)
         states = np.empty((Nh + 1, 4))
         states[0] = x0
-        states[1:] = z[self._xc].reshape(Nh, 4)
-        w = z[self._wc].reshape(Nh, 2)
-        cops = centers + np.einsum("jab,jb->ja", axes, w)
-        forces = z[self._tc].reshape(Nh, nf) if nf else np.zeros((Nh, 0))
+        states[1:] = z[:, 2 + nf :]
+        cops = centers + np.einsum("jab,jb->ja", axes, np.ascontiguousarray(z[:, :2]))
+        forces = z[:, 2 : 2 + nf].copy()
         return LocalPlan(sample, states, cops, forces, int(solver.result.info.iter), (t2 - t1) * 1e3)
