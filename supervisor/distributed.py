@@ -30,6 +30,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 
 import msgpack
 import numpy as np
@@ -87,30 +88,51 @@ class PlanMessage:
         return len(msgpack.packb(self.to_body(), use_bin_type=True))
 
 
+@lru_cache(maxsize=256)
+def _shift_plan(h0: int, d: int, horizon: int, Ts: float) -> tuple[Array, int, Array, int]:
+    """How :func:`shifted` maps a prediction of ``h0`` stages made ``d`` samples ago onto ``horizon`` stages:
+    the state rows to take (``min(d + i, h0)``), the first extrapolated row, the extrapolation times (s,
+    column) of the rows from there on, and the number of COP rows the prediction covers (read-only)."""
+    rows = np.minimum(d + np.arange(horizon + 1), h0)
+    n_in = max(min(h0 - d + 1, horizon + 1), 0)  # rows the prediction covers (its stages d … h0)
+    times = ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None]
+    c_in = max(min(h0 - d, horizon), 0)
+    for arr in (rows, times):
+        arr.flags.writeable = False
+    return rows, n_in, times, c_in
+
+
 def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int,
             out: tuple[Array, Array] | None = None) -> tuple[Array, Array]:  # fmt: skip
     """A prediction made at sample k0 (states (H0 + 1, 4), COPs (H0, 2)) seen from sample k ≥ k0 over
     ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2), written into ``out`` if given;
     stages past its end are extrapolated at constant velocity, the COP keeping its last offset from the COM."""
-    h0, d = len(cops), k - k0
-    st, u = (np.empty((horizon + 1, 4)), np.empty((horizon, 2))) if out is None else out
-    n_in = max(min(h0 - d + 1, horizon + 1), 0)  # rows the prediction covers (its stages d … h0)
-    st[:n_in] = states[d : d + n_in]
+    h0 = len(cops)
+    rows, n_in, times, c_in = _shift_plan(h0, k - k0, horizon, Ts)
+    if out is None:
+        st, u = states[rows], np.empty((horizon, 2))
+    else:
+        st, u = out
+        np.take(states, rows, axis=0, out=st)
     if n_in <= horizon:  # beyond its end: constant velocity from its last state
-        last = states[h0]
-        st[n_in:] = last
-        st[n_in:, :2] += ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None] * last[2:]
-    c_in = max(min(h0 - d, horizon), 0)
+        st[n_in:, :2] += times * states[h0, 2:]
+    d = k - k0
     u[:c_in] = cops[d : d + c_in]
     if c_in < horizon:  # the COP keeps its last offset from the COM
         u[c_in:] = st[c_in:horizon, :2] + (cops[h0 - 1] - states[h0 - 1, :2])
     return st, u
 
 
+@lru_cache(maxsize=256)
+def _row_index(n_rows: int, d: int, horizon: int) -> Array:
+    idx = np.minimum(d + np.arange(horizon), n_rows - 1)
+    idx.flags.writeable = False
+    return idx
+
+
 def shifted_rows(rows: Array, k0: int, k: int, horizon: int) -> Array:
     """Per-stage rows (H0, …) made at sample k0 seen from sample k over ``horizon`` stages (last one held)."""
-    idx = np.minimum(k - k0 + np.arange(horizon), len(rows) - 1)
-    return rows[idx]
+    return rows[_row_index(len(rows), k - k0, horizon)]
 
 
 #: Index pairs of a symmetric 2 × 2 matrix's upper triangle [xx, xy, yy].
@@ -149,6 +171,8 @@ class DelayedAgentPlanner:
         self._nb_x = np.empty((len(bars), self.horizon + 1, 4))
         self._nb_u = np.empty((len(bars), self.horizon, 2))
         self._f_nb = np.empty((len(bars), self.horizon, 2))
+        self._zero_forces = np.zeros((len(bars), self.horizon, 2))
+        self._held_rows, self._held_made = self._zero_forces, None  # own forces of the last event, stacked
         #: Timing of the last event (wall ms): the whole local event, and PIQP's update and solve.
         self.event_ms = 0.0
         self.solve_ms = 0.0
@@ -175,8 +199,7 @@ class DelayedAgentPlanner:
             nb_x, nb_u, f_nb = self._nb_x, self._nb_u, self._f_nb
             for j, bar in enumerate(bars):
                 self._neighbour_nominal_into(j, bar, sample)
-            held = self._held_forces(sample)
-            f_own = held.sum(axis=0) - held  # the forces of the agent's other bars, per bar
+            f_own = self._other_own_forces(sample)  # the forces of the agent's other bars, per bar
             sign = self._signs
             sd = sign * (own_x[None, :-1] - nb_x[:, :-1])
             e, ed = sd[:, :, :2], sd[:, :, 2:]  # e_k = r_a − r_b per bar and stage, and its rate
@@ -187,6 +210,7 @@ class DelayedAgentPlanner:
             lam = (b - (e * df).sum(axis=2)) / (2.0 * ee)
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
+            self._held_rows, self._held_made = bar_forces, forces
             acc = bar_forces.sum(axis=0) / self.mass if self.bar_forces_in_plan else None
             # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h; H_t as upper triangles [xx, xy, yy].
             rho = self.agreement_weight
@@ -234,13 +258,17 @@ class DelayedAgentPlanner:
         total = others[0] if len(others) == 1 else np.sum(others, axis=0)
         self._f_nb[j] = shifted_rows(total, msg.sample, sample, self.horizon)
 
-    def _held_forces(self, sample: int) -> Array:
-        """The agent's own bar forces of its last event (bars, N_h, 2), shifted to ``sample`` (zero before)."""
-        if not self._bar_forces:
-            return np.zeros((len(self.bars), self.horizon, 2))
-        Nh, held = self.horizon, self._bar_forces
-        rows = np.stack([held[bar.edge] for bar in self.bars])
-        return rows[:, np.minimum(sample - self._forces_sample + np.arange(Nh), Nh - 1)]
+    def _other_own_forces(self, sample: int) -> Array:
+        """Per bar, the sum of the agent's other bars' forces on it (bars, N_h, 2): its own estimates of its
+        last event, shifted to ``sample`` (zero before the first, and with a single bar)."""
+        held = self._bar_forces
+        if not held or len(self.bars) == 1:
+            return self._zero_forces
+        if held is not self._held_made:  # (the stack of the dict this planner made, else restacked)
+            self._held_rows = np.stack([held[bar.edge] for bar in self.bars])
+            self._held_made = held
+        rows = self._held_rows[:, _row_index(self.horizon, sample - self._forces_sample, self.horizon)]
+        return rows.sum(axis=0) - rows
 
 
 def team_bars(model: InterconnectedLIP, starts: Array) -> list[tuple[Bar, ...]]:
