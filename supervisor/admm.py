@@ -97,22 +97,26 @@ class ADMMReport:
 
 
 class EdgeConsensus:
-    """Bar ``edge`` between agents a (its host) and b: consensus copies, duals and the closed-form update."""
+    """Bar ``edge`` between agents a (its host) and b: consensus copies, duals and the closed-form update.
+
+    Both ends' copies are held as one array, end a in row 0 and end b in row 1: ``z`` and ``y`` (2, N_h, 2) m,
+    ``eta`` (2, N_h) m/s²; ``zeta`` (N_h,) m/s² is shared."""
 
     def __init__(self, edge: int, a: int, b: int, start_a: Array, start_b: Array, length: float, horizon: int,
                  settings: ADMMSettings):  # fmt: skip
         self.edge, self.a, self.b, self.length = edge, a, b, float(length)
         self.settings = settings
         Nh = horizon
-        self.z = {a: np.tile(np.asarray(start_a, float), (Nh, 1)), b: np.tile(np.asarray(start_b, float), (Nh, 1))}
+        self._row = {a: 0, b: 1}
+        self.z = np.stack([np.tile(np.asarray(start_a, float), (Nh, 1)), np.tile(np.asarray(start_b, float), (Nh, 1))])
         self.zeta = np.zeros(Nh)
-        self.y = {a: np.zeros((Nh, 2)), b: np.zeros((Nh, 2))}
-        self.eta = {a: np.zeros(Nh), b: np.zeros(Nh)}
+        self.y = np.zeros((2, Nh, 2))
+        self.eta = np.zeros((2, Nh))
         self.sample = 0
         self.directions = self._directions()
 
     def _directions(self) -> Array:
-        d = self.z[self.a] - self.z[self.b]
+        d = self.z[0] - self.z[1]
         return d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def start_event(self, sample: int) -> None:
@@ -124,41 +128,43 @@ class EdgeConsensus:
             idx = o + np.arange(Nh)
             last = np.minimum(idx, Nh - 1)
             beyond = np.maximum(idx - (Nh - 1), 0)[:, None]
-            for v in (self.a, self.b):
-                z = self.z[v]
-                step = z[-1] - z[-2] if Nh > 1 else np.zeros(2)
-                self.z[v] = z[last] + beyond * step
-                self.y[v] = self.y[v][last]
-                self.eta[v] = self.eta[v][last]
+            z = self.z
+            step = z[:, -1] - z[:, -2] if Nh > 1 else np.zeros((2, 2))
+            self.z = z[:, last] + beyond * step[:, None, :]
+            self.y = self.y[:, last]
+            self.eta = self.eta[:, last]
             self.zeta = self.zeta[last]
             self.sample = sample
         self.directions = self._directions()
 
     def target(self, receiver: int, iteration: int) -> EdgeTarget:
-        return EdgeTarget(self.edge, receiver, self.sample, iteration, self.z[receiver] - self.y[receiver],
-                          self.zeta - self.eta[receiver], self.directions)  # fmt: skip
+        v = self._row[receiver]
+        return EdgeTarget(self.edge, receiver, self.sample, iteration, self.z[v] - self.y[v],
+                          self.zeta - self.eta[v], self.directions)  # fmt: skip
 
     def update(self, iterates: dict[int, NodeIterate]) -> tuple[float, float, float, float]:
         """z-, ζ- and dual update from both ends' iterates; returns the squared primal (m², (m/s²)²) and
         dual (squared, scaled by ρ) residual contributions."""
-        s, n_hat, a, b = self.settings, self.directions, self.a, self.b
-        r = {v: np.asarray(iterates[v].positions, float) for v in (a, b)}
-        tau = {v: np.asarray(iterates[v].force, float) for v in (a, b)}
-        q_a, q_b = r[a] + self.y[a], r[b] + self.y[b]
-        delta = np.einsum("ti,ti->t", n_hat, q_a - q_b) - self.length
-        z_old, zeta_old = {v: self.z[v] for v in (a, b)}, self.zeta
-        self.z = {a: q_a - 0.5 * delta[:, None] * n_hat, b: q_b + 0.5 * delta[:, None] * n_hat}
-        self.zeta = 0.5 * ((tau[a] + self.eta[a]) + (tau[b] + self.eta[b]))
-        primal_m = primal_f = dual_m = 0.0
-        for v in (a, b):
-            res = r[v] - self.z[v]
-            self.y[v] = self.y[v] + res
-            res_f = tau[v] - self.zeta
-            self.eta[v] = self.eta[v] + res_f
-            primal_m += float(np.sum(res * res))
-            primal_f += float(np.sum(res_f * res_f))
-            dual_m += float(np.sum((self.z[v] - z_old[v]) ** 2)) * s.rho_position**2
-        dual_f = 2.0 * float(np.sum((self.zeta - zeta_old) ** 2)) * s.rho_force**2
+        s, n_hat = self.settings, self.directions
+        r = np.stack([np.asarray(iterates[self.a].positions, float), np.asarray(iterates[self.b].positions, float)])
+        tau = np.stack([np.asarray(iterates[self.a].force, float), np.asarray(iterates[self.b].force, float)])
+        q = r + self.y
+        delta = np.einsum("ti,ti->t", n_hat, q[0] - q[1]) - self.length
+        half = 0.5 * delta[:, None] * n_hat
+        z_old, zeta_old = self.z, self.zeta
+        self.z = z = np.stack([q[0] - half, q[1] + half])
+        te = tau + self.eta
+        self.zeta = zeta = 0.5 * (te[0] + te[1])
+        res = r - z
+        self.y = self.y + res
+        res_f = tau - zeta
+        self.eta = self.eta + res_f
+        p_m, p_f = (res * res).sum(axis=(1, 2)), (res_f * res_f).sum(axis=1)
+        d_m = ((z - z_old) ** 2).sum(axis=(1, 2))
+        primal_m = float(p_m[0]) + float(p_m[1])
+        primal_f = float(p_f[0]) + float(p_f[1])
+        dual_m = float(d_m[0]) * s.rho_position**2 + float(d_m[1]) * s.rho_position**2
+        dual_f = 2.0 * float(np.sum((zeta - zeta_old) ** 2)) * s.rho_force**2
         return primal_m, primal_f, dual_m, dual_f
 
 
