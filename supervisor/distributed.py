@@ -139,6 +139,11 @@ def shifted_rows(rows: Array, k0: int, k: int, horizon: int) -> Array:
 _UPPER_I, _UPPER_J = np.array([0, 0, 1]), np.array([0, 1, 1])
 
 
+def _over_bars(per_bar: Array) -> Array:
+    """Sum over the leading (bar) axis; a single bar's row as it is (the same values, one call less)."""
+    return per_bar[0] if len(per_bar) == 1 else per_bar.sum(axis=0)
+
+
 class DelayedAgentPlanner:
     """Agent ``agent``'s planner of the one-step-delay protocol (no I/O: messages in, a message out)."""
 
@@ -197,8 +202,9 @@ class DelayedAgentPlanner:
         forces: dict[int, Array] = {}
         if bars:  # every incident bar at once: arrays (bars, stages, …)
             nb_x, nb_u, f_nb = self._nb_x, self._nb_u, self._f_nb
+            nb_forces = False  # whether any neighbour reported forces of its other bars
             for j, bar in enumerate(bars):
-                self._neighbour_nominal_into(j, bar, sample)
+                nb_forces |= self._neighbour_nominal_into(j, bar, sample)
             f_own = self._other_own_forces(sample)  # the forces of the agent's other bars, per bar
             sign = self._signs
             sd = sign * (own_x[None, :-1] - nb_x[:, :-1])
@@ -206,20 +212,22 @@ class DelayedAgentPlanner:
             du = sign * (own_u[None] - nb_u)
             ee = (e * e).sum(axis=2)
             b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
-            df = sign * (f_own - f_nb)  # F_a^other − F_b^other
-            lam = (b - (e * df).sum(axis=2)) / (2.0 * ee)
+            if nb_forces or f_own is not self._zero_forces:
+                df = sign * (f_own - f_nb)  # F_a^other − F_b^other
+                b = b - (e * df).sum(axis=2)
+            lam = b / (2.0 * ee)
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
             self._held_rows, self._held_made = bar_forces, forces
-            acc = bar_forces.sum(axis=0) / self.mass if self.bar_forces_in_plan else None
+            acc = _over_bars(bar_forces) / self.mass if self.bar_forces_in_plan else None
             # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h; H_t as upper triangles [xx, xy, yy].
             rho = self.agreement_weight
             if rho > 0:
                 p = nb_x[:, 1:, :2]
                 d = own_x[None, 1:, :2] - p
                 n_hat = d / np.sqrt((d * d).sum(axis=2, keepdims=True))
-                H = (2.0 * rho) * (n_hat[:, :, _UPPER_I] * n_hat[:, :, _UPPER_J]).sum(axis=0)
-                gl = -2.0 * rho * (((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat).sum(axis=0)
+                H = (2.0 * rho) * _over_bars(n_hat[:, :, _UPPER_I] * n_hat[:, :, _UPPER_J])
+                gl = -2.0 * rho * _over_bars(((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat)
         plan = self.qp.solve(sample, x_own, known_acc=acc, pos_hess=H, pos_lin=gl)
         self.last_plan = plan
         self._bar_forces, self._forces_sample = forces, sample
@@ -239,24 +247,26 @@ class DelayedAgentPlanner:
         states[0] = x_own
         return states, cops
 
-    def _neighbour_nominal_into(self, j: int, bar: Bar, sample: int) -> None:
+    def _neighbour_nominal_into(self, j: int, bar: Bar, sample: int) -> bool:
         """Bar j's neighbour's shifted prediction and the sum of its other bars' forces on it, written into
-        row j of the event buffers (``_nb_x``, ``_nb_u``, ``_f_nb``)."""
+        row j of the event buffers (``_nb_x``, ``_nb_u``, ``_f_nb``); False if that sum is zero by construction
+        (no message, or a neighbour without other bars)."""
         msg = self.heard.get(bar.neighbour)
         if msg is None:
             start = self._neighbour_starts[bar.neighbour]
             self._nb_x[j, :, :2], self._nb_x[j, :, 2:] = start, 0.0
             self._nb_u[j] = start
             self._f_nb[j] = 0.0
-            return
+            return False
         shifted(msg.states, msg.cops, msg.sample, sample, self.sample_time, self.horizon,
                 out=(self._nb_x[j], self._nb_u[j]))  # fmt: skip
         others = [np.asarray(f, float) for k, f in msg.bar_forces.items() if k != bar.edge]
         if not others:
             self._f_nb[j] = 0.0
-            return
+            return False
         total = others[0] if len(others) == 1 else np.sum(others, axis=0)
         self._f_nb[j] = shifted_rows(total, msg.sample, sample, self.horizon)
+        return True
 
     def _other_own_forces(self, sample: int) -> Array:
         """Per bar, the sum of the agent's other bars' forces on it (bars, N_h, 2): its own estimates of its
