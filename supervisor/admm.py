@@ -258,7 +258,7 @@ class ADMMTeam:
         appends the event's residuals to :attr:`reports`. ``u_prev`` is unused."""
         n = self.model.n_agents
         x = np.asarray(x, float)
-        own = [np.concatenate([x[2 * i : 2 * i + 2], x[2 * n + 2 * i : 2 * n + 2 * i + 2]]) for i in range(n)]
+        own = np.concatenate([x[: 2 * n].reshape(n, 2), x[2 * n :].reshape(n, 2)], axis=1)  # (N, 4) [r, ṙ]
         self.sent = []
         report = ADMMReport(sample)
         for node in self.nodes:

@@ -348,7 +348,7 @@ class DelayedTeam:
             for m in due:
                 agent.receive(m)
         self.sent = []
-        own = [np.concatenate([x[2 * i : 2 * i + 2], x[2 * n + 2 * i : 2 * n + 2 * i + 2]]) for i in range(n)]
+        own = np.concatenate([x[: 2 * n].reshape(n, 2), x[2 * n :].reshape(n, 2)], axis=1)  # (N, 4) [r, ṙ]
         for i, agent in enumerate(self.agents):
             try:
                 _, msg = agent.plan(sample, own[i])
@@ -365,7 +365,7 @@ class DelayedTeam:
                          self.agent_solve_ms, self.agent_event_ms)  # fmt: skip
 
 
-def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], own: list[Array],
+def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], own: Array | list[Array],
               solve_ms: Array, event_ms: Array) -> Plan:  # fmt: skip
     """The agents' own plans, shifted to ``sample``, as one team :class:`Plan` (network layout); an agent
     without a plan stands under its COM. Times: the slowest agent's (the agents plan in parallel)."""
@@ -376,6 +376,8 @@ def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], ow
         if p is None:
             st = np.tile(np.concatenate([own[i][:2], np.zeros(2)]), (Nh + 1, 1))
             u = np.tile(own[i][:2], (Nh, 1))
+        elif p.sample == sample and len(p.cops) == Nh:  # planned at this sample: nothing to shift
+            st, u = p.states, p.cops
         else:
             st, u = shifted(p.states, p.cops, p.sample, sample, Ts, Nh)
         states[:, 2 * i : 2 * i + 2], states[:, 2 * n + 2 * i : 2 * n + 2 * i + 2] = st[:, :2], st[:, 2:]
