@@ -69,6 +69,39 @@ def test_local_qp_prediction_is_the_lip_flow_with_the_known_and_variable_forces(
         np.testing.assert_allclose(plan.states[j + 1], x, atol=1e-9)
 
 
+def test_an_updated_local_qp_plans_what_a_fresh_one_plans() -> None:
+    """The local QP is set up once, refilled in place and keeps its setup's scaling on updates: along a walk of
+    events with changing forces, costs and support shapes its plans equal a freshly set-up QP's to PIQP's
+    tolerance (eps_abs 1e-8)."""
+    gait = walk(domains=8)
+    kept = LocalLIPQP(gait, n_force=2)
+    rng = np.random.default_rng(3)
+    Nh = kept.horizon
+    for k in range(0, 20):
+        x0 = np.array([0.0125 * k, 0.0, 0.1, 0.0]) + rng.normal(scale=0.005, size=4)
+        n_hat = rng.normal(size=(Nh, 2))
+        n_hat /= np.linalg.norm(n_hat, axis=1, keepdims=True)
+        inputs = {"known_acc": rng.normal(scale=0.3, size=(Nh, 2)), "force_dirs": rng.normal(size=(Nh, 2, 2)),
+                  "pos_hess": 200.0 * np.stack([n_hat[:, 0] ** 2, n_hat[:, 0] * n_hat[:, 1], n_hat[:, 1] ** 2], 1),
+                  "pos_lin": rng.normal(scale=5.0, size=(Nh, 2)), "force_weight": float(rng.choice([1.0, 2.0])),
+                  "force_lin": rng.normal(scale=0.2, size=(Nh, 2))}  # fmt: skip
+        a, b = kept.solve(k, x0, **inputs), LocalLIPQP(gait, n_force=2).solve(k, x0, **inputs)
+        np.testing.assert_allclose(a.states, b.states, atol=1e-7)
+        np.testing.assert_allclose(a.forces, b.forces, atol=1e-6)
+
+
+def test_shifted_writes_into_given_buffers_what_it_returns() -> None:
+    rng = np.random.default_rng(4)
+    states, cops = rng.normal(size=(9, 4)), rng.normal(size=(8, 2))
+    for d in range(0, 12):
+        st, u = shifted(states, cops, 3, 3 + d, 0.08, 8)
+        out = (np.full((9, 4), np.nan), np.full((8, 2), np.nan))
+        shifted(states, cops, 3, 3 + d, 0.08, 8, out=out)
+        np.testing.assert_array_equal(out[0], st)
+        np.testing.assert_array_equal(out[1], u)
+        assert np.array_equal(st[: max(9 - d, 0)], states[d:])  # the rows the prediction covers, as they were
+
+
 def test_shifted_prediction_extrapolates_at_constant_velocity() -> None:
     states = np.zeros((9, 4))
     states[:, 0] = np.arange(9) * 0.01
