@@ -285,7 +285,8 @@ class LocalLIPQP:
             solver = piqp.SparseSolver()
             solver.settings.verbose = False
             # Keep the setup's Ruiz scaling on every update: recomputing it is most of an update's cost
-            # (≈ 15 of 20 µs with P), and plans move by ≤ 2e-9 m (PIQP's tolerance 1e-8; docs/BENCHMARKS.md).
+            # (≈ 15 of 20 µs with P); each solve stays within PIQP's tolerance (1e-8; whole walks moved
+            # ≤ 2e-9 m, docs/BENCHMARKS.md "Distributed planners").
             solver.settings.preconditioner_reuse_on_update = True
             solver.setup(self._P, self._c, self._Aeq, self._beq, self._G, self._h_l, self._h_u, self._x_l, self._x_u)
             self._solver = solver
