@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Distributed planning with a one-step communication delay (``deployment: distributed``).
 
-Every agent solves, at every event (domain start), its own QP (:class:`~coloco.supervisor.local_qp.LocalLIPQP`:
+Every agent solves, at every event (every sample by default in the reduced-order world, once per domain in
+the full-order one: ``mpc.distributed_event_samples``), its own QP (:class:`~coloco.supervisor.local_qp.LocalLIPQP`:
 its LIP, its support polygons and friction, the MPC's horizon and weights) and then sends its predicted
 trajectory to its neighbours on the team graph; it plans with the trajectories its neighbours sent at
 the previous event (Jacobi iteration across events, one event of delay). Two things couple the agents:
