@@ -31,6 +31,13 @@ sections:
     claim: >-
       None (the paper plans centrally). Issue 14 asks that N = 2, 3, 4 straight walks and a triangle carrying a
       frame reach their targets with the one-step-delay protocol, each whole-body agent planning its own COPs.
+  - id: full-n8
+    title: Eight agents in a chain, full order (beyond the paper; issue 15)
+    command: coloco sweep deploy/studies/full-n8.yaml --jobs 2 --out studies/full-n8
+    out: studies/full-n8
+    claim: >-
+      None (the paper's largest team is N = 4). Issue 15 asks that a chain of eight 22-DOF agents walk 50 domains
+      and arrive, with its cost per tick.
   - id: payload
     title: Unknown torso payload, full order (Sec. 6.1.1)
     command: coloco study deploy/studies/payload.yaml --jobs 2
