@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Distributed planning with a one-step communication delay (``deployment: distributed``).
 
-Every agent solves, at every event (domain start), its own QP (:class:`~coloco.supervisor.local_qp.LocalLIPQP`:
+Every agent solves, at every event (every sample by default in the reduced-order world, once per domain in
+the full-order one: ``mpc.distributed_event_samples``), its own QP (:class:`~coloco.supervisor.local_qp.LocalLIPQP`:
 its LIP, its support polygons and friction, the MPC's horizon and weights) and then sends its predicted
 trajectory to its neighbours on the team graph; it plans with the trajectories its neighbours sent at
 the previous event (Jacobi iteration across events, one event of delay). Two things couple the agents:
@@ -30,6 +31,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 
 import msgpack
 import numpy as np
@@ -87,29 +89,60 @@ class PlanMessage:
         return len(msgpack.packb(self.to_body(), use_bin_type=True))
 
 
-def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int) -> tuple[Array, Array]:
-    """A prediction made at sample k0 (states (H0 + 1, 4), COPs (H0, 2)) seen from sample k ≥ k0 over
-    ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2); stages past its end are extrapolated
-    at constant velocity, the COP keeping its last offset from the COM."""
-    h0, d = len(cops), k - k0
-    out = np.empty((horizon + 1, 4))
+@lru_cache(maxsize=256)
+def _shift_plan(h0: int, d: int, horizon: int, Ts: float) -> tuple[Array, int, Array, int]:
+    """How :func:`shifted` maps a prediction of ``h0`` stages made ``d`` samples ago onto ``horizon`` stages:
+    the state rows to take (``min(d + i, h0)``), the first extrapolated row, the extrapolation times (s,
+    column) of the rows from there on, and the number of COP rows the prediction covers (read-only)."""
+    rows = np.minimum(d + np.arange(horizon + 1), h0)
     n_in = max(min(h0 - d + 1, horizon + 1), 0)  # rows the prediction covers (its stages d … h0)
-    out[:n_in] = states[d : d + n_in]
-    if n_in <= horizon:  # beyond its end: constant velocity from its last state
-        out[n_in:] = states[h0]
-        out[n_in:, :2] += ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None] * states[h0, 2:]
-    u = np.empty((horizon, 2))
+    times = ((np.arange(horizon + 1 - n_in) + (d + n_in - h0)) * Ts)[:, None]
     c_in = max(min(h0 - d, horizon), 0)
+    for arr in (rows, times):
+        arr.flags.writeable = False
+    return rows, n_in, times, c_in
+
+
+def shifted(states: Array, cops: Array, k0: int, k: int, Ts: float, horizon: int,
+            out: tuple[Array, Array] | None = None) -> tuple[Array, Array]:  # fmt: skip
+    """A prediction made at sample k0 (states (H0 + 1, 4), COPs (H0, 2)) seen from sample k ≥ k0 over
+    ``horizon`` stages: states (horizon + 1, 4) and COPs (horizon, 2), written into ``out`` if given;
+    stages past its end are extrapolated at constant velocity, the COP keeping its last offset from the COM."""
+    h0 = len(cops)
+    rows, n_in, times, c_in = _shift_plan(h0, k - k0, horizon, Ts)
+    if out is None:
+        st, u = states[rows], np.empty((horizon, 2))
+    else:
+        st, u = out
+        np.take(states, rows, axis=0, out=st)
+    if n_in <= horizon:  # beyond its end: constant velocity from its last state
+        st[n_in:, :2] += times * states[h0, 2:]
+    d = k - k0
     u[:c_in] = cops[d : d + c_in]
     if c_in < horizon:  # the COP keeps its last offset from the COM
-        u[c_in:] = out[c_in:horizon, :2] + (cops[h0 - 1] - states[h0 - 1, :2])
-    return out, u
+        u[c_in:] = st[c_in:horizon, :2] + (cops[h0 - 1] - states[h0 - 1, :2])
+    return st, u
+
+
+@lru_cache(maxsize=256)
+def _row_index(n_rows: int, d: int, horizon: int) -> Array:
+    idx = np.minimum(d + np.arange(horizon), n_rows - 1)
+    idx.flags.writeable = False
+    return idx
 
 
 def shifted_rows(rows: Array, k0: int, k: int, horizon: int) -> Array:
     """Per-stage rows (H0, …) made at sample k0 seen from sample k over ``horizon`` stages (last one held)."""
-    idx = np.minimum(k - k0 + np.arange(horizon), len(rows) - 1)
-    return rows[idx]
+    return rows[_row_index(len(rows), k - k0, horizon)]
+
+
+#: Index pairs of a symmetric 2 × 2 matrix's upper triangle [xx, xy, yy].
+_UPPER_I, _UPPER_J = np.array([0, 0, 1]), np.array([0, 1, 1])
+
+
+def _over_bars(per_bar: Array) -> Array:
+    """Sum over the leading (bar) axis; a single bar's row as it is (the same values, one call less)."""
+    return per_bar[0] if len(per_bar) == 1 else per_bar.sum(axis=0)
 
 
 class DelayedAgentPlanner:
@@ -140,6 +173,12 @@ class DelayedAgentPlanner:
         self.last_plan: LocalPlan | None = None
         self._bar_forces: dict[int, Array] = {}
         self._forces_sample = 0
+        # Per-event buffers: the neighbours' shifted predictions and their other bars' forces, per bar.
+        self._nb_x = np.empty((len(bars), self.horizon + 1, 4))
+        self._nb_u = np.empty((len(bars), self.horizon, 2))
+        self._f_nb = np.empty((len(bars), self.horizon, 2))
+        self._zero_forces = np.zeros((len(bars), self.horizon, 2))
+        self._held_rows, self._held_made = self._zero_forces, None  # own forces of the last event, stacked
         #: Timing of the last event (wall ms): the whole local event, and PIQP's update and solve.
         self.event_ms = 0.0
         self.solve_ms = 0.0
@@ -157,37 +196,39 @@ class DelayedAgentPlanner:
         message, and the agent keeps executing its previous plan).
         """
         t0 = time.perf_counter()  # (no CPU clock here: process_time costs 4–60 µs a call on a loaded VM)
-        Nh, bars = self.horizon, self.bars
+        bars = self.bars
         x_own = np.asarray(x_own, float)
         own_x, own_u = self._own_nominal(sample, x_own)
         acc = H = gl = None
         forces: dict[int, Array] = {}
         if bars:  # every incident bar at once: arrays (bars, stages, …)
-            nominal = [self._neighbour_nominal(bar.neighbour, sample) for bar in bars]
-            nb_x = np.stack([n[0] for n in nominal])
-            nb_u = np.stack([n[1] for n in nominal])
-            held = np.stack([self._held_force(bar.edge, sample) for bar in bars])
-            f_own = held.sum(axis=0) - held  # the forces of the agent's other bars, per bar
-            f_nb = np.stack([_other_forces(n[2], bar.edge, Nh) for n, bar in zip(nominal, bars, strict=True)])
+            nb_x, nb_u, f_nb = self._nb_x, self._nb_u, self._f_nb
+            nb_forces = False  # whether any neighbour reported forces of its other bars
+            for j, bar in enumerate(bars):
+                nb_forces |= self._neighbour_nominal_into(j, bar, sample)
+            f_own = self._other_own_forces(sample)  # the forces of the agent's other bars, per bar
             sign = self._signs
-            e = sign * (own_x[None, :-1, :2] - nb_x[:, :-1, :2])  # e_k = r_a − r_b per bar and stage
-            ed = sign * (own_x[None, :-1, 2:] - nb_x[:, :-1, 2:])
+            sd = sign * (own_x[None, :-1] - nb_x[:, :-1])
+            e, ed = sd[:, :, :2], sd[:, :, 2:]  # e_k = r_a − r_b per bar and stage, and its rate
             du = sign * (own_u[None] - nb_u)
             ee = (e * e).sum(axis=2)
             b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
-            df = sign * (f_own - f_nb)  # F_a^other − F_b^other
-            lam = (b - (e * df).sum(axis=2)) / (2.0 * ee)
+            if nb_forces or f_own is not self._zero_forces:
+                df = sign * (f_own - f_nb)  # F_a^other − F_b^other
+                b = b - (e * df).sum(axis=2)
+            lam = b / (2.0 * ee)
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
-            acc = bar_forces.sum(axis=0) / self.mass if self.bar_forces_in_plan else None
-            # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h.
+            self._held_rows, self._held_made = bar_forces, forces
+            acc = _over_bars(bar_forces) / self.mass if self.bar_forces_in_plan else None
+            # Agreement: ρ Σ_t (n̂ᵀ(r_t − p_t) − L)², t = 1 … N_h; H_t as upper triangles [xx, xy, yy].
             rho = self.agreement_weight
             if rho > 0:
                 p = nb_x[:, 1:, :2]
                 d = own_x[None, 1:, :2] - p
                 n_hat = d / np.sqrt((d * d).sum(axis=2, keepdims=True))
-                H = 2.0 * rho * np.einsum("bti,btj->tij", n_hat, n_hat)
-                gl = -2.0 * rho * (((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat).sum(axis=0)
+                H = (2.0 * rho) * _over_bars(n_hat[:, :, _UPPER_I] * n_hat[:, :, _UPPER_J])
+                gl = -2.0 * rho * _over_bars(((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat)
         plan = self.qp.solve(sample, x_own, known_acc=acc, pos_hess=H, pos_lin=gl)
         self.last_plan = plan
         self._bar_forces, self._forces_sample = forces, sample
@@ -207,31 +248,38 @@ class DelayedAgentPlanner:
         states[0] = x_own
         return states, cops
 
-    def _neighbour_nominal(self, j: int, sample: int) -> tuple[Array, Array, dict[int, Array]]:
-        Nh, Ts = self.horizon, self.sample_time
-        msg = self.heard.get(j)
+    def _neighbour_nominal_into(self, j: int, bar: Bar, sample: int) -> bool:
+        """Bar j's neighbour's shifted prediction and the sum of its other bars' forces on it, written into
+        row j of the event buffers (``_nb_x``, ``_nb_u``, ``_f_nb``); False if that sum is zero by construction
+        (no message, or a neighbour without other bars)."""
+        msg = self.heard.get(bar.neighbour)
         if msg is None:
-            start = self._neighbour_starts[j]
-            states = np.tile(np.concatenate([start, np.zeros(2)]), (Nh + 1, 1))
-            return states, np.tile(start, (Nh, 1)), {}
-        states, cops = shifted(msg.states, msg.cops, msg.sample, sample, Ts, Nh)
-        forces = {k: shifted_rows(np.asarray(f, float), msg.sample, sample, Nh) for k, f in msg.bar_forces.items()}
-        return states, cops, forces
+            start = self._neighbour_starts[bar.neighbour]
+            self._nb_x[j, :, :2], self._nb_x[j, :, 2:] = start, 0.0
+            self._nb_u[j] = start
+            self._f_nb[j] = 0.0
+            return False
+        shifted(msg.states, msg.cops, msg.sample, sample, self.sample_time, self.horizon,
+                out=(self._nb_x[j], self._nb_u[j]))  # fmt: skip
+        others = [np.asarray(f, float) for k, f in msg.bar_forces.items() if k != bar.edge]
+        if not others:
+            self._f_nb[j] = 0.0
+            return False
+        total = others[0] if len(others) == 1 else np.sum(others, axis=0)
+        self._f_nb[j] = shifted_rows(total, msg.sample, sample, self.horizon)
+        return True
 
-    def _held_force(self, edge: int, sample: int) -> Array:
-        f = self._bar_forces.get(edge)
-        if f is None:
-            return np.zeros((self.horizon, 2))
-        return shifted_rows(f, self._forces_sample, sample, self.horizon)
-
-
-def _other_forces(forces: Mapping[int, Array], edge: int, horizon: int) -> Array:
-    """The sum (horizon, 2) of a neighbour's bar forces on itself over its bars other than ``edge``."""
-    total = np.zeros((horizon, 2))
-    for k, f in forces.items():
-        if k != edge:
-            total += f
-    return total
+    def _other_own_forces(self, sample: int) -> Array:
+        """Per bar, the sum of the agent's other bars' forces on it (bars, N_h, 2): its own estimates of its
+        last event, shifted to ``sample`` (zero before the first, and with a single bar)."""
+        held = self._bar_forces
+        if not held or len(self.bars) == 1:
+            return self._zero_forces
+        if held is not self._held_made:  # (the stack of the dict this planner made, else restacked)
+            self._held_rows = np.stack([held[bar.edge] for bar in self.bars])
+            self._held_made = held
+        rows = self._held_rows[:, _row_index(self.horizon, sample - self._forces_sample, self.horizon)]
+        return rows.sum(axis=0) - rows
 
 
 def team_bars(model: InterconnectedLIP, starts: Array) -> list[tuple[Bar, ...]]:
@@ -301,7 +349,7 @@ class DelayedTeam:
             for m in due:
                 agent.receive(m)
         self.sent = []
-        own = [np.concatenate([x[2 * i : 2 * i + 2], x[2 * n + 2 * i : 2 * n + 2 * i + 2]]) for i in range(n)]
+        own = np.concatenate([x[: 2 * n].reshape(n, 2), x[2 * n :].reshape(n, 2)], axis=1)  # (N, 4) [r, ṙ]
         for i, agent in enumerate(self.agents):
             try:
                 _, msg = agent.plan(sample, own[i])
@@ -318,7 +366,7 @@ class DelayedTeam:
                          self.agent_solve_ms, self.agent_event_ms)  # fmt: skip
 
 
-def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], own: list[Array],
+def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], own: Array | list[Array],
               solve_ms: Array, event_ms: Array) -> Plan:  # fmt: skip
     """The agents' own plans, shifted to ``sample``, as one team :class:`Plan` (network layout); an agent
     without a plan stands under its COM. Times: the slowest agent's (the agents plan in parallel)."""
@@ -329,6 +377,8 @@ def team_plan(sample: int, Ts: float, Nh: int, plans: list[LocalPlan | None], ow
         if p is None:
             st = np.tile(np.concatenate([own[i][:2], np.zeros(2)]), (Nh + 1, 1))
             u = np.tile(own[i][:2], (Nh, 1))
+        elif p.sample == sample and len(p.cops) == Nh:  # planned at this sample: nothing to shift
+            st, u = p.states, p.cops
         else:
             st, u = shifted(p.states, p.cops, p.sample, sample, Ts, Nh)
         states[:, 2 * i : 2 * i + 2], states[:, 2 * n + 2 * i : 2 * n + 2 * i + 2] = st[:, :2], st[:, 2:]
