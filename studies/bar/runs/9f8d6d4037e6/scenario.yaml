@@ -17,7 +17,6 @@ step:
 - 0.0
 domains: 50
 bars:
-  mass_kg: 1.5
-mpc:
-  link_hold: 5.0
+  mass_kg: 3.0
+controller: individual
 seed: 0

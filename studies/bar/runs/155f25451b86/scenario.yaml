@@ -17,6 +17,7 @@ step:
 - 0.0
 domains: 50
 bars:
-  mass_kg: 2.0
-controller: individual
+  mass_kg: 5.5
+mpc:
+  link_hold: 5.0
 seed: 0

@@ -17,7 +17,7 @@ step:
 - 0.0
 domains: 50
 bars:
-  mass_kg: 2.5
+  mass_kg: 4.5
 mpc:
   link_hold: 5.0
 seed: 0
