@@ -14,6 +14,7 @@ and are refused as role keys.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Iterable
 
@@ -61,6 +62,13 @@ def _check_chunks(text: str, what: str, wildcards: bool) -> list[str]:
 def matches(expr: str, key: str) -> bool:
     """True if key expression ``expr`` matches concrete key ``key`` (both assumed valid)."""
     return _match(expr.split("/"), key.split("/"))
+
+
+@functools.lru_cache(maxsize=4096)
+def covers_any(expr: str, keys: tuple[str, ...]) -> bool:
+    """True if key expression ``expr`` (a receiver's subscription) matches any of the concrete ``keys`` (cached:
+    roles ask it for every receiver expression at every tick's promises)."""
+    return any(matches(expr, k) for k in keys)
 
 
 def _match(pattern: list[str], chunks: list[str]) -> bool:

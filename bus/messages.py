@@ -83,15 +83,10 @@ class Message:
 
     def to_body(self) -> dict[str, Any]:
         """The msgpack-native body (arrays become nested lists)."""
-        body: dict[str, Any] = {}
-        for f in _fields(type(self))[0]:
-            value = getattr(self, f.name)
-            body[f.name] = np.asarray(value, float).tolist() if "shape" in f.metadata else value
-        return body
+        return self.checked_body()[0]
 
     def checked_body(self) -> tuple[dict[str, Any], str | None]:
-        """:meth:`to_body` and the first float or array field holding NaN or ±Inf (None if none), in one pass:
-        a flat array's finiteness is read off its list (cheaper than a numpy reduction for short arrays)."""
+        """:meth:`to_body` and the first float or array field holding NaN or ±Inf (None if none), in one pass."""
         body: dict[str, Any] = {}
         bad: str | None = None
         for f, is_array, is_float in _kinds(type(self)):
@@ -99,7 +94,7 @@ class Message:
             if is_array:
                 arr = np.asarray(value, float)
                 listed = body[f.name] = arr.tolist()
-                if bad is None and not (all(map(math.isfinite, listed)) if arr.ndim == 1 else np.isfinite(arr).all()):
+                if bad is None and not _finite(listed, arr):
                     bad = f.name
             else:
                 body[f.name] = value

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from coloco.bus.keyexpr import matches
+from coloco.bus.keyexpr import covers_any
 from coloco.bus.protocol import STATUS_WORLD, TRUTH_WORLD, AgentState, CopCommand, WorldTruth, sent_by_agent, state_key
 from coloco.bus.role import NEVER, Delivery, Publish
 from coloco.models.lip import CoincidentNeighboursError
@@ -34,7 +34,7 @@ class LIPWorldRole(WorldRole):
         self.n = world.n_robots
         self.total_ticks = total_ticks
         self.record = ReducedRecord(dt=world.lip.dt, states=[world.x.copy()]) if keep_record else None
-        self._sends_on: dict[str, bool] = {}
+        self._keys = (*(state_key(i + 1) for i in range(self.n)), TRUTH_WORLD, STATUS_WORLD)  # what it sends on
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         w = self.world
@@ -66,11 +66,7 @@ class LIPWorldRole(WorldRole):
     def next_send_tick(self, key: str, tick: int) -> int:
         """Every tick on the agents' states, ``truth/world`` and ``status/world``; never on anything else (so an
         agent whose command waits only on plans need not wait for the world's grants to promise it)."""
-        sends = self._sends_on.get(key)
-        if sends is None:
-            keys = [state_key(i + 1) for i in range(self.n)] + [TRUTH_WORLD, STATUS_WORLD]
-            sends = self._sends_on[key] = any(matches(key, k) for k in keys)
-        return tick + 1 if sends else NEVER
+        return tick + 1 if covers_any(key, self._keys) else NEVER
 
     def _finish(self, outcome: str) -> list[Publish]:
         if self.record is not None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from coloco.bus.keyexpr import matches
+from coloco.bus.keyexpr import covers_any
 from coloco.bus.protocol import PLAN_SUPERVISOR, ComState, event_key, sent_by_agent
 from coloco.bus.role import NEVER, Delivery, Publish, Role
 from coloco.supervisor.event_planner import EventPlanner
@@ -21,7 +21,7 @@ class SupervisorRole(Role):
         self.n_agents = n_agents
         self.events = events
         self._subscriptions = list(subscriptions)
-        self._sends_on: dict[str, bool] = {}  # receiver expression → covers the plan or event key
+        self._keys = (PLAN_SUPERVISOR, event_key(name))
 
     def subscriptions(self) -> Sequence[str]:
         return self._subscriptions
@@ -43,10 +43,7 @@ class SupervisorRole(Role):
     def next_send_tick(self, key: str, tick: int) -> int:
         """It publishes its plan and event only at its planning events, and nothing else (so the world, which
         subscribes to commands only, never waits for it)."""
-        sends = self._sends_on.get(key)
-        if sends is None:
-            sends = self._sends_on[key] = any(matches(key, k) for k in (PLAN_SUPERVISOR, event_key(self.name)))
-        if not sends:
+        if not covers_any(key, self._keys):
             return NEVER
         nxt = self.events.next_event_tick(tick)
         return NEVER if nxt is None else nxt
