@@ -6,11 +6,11 @@ agents:
 - start:
   - 0.0
   - 0.0
-  payload_kg: 22.5
+  payload_kg: 30.5
 - start:
   - 0.0
   - 1.0
-  payload_kg: 22.5
+  payload_kg: 30.5
 step:
 - 0.05
 - 0.0

@@ -6,11 +6,11 @@ agents:
 - start:
   - 0.0
   - 0.0
-  payload_kg: 23.0
+  payload_kg: 31.0
 - start:
   - 0.0
   - 1.0
-  payload_kg: 23.0
+  payload_kg: 31.0
 step:
 - 0.05
 - 0.0
