@@ -6,7 +6,7 @@ agents:
 - start:
   - 0.0
   - 0.0
-  payload_kg: 29.0
+  payload_kg: 34.0
 - start:
   - 0.0
   - 1.0
