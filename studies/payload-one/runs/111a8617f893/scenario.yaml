@@ -6,7 +6,7 @@ agents:
 - start:
   - 0.2
   - 1.0
-  payload_kg: 24.0
+  payload_kg: 34.0
 - start:
   - 0.0
   - 0.0
