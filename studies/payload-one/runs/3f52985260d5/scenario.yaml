@@ -6,7 +6,7 @@ agents:
 - start:
   - 0.0
   - 0.0
-  payload_kg: 16.0
+  payload_kg: 31.0
 - start:
   - 0.0
   - 1.0

@@ -6,7 +6,7 @@ agents:
 - start:
   - 0.0
   - 0.0
-  payload_kg: 15.0
+  payload_kg: 37.0
 - start:
   - 0.0
   - 1.0
