@@ -6,19 +6,19 @@ agents:
 - start:
   - 0.0
   - 0.0
-  payload_kg: 24.0
+  payload_kg: 29.5
 - start:
   - 0.0
   - 1.0
-  payload_kg: 24.0
+  payload_kg: 29.5
 - start:
   - 0.0
   - 2.0
-  payload_kg: 24.0
+  payload_kg: 29.5
 - start:
   - 0.0
   - 3.0
-  payload_kg: 24.0
+  payload_kg: 29.5
 step:
 - 0.03
 - 0.0
