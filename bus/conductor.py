@@ -145,7 +145,7 @@ class Conductor:
         self.go_times = array("d")
         self._entities: list[Any] = []
         # Only what is addressed to the conductor, and only from other sessions (not its own gos).
-        for prefix in (control.HELLO, control.DONE, control.TICK, control.FAIL, control.BYE):
+        for prefix in (control.HELLO, control.DONE, control.TICK, control.RELAYED, control.FAIL, control.BYE):
             self._entities.append(session.declare_subscriber(
                 self.prefix + prefix + "**", self._on_sample, allowed_origin=zenoh.Locality.REMOTE
             ))
@@ -267,7 +267,10 @@ class Conductor:
     def _on_control(self, key: str, payload: bytes) -> None:
         try:
             if key.startswith(control.TICK):
-                self._on_grant(key[len(control.TICK):], payload)
+                if not self._relaying:  # a relayed run's conductor has every grant itself, not just the digests
+                    self._on_grant(key[len(control.TICK):], payload)
+            elif key.startswith(control.RELAYED):
+                self._on_grant(key[len(control.RELAYED):], payload, control.RELAYED)
             elif key.startswith(control.DONE):
                 self._on_done(key[len(control.DONE):], payload)
             elif key.startswith(control.HELLO):
@@ -307,11 +310,8 @@ class Conductor:
             self._publish_go(self._abort_go)
 
     def _on_done(self, name: str, payload: bytes) -> None:
-        """The recorder's acknowledgement, or a role's grant in a relayed run."""
+        """The recorder's acknowledgement."""
         member = self.members.get(name)
-        if member is not None and member.hello.kind == "role" and self._relaying:
-            self._on_grant(name, payload, control.DONE)
-            return
         if member is None or member.hello.kind != "recorder":
             self._reject(control.DONE + name, "control")
             return
@@ -320,7 +320,7 @@ class Conductor:
 
     def _on_grant(self, name: str, payload: bytes, prefix: str = control.TICK) -> None:
         member = self.members.get(name)
-        if member is None or member.hello.kind != "role" or self._relaying != (prefix == control.DONE):
+        if member is None or member.hello.kind != "role" or self._relaying != (prefix == control.RELAYED):
             self._reject(prefix + name, "control")
             return
         grant = control.decode_done(payload, name)

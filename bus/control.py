@@ -10,13 +10,20 @@ Participant → conductor (``<name>`` is the role name, or ``_recorder``):
 - ``_clock/bye/<name>``    :class:`Bye` — closed cleanly: summary and counts.
 - ``_clock/rejected/<name>`` :class:`Rejected` — one rejected payload, for the recorder's log.
 
-Role → every other participant (peer to peer, the conductor and the recorder included; in a relayed
-run on ``_clock/done/<name>`` instead, to the conductor and the recorder only):
+Role → the other roles, every tick it grants (peer to peer; in a relayed run on ``@clock/done/<name>``
+instead, to the conductor only, which relays it in a go). These keys start with a verbatim chunk
+(``@clock``), which no wildcard matches: the recorder's ``**`` never sees them.
 
-- ``_clock/tick/<name>``   :class:`Done` — a grant: ticks up to ``tick`` done, the
+- ``@clock/grant/<name>``  :class:`Done` — a grant: ticks up to ``tick`` done, the
   :class:`Announcement` s of every message published since the previous grant, whether the role
   finished, and its promises (per receiver, the first tick it may publish on that receiver's keys;
   per receiver subscription where that is later).
+
+Role → conductor and recorder (the run's log and progress, off the critical path):
+
+- ``_clock/tick/<name>``   :class:`Done` — a digest: the role's grant at most every ``DIGEST_EVERY`` ticks
+  (and always its last, a finishing one and one before a failure), with the announcements of everything
+  published since the previous digest; no promises.
 
 Conductor → participants:
 
@@ -51,6 +58,12 @@ REJECTED = f"{CLOCK}/rejected/"
 GO = f"{CLOCK}/go"
 FINISH = f"{CLOCK}/finish"
 TICK = f"{CLOCK}/tick/"
+#: Verbatim first chunk: keys under it are matched only by expressions naming it (never by ``**``).
+VERBATIM = "@clock"
+GRANT = f"{VERBATIM}/grant/"
+RELAYED = f"{VERBATIM}/done/"
+#: A role digests its grants for the conductor and the recorder at most this many ticks apart.
+DIGEST_EVERY = 50
 ALIVE = "_alive/"
 CONDUCTOR = "_conductor"
 RECORDER = "_recorder"
@@ -78,7 +91,7 @@ class Go:
     finishers: tuple[str, ...] = ()  # go 0: the roles that may end the run (their every grant is awaited)
     limit: int = 0  # go 0: tick limit (0 = none): no role runs tick ``limit``
     window: int = 0  # go 0: most ticks a role may run beyond the recorder's acknowledgement (0 = no recorder)
-    relay: bool = False  # go 0: roles grant to the conductor (``_clock/done/<name>``), which relays them in gos
+    relay: bool = False  # go 0: roles grant to the conductor (``@clock/done/<name>``), which relays them in gos
     grants: tuple[tuple[str, Done], ...] = ()  # go 1, 2, … of a relayed run: (role, one of its grants)
 
 

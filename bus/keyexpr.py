@@ -51,6 +51,9 @@ def _check_chunks(text: str, what: str, wildcards: bool) -> list[str]:
         raise KeyExprError(f"{what} {text!r}: empty chunk (leading, trailing or double '/')")
     if chunks[0].startswith("_"):
         raise KeyExprError(f"{what} {text!r}: chunks starting with '_' are reserved for the transport")
+    if any(c.startswith("@") for c in chunks):
+        # Zenoh's verbatim chunks: no wildcard matches them (the recorder's ``**`` would never see the key).
+        raise KeyExprError(f"{what} {text!r}: chunks starting with '@' are reserved for the transport")
     for c in chunks:
         if wildcards and c in ("*", "**"):
             continue

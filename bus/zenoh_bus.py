@@ -64,8 +64,7 @@ EXPRESS = False
 #: The recorder process's GIL switch interval, s (Python's default: 5 ms).
 RECORDER_SWITCH_S = 1e-4
 
-#: A role that promises silence still grants at least every this many ticks (the conductor's view of
-#: the run's progress, the recorder's commits).
+#: A role that promises silence still grants the other roles at least every this many ticks.
 _GRANT_EVERY = 50
 
 #: Longest blocking wait on the queue before checking parent and deadlines, s.
@@ -252,7 +251,7 @@ class _Participant:
                 return
             self.on_go(go)
         elif source == _GRANT:
-            self.on_grant(key[len(self.prefix) + len(control.TICK):], payload)
+            self.on_grant(key[len(self.prefix) + len(control.GRANT):], payload)
         elif source == _ACK:
             try:
                 ack = control.decode_done(payload, control.RECORDER)
@@ -417,7 +416,7 @@ class ZenohRoleRunner(_Participant):
         self.links = links
         self.reports = 0
         subs = list(role.subscriptions())
-        keys = ((_GRANT, control.TICK + "**"), (_ACK, control.DONE + control.RECORDER))
+        keys = ((_GRANT, control.GRANT + "**"), (_ACK, control.DONE + control.RECORDER))
         super().__init__(session, run_id, role.name, subs, timeouts, index, parent_pid, keys,
                          _implements(role, Role, "finished"))
         self.inbox = RoleInbox(run_id, role.name, subs, links, self._report)
@@ -426,10 +425,14 @@ class ZenohRoleRunner(_Participant):
         self.failed = False
         self.promising = _implements(role, Role, "next_send_tick")
         self._early: list[tuple[str, bytes]] = []  # data before the roster is known (go 0)
-        self._tick_pub = _publisher(session, self.prefix + control.TICK + role.name)
+        self._grant_pub = _publisher(session, self.prefix + control.GRANT + role.name)
+        self._relay_pub = _publisher(session, self.prefix + control.RELAYED + role.name)
+        self._digest_pub = _publisher(session, self.prefix + control.TICK + role.name)
         self._delay: dict[str, int] = {}  # per sender: least delay of its messages to this role, ticks
         self._unsent: list[Sent] = []  # published since the last grant
         self._granted = -1  # tick of the last grant sent
+        self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
+        self._digested = -1  # tick of the last digest sent
         self._told: dict[str, int] = {}  # per receiver: the first tick it may need to hear from us about
         self._told_on: dict[tuple[str, str], int] = {}  # (receiver, its subscription): the same, where later
         self._told_on_max: dict[str, int] = {}  # per receiver: the largest of its ``_told_on`` promises
@@ -495,6 +498,14 @@ class ZenohRoleRunner(_Participant):
     def waiting_at(self) -> float:
         return self.ticks
 
+    def _idle(self, deadline: float) -> None:
+        # Nothing arrived for a while: bring the conductor's view up to every tick granted, so that a hang's
+        # report names the role that is late, not one whose digest was merely not due yet.
+        if self.started and not self.closed and self._digested < self._granted:
+            with contextlib.suppress(zenoh.ZError):
+                self._put_digest(self._granted, False)
+        super()._idle(deadline)
+
     def _advance(self) -> bool:
         progressed = False
         while not self.closed and self.ticks <= self.horizon() and self.inbox.inbound.ready:
@@ -504,9 +515,9 @@ class ZenohRoleRunner(_Participant):
             return progressed
         if self.ticks > self.end_tick:
             progressed |= self._finish_run()
-        elif self._granted < self.ticks - 1 and self.window and self.ticks > self.recorder_ack + self.window:
-            # Held by the recorder's window, which waits for every role's grant: give ours (a skipped one).
-            self._grant(self.ticks - 1, bool(self.role.finished), force=True)
+        elif self._digested < self.ticks - 1 and self.window and self.ticks > self.recorder_ack + self.window:
+            # Held by the recorder's window, which waits for every role's digest: give ours (a skipped one).
+            self._catch_up(bool(self.role.finished))
         return progressed
 
     def _finish_run(self) -> bool:
@@ -516,8 +527,8 @@ class ZenohRoleRunner(_Participant):
             self.flush_grant()  # a promising role may have skipped its last grants: the recorder needs them
             self.closed = True  # aborted: ticks before the abort are run; nothing more to wait for
             return True
-        if self._granted < end:
-            self._grant(int(end), bool(self.role.finished), force=True)
+        if self._granted < end or self._digested < end:
+            self._catch_up(bool(self.role.finished))
         if all(k >= end for k in self.known.values()) and self.inbox.inbound.ready:
             self.closed = True
             return True
@@ -550,7 +561,8 @@ class ZenohRoleRunner(_Participant):
         finished = bool(self.role.finished)
         if finished and tick < self.fin_at:
             self.fin_at = tick
-        self._grant(tick, finished, force=finished or self.may_finish or tick >= self.end_tick)
+        last = finished or tick >= self.end_tick
+        self._grant(tick, finished, force=last or self.may_finish, digest=last)
 
     def _check_promises(self, tick: int, sent: list[Sent]) -> None:
         assert self._routing is not None
@@ -611,10 +623,10 @@ class ZenohRoleRunner(_Participant):
             out[name] = (least, {expr: p for expr, p in per.items() if p > least})
         return out
 
-    def _grant(self, tick: int, finished: bool, force: bool = False) -> None:
-        """Tell every other participant that ticks ``≤ tick`` are done, unless no receiver could use it:
-        a role that promised silence beyond the next tick to every receiver skips grants until a
-        promise would run out (the conductor and the recorder still hear every ``_GRANT_EVERY`` ticks)."""
+    def _grant(self, tick: int, finished: bool, force: bool = False, digest: bool = False) -> None:
+        """Tell the other roles that ticks ``≤ tick`` are done, unless no receiver could use it: a role that
+        promised silence beyond the next tick to every receiver skips grants until a promise would run out
+        (or ``_GRANT_EVERY`` ticks passed). ``digest``: also digest now for the conductor and the recorder."""
         told: list[tuple[str, int]] = []
         told_on: list[tuple[str, str, int]] = []
         if self.promising:
@@ -631,24 +643,45 @@ class ZenohRoleRunner(_Participant):
                     self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
                     self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
                     told_on.append((name, expr, pe))
-        self._put_grant(tick, finished, tuple(told), tuple(told_on))
+        self._put_grant(tick, finished, tuple(told), tuple(told_on), digest)
 
     def _put_grant(self, tick: int, finished: bool, told: tuple[tuple[str, int], ...] = (),
-                   told_on: tuple[tuple[str, str, int], ...] = ()) -> None:  # fmt: skip
-        """Send the grant of ``tick``: what was published since the last one, and the promises given."""
+                   told_on: tuple[tuple[str, str, int], ...] = (), digest: bool = True) -> None:  # fmt: skip
+        """Send the grant of ``tick`` to the other roles: what was published since the last one, and the promises
+        given; and a digest to the conductor and the recorder if ``digest`` or if ``control.DIGEST_EVERY`` ticks
+        passed since the last one (everything published since that one: the log needs every announcement)."""
         unsent, self._unsent = self._unsent, []
         grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, told, told_on))
-        (self._done_pub if self.relay else self._tick_pub).put(grant)
+        (self._relay_pub if self.relay else self._grant_pub).put(grant)
         self._granted = tick
+        self._undigested += unsent
+        if digest or tick - self._digested >= control.DIGEST_EVERY:
+            self._put_digest(tick, finished)
+
+    def _put_digest(self, tick: int, finished: bool) -> None:
+        undigested, self._undigested = self._undigested, []
+        self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished)))
+        self._digested = tick
+
+    def _catch_up(self, finished: bool) -> None:
+        """Grant and digest every tick run that was not yet (a skipped grant, a digest not yet due)."""
+        last = self.ticks - 1
+        if self._granted < last:
+            self._grant(last, finished, force=True, digest=True)
+        elif self._digested < last:
+            self._put_digest(last, finished)
 
     def flush_grant(self) -> None:
         """Grant every tick run, announcing what was published since the last grant — the last word of a
         role that fails: a promising role skips grants, and without this the recorder (which logs tick t once
         every role has granted it) would end the log at the failing role's last grant, ticks before the
         failure. It promises nothing: the run is ending."""
-        if self.started and self._granted < self.ticks - 1:
+        if self.started:
             with contextlib.suppress(zenoh.ZError):
-                self._put_grant(self.ticks - 1, False)
+                if self._granted < self.ticks - 1:
+                    self._put_grant(self.ticks - 1, False)
+                elif self._digested < self._granted:
+                    self._put_digest(self._granted, False)
 
     def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
         """Would this promise to ``name`` let it run further than the ones it already has?"""
@@ -669,7 +702,7 @@ class ZenohRoleRunner(_Participant):
         if self.control_rejections:
             rejections += (("_clock/go", "control", self.control_rejections),)
         if self.grant_rejections:
-            rejections += (("_clock/tick", "control", self.grant_rejections),)
+            rejections += ((control.GRANT.rstrip("/"), "control", self.grant_rejections),)
         links = tuple((s, tuple(c.as_list())) for s, c in sorted(self.inbox.counts.items()))
         return control.Bye(self.ticks, summary, rejections, links, self.reports)
 
@@ -723,10 +756,7 @@ class ZenohRecorderRunner(_Participant):
         if key.startswith(control.TICK):
             self.on_grant(key[len(control.TICK):], payload)
             return
-        if key.startswith(control.DONE):  # a relayed run's grants (and our own acknowledgements: not here)
-            name = key[len(control.DONE):]
-            if not self.started or (self.relay and name in self.known):
-                self.on_grant(name, payload)  # before go 0: held until the roster says whose it is
+        if key.startswith(control.DONE):  # acknowledgements (ours: not here); grants reach it as digests
             return
         if not key.startswith(control.REJECTED):
             return

@@ -102,11 +102,17 @@ class _Promiser(Role):
 
 
 def _world_runner(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done]]:
+    runner, grants, _ = _world_runner_with_digests(session, role)
+    return runner, grants
+
+
+def _world_runner_with_digests(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done], list[control.Done]]:
+    """The runner, the grants it sends the other roles, and the digests it sends the conductor and the recorder."""
     runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
     runner.start(control.Go(0, (), ROSTER))
-    capture = _Capture(runner._tick_pub)
-    runner._tick_pub = capture
-    return runner, capture.sent
+    grants, digests = _Capture(runner._grant_pub), _Capture(runner._digest_pub)
+    runner._grant_pub, runner._digest_pub = grants, digests
+    return runner, grants.sent, digests.sent
 
 
 class _Capture:
@@ -131,6 +137,23 @@ def test_grants_are_skipped_while_every_promise_holds(session) -> None:
     assert [g.tick for g in sent] == [0, 7]
     assert dict(sent[0].promises) == {"agent/1": 7, "supervisor": NEVER}
     assert [a.key for a in sent[1].announcements] == ["state/world"] and sent[1].announcements[0].first_seq == 1
+
+
+def test_digests_carry_every_announcement_at_most_digest_every_ticks_apart(session) -> None:
+    every = control.DIGEST_EVERY
+    runner, grants, digests = _world_runner_with_digests(session, _Promiser(at=list(range(0, 3 * every, 2))))
+    for tick in range(2 * every + 10):
+        runner.execute(control.Go(tick, ()))
+    assert [g.tick for g in grants] == list(range(0, 2 * every + 10, 2))  # the roles hear each news at once
+    # The log and the progress: at the first grant DIGEST_EVERY ticks after the previous digest.
+    assert [d.tick for d in digests] == [every, 2 * every]
+    seqs = [(a.first_seq, len(a.crcs)) for d in digests for a in d.announcements]
+    assert seqs == [(0, every // 2 + 1), (every // 2 + 1, every // 2)]  # everything published, contiguous, once
+    assert all(d.promises == () for d in digests)
+    runner.on_go(control.Go(2 * every + 10, (), stop=True, abort="agent/1 failed"))
+    assert runner._advance() and runner.closed
+    # Before it closes: a digest of every tick it ran, with what it published since the last one.
+    assert digests[-1].tick == 2 * every + 9 and digests[-1].announcements[0].first_seq == every + 1
 
 
 def test_a_broken_promise_is_the_roles_failure(session) -> None:
@@ -181,8 +204,8 @@ class _Reactor(Role):
 def _reactor_runner(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done]]:
     runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
     runner.start(control.Go(0, (), ROSTER))
-    capture = _Capture(runner._tick_pub)
-    runner._tick_pub = capture
+    capture = _Capture(runner._grant_pub)
+    runner._grant_pub = capture
     return runner, capture.sent
 
 
