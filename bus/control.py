@@ -17,7 +17,11 @@ instead, to the conductor only, which relays it in a go). These keys start with 
 - ``@clock/grant/<name>``  :class:`Done` — a grant: ticks up to ``tick`` done, the
   :class:`Announcement` s of every message published since the previous grant, whether the role
   finished, and its promises (per receiver, the first tick it may publish on that receiver's keys;
-  per receiver subscription where that is later).
+  per receiver subscription where that is later). Sent by the roles that may end the run and by those
+  that promise nothing.
+- ``@clock/to/<receiver>/<name>`` :class:`Done` — the grant of a role that promises, for one receiver, sent
+  only when that receiver can use it: news on its keys since its previous grant (their announcements, and
+  only those), a promise that lets it run further, or ``_GRANT_EVERY`` ticks since its previous grant.
 
 Role → conductor and recorder (the run's log and progress, off the critical path):
 
@@ -61,6 +65,8 @@ TICK = f"{CLOCK}/tick/"
 #: Verbatim first chunk: keys under it are matched only by expressions naming it (never by ``**``).
 VERBATIM = "@clock"
 GRANT = f"{VERBATIM}/grant/"
+#: ``@clock/to/<receiver>/<sender>``: a grant for one receiver (``<receiver>`` escaped by :func:`chunk_of`).
+TO = f"{VERBATIM}/to/"
 RELAYED = f"{VERBATIM}/done/"
 #: A role digests its grants for the conductor and the recorder at most this many ticks apart.
 DIGEST_EVERY = 50
@@ -70,6 +76,11 @@ RECORDER = "_recorder"
 
 #: Largest raw payload quoted in a :class:`Rejected` report (bytes); longer ones are cut.
 MAX_QUOTED = 4096
+
+
+def chunk_of(name: str) -> str:
+    """A role name as one key chunk (``agent/1`` → ``agent%2F1``; injective: ``%`` is escaped first)."""
+    return name.replace("%", "%25").replace("/", "%2F")
 
 
 @dataclass(frozen=True)

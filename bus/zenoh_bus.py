@@ -57,6 +57,7 @@ _FINISH = -2
 _HUB_GONE = -3
 _GRANT = -4
 _ACK = -5
+_GRANT_TO = -6
 
 #: Zenoh ``express`` for the run's publishers (data, grants, gos): False lets a put return once queued.
 EXPRESS = False
@@ -252,6 +253,8 @@ class _Participant:
             self.on_go(go)
         elif source == _GRANT:
             self.on_grant(key[len(self.prefix) + len(control.GRANT):], payload)
+        elif source == _GRANT_TO:
+            self.on_grant(key[self._to_me:], payload)
         elif source == _ACK:
             try:
                 ack = control.decode_done(payload, control.RECORDER)
@@ -416,7 +419,8 @@ class ZenohRoleRunner(_Participant):
         self.links = links
         self.reports = 0
         subs = list(role.subscriptions())
-        keys = ((_GRANT, control.GRANT + "**"), (_ACK, control.DONE + control.RECORDER))
+        to_me = control.TO + control.chunk_of(role.name) + "/"
+        keys = ((_GRANT, control.GRANT + "**"), (_GRANT_TO, to_me + "**"), (_ACK, control.DONE + control.RECORDER))
         super().__init__(session, run_id, role.name, subs, timeouts, index, parent_pid, keys,
                          _implements(role, Role, "finished"))
         self.inbox = RoleInbox(run_id, role.name, subs, links, self._report)
@@ -433,6 +437,15 @@ class ZenohRoleRunner(_Participant):
         self._granted = -1  # tick of the last grant sent
         self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
         self._digested = -1  # tick of the last digest sent
+        # Grants per receiver (decided at go 0: a role that promises and may not end the run):
+        self._targeted = False
+        self._to_me = len(self.prefix) + len(to_me)
+        self._to_pubs: dict[str, zenoh.Publisher] = {}
+        self._granted_to: dict[str, int] = {}  # per receiver: the tick of its last grant
+        self._sent_log: list[Sent] = []  # published since the oldest grant some receiver has not had
+        self._log_base = 0  # number of messages published before ``_sent_log[0]``
+        self._since: dict[str, int] = {}  # per receiver: number of messages published before its last grant
+        self._news: set[str] = set()  # receivers of messages published since their last grant
         self._told: dict[str, int] = {}  # per receiver: the first tick it may need to hear from us about
         self._told_on: dict[tuple[str, str], int] = {}  # (receiver, its subscription): the same, where later
         self._told_on_max: dict[str, int] = {}  # per receiver: the largest of its ``_told_on`` promises
@@ -471,6 +484,9 @@ class ZenohRoleRunner(_Participant):
             else:
                 self._delay[name] = max(1, int(min_delay(name, self.name))) if min_delay else 1
         self._routing = Routing(dict(self.roster))
+        self._targeted = self.promising and not self.may_finish and not self.relay
+        self._granted_to = dict.fromkeys(self._peer_subs, -1)
+        self._since = dict.fromkeys(self._peer_subs, 0)
 
     def announce(self, announcements: Sequence[Any]) -> None:
         self.inbox.inbound.announce(announcements)
@@ -501,6 +517,10 @@ class ZenohRoleRunner(_Participant):
     def _idle(self, deadline: float) -> None:
         # Nothing arrived for a while: bring the conductor's view up to every tick granted, so that a hang's
         # report names the role that is late, not one whose digest was merely not due yet.
+        if os.environ.get("COLOCO_DEBUG_IDLE") and self.started:
+            print(f"IDLE {self.name} ticks={self.ticks} horizon={self.horizon()} ready={self.inbox.inbound.ready} "
+                  f"known={self.known} promised={self.promised} on={self.promised_on} delay={self._delay} "
+                  f"granted_to={self._granted_to} told={self._told}", file=sys.stderr, flush=True)
         if self.started and not self.closed and self._digested < self._granted:
             with contextlib.suppress(zenoh.ZError):
                 self._put_digest(self._granted, False)
@@ -557,6 +577,11 @@ class ZenohRoleRunner(_Participant):
         for s in sent:
             self.put(s.envelope.key, s.raw)
         self._unsent.extend(sent)
+        if self._targeted and sent:
+            assert self._routing is not None
+            self._sent_log += sent
+            for s in sent:
+                self._news.update(self._routing.receivers(self.name, s.envelope.key))
         self.ticks = tick + 1
         finished = bool(self.role.finished)
         if finished and tick < self.fin_at:
@@ -627,6 +652,11 @@ class ZenohRoleRunner(_Participant):
         """Tell the other roles that ticks ``≤ tick`` are done, unless no receiver could use it: a role that
         promised silence beyond the next tick to every receiver skips grants until a promise would run out
         (or ``_GRANT_EVERY`` ticks passed). ``digest``: also digest now for the conductor and the recorder."""
+        if self._targeted:
+            self._grant_each(tick, finished, force)
+            if digest or tick - self._digested >= control.DIGEST_EVERY:
+                self._put_digest(tick, finished)
+            return
         told: list[tuple[str, int]] = []
         told_on: list[tuple[str, str, int]] = []
         if self.promising:
@@ -658,6 +688,50 @@ class ZenohRoleRunner(_Participant):
         if digest or tick - self._digested >= control.DIGEST_EVERY:
             self._put_digest(tick, finished)
 
+    def _grant_each(self, tick: int, finished: bool, force: bool) -> None:
+        """A promising role's grant of ``tick``, to each receiver that can use it: one with news (messages on its
+        keys since its last grant), one this grant's promise lets run further, one that had none for
+        ``_GRANT_EVERY`` ticks (all of them if ``force``). A receiver it skips keeps the promise it has, which
+        still holds: what it may run is what it would run with the grant."""
+        for name, (p, on) in self._promises(tick).items():
+            if self._granted_to[name] >= tick:
+                continue
+            if not (force or name in self._news or tick - self._granted_to[name] >= _GRANT_EVERY
+                    or self._tells_more(name, p, on)):
+                continue
+            self._told[name] = max(self._told[name], p)
+            for expr, pe in on.items():
+                self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
+                self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
+            told = ((name, p),) if p > tick + 1 else ()
+            self._put_grant_to(name, tick, finished, told, tuple((name, e, pe) for e, pe in on.items()))
+        self._undigested += self._unsent
+        self._unsent = []
+        self._granted = min(self._granted_to.values(), default=tick)
+        self._trim_sent_log()
+
+    def _put_grant_to(self, name: str, tick: int, finished: bool, told: tuple[tuple[str, int], ...],
+                      told_on: tuple[tuple[str, str, int], ...]) -> None:  # fmt: skip
+        """One receiver's grant: the announcements of what was published on its keys since its last one."""
+        assert self._routing is not None
+        receivers = self._routing.receivers
+        news = [s for s in self._sent_log[self._since[name] - self._log_base:]
+                if name in receivers(self.name, s.envelope.key)]  # fmt: skip
+        pub = self._to_pubs.get(name)
+        if pub is None:
+            pub = self._to_pubs[name] = _publisher(
+                self.session, self.prefix + control.TO + control.chunk_of(name) + "/" + self.name)
+        pub.put(control.encode(control.Done(tick, tuple(announce(news)), finished, told, told_on)))
+        self._granted_to[name] = tick
+        self._since[name] = self._log_base + len(self._sent_log)
+        self._news.discard(name)
+
+    def _trim_sent_log(self) -> None:
+        drop = min(self._since.values(), default=self._log_base + len(self._sent_log)) - self._log_base
+        if drop >= 64 or (drop and drop == len(self._sent_log)):
+            del self._sent_log[:drop]
+            self._log_base += drop
+
     def _put_digest(self, tick: int, finished: bool) -> None:
         undigested, self._undigested = self._undigested, []
         self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished)))
@@ -678,7 +752,17 @@ class ZenohRoleRunner(_Participant):
         failure. It promises nothing: the run is ending."""
         if self.started:
             with contextlib.suppress(zenoh.ZError):
-                if self._granted < self.ticks - 1:
+                if self._targeted:
+                    last = self.ticks - 1
+                    for name, granted in self._granted_to.items():
+                        if granted < last:
+                            self._put_grant_to(name, last, False, (), ())
+                    self._granted = min(self._granted_to.values(), default=last)
+                    self._undigested += self._unsent
+                    self._unsent = []
+                    if self._digested < last:
+                        self._put_digest(last, False)
+                elif self._granted < self.ticks - 1:
                     self._put_grant(self.ticks - 1, False)
                 elif self._digested < self._granted:
                     self._put_digest(self._granted, False)
