@@ -62,8 +62,9 @@ TICK = f"{CLOCK}/tick/"
 VERBATIM = "@clock"
 GRANT = f"{VERBATIM}/grant/"
 RELAYED = f"{VERBATIM}/done/"
-#: A role digests its grants for the conductor and the recorder at most this many ticks apart.
-DIGEST_EVERY = 50
+#: A role digests its grants for the conductor and the recorder at most this many ticks apart: a tenth of the
+#: receptions of every grant, and an aborted run's log ends at most this many ticks before its roles stopped.
+DIGEST_EVERY = 10
 ALIVE = "_alive/"
 CONDUCTOR = "_conductor"
 RECORDER = "_recorder"

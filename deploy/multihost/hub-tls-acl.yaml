@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # The hub on a shared lab network: TLS only, mutual authentication, and an access-control list that
-# lets only certificate holders of the lab CA publish or subscribe under coloco/**.
+# lets only certificate holders of the lab CA publish or subscribe under coloco/** (and the roles'
+# grants, coloco/<run>/@clock/**).
 # Keys checked against eclipse-zenoh 1.10.2 (the version coloco installs) by tests/test_isolation.py.
 # The certificate and key files are the lab's: coloco ships none and never generates them.
 
@@ -22,7 +23,7 @@ access_control:
       permission: allow
       flows: [ingress, egress]
       messages: [put, declare_subscriber, liveliness_token, declare_liveliness_subscriber, liveliness_query]
-      key_exprs: ["coloco/**"]
+      key_exprs: ["coloco/**", "coloco/*/@clock/**"]  # "**" never matches a verbatim chunk: the grants need their own
   subjects:
     - id: lab-roles
       cert_common_names: ["coloco-role"]  # the CN the lab CA puts in the role hosts' certificates
