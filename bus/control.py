@@ -68,8 +68,9 @@ GRANT = f"{VERBATIM}/grant/"
 #: ``@clock/to/<receiver>/<sender>``: a grant for one receiver (``<receiver>`` escaped by :func:`chunk_of`).
 TO = f"{VERBATIM}/to/"
 RELAYED = f"{VERBATIM}/done/"
-#: A role digests its grants for the conductor and the recorder at most this many ticks apart.
-DIGEST_EVERY = 50
+#: A role digests its grants for the conductor and the recorder at most this many ticks apart: a tenth of the
+#: receptions of every grant, and an aborted run's log ends at most this many ticks before its roles stopped.
+DIGEST_EVERY = 10
 ALIVE = "_alive/"
 CONDUCTOR = "_conductor"
 RECORDER = "_recorder"
