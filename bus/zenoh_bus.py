@@ -517,13 +517,9 @@ class ZenohRoleRunner(_Participant):
     def _idle(self, deadline: float) -> None:
         # Nothing arrived for a while: bring the conductor's view up to every tick granted, so that a hang's
         # report names the role that is late, not one whose digest was merely not due yet.
-        if os.environ.get("COLOCO_DEBUG_IDLE") and self.started:
-            print(f"IDLE {self.name} ticks={self.ticks} horizon={self.horizon()} ready={self.inbox.inbound.ready} "
-                  f"known={self.known} promised={self.promised} on={self.promised_on} delay={self._delay} "
-                  f"granted_to={self._granted_to} told={self._told}", file=sys.stderr, flush=True)
-        if self.started and not self.closed and self._digested < self._granted:
+        if self.started and not self.closed and self._digested < self.ticks - 1:
             with contextlib.suppress(zenoh.ZError):
-                self._put_digest(self._granted, False)
+                self._put_digest(self.ticks - 1, False)
         super()._idle(deadline)
 
     def _advance(self) -> bool:
@@ -577,6 +573,7 @@ class ZenohRoleRunner(_Participant):
         for s in sent:
             self.put(s.envelope.key, s.raw)
         self._unsent.extend(sent)
+        self._undigested.extend(sent)
         if self._targeted and sent:
             assert self._routing is not None
             self._sent_log += sent
@@ -654,9 +651,14 @@ class ZenohRoleRunner(_Participant):
         (or ``_GRANT_EVERY`` ticks passed). ``digest``: also digest now for the conductor and the recorder."""
         if self._targeted:
             self._grant_each(tick, finished, force)
-            if digest or tick - self._digested >= control.DIGEST_EVERY:
-                self._put_digest(tick, finished)
-            return
+        else:
+            self._grant_all(tick, finished, force)
+        if digest or tick - self._digested >= control.DIGEST_EVERY:
+            self._put_digest(tick, finished)
+
+    def _grant_all(self, tick: int, finished: bool, force: bool) -> None:
+        """One grant for every other role (a role that may end the run, or promises nothing), or none while every
+        receiver's promise holds."""
         told: list[tuple[str, int]] = []
         told_on: list[tuple[str, str, int]] = []
         if self.promising:
@@ -673,20 +675,16 @@ class ZenohRoleRunner(_Participant):
                     self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
                     self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
                     told_on.append((name, expr, pe))
-        self._put_grant(tick, finished, tuple(told), tuple(told_on), digest)
+        self._put_grant(tick, finished, tuple(told), tuple(told_on))
 
     def _put_grant(self, tick: int, finished: bool, told: tuple[tuple[str, int], ...] = (),
-                   told_on: tuple[tuple[str, str, int], ...] = (), digest: bool = True) -> None:  # fmt: skip
+                   told_on: tuple[tuple[str, str, int], ...] = ()) -> None:  # fmt: skip
         """Send the grant of ``tick`` to the other roles: what was published since the last one, and the promises
-        given; and a digest to the conductor and the recorder if ``digest`` or if ``control.DIGEST_EVERY`` ticks
-        passed since the last one (everything published since that one: the log needs every announcement)."""
+        given."""
         unsent, self._unsent = self._unsent, []
         grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, told, told_on))
         (self._relay_pub if self.relay else self._grant_pub).put(grant)
         self._granted = tick
-        self._undigested += unsent
-        if digest or tick - self._digested >= control.DIGEST_EVERY:
-            self._put_digest(tick, finished)
 
     def _grant_each(self, tick: int, finished: bool, force: bool) -> None:
         """A promising role's grant of ``tick``, to each receiver that can use it: one with news (messages on its
@@ -705,7 +703,6 @@ class ZenohRoleRunner(_Participant):
                 self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
             told = ((name, p),) if p > tick + 1 else ()
             self._put_grant_to(name, tick, finished, told, tuple((name, e, pe) for e, pe in on.items()))
-        self._undigested += self._unsent
         self._unsent = []
         self._granted = min(self._granted_to.values(), default=tick)
         self._trim_sent_log()
@@ -733,6 +730,8 @@ class ZenohRoleRunner(_Participant):
             self._log_base += drop
 
     def _put_digest(self, tick: int, finished: bool) -> None:
+        """To the conductor and the recorder: ticks ``≤ tick`` done, and everything published since the last
+        digest (the log needs every announcement; none of them waits for this)."""
         undigested, self._undigested = self._undigested, []
         self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished)))
         self._digested = tick
@@ -758,14 +757,11 @@ class ZenohRoleRunner(_Participant):
                         if granted < last:
                             self._put_grant_to(name, last, False, (), ())
                     self._granted = min(self._granted_to.values(), default=last)
-                    self._undigested += self._unsent
                     self._unsent = []
-                    if self._digested < last:
-                        self._put_digest(last, False)
                 elif self._granted < self.ticks - 1:
                     self._put_grant(self.ticks - 1, False)
-                elif self._digested < self._granted:
-                    self._put_digest(self._granted, False)
+                if self._digested < self.ticks - 1:
+                    self._put_digest(self.ticks - 1, False)
 
     def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
         """Would this promise to ``name`` let it run further than the ones it already has?"""

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import toy_roles as toy
 
-from coloco.bus import control
+from coloco.bus import control, zenoh_bus
 from coloco.bus.keyexpr import matches
 from coloco.bus.role import NEVER, Delivery, Publish, Role
 from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
@@ -101,26 +101,42 @@ class _Promiser(Role):
         return next((t for t in self.at if t > tick), NEVER) if key == "state/world" else NEVER
 
 
-def _world_runner(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done]]:
+Sent = dict[str, list[control.Done]]  # per receiver (``*``: every role), the grants sent to it
+
+
+def _world_runner(session, role: Role) -> tuple[ZenohRoleRunner, Sent]:
     runner, grants, _ = _world_runner_with_digests(session, role)
     return runner, grants
 
 
-def _world_runner_with_digests(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done], list[control.Done]]:
+def _world_runner_with_digests(session, role: Role) -> tuple[ZenohRoleRunner, Sent, list[control.Done]]:
     """The runner, the grants it sends the other roles, and the digests it sends the conductor and the recorder."""
-    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
+    return _captured(ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS))
+
+
+def _captured(runner: ZenohRoleRunner) -> tuple[ZenohRoleRunner, Sent, list[control.Done]]:
     runner.start(control.Go(0, (), ROSTER))
-    grants, digests = _Capture(runner._grant_pub), _Capture(runner._digest_pub)
-    runner._grant_pub, runner._digest_pub = grants, digests
-    return runner, grants.sent, digests.sent
+    grants: Sent = {}
+    runner._grant_pub = _Capture(runner._grant_pub, grants.setdefault("*", []))
+    for name, _subs in ROSTER:  # a role that promises and may not end the run grants each receiver on its own key
+        if name != runner.name:
+            key = runner.prefix + control.TO + control.chunk_of(name) + "/" + runner.name
+            runner._to_pubs[name] = _Capture(runner.session.declare_publisher(key), grants.setdefault(name, []))
+    digests = _Capture(runner._digest_pub, [])
+    runner._digest_pub = digests
+    return runner, grants, digests.sent
+
+
+def ticks(grants: list[control.Done]) -> list[int]:
+    return [g.tick for g in grants]
 
 
 class _Capture:
-    """Stands in for the runner's grant publisher: keeps every grant, then publishes it."""
+    """Stands in for one of the runner's grant publishers: keeps every grant, then publishes it."""
 
-    def __init__(self, publisher) -> None:
+    def __init__(self, publisher, sent: list[control.Done]) -> None:
         self.publisher = publisher
-        self.sent: list[control.Done] = []
+        self.sent = sent
 
     def put(self, payload: bytes) -> None:
         self.sent.append(control.decode_done(payload, "simhost"))
@@ -132,28 +148,30 @@ def test_grants_are_skipped_while_every_promise_holds(session) -> None:
     for tick in range(12):
         runner.execute(control.Go(tick, ()))
     assert not runner.failed
-    # Tick 0 (news, promise 7 to agent/1, never to the others), then tick 7 (news), then nothing
-    # until the next grant is due (every 50 ticks).
-    assert [g.tick for g in sent] == [0, 7]
-    assert dict(sent[0].promises) == {"agent/1": 7, "supervisor": NEVER}
-    assert [a.key for a in sent[1].announcements] == ["state/world"] and sent[1].announcements[0].first_seq == 1
+    # Each receiver hears only what it can use, on its own key: agent/1 (subscribed to the news) tick 0 (news,
+    # promise 7) and tick 7 (news); the supervisor tick 0 (never anything for it); then nothing until the next
+    # grant is due (every 50 ticks).
+    assert sent["*"] == [] and ticks(sent["agent/1"]) == [0, 7] and ticks(sent["supervisor"]) == [0]
+    assert sent["agent/1"][0].promises == (("agent/1", 7),)
+    assert sent["supervisor"][0].promises == (("supervisor", NEVER),)
+    assert [a.key for a in sent["agent/1"][1].announcements] == ["state/world"]
+    assert sent["agent/1"][1].announcements[0].first_seq == 1 and sent["supervisor"][0].announcements == ()
 
 
 def test_digests_carry_every_announcement_at_most_digest_every_ticks_apart(session) -> None:
     every = control.DIGEST_EVERY
     runner, grants, digests = _world_runner_with_digests(session, _Promiser(at=list(range(0, 3 * every, 2))))
-    for tick in range(2 * every + 10):
+    for tick in range(2 * every + 5):
         runner.execute(control.Go(tick, ()))
-    assert [g.tick for g in grants] == list(range(0, 2 * every + 10, 2))  # the roles hear each news at once
-    # The log and the progress: at the first grant DIGEST_EVERY ticks after the previous digest.
-    assert [d.tick for d in digests] == [every, 2 * every]
+    assert ticks(grants["agent/1"]) == list(range(0, 2 * every + 5, 2))  # the roles hear each news at once
+    assert [d.tick for d in digests] == [every - 1, 2 * every - 1]  # the log and the progress: every 10 ticks
     seqs = [(a.first_seq, len(a.crcs)) for d in digests for a in d.announcements]
-    assert seqs == [(0, every // 2 + 1), (every // 2 + 1, every // 2)]  # everything published, contiguous, once
+    assert seqs == [(0, every // 2), (every // 2, every // 2)]  # everything published, contiguous, once
     assert all(d.promises == () for d in digests)
-    runner.on_go(control.Go(2 * every + 10, (), stop=True, abort="agent/1 failed"))
+    runner.on_go(control.Go(2 * every + 5, (), stop=True, abort="agent/1 failed"))
     assert runner._advance() and runner.closed
     # Before it closes: a digest of every tick it ran, with what it published since the last one.
-    assert digests[-1].tick == 2 * every + 9 and digests[-1].announcements[0].first_seq == every + 1
+    assert digests[-1].tick == 2 * every + 4 and digests[-1].announcements[0].first_seq == every
 
 
 def test_a_broken_promise_is_the_roles_failure(session) -> None:
@@ -163,18 +181,20 @@ def test_a_broken_promise_is_the_roles_failure(session) -> None:
     assert runner.failed and runner.ticks == 3 and runner.aborted_at == 3
     # Tick 0's grant, then — before the failure report — ticks 1 and 2 (skipped while the promise held), so the
     # recorder can log every tick before the failing one; tick 3 published nothing.
-    assert [g.tick for g in sent] == [0, 2] and sent[1].promises == () and sent[1].announcements == ()
+    for receiver in ("agent/1", "supervisor"):
+        assert ticks(sent[receiver]) == [0, 2] and sent[receiver][1].promises == () == sent[receiver][1].announcements
 
 
 def test_an_aborted_role_grants_every_tick_it_ran_before_it_closes(session) -> None:
     runner, sent = _world_runner(session, _Promiser(at=[0, 5]))
     for tick in range(9):
         runner.execute(control.Go(tick, ()))
-    assert [g.tick for g in sent] == [0, 5]  # ticks 6 … 8 skipped: agent/1 was promised silence
+    assert ticks(sent["agent/1"]) == [0, 5]  # ticks 6 … 8 skipped: agent/1 was promised silence
+    assert ticks(sent["supervisor"]) == [0]  # promised silence at tick 0
     runner.on_go(control.Go(9, (), stop=True, abort="agent/1 failed"))  # the run stops at tick 9
     assert runner.end_tick == 8
     assert runner._advance() and runner.closed
-    assert [g.tick for g in sent] == [0, 5, 8]  # the recorder, which logs tick t once all granted t, needs 8
+    assert ticks(sent["agent/1"]) == [0, 5, 8] and ticks(sent["supervisor"]) == [0, 8]  # every tick it ran
 
 
 class _Reactor(Role):
@@ -202,11 +222,10 @@ class _Reactor(Role):
 
 
 def _reactor_runner(session, role: Role) -> tuple[ZenohRoleRunner, list[control.Done]]:
-    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
-    runner.start(control.Go(0, (), ROSTER))
-    capture = _Capture(runner._grant_pub)
-    runner._grant_pub = capture
-    return runner, capture.sent
+    """The runner and the grants it sends the world."""
+    runner, sent, _ = _captured(ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(),
+                                                TIMEOUTS))  # fmt: skip
+    return runner, sent["simhost"]
 
 
 def _plan_from_supervisor(runner: ZenohRoleRunner, tick: int, promise: int) -> None:
@@ -237,6 +256,7 @@ def test_a_promise_hanging_on_inputs_holds_until_the_first_tick_one_could_be_del
     assert not runner.failed  # answers at 22 and 24 (the copy), each promised
     # Granted at 0, then only where the promise grows: after each answer (the copy at 24, then the period).
     assert [(g.tick, dict(g.promises)["simhost"]) for g in sent] == [(0, 22), (22, 24), (24, 30)]
+    assert all(len(g.promises) == 1 for g in sent)  # its own promise only
 
 
 def test_an_input_a_role_did_not_name_breaks_its_promise_and_fails_it(session) -> None:
@@ -273,3 +293,18 @@ def test_a_profiles_least_delay_bounds_every_delivery_on_the_link() -> None:
         assert min(t - 100 for key, seq in sent for t in links.deliveries(sender, receiver, key, seq, 100)) >= least
     assert min(t - 100 for seq in range(2000) for t in links.deliveries("agent/1", "supervisor", "com/agent/1", seq,
                                                                          100)) == 15  # the bound is reached
+
+
+def test_a_grant_for_one_receiver_reaches_it_on_its_own_key(session) -> None:
+    runner = agent_runner(session, finishers=())
+    key = runner.prefix + control.TO + control.chunk_of("agent/1") + "/supervisor"
+    runner._dispatch(zenoh_bus._GRANT_TO, key, grant(7, promises=[("agent/1", 40)]))
+    assert runner.known["supervisor"] == 7 and runner.promised["supervisor"] == 40
+    runner._dispatch(zenoh_bus._GRANT, runner.prefix + control.GRANT + "simhost", grant(3))
+    assert runner.known["simhost"] == 3 and runner.grant_rejections == 0
+
+
+def test_a_role_name_is_one_key_chunk_and_no_two_names_share_one() -> None:
+    names = ["agent/1", "agent%2F1", "a/b/c", "a%b", "a%25b", "simhost"]
+    chunks = [control.chunk_of(n) for n in names]
+    assert len(set(chunks)) == len(names) and all("/" not in c for c in chunks)
