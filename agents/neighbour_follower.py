@@ -37,9 +37,12 @@ def to_message(agent: int, message: dist.PlanMessage, sample_time: float, event_
     edges = sorted(message.bar_forces)
     forces = (np.concatenate([np.asarray(message.bar_forces[k], float) for k in edges])
               if edges else np.zeros((0, 2)))  # fmt: skip
+    beliefs = (np.concatenate([np.asarray(message.bar_beliefs[k], float) for k in edges])
+               if edges and message.bar_beliefs else np.zeros((0, 2)))  # fmt: skip
     return NeighbourPlan(agent=agent, sample=message.sample, sample_time=sample_time, event_ms=event_ms,
                          solve_ms=solve_ms, states=message.states, cops=message.cops,
-                         bar_edges=np.array([k + 1 for k in edges], float), bar_forces=forces)  # fmt: skip
+                         bar_edges=np.array([k + 1 for k in edges], float), bar_forces=forces,
+                         bar_beliefs=beliefs)  # fmt: skip
 
 
 def from_message(m: NeighbourPlan) -> dist.PlanMessage:
@@ -48,7 +51,10 @@ def from_message(m: NeighbourPlan) -> dist.PlanMessage:
     rows = np.asarray(m.bar_forces, float)
     h = len(rows) // len(edges) if edges else 0
     forces = {k: rows[j * h : (j + 1) * h] for j, k in enumerate(edges)}
-    return dist.PlanMessage(m.agent - 1, m.sample, np.asarray(m.states, float), np.asarray(m.cops, float), forces)
+    belief_rows = np.asarray(m.bar_beliefs, float)
+    beliefs = {k: belief_rows[j * h : (j + 1) * h] for j, k in enumerate(edges)} if len(belief_rows) else {}
+    return dist.PlanMessage(m.agent - 1, m.sample, np.asarray(m.states, float), np.asarray(m.cops, float), forces,
+                            beliefs)  # fmt: skip
 
 
 class NeighbourFollower(PlanFollower):

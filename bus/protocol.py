@@ -194,14 +194,17 @@ class NeighbourPlan(Message):
     ``states`` are its own predicted states x_{k+j|k}, j = 0 … N_h, rows ``[r_x, r_y, ṙ_x, ṙ_y]``;
     ``cops`` its planned COPs, j = 0 … N_h − 1; ``bar_edges`` the 1-based numbers of its incident
     edges (graph order) and ``bar_forces`` the force each of those bars exerts on it per stage, rows
-    ``[F_x, F_y]`` edge after edge (len(bar_edges) · N_h rows).
+    ``[F_x, F_y]`` edge after edge (len(bar_edges) · N_h rows); ``bar_beliefs`` per bar and stage its side
+    of the bar's multiplier, rows ``[P, h]`` (m², N·m; :func:`coloco.supervisor.distributed.bar_messages`)
+    in the same order, or no rows (the Jacobi force estimate).
     """
 
     TYPE = "coloco/NeighbourPlan"
-    VERSION = 1
+    VERSION = 2
     WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
     REPLAY_TOLERANCE = bounds(sample_time=OF_THE_TICK_S, states=LOCAL_STATE, cops=LOCAL_COP,
-                              bar_edges=Tolerance(0.0, "-"), bar_forces=LOCAL_BAR_FORCE)  # fmt: skip
+                              bar_edges=Tolerance(0.0, "-"), bar_forces=LOCAL_BAR_FORCE,
+                              bar_beliefs=Tolerance(1e-3, "m², N·m"))  # fmt: skip
     agent: int  # sender, 1-based
     sample: int  # event sample k
     sample_time: float  # T_s, s
@@ -211,6 +214,7 @@ class NeighbourPlan(Message):
     cops: np.ndarray = array_field((-1, 2), max_elements=2 * 64, unit="m")
     bar_edges: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)
     bar_forces: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS, unit="N")
+    bar_beliefs: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS, unit="m², N·m")
 
 
 @message

@@ -120,7 +120,7 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
         return DelayedTeam(network_model(scenario), team(scenario), scenario.mpc.settings(),
-                           scenario.mpc.agreement_weight, event_samples=scenario.distributed_event_samples(),
+                           scenario.agreement_weight(), event_samples=scenario.distributed_event_samples(),
                            bar_forces_in_plan=scenario.world == "lip")  # fmt: skip
     if scenario.deployment == "admm":
         return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
@@ -257,7 +257,7 @@ def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
     heard = {b.neighbour: starts[b.neighbour] for b in bars}
     return DelayedAgentPlanner(index - 1, walks.agents[index - 1], bars, heard,
                                scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
-                               scenario.mpc.agreement_weight, scenario.world == "lip")  # fmt: skip
+                               scenario.agreement_weight(), scenario.world == "lip")  # fmt: skip
 
 
 def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> NeighbourFollower:

@@ -8,10 +8,12 @@ trajectory to its neighbours on the team graph; it plans with the trajectories i
 the previous event (Jacobi iteration across events, one event of delay). Two things couple the agents:
 
 - **Interaction forces** (known input of the local QP). For each incident bar k = (a, b),
-  ``e_k = r_a − r_b``, and each stage j, the multiplier is row k of Eq. (5) with the other bars'
-  forces taken from the previous event (one Jacobi step of ``Λ λ = b``):
-  ``λ_k = (b_k − e_kᵀ(F_a^other − F_b^other)) / (2‖e_k‖²)``, with ``b_k`` from the agent's own and the
-  neighbour's predicted positions, velocities and COPs, and ``F_v^other`` the sum of the forces that
+  ``e_k = r_a − r_b``, and each stage j, the multipliers solve Eq. (5), ``Λ λ = b``, with ``b_k`` from the
+  agent's own and the neighbour's predicted positions, velocities and COPs. By default
+  (``force_estimate="propagation"``, :func:`bar_messages`) every message carries, per bar and stage, the
+  sender's side of ``Λ λ = b`` eliminated onto that bar (Gaussian belief propagation; exact on a tree once
+  the messages have crossed it); ``"jacobi"`` takes one Jacobi step per event instead,
+  ``λ_k = (b_k − e_kᵀ(F_a^other − F_b^other)) / (2‖e_k‖²)``, with ``F_v^other`` the sum of the forces that
   agent v's other bars exert on v (the agent's own estimates for itself, the neighbour's from its
   message). The force on the agent is ``±e_k λ_k`` (+ at a).
 - **Agreement on the shared bars** (cost of the local QP). With p_t the neighbour's predicted position
@@ -30,7 +32,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import msgpack
@@ -41,7 +43,14 @@ from coloco.models.gait import AgentGait, TeamGait
 from coloco.models.lip import PAPER_LIP, InterconnectedLIP
 from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
 from coloco.supervisor.mpc import Plan, PlanningError
-from coloco.supervisor.planner_settings import AGREEMENT_WEIGHT, EVENT_SAMPLES, MPCSettings
+from coloco.supervisor.planner_settings import (
+    AGREEMENT_WEIGHT,
+    EVENT_SAMPLES,
+    FORCE_ESTIMATE,
+    FORCE_ESTIMATES,
+    ForceEstimate,
+    MPCSettings,
+)
 
 Array = NDArray[np.float64]
 
@@ -66,6 +75,9 @@ class PlanMessage:
         states: predicted own states x_{k+j|k}, j = 0 … N_h, (N_h + 1, 4): r (m), ṙ (m/s), world frame.
         cops: own planned COPs, (N_h, 2) m.
         bar_forces: per incident edge index, the force (N_h, 2) N that bar exerts on the sender per stage.
+        bar_beliefs: per incident edge index, the sender's side of that bar's multiplier per stage, (N_h, 2)
+            rows ``[P, h]`` (m², N·m): the Gaussian message of :func:`bar_messages` (empty with the Jacobi
+            estimate).
     """
 
     sender: int
@@ -73,6 +85,7 @@ class PlanMessage:
     states: Array
     cops: Array
     bar_forces: Mapping[int, Array]
+    bar_beliefs: Mapping[int, Array] = field(default_factory=dict)
 
     def to_body(self) -> dict:
         """Plain body (nested lists of floats, as coloco's bus messages encode arrays)."""
@@ -82,6 +95,7 @@ class PlanMessage:
             "states": np.asarray(self.states, float).tolist(),
             "cops": np.asarray(self.cops, float).tolist(),
             "bar_forces": {str(k): np.asarray(v, float).tolist() for k, v in self.bar_forces.items()},
+            "bar_beliefs": {str(k): np.asarray(v, float).tolist() for k, v in self.bar_beliefs.items()},
         }
 
     def encoded_bytes(self) -> int:
@@ -151,9 +165,12 @@ class DelayedAgentPlanner:
     def __init__(self, agent: int, gait: AgentGait, bars: tuple[Bar, ...], neighbour_starts: Mapping[int, Array],
                  settings: MPCSettings | None = None, mass: float = PAPER_LIP.mass,
                  height: float = PAPER_LIP.height, g: float = PAPER_LIP.g,
-                 agreement_weight: float = AGREEMENT_WEIGHT, bar_forces_in_plan: bool = True):  # fmt: skip
+                 agreement_weight: float = AGREEMENT_WEIGHT, bar_forces_in_plan: bool = True,
+                 force_estimate: ForceEstimate = FORCE_ESTIMATE):  # fmt: skip
         if agreement_weight < 0:
             raise ValueError(f"agreement_weight must be ≥ 0, got {agreement_weight}")
+        if force_estimate not in FORCE_ESTIMATES:
+            raise ValueError(f"force_estimate must be one of {FORCE_ESTIMATES}, got {force_estimate!r}")
         self.agent = agent
         #: Plan with the estimated bar forces as a known input (the rigid bars of the reduced-order world); if
         #: False they are still estimated and sent, but the agent plans its own LIP with the agreement term only
@@ -169,6 +186,8 @@ class DelayedAgentPlanner:
         self._neighbour_starts = {j: np.asarray(p, float) for j, p in neighbour_starts.items()}
         self._signs = np.array([bar.sign for bar in bars], float).reshape(-1, 1, 1)
         self._lengths = np.array([bar.length for bar in bars], float).reshape(-1, 1)
+        #: How the bar forces are estimated (:data:`~coloco.supervisor.planner_settings.FORCE_ESTIMATE`).
+        self.force_estimate = force_estimate
         self.heard: dict[int, PlanMessage] = {}
         self.last_plan: LocalPlan | None = None
         self._bar_forces: dict[int, Array] = {}
@@ -213,10 +232,16 @@ class DelayedAgentPlanner:
             du = sign * (own_u[None] - nb_u)
             ee = (e * e).sum(axis=2)
             b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
-            if nb_forces or f_own is not self._zero_forces:
-                df = sign * (f_own - f_nb)  # F_a^other − F_b^other
-                b = b - (e * df).sum(axis=2)
-            lam = b / (2.0 * ee)
+            if self.force_estimate == "jacobi":
+                if nb_forces or f_own is not self._zero_forces:
+                    df = sign * (f_own - f_nb)  # F_a^other − F_b^other
+                    b = b - (e * df).sum(axis=2)
+                lam = b / (2.0 * ee)
+                beliefs: dict[int, Array] = {}
+            else:
+                p_in, h_in = self._incoming_beliefs(sample, ee, b)
+                lam, p_out, h_out = bar_messages(ee, b, sd[:, :, :2] * sign if len(bars) > 1 else None, p_in, h_in)
+                beliefs = {bar.edge: np.column_stack([p_out[j], h_out[j]]) for j, bar in enumerate(bars)}
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
             self._held_rows, self._held_made = bar_forces, forces
@@ -229,10 +254,12 @@ class DelayedAgentPlanner:
                 n_hat = d / np.sqrt((d * d).sum(axis=2, keepdims=True))
                 H = (2.0 * rho) * _over_bars(n_hat[:, :, _UPPER_I] * n_hat[:, :, _UPPER_J])
                 gl = -2.0 * rho * _over_bars(((n_hat * p).sum(axis=2) + self._lengths)[:, :, None] * n_hat)
+        else:
+            beliefs = {}
         plan = self.qp.solve(sample, x_own, known_acc=acc, pos_hess=H, pos_lin=gl)
         self.last_plan = plan
         self._bar_forces, self._forces_sample = forces, sample
-        message = PlanMessage(self.agent, sample, plan.states, plan.cops, forces)
+        message = PlanMessage(self.agent, sample, plan.states, plan.cops, forces, beliefs)
         self.solve_ms = plan.solve_ms
         self.event_ms = (time.perf_counter() - t0) * 1e3
         return plan, message
@@ -269,6 +296,18 @@ class DelayedAgentPlanner:
         self._f_nb[j] = shifted_rows(total, msg.sample, sample, self.horizon)
         return True
 
+    def _incoming_beliefs(self, sample: int, ee: Array, b: Array) -> tuple[Array, Array]:
+        """Per bar (bars, N_h): the far end's message ``[P, h]`` on the bar's multiplier, shifted to ``sample``;
+        the bar's far half ``(‖e‖², b/2)`` from a neighbour not heard from or sending none."""
+        p_in, h_in = ee.copy(), 0.5 * b
+        for j, bar in enumerate(self.bars):
+            msg = self.heard.get(bar.neighbour)
+            rows = None if msg is None else msg.bar_beliefs.get(bar.edge)
+            if rows is not None:
+                got = shifted_rows(np.asarray(rows, float), msg.sample, sample, self.horizon)
+                p_in[j], h_in[j] = got[:, 0], got[:, 1]
+        return p_in, h_in
+
     def _other_own_forces(self, sample: int) -> Array:
         """Per bar, the sum of the agent's other bars' forces on it (bars, N_h, 2): its own estimates of its
         last event, shifted to ``sample`` (zero before the first, and with a single bar)."""
@@ -280,6 +319,55 @@ class DelayedAgentPlanner:
             self._held_made = held
         rows = self._held_rows[:, _row_index(self.horizon, sample - self._forces_sample, self.horizon)]
         return rows.sum(axis=0) - rows
+
+
+def bar_messages(ee: Array, b: Array, ev: Array | None, p_in: Array, h_in: Array) -> tuple[Array, Array, Array]:
+    """One agent's step of Gaussian belief propagation on ``Λ λ = b`` (Eq. 5) over its incident bars, per stage.
+
+    ``λ = Λ⁻¹ b`` minimises ``½ λᵀΛλ − bᵀλ``; the agent holds the part of that quadratic on its own bars: their
+    off-diagonal terms ``Λ_il = e_iᵀe_l`` (``ev``: the bars' vectors from the neighbour to the agent; two bars meet
+    only at an agent) and half of each bar's own term, ``‖e_l‖² λ_l² − (b_l/2) λ_l`` from its own view (the far
+    end holds the other half from its view). A far end's message ``(P, h)`` is that neighbour's half of the bar
+    plus everything beyond it (its other bars and their subtrees), eliminated onto the bar's multiplier: a
+    quadratic ``½ P λ_l² − h λ_l``. The belief — the agent's potential plus every incoming message — gives λ; the
+    message to bar l's far end is the agent's potential plus every other incoming message, with the agent's
+    other bars eliminated (Schur complement). On a tree of agents this is exact once the messages have crossed
+    the tree (junction-tree propagation: cliques = agents, separators = bars), on a cycle it is loopy Gaussian
+    belief propagation (Λ = J Jᵀ is walk-summable on the shipped cycles, where it converges: tests); Jacobi's
+    step uses the neighbours' last λ instead and needs ≈ 1/(1 − cos(π/(m + 1))) steps on a path of m bars.
+
+    Args:
+        ee: ‖e‖² (bars, N_h) m²; b: b of Eq. (5) (bars, N_h) N·m; ev: (bars, N_h, 2) m (None with one bar);
+        p_in, h_in: the far ends' messages (bars, N_h), m² and N·m.
+
+    Returns:
+        λ (bars, N_h) N/m, and the messages to the far ends ``P`` (m²), ``h`` (N·m), each (bars, N_h).
+    """
+    half = 0.5 * b
+    if ev is None:  # one bar: Λ = 2‖e‖²
+        return (half + h_in) / (ee + p_in), ee.copy(), half
+    d = len(ee)
+    info = half + h_in  # (bars, N_h)
+    diag = ee + p_in
+    if d == 2:
+        c = np.einsum("tc,tc->t", ev[0], ev[1])
+        det = diag[0] * diag[1] - c * c
+        lam = np.stack([(diag[1] * info[0] - c * info[1]) / det, (diag[0] * info[1] - c * info[0]) / det])
+        p_out = np.stack([ee[0] - c * c / diag[1], ee[1] - c * c / diag[0]])
+        h_out = np.stack([half[0] - c * info[1] / diag[1], half[1] - c * info[0] / diag[0]])
+        return lam, p_out, h_out
+    K = np.einsum("itc,jtc->tij", ev, ev)  # (N_h, bars, bars) e_iᵀ e_j
+    idx = np.arange(d)
+    K[:, idx, idx] = diag.T
+    lam = np.linalg.solve(K, info.T[:, :, None])[:, :, 0].T
+    p_out, h_out = np.empty_like(ee), np.empty_like(ee)
+    for bar in range(d):
+        o = np.delete(idx, bar)
+        k_ob = K[:, o, bar]  # (N_h, d − 1)
+        x = np.linalg.solve(K[:, o][:, :, o], np.stack([k_ob, info[o].T], axis=2))
+        p_out[bar] = ee[bar] - np.einsum("ti,ti->t", k_ob, x[:, :, 0])
+        h_out[bar] = half[bar] - np.einsum("ti,ti->t", k_ob, x[:, :, 1])
+    return lam, p_out, h_out
 
 
 def team_bars(model: InterconnectedLIP, starts: Array) -> list[tuple[Bar, ...]]:
@@ -297,14 +385,14 @@ class DelayedTeam:
     own rows of ``x`` only, and the returned team plan holds each agent's own COPs and prediction. A message
     sent at event e over the link i → j is delivered before event ``e + 1 + delay(i, j)`` (``delays``: one
     number of events for every link, or per directed link (i, j), 0-based). ``event_samples``: samples
-    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples); ``bar_forces_in_plan``:
-    each agent's :attr:`DelayedAgentPlanner.bar_forces_in_plan`.
+    between events (a closed loop calls :meth:`solve` every ``event_samples`` samples); ``bar_forces_in_plan``
+    and ``force_estimate``: each agent's :attr:`DelayedAgentPlanner.bar_forces_in_plan` and ``force_estimate``.
     """
 
     def __init__(self, model: InterconnectedLIP, team: TeamGait, settings: MPCSettings | None = None,
                  agreement_weight: float = AGREEMENT_WEIGHT,
                  delays: int | Mapping[tuple[int, int], int] = 0, event_samples: int = EVENT_SAMPLES,
-                 bar_forces_in_plan: bool = True):  # fmt: skip
+                 bar_forces_in_plan: bool = True, force_estimate: ForceEstimate = FORCE_ESTIMATE):  # fmt: skip
         if model.n_agents != team.n_agents:
             raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
         if event_samples < 1:
@@ -316,7 +404,8 @@ class DelayedTeam:
         self.bars = team_bars(model, starts)
         self.agents = [
             DelayedAgentPlanner(i, team.agents[i], self.bars[i], {b.neighbour: starts[b.neighbour] for b in bars},
-                                settings, model.mass, model.height, model.g, agreement_weight, bar_forces_in_plan)
+                                settings, model.mass, model.height, model.g, agreement_weight, bar_forces_in_plan,
+                                force_estimate)
             for i, bars in enumerate(self.bars)
         ]  # fmt: skip
         self.sample_time = self.agents[0].sample_time

@@ -13,6 +13,8 @@ from coloco.models.lip import LINEARIZATIONS
 
 Discretization = Literal["euler", "rk4", "zoh"]
 PredictModel = Literal["lip", "const_acc"]
+ForceEstimate = Literal["propagation", "jacobi"]
+FORCE_ESTIMATES: tuple[str, ...] = ("propagation", "jacobi")
 
 
 @dataclass(frozen=True)
@@ -70,8 +72,19 @@ class MPCSettings:
             raise ValueError("substeps must be ≥ 1")
 
 
-#: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).
-AGREEMENT_WEIGHT = 100.0
+#: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1). With the
+#: propagated bar forces every shape reaches ≤ 3 mm for ρ = 0 … 30 and chain-n16 ends 14 mm off at 100 (the
+#: Jacobi estimate's default was 100): 10 sits in the middle of that range (docs/SUPERVISOR.md).
+AGREEMENT_WEIGHT = 10.0
+#: Default agreement weight ρ (1/m²) of agents that plan without their estimated bar forces (full order, whose
+#: compliant arms let the bars carry a few newtons): there the agreement term is the only coupling, and the
+#: distributed-full studies ran with 100 (docs/SUPERVISOR.md, "Full order").
+AGREEMENT_WEIGHT_WITHOUT_FORCES = 100.0
+#: Default bar-force estimate of the one-step-delay planner: ``propagation`` (Gaussian belief propagation of
+#: Eq. 5 over the bars, exact on a tree once its messages have crossed it) or ``jacobi`` (one Jacobi step per
+#: event with the neighbours' last forces; on the 15-bar chain its error decays by cos(π/16) ≈ 0.98 per event
+#: and chain-n16 ends 43.5 mm off). docs/SUPERVISOR.md has the measurements.
+FORCE_ESTIMATE: ForceEstimate = "propagation"
 #: Default samples between two events of the one-step-delay planner: every sample (80 ms), so that the
 #: neighbours' predictions an agent plans with are one sample old. With one event per domain (n_g = 4
 #: samples, as the centralised MPC) they are a domain old and half of the two-domain horizon is

@@ -13,7 +13,7 @@ from coloco.models.lip import IndependentLIP, InterconnectedLIP
 from coloco.simhost.lip_world import LIPWorld
 from coloco.supervisor.admm import ADMMTeam
 from coloco.supervisor.direct_loop import run_closed_loop
-from coloco.supervisor.distributed import DelayedTeam, PlanMessage, shifted
+from coloco.supervisor.distributed import DelayedTeam, PlanMessage, bar_messages, shifted, team_bars
 from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
 from coloco.supervisor.mpc import SupervisoryMPC
 from coloco.supervisor.planner_settings import ADMMSettings
@@ -114,9 +114,11 @@ def test_shifted_prediction_extrapolates_at_constant_velocity() -> None:
     np.testing.assert_allclose(u[4:, 0], st[4:8, 0])
 
 
-def test_bar_forces_are_the_networks_when_the_predictions_are_exact() -> None:
-    """One Jacobi step of Λλ = b is exact at its fixed point: with every neighbour's prediction and every other
-    bar's force equal to the network's, each agent's bar forces equal the network's Jᵀλ at stage 0."""
+@pytest.mark.parametrize("estimate", ["jacobi", "propagation"])
+def test_bar_forces_are_the_networks_when_the_predictions_are_exact(estimate: str) -> None:
+    """Both estimates are exact at their fixed point: with every neighbour's prediction equal to the network's
+    state and COPs, each agent's bar forces equal the network's Jᵀλ at stage 0 — Jacobi's step given every other
+    bar's exact force, the propagation after two rounds of messages (the star's diameter in bars)."""
     rng = np.random.default_rng(2)
     s = graph_shape("star-n5")
     model, team = s.model(), s.team()
@@ -126,22 +128,27 @@ def test_bar_forces_are_the_networks_when_the_predictions_are_exact() -> None:
     r, rd = model.unpack(x)
     lam = model.multipliers(r, rd, u.reshape(-1, 2))
     e = model.edges(r)
-    dt = DelayedTeam(model, team)
+    dt = DelayedTeam(model, team, force_estimate=estimate)  # type: ignore[arg-type]
     Nh = dt.horizon
     exact = {(i, k): sg * e[k] * lam[k] for i in range(s.n) for k, _, sg in model.incident_edges(i)}
-    for i, agent in enumerate(dt.agents):  # everyone "planned" the current state and COPs at sample 0
-        states = np.tile(np.concatenate([r[i], rd[i]]), (Nh + 1, 1))
-        plan = LocalPlan(0, states, np.tile(u[2 * i : 2 * i + 2], (Nh, 1)), np.zeros((Nh, 0)), 0, 0.0)
-        agent.last_plan = plan
-        forces = {k: np.tile(exact[(i, k)], (Nh, 1)) for k, _, _ in model.incident_edges(i)}
-        agent._bar_forces, agent._forces_sample = forces, 0
-        for bar in agent.bars:
-            j = bar.neighbour
-            nb_forces = {k: np.tile(exact[(j, k)], (Nh, 1)) for k, _, _ in model.incident_edges(j)}
-            nb_states = np.tile(np.concatenate([r[j], rd[j]]), (Nh + 1, 1))
-            agent.receive(PlanMessage(j, 0, nb_states, np.tile(u[2 * j : 2 * j + 2], (Nh, 1)), nb_forces))
-    for i, agent in enumerate(dt.agents):
-        _, msg = agent.plan(0, np.concatenate([r[i], rd[i]]))
+    beliefs: dict[int, dict] = {i: {} for i in range(s.n)}
+    for _ in range(1 if estimate == "jacobi" else 2):
+        for i, agent in enumerate(dt.agents):  # everyone "planned" the current state and COPs at sample 0
+            states = np.tile(np.concatenate([r[i], rd[i]]), (Nh + 1, 1))
+            agent.last_plan = LocalPlan(0, states, np.tile(u[2 * i : 2 * i + 2], (Nh, 1)), np.zeros((Nh, 0)), 0, 0.0)
+            forces = {k: np.tile(exact[(i, k)], (Nh, 1)) for k, _, _ in model.incident_edges(i)}
+            agent._bar_forces, agent._forces_sample = forces, 0
+            agent.heard.clear()
+            for bar in agent.bars:
+                j = bar.neighbour
+                nb_forces = {k: np.tile(exact[(j, k)], (Nh, 1)) for k, _, _ in model.incident_edges(j)}
+                nb_states = np.tile(np.concatenate([r[j], rd[j]]), (Nh + 1, 1))
+                agent.receive(PlanMessage(j, 0, nb_states, np.tile(u[2 * j : 2 * j + 2], (Nh, 1)), nb_forces,
+                                          beliefs[j]))  # fmt: skip
+        messages = [agent.plan(0, np.concatenate([r[i], rd[i]]))[1] for i, agent in enumerate(dt.agents)]
+        beliefs = {i: dict(m.bar_beliefs) for i, m in enumerate(messages)}
+    for i, msg in enumerate(messages):
+        assert bool(msg.bar_beliefs) == (estimate == "propagation")
         for k, f in msg.bar_forces.items():
             np.testing.assert_allclose(f[0], exact[(i, k)], atol=1e-9 * (1 + np.abs(lam).max()))
 
@@ -166,9 +173,9 @@ def test_message_sizes_are_the_msgpack_encodings_and_grow_with_the_degree_only()
     dt.solve(0, s.x0())
     sizes = {i: m.encoded_bytes() for i, _, m in dt.sent}
     assert sizes[0] == len(msgpack.packb(dt.sent[0][2].to_body(), use_bin_type=True))
-    # the hub carries 4 bars, a spoke 1: 3 more force arrays of N_h (x, y) float64 pairs (9 bytes each)
+    # the hub carries 4 bars, a spoke 1: 3 more force and belief arrays of N_h float64 pairs (9 bytes each)
     per_bar = sizes[0] - sizes[1]
-    assert 3 * (8 * 2 * 9) < per_bar < 3 * (8 * 2 * 9 + 8 + 8)
+    assert 3 * 2 * (8 * 2 * 9) < per_bar < 3 * 2 * (8 * 2 * 9 + 8 + 8)
     ad = ADMMTeam(s.model(), s.team(), admm=ADMMSettings(iterations=3))
     ad.solve(0, s.x0())
     assert len(ad.sent) == 2 * 4 * 3  # per bar and iteration: one target and one iterate cross the link
@@ -211,10 +218,66 @@ def test_admm_converges_to_the_centralised_plan_within_an_event() -> None:
     assert errors[1] < 2e-4 < errors[0]
 
 
-# Shapes on which the one-step-delay planner does not reach 1 cm (measured, docs/SUPERVISOR.md).
-DELAYED_FAILS = {
-    "chain-n16": "ends ≈ 44 mm off (15 mm with agreement weight 0 … 10): the 16-chain in alternating phases",
-}
+def _messages_fixed_point(name: str, sweeps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's λ estimates after ``sweeps`` synchronous rounds of :func:`bar_messages` on one random state
+    of shape ``name`` (each bar's two ends, (n_edges, 2)), and the exact λ of Eq. (5)."""
+    s = shape(name)
+    model, n = s.model(), s.n
+    rng = np.random.default_rng(0)
+    R = s.starts + rng.normal(scale=0.05, size=(n, 2))
+    Rd, U = rng.normal(size=(n, 2)), R + rng.normal(scale=0.1, size=(n, 2))
+    e, ed, du = model.edges(R), model.edges(Rd), model.edges(U)
+    b = model.mass * model.omega2 * ((e * du).sum(1) - (e * e).sum(1)) - model.mass * (ed * ed).sum(1)
+    bars = team_bars(model, s.starts)
+    held: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+    est = np.zeros((model.n_edges, 2))
+    for _ in range(sweeps):
+        sent = {}
+        for v in range(n):
+            ev = np.array([R[v] - R[bar.neighbour] for bar in bars[v]])[:, None, :]
+            ee, bv = (ev**2).sum(2), np.array([[b[bar.edge]] for bar in bars[v]])
+            p_in, h_in = ee.copy(), 0.5 * bv  # a neighbour not heard from: its half of the bar
+            for j, bar in enumerate(bars[v]):
+                if (bar.neighbour, bar.edge) in held:
+                    p_in[j], h_in[j] = held[(bar.neighbour, bar.edge)]
+            lam, p_out, h_out = bar_messages(ee, bv, ev if len(bars[v]) > 1 else None, p_in, h_in)
+            for j, bar in enumerate(bars[v]):
+                sent[(v, bar.edge)] = (p_out[j], h_out[j])
+                est[bar.edge, 0 if bar.sign > 0 else 1] = lam[j, 0]
+        held = sent
+    return est, model.multipliers(R, Rd, U)
+
+
+@pytest.mark.parametrize(("name", "sweeps"), [("paper-n2", 1), ("coupled-n4", 3), ("star-n5", 2), ("chain-n16", 15)])
+def test_bar_messages_are_exact_on_a_tree_once_they_have_crossed_it(name: str, sweeps: int) -> None:
+    """Junction-tree propagation on the bars: after as many rounds as the tree's diameter in bars (minus one)
+    both ends of every bar hold the λ of Λ λ = b; one round less is not exact on the chain."""
+    est, lam = _messages_fixed_point(name, sweeps)
+    np.testing.assert_allclose(est, np.column_stack([lam, lam]), rtol=1e-9, atol=1e-9)
+    if name == "chain-n16":
+        est, _ = _messages_fixed_point(name, sweeps - 1)
+        assert np.abs(est - lam[:, None]).max() > 1e-3 * np.abs(lam).max()
+
+
+@pytest.mark.parametrize("name", ["triangle-n3", "ring-n6"])
+def test_bar_messages_converge_to_the_multipliers_on_the_cycles(name: str) -> None:
+    """Loopy propagation on the triangle and the ring: the estimates reach Λ⁻¹ b (to 1e-6 relative in 25 rounds)."""
+    est, lam = _messages_fixed_point(name, 25)
+    np.testing.assert_allclose(est, np.column_stack([lam, lam]), rtol=1e-6, atol=1e-6 * np.abs(lam).max())
+
+
+@pytest.mark.slow
+def test_one_step_delay_planner_with_the_jacobi_force_estimate_ends_off_on_the_long_chain() -> None:
+    """The cause of the chain-n16 failure: one Jacobi step of Λ λ = b per event (error decaying by cos(π/16) per
+    event on the 15-bar path) leaves the planned bar forces wrong; with the propagated estimate: 1.3 mm."""
+    s = shape("chain-n16")
+    planner = DelayedTeam(s.model(), s.team(), force_estimate="jacobi", agreement_weight=100.0)
+    res = run_closed_loop(planner, LIPWorld(s.model(), s.x0()), s.team())
+    assert res.max_error_m > 0.02, res.final_error_m  # measured: 43.5 mm
+
+
+# Shapes on which the one-step-delay planner does not reach 1 cm (measured, docs/SUPERVISOR.md): none now.
+DELAYED_FAILS: dict[str, str] = {}
 
 
 @pytest.mark.slow

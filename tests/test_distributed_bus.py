@@ -169,9 +169,7 @@ def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_pa
 
 # -- convergence over the bus with ideal links --------------------------------------------------------
 # Where the bus-free drivers do not reach 1 cm (tests/test_distributed.py, docs/SUPERVISOR.md).
-FAILS = {
-    ("distributed", "chain-n16"): "the one-step-delay planner ends ≈ 42 mm off on chain-n16 (bus-free: 43.5 mm)",
-}
+FAILS: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.slow

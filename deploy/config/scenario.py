@@ -35,6 +35,7 @@ from coloco.models.gait import AgentGait, FootLayout, GaitSchedule
 from coloco.models.lip import PAPER_LIP, Edge, path_graph, validate_graph
 from coloco.supervisor.planner_settings import (
     AGREEMENT_WEIGHT,
+    AGREEMENT_WEIGHT_WITHOUT_FORCES,
     EVENT_SAMPLES,
     ADMMSettings,
     EventSettings,
@@ -127,9 +128,10 @@ class MPCSpec:
     #: ω_h (rad/s) of the planner's link hold: its network pulls each link back to its length at the
     #: start (InterconnectedLIP ``link_hold``; docs/EQUATIONS.md). 0 = the paper's network.
     link_hold: float = 0.0
-    #: ρ (1/m²) of the distributed deployment's agreement term on the shared bars
-    #: (:data:`coloco.supervisor.distributed.AGREEMENT_WEIGHT`; docs/SUPERVISOR.md).
-    agreement_weight: float = AGREEMENT_WEIGHT
+    #: ρ (1/m²) of the distributed deployment's agreement term on the shared bars; None: the world's default
+    #: (:meth:`Scenario.agreement_weight`: :data:`coloco.supervisor.planner_settings.AGREEMENT_WEIGHT` where the
+    #: agents plan with their bar forces, ``AGREEMENT_WEIGHT_WITHOUT_FORCES`` in full order; docs/SUPERVISOR.md).
+    agreement_weight: float | None = None
     #: Samples between two events of the distributed deployment's agents (1: every sample; ``samples_per_domain``:
     #: once per domain as the centralised MPC, which diverges on coupled-n4); None: the world's default
     #: (:meth:`Scenario.distributed_event_samples`; :data:`coloco.supervisor.planner_settings.EVENT_SAMPLES`,
@@ -150,7 +152,7 @@ class MPCSpec:
         require(self.distributed_event_samples is None or self.distributed_event_samples >= 1, file,
                 f"{path}.distributed_event_samples",
                 f"must be ≥ 1, got {self.distributed_event_samples}")  # fmt: skip
-        require(self.agreement_weight >= 0, file, f"{path}.agreement_weight",
+        require(self.agreement_weight is None or self.agreement_weight >= 0, file, f"{path}.agreement_weight",
                 f"must be ≥ 0, got {self.agreement_weight}")  # fmt: skip
         require(self.horizon_domains >= 1, file, f"{path}.horizon_domains", f"must be ≥ 1, got {self.horizon_domains}")
         require(0 <= self.link_hold <= 100, file, f"{path}.link_hold",
@@ -304,6 +306,16 @@ class Scenario:
         if lead is not None:
             return lead
         return 1 if self.deployment == "distributed" else 30 if self.world == "lip" else 0
+
+    def agreement_weight(self) -> float:
+        """The distributed agents' agreement weight ρ (1/m²): ``mpc.agreement_weight``, or the default: the
+        reduced-order agents plan with their estimated bar forces (:data:`~coloco.supervisor.planner_settings.
+        AGREEMENT_WEIGHT`), the full-order ones without, the agreement their only coupling
+        (``AGREEMENT_WEIGHT_WITHOUT_FORCES``; docs/SUPERVISOR.md)."""
+        rho = self.mpc.agreement_weight
+        if rho is not None:
+            return rho
+        return AGREEMENT_WEIGHT_WITHOUT_FORCES if self.world == "pybullet" else AGREEMENT_WEIGHT
 
     def distributed_event_samples(self) -> int:
         """Samples between the distributed agents' events: ``mpc.distributed_event_samples``, or the default:
