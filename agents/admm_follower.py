@@ -57,7 +57,8 @@ class ADMMFollower(PlanFollower):
 
     def __init__(self, index: int, n_agents: int, ticks_per_sample: int, samples_per_domain: int, n_samples: int,
                  lead_ticks: int, dt: float, node: ADMMNode, edges: Sequence[EdgeConsensus], iterations: int,
-                 start: tuple[float, float], omega_sq: float, book: PlanBook | None = None):  # fmt: skip
+                 start: tuple[float, float], omega_sq: float, book: PlanBook | None = None,
+                 event_samples: int | None = None):  # fmt: skip
         super().__init__(index, n_agents, ticks_per_sample, com_period=1, events=None, book=book)
         if node.agent != index - 1 or any(e.a != index - 1 for e in edges):
             raise ValueError(f"agent {index} must be its node and the host of its edges")
@@ -67,7 +68,8 @@ class ADMMFollower(PlanFollower):
         self.hosted = {e.edge: e for e in edges}
         self.host_of = {b.edge: (index - 1 if b.sign > 0 else b.neighbour) for b in node.bars}
         self.neighbours = frozenset(b.neighbour + 1 for b in node.bars)
-        self.ticks_per_domain = ticks_per_sample * samples_per_domain
+        #: Ticks between two events: ``event_samples`` samples (None: one domain).
+        self.ticks_per_domain = ticks_per_sample * (samples_per_domain if event_samples is None else event_samples)
         self.n_samples, self.lead_ticks, self.dt = n_samples, lead_ticks, dt
         self.w2 = float(omega_sq)
         self.start = np.asarray(start, float)
@@ -80,7 +82,7 @@ class ADMMFollower(PlanFollower):
 
     # -- timing -----------------------------------------------------------------------------------
     def event_sample(self, tick: int) -> int | None:
-        """The domain-start sample planned at this tick, as the leader's planner does (:func:`event_sample`)."""
+        """The event sample planned at this tick (:func:`event_sample`, with events every ``event_samples``)."""
         return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
 
     # -- messages in --------------------------------------------------------------------------------

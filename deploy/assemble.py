@@ -280,7 +280,8 @@ def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:
               for k, (a, b) in enumerate(model.graph) if a == index - 1]  # fmt: skip
     return ADMMFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                         scenario.plan_lead_ms(), tm.dt, node, hosted, settings.iterations,
-                        scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height)  # fmt: skip
+                        scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height,
+                        event_samples=settings.event_samples)  # fmt: skip
 
 
 def _follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> PlanFollower:

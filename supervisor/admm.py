@@ -14,7 +14,8 @@ unit vector of ``e_k = r_a − r_b`` at the event's nominal; ``τ_k = λ_k ‖e_
   ``z_k,a = q_a − (δ/2) n̂``, ``z_k,b = q_b + (δ/2) n̂``, ``ζ_k = ½ Σ_v (τ_k^{(v)} + η_k,v)``;
 - **duals** (scaled, at the edge): ``y_k,v += r_v − z_k,v``, ``η_k,v += τ_k^{(v)} − ζ_k``.
 
-K iterations run per event (warm-started from the previous event's edge state, shifted by one domain);
+K iterations run per event (every ``ADMMSettings.event_samples`` samples, by default every sample;
+warm-started from the previous event's edge state, shifted to the event's sample);
 each agent applies the COPs of its last node solve. Messages are neighbour-only: per iteration the edge
 host sends each end an :class:`EdgeTarget` (``z − y``, ``ζ − η``, n̂), each end answers with a
 :class:`NodeIterate` (its predicted positions and force). The host's own end needs no link. The
@@ -229,6 +230,8 @@ class ADMMTeam:
             raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
         self.model, self.team = model, team
         self.admm = admm = admm or ADMMSettings()
+        #: Samples between events (a closed loop calls :meth:`solve` every ``event_samples`` samples).
+        self.event_samples = admm.event_samples
         self.link = link
         starts = team.starts()
         self.bars = team_bars(model, starts)

@@ -94,14 +94,22 @@ EVENT_SAMPLES = 1
 
 @dataclass(frozen=True)
 class ADMMSettings:
-    """ADMM tuning: iterations per event K, penalties ρ_r (1/m², on positions) and ρ_τ (s⁴/m², on forces)."""
+    """ADMM tuning: iterations per event K, penalties ρ_r (1/m², on positions) and ρ_τ (s⁴/m², on forces), and
+    ``event_samples``, the samples between two events: 1 (default) plans every sample, warm-started from the
+    previous event's consensus shifted by one sample (7/8 of the horizon carried over); with one event per domain
+    (n_g = 4) half of the horizon is extrapolated at every event and K = 10 cannot carry a correction along a long
+    chain (the in-phase 16-chain ended 46.7 mm off, the 32-chain diverged; every sample: 0.3 mm; docs/SUPERVISOR.md).
+    """
 
     iterations: int = 10
     rho_position: float = 100.0
     rho_force: float = 1.0
+    event_samples: int = 1
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
             raise ValueError(f"iterations must be ≥ 1, got {self.iterations}")
+        if self.event_samples < 1:
+            raise ValueError(f"event_samples must be ≥ 1, got {self.event_samples}")
         if not (self.rho_position > 0 and self.rho_force > 0):
             raise ValueError("rho_position and rho_force must be positive")

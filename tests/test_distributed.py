@@ -304,6 +304,18 @@ def test_one_step_delay_planner_reaches_the_targets(name: str, request: pytest.F
 
 
 @pytest.mark.slow
+def test_admm_planning_once_per_domain_ends_off_on_the_long_in_phase_chain() -> None:
+    """The cause of ADMM's long-chain failures: with one event per domain half of the horizon's warm start is
+    extrapolated at every event and K = 10 cannot carry a correction along 15 bars (measured 46.7 mm); every
+    sample: 0.3 mm."""
+    n = 16
+    team = TeamGait(tuple(AgentGait((0.0, float(i)), (0.05, 0.0), GaitSchedule(24)) for i in range(n)))
+    model, x0 = InterconnectedLIP(n), np.concatenate([team.starts().ravel(), np.zeros(2 * n)])
+    res = run_closed_loop(ADMMTeam(model, team, admm=ADMMSettings(event_samples=4)), LIPWorld(model, x0), team)
+    assert res.max_error_m > 0.02, res.final_error_m
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED + GRAPHS)
 def test_admm_planner_reaches_the_targets(name: str) -> None:
     s = shape(name)
@@ -312,7 +324,8 @@ def test_admm_planner_reaches_the_targets(name: str) -> None:
     assert res.outcome == "completed" and not planner.failures, (res.outcome, planner.failures[:3])
     assert res.max_error_m < 0.01, res.final_error_m
     assert res.constraint_drift < 1e-9
-    assert len(planner.reports) == s.domains and all(len(r.primal_m) == 10 for r in planner.reports)
+    samples = s.domains * s.team().schedule.samples_per_domain  # an event every sample
+    assert len(planner.reports) == samples and all(len(r.primal_m) == 10 for r in planner.reports)
 
 
 def test_delayed_events_plan_what_the_team_plans_from_the_observed_states_on_its_event_ticks() -> None:

@@ -158,7 +158,7 @@ def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_pa
     for label, net in (("ideal", None), ("5 ms", profile)):
         _, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / label, plots=False, net=net))
         events = [decode_message(env) for env, _r, _f in iter_sent(out / "log.mcap") if env.key == "admm/agent/1"]
-        assert len(events) == 4
+        assert len(events) == 4 * 4  # an event every sample (ADMMSettings.event_samples), 4 samples per domain
         done[label] = [e.iterations for e in events]
         if label == "ideal":
             assert all(e.status == "solved" and e.iterations == 10 for e in events)

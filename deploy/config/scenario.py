@@ -142,10 +142,14 @@ class MPCSpec:
     admm_iterations: int = ADMMSettings.iterations
     admm_rho_position: float = ADMMSettings.rho_position
     admm_rho_force: float = ADMMSettings.rho_force
+    #: ``deployment: admm``: samples between two events (:attr:`coloco.supervisor.admm.ADMMSettings.event_samples`).
+    admm_event_samples: int = ADMMSettings.event_samples
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
                 f"must be 1 … 1000, got {self.admm_iterations}")  # fmt: skip
+        require(self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
+                f"must be ≥ 1, got {self.admm_event_samples}")  # fmt: skip
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
             require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
@@ -166,7 +170,7 @@ class MPCSpec:
         return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
 
     def admm(self) -> ADMMSettings:
-        return ADMMSettings(self.admm_iterations, self.admm_rho_position, self.admm_rho_force)
+        return ADMMSettings(self.admm_iterations, self.admm_rho_position, self.admm_rho_force, self.admm_event_samples)
 
 
 @dataclass(frozen=True)
