@@ -8,9 +8,10 @@ world (RK4, 1 ms) once per planner, and every event of the planner's own walk is
 team's planning call / N, the agents planning one after another in this process):
 
 - ``delayed``: the one-step-delay planner, per agent and event (it plans every sample, four times per domain):
-  the whole local event (bar forces, agreement terms, fill, PIQP) and PIQP's update and solve alone;
-- ``admm``: the node–edge ADMM planner (K = 10), per agent and event (its K node solves; the edge updates
-  at the hosts are not included) and per iteration;
+  the whole local event (bar forces by belief propagation, agreement terms, fill, PIQP) and PIQP's update and
+  solve alone;
+- ``admm``: the node–edge ADMM planner (K = 10, an event every sample by default: four per domain), per agent
+  and event (its K node solves; the edge updates at the hosts are not included) and per iteration;
 - ``central``: :class:`SupervisoryMPC` (the leader's event: linearise, fill, solve).
 
 Agents of a distributed planner run in parallel, one per robot, so the per-agent time is the planning
@@ -58,8 +59,8 @@ class Timed:
 
     def __init__(self, planner) -> None:
         self.planner = planner
-        if hasattr(planner, "event_samples"):  # the one-step-delay team plans every sample
-            self.event_samples = planner.event_samples
+        #: Samples between events: the distributed teams' own (every sample by default), else one domain.
+        self.event_samples = getattr(planner, "event_samples", planner.team.schedule.samples_per_domain)
         self.event_ms: list[float] = []
         self.solve_ms: list[float] = []
         self.cpu_ms: list[float] = []
@@ -98,7 +99,8 @@ def measure(n: int, alternate: bool) -> dict:
         failures = len(getattr(planner, "failures", [])) + len(walk.failures)
         out[name] = {"event_ms": stats(timed.event_ms), "solve_ms": stats(timed.solve_ms),
                      "cpu_ms": stats(timed.cpu_ms), "final_error_m": walk.max_error_m, "outcome": walk.outcome,
-                     "qp_failures": failures}  # fmt: skip
+                     "qp_failures": failures,
+                     "events_per_domain": team.schedule.samples_per_domain // timed.event_samples}  # fmt: skip
     out["local_variables"] = DelayedTeam(model, team).agents[0].qp.n_variables
     out["central_variables"] = SupervisoryMPC(model, team).n_variables
     return out
@@ -133,6 +135,9 @@ def main() -> None:
         f"N={r['n_agents']} {k}: {r[k]['outcome']}, {r[k]['qp_failures']} failed QPs"
         for r in rows for k in ("delayed", "admm", "central") if r[k]["outcome"] != "completed" or r[k]["qp_failures"]
     ))  # fmt: skip
+    last = rows[-1]
+    per_domain = ", ".join(f"{k} {last[k]['events_per_domain']}" for k in ("delayed", "admm", "central"))
+    print(f"events per domain: {per_domain}")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=2)
