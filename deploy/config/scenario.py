@@ -274,6 +274,14 @@ class Scenario:
             event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
             require(lead < event_ms, file, "comms.plan_lead_ms",
                     f"must be shorter than the distributed event period ({event_ms} ms), got {lead}")  # fmt: skip
+        if self.deployment == "admm":
+            every, n_g = self.mpc.admm_event_samples, self.gait.samples_per_domain
+            require(every <= n_g, file, "mpc.admm_event_samples",
+                    f"must be at most the samples per domain ({n_g}), got {every}")  # fmt: skip
+            event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
+            require(lead < event_ms, file, "comms.plan_lead_ms",
+                    f"must be shorter than the ADMM event period ({event_ms} ms: mpc.admm_event_samples = {every}), "
+                    f"got {lead}")  # fmt: skip
         edges = path_graph(self.n_agents)
         if self.graph is not None:
             try:
