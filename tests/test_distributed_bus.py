@@ -92,6 +92,13 @@ def test_full_order_accepts_distributed_and_refuses_admm_with_its_reason() -> No
         parse_scenario({**TRIANGLE, "deployment": "distributed", "mpc": {"distributed_event_samples": 5}}, "bad.yaml")
     with pytest.raises(ConfigError, match="distributed event period"):
         parse_scenario({**TRIANGLE, "deployment": "distributed", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
+    with pytest.raises(ConfigError, match="ADMM event period"):  # an ADMM event every sample (80 ms) by default
+        parse_scenario({**TRIANGLE, "deployment": "admm", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
+    once = parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 4},
+                           "comms": {"plan_lead_ms": 250}}, "ok.yaml")  # fmt: skip
+    assert once.mpc.admm().event_samples == 4
+    with pytest.raises(ConfigError, match="admm_event_samples"):
+        parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 0}}, "bad.yaml")
 
 
 # -- the topic table --------------------------------------------------------------------------------
