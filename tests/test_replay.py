@@ -185,7 +185,7 @@ def test_replay_command_prints_the_verdict_and_the_largest_deviations(monkeypatc
 
 
 @pytest.mark.parametrize(("deployment", "changed", "field"), [
-    ("distributed", {"agreement_weight": 90.0}, ("coloco/NeighbourPlan", "states")),
+    ("distributed", {"agreement_weight": 11.0}, ("coloco/NeighbourPlan", "states")),  # default 10 in reduced order
     ("admm", {"admm_rho_position": 90.0}, ("coloco/ADMMTargets", "positions")),
 ])  # fmt: skip
 def test_a_distributed_deployments_log_replays_per_component_and_a_changed_weight_is_caught(
