@@ -225,7 +225,6 @@ class DelayedAgentPlanner:
             nb_forces = False  # whether any neighbour reported forces of its other bars
             for j, bar in enumerate(bars):
                 nb_forces |= self._neighbour_nominal_into(j, bar, sample)
-            f_own = self._other_own_forces(sample)  # the forces of the agent's other bars, per bar
             sign = self._signs
             sd = sign * (own_x[None, :-1] - nb_x[:, :-1])
             e, ed = sd[:, :, :2], sd[:, :, 2:]  # e_k = r_a − r_b per bar and stage, and its rate
@@ -233,6 +232,7 @@ class DelayedAgentPlanner:
             ee = (e * e).sum(axis=2)
             b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
             if self.force_estimate == "jacobi":
+                f_own = self._other_own_forces(sample)  # the forces of the agent's other bars, per bar
                 if nb_forces or f_own is not self._zero_forces:
                     df = sign * (f_own - f_nb)  # F_a^other − F_b^other
                     b = b - (e * df).sum(axis=2)
