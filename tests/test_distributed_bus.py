@@ -92,6 +92,13 @@ def test_full_order_accepts_distributed_and_refuses_admm_with_its_reason() -> No
         parse_scenario({**TRIANGLE, "deployment": "distributed", "mpc": {"distributed_event_samples": 5}}, "bad.yaml")
     with pytest.raises(ConfigError, match="distributed event period"):
         parse_scenario({**TRIANGLE, "deployment": "distributed", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
+    with pytest.raises(ConfigError, match="ADMM event period"):  # an ADMM event every sample (80 ms) by default
+        parse_scenario({**TRIANGLE, "deployment": "admm", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
+    once = parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 4},
+                           "comms": {"plan_lead_ms": 250}}, "ok.yaml")  # fmt: skip
+    assert once.mpc.admm().event_samples == 4
+    with pytest.raises(ConfigError, match="admm_event_samples"):
+        parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 0}}, "bad.yaml")
 
 
 # -- the topic table --------------------------------------------------------------------------------
@@ -158,7 +165,7 @@ def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_pa
     for label, net in (("ideal", None), ("5 ms", profile)):
         _, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / label, plots=False, net=net))
         events = [decode_message(env) for env, _r, _f in iter_sent(out / "log.mcap") if env.key == "admm/agent/1"]
-        assert len(events) == 4
+        assert len(events) == 4 * 4  # an event every sample (ADMMSettings.event_samples), 4 samples per domain
         done[label] = [e.iterations for e in events]
         if label == "ideal":
             assert all(e.status == "solved" and e.iterations == 10 for e in events)
@@ -169,9 +176,7 @@ def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_pa
 
 # -- convergence over the bus with ideal links --------------------------------------------------------
 # Where the bus-free drivers do not reach 1 cm (tests/test_distributed.py, docs/SUPERVISOR.md).
-FAILS = {
-    ("distributed", "chain-n16"): "the one-step-delay planner ends ≈ 42 mm off on chain-n16 (bus-free: 43.5 mm)",
-}
+FAILS: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.slow
