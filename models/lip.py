@@ -69,6 +69,26 @@ class Derivatives:
     f_u: Array
 
 
+@dataclass(frozen=True)
+class ConstraintLinearization:
+    """The bar constraints ``Λ(r) λ = b(r, ṙ, u)`` linearised at ``(r̄, ṙ̄, ū)`` with λ free:
+    ``Λ̄ λ − C_x (x − x̄) − C_u (u − ū) = b̄`` and interaction forces ``Jᵀ(r) λ ≈ J̄ᵀ λ + L(λ̄)(r − r̄)``.
+
+    Attributes:
+        lam: λ̄ (n_edges,) N/m, the multipliers at the point.
+        Lam: Λ(r̄) (n_edges, n_edges) m².
+        J: J(r̄) (n_edges, 2N) m.
+        laplacian: L(λ̄) (2N, 2N) N/m.
+        C: ``∂(b − Λ(r) λ̄)/∂(r, ṙ, u)`` at fixed λ̄ (n_edges, 6N): columns r (N·m/m), ṙ, u.
+    """
+
+    lam: Array
+    Lam: Array
+    J: Array
+    laplacian: Array
+    C: Array
+
+
 _TAYLOR_COEFFS = tuple(1.0 / math.factorial(k) for k in range(13))
 
 
@@ -559,13 +579,22 @@ class InterconnectedLIP(LIPNetwork):
             return phi.ravel()
         return (self._D.T @ f).ravel()
 
-    def _accel_jac(self, r, rdot, u, jac):
+    def linearize_constraints(self, x: Array, u: Array) -> ConstraintLinearization:
+        """The bar constraints Λ(r) λ = b(r, ṙ, u) (Eq. 5) linearised at ``(x, u)`` with λ kept free
+        (:class:`ConstraintLinearization`): the banded planner's stage rows (docs/SUPERVISOR.md)."""
+        n2 = 2 * self.n_agents
+        x = np.asarray(x, float)
+        u = np.asarray(u, float).ravel()
+        r, rdot = x[:n2], x[n2:]
         n = self.n_agents
-        R, Rd, U = r.reshape(n, 2), rdot.reshape(n, 2), u.reshape(n, 2)
-        e, ed, du = self._edge_diff(R), self._edge_diff(Rd), self._edge_diff(U)
-        if not jac:
-            lam = self._edge_multipliers(e, ed, du)
-            return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, None, None, None
+        e, ed, du = (self._edge_diff(v.reshape(n, 2)) for v in (r, rdot, u))
+        J, Lam, _, lam, _, Lap, rhs = self._constraint_terms(e, ed, du)
+        return ConstraintLinearization(lam, Lam, J, Lap, rhs)
+
+    def _constraint_terms(self, e: Array, ed: Array, du: Array) -> tuple[Array, ...]:
+        """J, Λ, Λ⁻¹, λ, the interaction forces Jᵀλ (2N,), L(λ) and ∂(b − Λλ)/∂(r, ṙ, u) at fixed λ
+        (n_edges, 6N), from the edge vectors (each (n_edges, 2))."""
+        n = self.n_agents
         _, b = self._edge_b(e, ed, du)
         mg_l = self.mass * self.omega2
         Lam = self._lambda_matrix(e)
@@ -573,7 +602,6 @@ class InterconnectedLIP(LIPNetwork):
         Lam_inv = np.linalg.inv(Lam)
         lam = Lam_inv @ b
         phi = J.T @ lam  # interaction forces (2N,), N
-        a = self.omega2 * (r - u) + phi / self.mass
         Lap = (self._E.T * np.repeat(lam, 2)) @ self._E  # L(λ)
         dphi = phi.reshape(n, 2)
         # ∂(Λλ)/∂r at fixed λ = Φ + J L(λ) with Φ row k = (φ_a − φ_b)ᵀ at agent a, minus at b;
@@ -583,6 +611,17 @@ class InterconnectedLIP(LIPNetwork):
         d_r = mg_l * (du - 2.0 * e) - self._edge_diff(dphi) - m * (2.0 * w * ed + w * w * e)
         rows = self._edge_rows(np.stack([d_r, -2.0 * m * ed - 2.0 * m * w * e]))
         rhs = np.concatenate([rows[0] - J @ Lap, rows[1], mg_l * J], axis=1)
+        return J, Lam, Lam_inv, lam, phi, Lap, rhs
+
+    def _accel_jac(self, r, rdot, u, jac):
+        n = self.n_agents
+        R, Rd, U = r.reshape(n, 2), rdot.reshape(n, 2), u.reshape(n, 2)
+        e, ed, du = self._edge_diff(R), self._edge_diff(Rd), self._edge_diff(U)
+        if not jac:
+            lam = self._edge_multipliers(e, ed, du)
+            return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, None, None, None
+        J, _, Lam_inv, lam, phi, Lap, rhs = self._constraint_terms(e, ed, du)
+        a = self.omega2 * (r - u) + phi / self.mass
         dlam = Lam_inv @ rhs
         n2 = 2 * n
         JT_m = J.T / self.mass

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import piqp
@@ -40,6 +41,7 @@ from coloco.supervisor.planner_settings import MPCSettings
 from coloco.supervisor.sparse_pattern import FixedPattern
 
 Array = NDArray[np.float64]
+KKTSolverName = Literal["sparse_multistage", "sparse_ldlt"]
 
 
 class PlanningError(RuntimeError):
@@ -49,6 +51,25 @@ class PlanningError(RuntimeError):
         super().__init__(f"supervisory MPC at sample {sample}: QP not solved ({status})")
         self.status = status
         self.sample = sample
+
+
+def block_entries(r0: int, c0: int, nr: int, nc: int) -> tuple[Array, Array]:
+    """Rows and columns of a dense nr × nc block with its top-left corner at (r0, c0)."""
+    r, c = np.meshgrid(np.arange(nr) + r0, np.arange(nc) + c0, indexing="ij")
+    return r.ravel(), c.ravel()
+
+
+def agent_block_entries(n: int, r0: int, c0: int, entries: list[tuple[int, int]]) -> tuple[Array, Array]:
+    """Rows and columns of N per-agent 2 × 2 blocks on a diagonal from (r0, c0), only ``entries`` of each."""
+    rows = [r0 + 2 * i + a for i in range(n) for a, _ in entries]
+    cols = [c0 + 2 * i + b for i in range(n) for _, b in entries]
+    return np.array(rows), np.array(cols)
+
+
+def stack(blocks: list[tuple[Array, Array]]) -> tuple[Array, Array, Array]:
+    """Concatenated (rows, cols) of blocks with zero values, for :meth:`FixedPattern.add_entries`."""
+    rows, cols = np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
+    return rows, cols, np.zeros(len(rows))
 
 
 @dataclass(frozen=True)
@@ -83,8 +104,11 @@ class Plan:
 class SupervisoryMPC:
     """The event-based MPC over a LIP network model (interconnected or independent)."""
 
-    def __init__(self, model: LIPNetwork, team: TeamGait, settings: MPCSettings | None = None):
+    def __init__(self, model: LIPNetwork, team: TeamGait, settings: MPCSettings | None = None,
+                 kkt_solver: KKTSolverName = "sparse_multistage"):  # fmt: skip
+        """``kkt_solver``: PIQP's KKT backend (``sparse_multistage`` exploits the stage structure)."""
         settings = settings or MPCSettings()
+        self.kkt_solver = kkt_solver
         if model.n_agents != team.n_agents:
             raise ValueError(f"model has {model.n_agents} agents, team has {team.n_agents}")
         self.model = model
@@ -153,30 +177,11 @@ class SupervisoryMPC:
         n, nx, nw, Nh = self._n, self._nx, self._nw, self.horizon
         nz = Nh * self._ns
 
-        def block(r0: int, c0: int, nr: int, nc: int) -> tuple[Array, Array]:
-            r, c = np.meshgrid(np.arange(nr) + r0, np.arange(nc) + c0, indexing="ij")
-            return r.ravel(), c.ravel()
-
         def agent_blocks(r0: int, c0: int, entries: list[tuple[int, int]]) -> tuple[Array, Array]:
-            rows = [r0 + 2 * i + a for i in range(n) for a, _ in entries]
-            cols = [c0 + 2 * i + b for i in range(n) for _, b in entries]
-            return np.array(rows), np.array(cols)
-
-        def stack(blocks: list[tuple[Array, Array]]) -> tuple[Array, Array, Array]:
-            rows, cols = np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
-            return rows, cols, np.zeros(len(rows))
+            return agent_block_entries(n, r0, c0, entries)
 
         full_2x2 = [(0, 0), (0, 1), (1, 0), (1, 1)]
-        eq = FixedPattern(Nh * nx, nz)
-        for j in range(Nh):
-            eq.add_block(j * nx, self._x(j + 1), np.eye(nx))
-        self._slot_A = None
-        if Nh > 1:
-            self._slot_A = eq.add_entries(*stack([block(j * nx, self._x(j), nx, nx) for j in range(1, Nh)]))
-        self._slot_BT = eq.add_entries(*stack([block(j * nx, self._w(j), nx, nw) for j in range(Nh)]))
-        self._eq = eq
-        self._Aeq = eq.freeze()
-
+        self._build_dynamics()
         ineq = FixedPattern(Nh * nw, nz)
         for j in range(1, Nh):
             ineq.add_block(j * nw, self._x(j), np.hstack([np.eye(nw), np.zeros((nw, nw))]))
@@ -197,7 +202,6 @@ class SupervisoryMPC:
         self._cost = cost
         self._P = cost.freeze()
         self._x_weights = diag
-        self._beq = np.zeros(Nh * nx)
         self._c = np.zeros(nz)
         self._h_l = np.zeros(Nh * nw)
         self._h_u = np.zeros(Nh * nw)
@@ -207,13 +211,32 @@ class SupervisoryMPC:
         self._xcols = np.concatenate([np.arange(self._x(j + 1), self._x(j + 1) + nx) for j in range(Nh)])
         self._tabulate_event_constants()
 
+    def _build_dynamics(self) -> None:
+        """The equality rows: the affine dynamics ``x_{j+1} − A x_j − B T_j w_j = d + B c_j`` per stage."""
+        nx, nw, Nh = self._nx, self._nw, self.horizon
+        eq = FixedPattern(Nh * nx, Nh * self._ns)
+        for j in range(Nh):
+            eq.add_block(j * nx, self._x(j + 1), np.eye(nx))
+        self._slot_A = None
+        if Nh > 1:
+            self._slot_A = eq.add_entries(*stack([block_entries(j * nx, self._x(j), nx, nx) for j in range(1, Nh)]))
+        self._slot_BT = eq.add_entries(*stack([block_entries(j * nx, self._w(j), nx, nw) for j in range(Nh)]))
+        self._eq = eq
+        self._Aeq = eq.freeze()
+        self._beq = np.zeros(Nh * nx)
+
+    def _tabulate_dynamics(self) -> None:
+        """The data positions of the refilled dynamics blocks."""
+        Nh, nx, nw = self.horizon, self._nx, self._nw
+        self._idx_A = self._eq.data_index(self._slot_A).reshape(Nh - 1, nx, nx) if self._slot_A is not None else None
+        self._idx_BT = self._eq.data_index(self._slot_BT).reshape(Nh, nx, nw)
+
     def _tabulate_event_constants(self) -> None:
         """What an event writes that depends only on the domains and the sample, never on the state:
         the matrices' data positions of each refilled block, and per domain (index 0 unused) the
         bounds, friction offsets and COP cost terms, per sample the state cost's linear term."""
         Nh, nx, nw, n = self.horizon, self._nx, self._nw, self._n
-        self._idx_A = self._eq.data_index(self._slot_A).reshape(Nh - 1, nx, nx) if self._slot_A is not None else None
-        self._idx_BT = self._eq.data_index(self._slot_BT).reshape(Nh, nx, nw)
+        self._tabulate_dynamics()
         self._idx_T = self._ineq.data_index(self._slot_T).reshape(Nh, n, 2, 2)
         self._idx_Pw = self._cost.data_index(self._slot_Pw).reshape(Nh, n, 3)
         bound, r = self._friction_bound, self.settings.input_weight
@@ -239,15 +262,13 @@ class SupervisoryMPC:
         Raises :class:`PlanningError` if PIQP does not return a solution.
         """
         t0 = time.perf_counter()
-        s = self.settings
         x = np.asarray(x, float)
-        A, B, d = self.model.linearize(x, u_prev, self.sample_time, s.discretization, s.substeps)
-        centers, axes = self._fill(sample, x, A, B, d)
+        centers, axes = self._fill(sample, x, self._linearize(x, u_prev))
         t1 = time.perf_counter()
         solver = self._solver
         if solver is None:
             solver = piqp.SparseSolver()
-            solver.settings.kkt_solver = piqp.KKTSolver.sparse_multistage
+            solver.settings.kkt_solver = getattr(piqp.KKTSolver, self.kkt_solver)
             solver.settings.verbose = False
             solver.setup(self._P, self._c, self._Aeq, self._beq, self._G, self._h_l, self._h_u, self._x_l, self._x_u)
             self._solver = solver
@@ -281,22 +302,18 @@ class SupervisoryMPC:
             event_ms=(t3 - t0) * 1e3,
         )
 
-    def _fill(self, sample: int, x0: Array, A: Array, B: Array, d: Array) -> tuple[Array, Array]:
+    def _linearize(self, x: Array, u_prev: Array) -> tuple[Array, Array, Array]:
+        """The event's prediction model: ``(A, B, d)`` of :meth:`LIPNetwork.linearize` at ``(x, u_prev)``."""
+        s = self.settings
+        return self.model.linearize(x, u_prev, self.sample_time, s.discretization, s.substeps)
+
+    def _fill(self, sample: int, x0: Array, lin: tuple[Array, ...]) -> tuple[Array, Array]:
         """Write the event's values into the fixed-pattern matrices and vectors (in place)."""
-        Nh, nx, nw, n = self.horizon, self._nx, self._nw, self._n
+        Nh, nw = self.horizon, self._nw
         sched = self.team.schedule
         doms = np.minimum((sample + self._stage) // sched.samples_per_domain + 1, sched.n_domains)
         centers, axes = self._centers[doms], self._axes[doms]  # (Nh, N, 2), (Nh, N, 2, 2)
-        eq = self._Aeq.data
-        if self._idx_A is not None:
-            eq[self._idx_A] = -A
-        # B T per stage and agent: (N, 4N, 2) @ (Nh, N, 2, 2) → (Nh, N, 4N, 2) → (Nh, 4N, N·2)
-        BT = np.matmul(B.reshape(nx, n, 2).transpose(1, 0, 2), axes)
-        eq[self._idx_BT] = -BT.transpose(0, 2, 1, 3).reshape(Nh, nx, nw)
-        beq = centers.reshape(Nh, nw) @ B.T
-        beq += d
-        beq[0] += A @ x0
-        self._beq[:] = beq.ravel()
+        self._fill_dynamics(x0, lin, centers, axes)
         self._shapes_changed = self._last_axes is None or not np.array_equal(axes, self._last_axes)
         self._last_axes = axes
         if self._shapes_changed:
@@ -317,3 +334,18 @@ class SupervisoryMPC:
         self._c[self._xcols] = (self._neg_x_weights * xdes).ravel()
         self._c[self._wcols] = self._c_w_dom[doms].ravel()
         return centers, axes
+
+    def _fill_dynamics(self, x0: Array, lin: tuple[Array, ...], centers: Array, axes: Array) -> None:
+        """Write the dynamics rows' values: ``−A``, ``−B T_j`` and ``d + B c_j`` (+ ``A x_0`` at j = 0)."""
+        Nh, nx, nw, n = self.horizon, self._nx, self._nw, self._n
+        A, B, d = lin
+        eq = self._Aeq.data
+        if self._idx_A is not None:
+            eq[self._idx_A] = -A
+        # B T per stage and agent: (N, 4N, 2) @ (Nh, N, 2, 2) → (Nh, N, 4N, 2) → (Nh, 4N, N·2)
+        BT = np.matmul(B.reshape(nx, n, 2).transpose(1, 0, 2), axes)
+        eq[self._idx_BT] = -BT.transpose(0, 2, 1, 3).reshape(Nh, nx, nw)
+        beq = centers.reshape(Nh, nw) @ B.T
+        beq += d
+        beq[0] += A @ x0
+        self._beq[:] = beq.ravel()
