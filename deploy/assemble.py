@@ -37,6 +37,7 @@ from coloco.simhost.lip_team import LIPTeamWorld
 from coloco.simhost.lip_world_role import LIPWorldRole
 from coloco.simhost.world_config import TerrainConfig, WorldConfig
 from coloco.supervisor.admm import ADMMNode, ADMMTeam, EdgeConsensus
+from coloco.supervisor.banded_mpc import BandedSupervisoryMPC
 from coloco.supervisor.delayed_events import DelayedEvents
 from coloco.supervisor.distributed import DelayedAgentPlanner, DelayedTeam, team_bars
 from coloco.supervisor.event_planner import EventPlanner
@@ -98,7 +99,8 @@ def planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC:
     walks, settings = team(scenario), scenario.mpc.settings()
     if scenario.controller == "individual":
         return IndividualMPC(walks, settings, scenario.lip.mass, scenario.lip.height, scenario.lip.g)
-    return SupervisoryMPC(network_model(scenario, for_planner=True), walks, settings)
+    planner_class = BandedSupervisoryMPC if settings.formulation == "banded" else SupervisoryMPC
+    return planner_class(network_model(scenario, for_planner=True), walks, settings)
 
 
 def make_event_planner(scenario: Scenario, lead_ms: int | None = None) -> EventPlanner:

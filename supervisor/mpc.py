@@ -119,7 +119,8 @@ class SupervisoryMPC:
         self.horizon = settings.horizon_domains * sched.samples_per_domain
         self._n = n = model.n_agents
         self._nx, self._nw = 4 * n, 2 * n
-        self._ns = self._nw + self._nx
+        self._nl = self._n_multipliers()
+        self._ns = self._nw + self._nl + self._nx
         self._friction_bound = settings.friction * model.height / math.sqrt(2.0)
         self._tabulate_team()
         self._build_pattern()
@@ -171,7 +172,11 @@ class SupervisoryMPC:
 
     def _x(self, j: int) -> int:
         """Column of x_j (j ≥ 1)."""
-        return (j - 1) * self._ns + self._nw
+        return (j - 1) * self._ns + self._nw + self._nl
+
+    def _n_multipliers(self) -> int:
+        """Multiplier variables per stage between w_j and x_{j+1}: none in this (dense-stage) formulation."""
+        return 0
 
     def _build_pattern(self) -> None:
         n, nx, nw, Nh = self._n, self._nx, self._nw, self.horizon
@@ -184,7 +189,7 @@ class SupervisoryMPC:
         self._build_dynamics()
         ineq = FixedPattern(Nh * nw, nz)
         for j in range(1, Nh):
-            ineq.add_block(j * nw, self._x(j), np.hstack([np.eye(nw), np.zeros((nw, nw))]))
+            ineq.add_entries(j * nw + np.arange(nw), self._x(j) + np.arange(nw), np.ones(nw))
         self._slot_T = ineq.add_entries(*stack([agent_blocks(j * nw, self._w(j), full_2x2) for j in range(Nh)]))
         self._ineq = ineq
         self._G = ineq.freeze()

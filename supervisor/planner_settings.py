@@ -13,6 +13,7 @@ from coloco.models.lip import LINEARIZATIONS
 
 Discretization = Literal["euler", "rk4", "zoh"]
 PredictModel = Literal["lip", "const_acc"]
+Formulation = Literal["dense", "banded"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,11 @@ class MPCSettings:
             discretisation of the continuous linearisation, as accurate in closed loop as
             ``rk4`` at a fraction of the cost; docs/SUPERVISOR.md has the measurements).
         substeps: integration substeps of the ``euler``/``rk4`` prediction map per sample.
+        formulation: the QP's stages (``deploy/assemble.py`` picks the planner class): ``dense`` (default,
+            :class:`~coloco.supervisor.mpc.SupervisoryMPC`: λ eliminated, ``discretization`` of the network,
+            dense 4N × 4N dynamics blocks) or ``banded`` (:class:`~coloco.supervisor.banded_mpc.BandedSupervisoryMPC`:
+            λ as stage variables, each agent's exact LIP flow with a midpoint interaction force, rows that touch
+            only neighbours; ``discretization`` and ``substeps`` unused). docs/SUPERVISOR.md compares them.
     """
 
     horizon_domains: int = 2
@@ -57,6 +63,7 @@ class MPCSettings:
     friction: float = 0.6
     discretization: Discretization = "zoh"
     substeps: int = 1
+    formulation: Formulation = "dense"
 
     def __post_init__(self) -> None:
         if self.horizon_domains < 1:
@@ -68,6 +75,8 @@ class MPCSettings:
             raise ValueError(f"discretization must be one of {LINEARIZATIONS}")
         if self.substeps < 1:
             raise ValueError("substeps must be ≥ 1")
+        if self.formulation not in ("dense", "banded"):
+            raise ValueError(f"formulation must be 'dense' or 'banded', got {self.formulation!r}")
 
 
 #: Default agreement weight ρ (1/m²: the cost of 1 m bar-length deviation per stage, against Q = 1).

@@ -124,6 +124,8 @@ class MPCSpec:
     friction: float = MPCSettings.friction
     discretization: Literal["euler", "rk4", "zoh"] = MPCSettings.discretization
     substeps: int = MPCSettings.substeps
+    #: The supervisory QP's stages: ``dense`` (λ eliminated) or ``banded`` (λ as stage variables; docs/SUPERVISOR.md).
+    formulation: Literal["dense", "banded"] = MPCSettings.formulation
     #: ω_h (rad/s) of the planner's link hold: its network pulls each link back to its length at the
     #: start (InterconnectedLIP ``link_hold``; docs/EQUATIONS.md). 0 = the paper's network.
     link_hold: float = 0.0
@@ -260,6 +262,10 @@ class Scenario:
                     f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
             require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
                     f"the {d} deployment's local QPs have no link hold: must be 0")  # fmt: skip
+        if self.mpc.formulation == "banded":
+            require(self.controller == "supervisory" and self.deployment in ("leader", "homogeneous"), file,
+                    "mpc.formulation", "banded is a formulation of the centralised supervisory MPC: it needs "
+                    "controller: supervisory and deployment: leader or homogeneous")  # fmt: skip
         self._validate_turns(file)
         if self.deployment == "distributed":
             every, n_g = self.distributed_event_samples(), self.gait.samples_per_domain
