@@ -74,13 +74,7 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         return nxt, prev, w
 
     def _build_dynamics(self) -> None:
-        n, nx, nw, m, Nh = self._n, self._nx, self._nw, self._nl, self.horizon
-        omega = math.sqrt(self.model.omega2)
-        Ts = self.sample_time
-        ch, sh = math.cosh(omega * Ts), math.sinh(omega * Ts)
-        self._flow = (ch, sh, omega)
-        self._beta = ((ch - 1.0) / self.model.omega2, sh / omega)  # state per unit acceleration: r, ṙ
-        self._lam_scale = self.model.mass * self.model.omega2
+        nx, nw, m, Nh = self._nx, self._nw, self._nl, self.horizon
         nr = nx + m
         self._nr = nr
         self._mask_next, self._mask_prev, self._mask_w = self._stage_masks()
@@ -104,11 +98,6 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         self._eq = eq
         self._Aeq = eq.freeze()
         self._beq = np.zeros(Nh * nr)
-        # The constant parts of one stage's blocks (the agent flow); the event adds the network's terms.
-        eye = np.eye(2 * n)
-        self._u_rows = np.zeros((nr, nw))  # coefficient of u_j
-        self._u_rows[: 2 * n] = (ch - 1.0) * eye
-        self._u_rows[2 * n : nx] = omega * sh * eye
 
     def _tabulate_dynamics(self) -> None:
         Nh = self.horizon
@@ -121,46 +110,9 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         u = np.asarray(u_prev, float).ravel()
         return self.model.linearize_constraints(x, u), x, u
 
-    def stage_blocks(self, lin: ConstraintLinearization, x_bar: Array, u_bar: Array) -> tuple[Array, ...]:
-        """One stage's dense blocks ``(next, prev, u_rows, const)``: the rows (4N dynamics, n_edges constraints)
-        ``next · [λ̃_j, x_{j+1}] + prev · x_j + u_rows · u_j = const`` (the event's values, same for every j)."""
-        n2, nx, m = 2 * self._n, self._nx, self._nl
-        ch, sh, omega = self._flow
-        beta_r, beta_v = self._beta
-        s = self._lam_scale
-        half_L = lin.laplacian / (2.0 * self.model.mass)  # L̄ / (2m): the midpoint's force per m of position
-        Cr, Cv, Cu = lin.C[:, :n2] / s, lin.C[:, n2 : 2 * n2] / s, lin.C[:, 2 * n2 :] / s
-        eye = np.eye(n2)
-        JT = lin.J.T * self.model.omega2  # force per unit λ̃, as an acceleration
-        nxt = np.zeros((nx + m, m + nx))
-        nxt[:n2, :m] = -beta_r * JT
-        nxt[n2:nx, :m] = -beta_v * JT
-        nxt[:n2, m : m + n2] = eye - beta_r * half_L
-        nxt[n2:nx, m : m + n2] = -beta_v * half_L
-        nxt[n2:nx, m + n2 :] = eye
-        nxt[nx:, :m] = lin.Lam
-        nxt[nx:, m : m + n2] = -0.5 * Cr
-        nxt[nx:, m + n2 :] = -0.5 * Cv
-        prev = np.zeros((nx + m, nx))
-        prev[:n2, :n2] = -ch * eye - beta_r * half_L
-        prev[:n2, n2:] = -(sh / omega) * eye
-        prev[n2:nx, :n2] = -omega * sh * eye - beta_v * half_L
-        prev[n2:nx, n2:] = -ch * eye
-        prev[nx:, :n2] = -0.5 * Cr
-        prev[nx:, n2:] = -0.5 * Cv
-        u_rows = self._u_rows.copy()
-        u_rows[nx:] = -Cu
-        r_bar, rd_bar = x_bar[:n2], x_bar[n2:]
-        force_bar = 2.0 * (half_L @ r_bar)  # L̄ r̄ / m
-        const = np.empty(nx + m)
-        const[:n2] = -beta_r * force_bar
-        const[n2:nx] = -beta_v * force_bar
-        const[nx:] = lin.Lam @ lin.lam / s - Cr @ r_bar - Cv @ rd_bar - Cu @ u_bar
-        return nxt, prev, u_rows, const
-
     def _fill_dynamics(self, x0: Array, lin: tuple, centers: Array, axes: Array) -> None:
         Nh, nw, n, nr = self.horizon, self._nw, self._n, self._nr
-        nxt, prev, u_rows, const = self.stage_blocks(*lin)
+        nxt, prev, u_rows, const = stage_rows(self.model, self.sample_time, *lin)
         eq = self._Aeq.data
         eq[self._idx_next] = nxt[self._mask_next]
         if self._idx_prev is not None:
@@ -171,3 +123,58 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         beq = const - centers.reshape(Nh, nw) @ u_rows.T
         beq[0] -= prev @ x0
         self._beq[:] = beq.ravel()
+
+
+def stage_rows(model: InterconnectedLIP, Ts: float, lin: ConstraintLinearization, x_bar: Array,
+               u_bar: Array) -> tuple[Array, Array, Array, Array]:  # fmt: skip
+    """One stage's rows (4N dynamics, then n_edges bar constraints) as dense blocks ``(next, prev, u_rows, const)``:
+    ``next · [λ̃_j, x_{j+1}] + prev · x_j + u_rows · u_j = const`` for the linearisation ``lin`` at ``(x̄, ū)``
+    over a sample of ``Ts`` s, λ = m ω² λ̃ (the same rows for every stage of an event)."""
+    n2, m = model.n_input, model.n_edges
+    nx = 2 * n2
+    omega = math.sqrt(model.omega2)
+    ch, sh = math.cosh(omega * Ts), math.sinh(omega * Ts)
+    beta_r, beta_v = (ch - 1.0) / model.omega2, sh / omega  # state per unit acceleration held: r, ṙ
+    s = model.mass * model.omega2
+    half_L = lin.laplacian / (2.0 * model.mass)  # L̄ / (2m): the midpoint's acceleration per m of position
+    Cr, Cv, Cu = lin.C[:, :n2] / s, lin.C[:, n2:nx] / s, lin.C[:, nx:] / s
+    eye = np.eye(n2)
+    JT = lin.J.T * model.omega2  # acceleration per unit λ̃
+    nxt = np.zeros((nx + m, m + nx))
+    nxt[:n2, :m] = -beta_r * JT
+    nxt[n2:nx, :m] = -beta_v * JT
+    nxt[:n2, m : m + n2] = eye - beta_r * half_L
+    nxt[n2:nx, m : m + n2] = -beta_v * half_L
+    nxt[n2:nx, m + n2 :] = eye
+    nxt[nx:, :m] = lin.Lam
+    nxt[nx:, m : m + n2] = -0.5 * Cr
+    nxt[nx:, m + n2 :] = -0.5 * Cv
+    prev = np.zeros((nx + m, nx))
+    prev[:n2, :n2] = -ch * eye - beta_r * half_L
+    prev[:n2, n2:] = -(sh / omega) * eye
+    prev[n2:nx, :n2] = -omega * sh * eye - beta_v * half_L
+    prev[n2:nx, n2:] = -ch * eye
+    prev[nx:, :n2] = -0.5 * Cr
+    prev[nx:, n2:] = -0.5 * Cv
+    u_rows = np.zeros((nx + m, n2))
+    u_rows[:n2] = (ch - 1.0) * eye
+    u_rows[n2:nx] = omega * sh * eye
+    u_rows[nx:] = -Cu
+    r_bar, rd_bar = x_bar[:n2], x_bar[n2:]
+    accel_bar = 2.0 * (half_L @ r_bar)  # L̄ r̄ / m
+    const = np.empty(nx + m)
+    const[:n2] = -beta_r * accel_bar
+    const[n2:nx] = -beta_v * accel_bar
+    const[nx:] = lin.Lam @ lin.lam / s - Cr @ r_bar - Cv @ rd_bar - Cu @ u_bar
+    return nxt, prev, u_rows, const
+
+
+def predict_sample(model: InterconnectedLIP, Ts: float, x: Array, u: Array) -> tuple[Array, Array]:
+    """The banded model's state after one sample of ``Ts`` s from ``x`` (4N,) with the COPs ``u`` (2N,) held,
+    linearised at ``(x, u)``, and the sample's midpoint multipliers λ (n_edges,) N/m."""
+    x = np.asarray(x, float)
+    u = np.asarray(u, float).ravel()
+    nxt, prev, u_rows, const = stage_rows(model, Ts, model.linearize_constraints(x, u), x, u)
+    sol = np.linalg.solve(nxt, const - prev @ x - u_rows @ u)
+    m = model.n_edges
+    return sol[m:], sol[:m] * model.mass * model.omega2
