@@ -39,7 +39,7 @@ class BandedSupervisoryMPC(SupervisoryMPC):
     """The event-based MPC over the interconnected network with λ as stage variables (banded stages)."""
 
     def __init__(self, model: InterconnectedLIP, team: TeamGait, settings: MPCSettings | None = None,
-                 kkt_solver: KKTSolverName = "sparse_ldlt"):  # fmt: skip
+                 kkt_solver: KKTSolverName = "sparse_multistage"):  # fmt: skip
         if not isinstance(model, InterconnectedLIP):
             raise TypeError("the banded formulation needs an InterconnectedLIP (bars with multipliers)")
         super().__init__(model, team, settings, kkt_solver)
