@@ -275,6 +275,9 @@ class SupervisoryMPC:
             solver = piqp.SparseSolver()
             solver.settings.kkt_solver = getattr(piqp.KKTSolver, self.kkt_solver)
             solver.settings.verbose = False
+            # Keep the setup's Ruiz scaling on updates: recomputing it was ≈ 50 µs of a ≈ 0.6 ms N = 2 event;
+            # the matrices change little between events (docs/BENCHMARKS.md, issue 13 session 9).
+            solver.settings.preconditioner_reuse_on_update = True
             solver.setup(self._P, self._c, self._Aeq, self._beq, self._G, self._h_l, self._h_u, self._x_l, self._x_u)
             self._solver = solver
         else:
