@@ -5,7 +5,9 @@ For each team size N a reduced-order walk is simulated once (24 domains, agents 
 every other agent out of phase so the bars are loaded): its own events' median is the **in-run**
 figure (one event per domain between 320 ms of simulation, caches cold, as ``event_ms`` in a
 run's summary.json). Then every event is re-solved ``--repeat`` times on a fresh planner, in walk
-order (the in-place update path, as in a run): the **hot loop** figures. Prints medians, p99 and
+order (the in-place update path, as in a run): the **hot loop** figures (with several formulations,
+one planner each on the first one's events, interleaved event by event so that the shared machine's
+load falls on each alike; "cpu" = the process's CPU time of the event). Prints medians, p99 and
 the ratio to the paper's figures (qpSWIFT, i7-10750H, solve only: 0.35 ms for N = 2, 0.59 ms for
 N = 3), and the time per decision variable to show how the cost grows with N.
 
@@ -61,31 +63,43 @@ def event_inputs(scenario: Scenario) -> tuple[list[tuple[int, np.ndarray, np.nda
     return out, [e.event_ms for e in record.events if e.status == "solved"]
 
 
-def measure(scenario: Scenario, repeat: int) -> dict:
-    inputs, in_run = event_inputs(scenario)
-    events, solves, cpu = [], [], []
-    planner = assemble.planner(scenario)
+def measure(n: int, formulations: list[str], repeat: int) -> list[dict]:
+    """Each formulation's in-run figures (its own walk), then the hot loop: the first walk's events re-solved
+    ``repeat`` times by one fresh planner per formulation, interleaved event by event so that the shared
+    machine's load falls on every formulation alike."""
+    scenarios = [chain(n, formulation=f) for f in formulations]
+    walks = [event_inputs(s) for s in scenarios]
+    inputs = walks[0][0]
+    planners = [assemble.planner(s) for s in scenarios]
+    events: list[list[float]] = [[] for _ in planners]
+    solves: list[list[float]] = [[] for _ in planners]
+    cpu: list[list[float]] = [[] for _ in planners]
     gc.disable()
     try:
         for _ in range(repeat):
             for sample, x, u_prev in inputs:
-                c0 = time.process_time()
-                plan = planner.solve(sample, x, u_prev)
-                cpu.append((time.process_time() - c0) * 1e3)
-                events.append(plan.event_ms)
-                solves.append(plan.solve_ms)
+                for k, planner in enumerate(planners):
+                    c0 = time.process_time()
+                    plan = planner.solve(sample, x, u_prev)
+                    cpu[k].append((time.process_time() - c0) * 1e3)
+                    events[k].append(plan.event_ms)
+                    solves[k].append(plan.solve_ms)
     finally:
         gc.enable()
-    return {
-        "n_agents": scenario.n_agents,
-        "formulation": scenario.mpc.formulation,
+
+    def stats(v: list[float]) -> dict:
+        return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
+
+    return [{
+        "n_agents": n,
+        "formulation": s.mpc.formulation,
         "variables": planner.n_variables,
-        "samples": len(events),
-        "in_run_event_ms": {"median": float(np.median(in_run)), "p99": float(np.percentile(in_run, 99))},
-        "event_ms": {"median": float(np.median(events)), "p99": float(np.percentile(events, 99))},
-        "solve_ms": {"median": float(np.median(solves)), "p99": float(np.percentile(solves, 99))},
-        "event_cpu_ms_median": float(np.median(cpu)),
-    }
+        "samples": len(events[k]),
+        "in_run_event_ms": stats(walks[k][1]),
+        "event_ms": stats(events[k]),
+        "solve_ms": stats(solves[k]),
+        "event_cpu_ms_median": float(np.median(cpu[k])),
+    } for k, (s, planner) in enumerate(zip(scenarios, planners, strict=True))]  # fmt: skip
 
 
 def main() -> None:
@@ -106,9 +120,9 @@ def main() -> None:
           f"{'solve p99':>10} {'µs/var':>7} {'paper':>6} {'event/paper':>11}")  # fmt: skip
     rows = []
     for n in args.sizes:
-        for form in args.formulations:
-            r = measure(chain(n, formulation=form), args.repeat)
+        for r in measure(n, args.formulations, args.repeat):
             rows.append(r)
+            form = r["formulation"]
             paper = PAPER_SOLVE_MS.get(n)
             ratio = f"{r['event_ms']['median'] / paper:11.2f}" if paper else f"{'-':>11}"
             print(f"{n:>3} {form:>6} {r['variables']:>5} {r['in_run_event_ms']['median']:>10.3f} "
@@ -120,13 +134,15 @@ def main() -> None:
     if len(args.formulations) == 2:
         print("banded beside dense (event medians, ms; in-run = each walk's own events, hot = re-solved in a loop):")
         print(f"{'N':>3} {'in-run dense':>12} {'in-run banded':>13} {'b/d':>5} "
-              f"{'hot dense':>9} {'hot banded':>10} {'b/d':>5} {'solve dense':>11} {'solve banded':>12}")  # fmt: skip
+              f"{'hot dense':>9} {'hot banded':>10} {'b/d':>5} {'solve dense':>11} {'solve banded':>12} "
+              f"{'cpu dense':>9} {'cpu banded':>10}")  # fmt: skip
         for n in args.sizes:
             d, b = by[(n, "dense")], by[(n, "banded")]
             idn, ibn = d["in_run_event_ms"]["median"], b["in_run_event_ms"]["median"]
             hd, hb = d["event_ms"]["median"], b["event_ms"]["median"]
             print(f"{n:>3} {idn:>12.3f} {ibn:>13.3f} {ibn / idn:>5.2f} {hd:>9.3f} {hb:>10.3f} {hb / hd:>5.2f} "
-                  f"{d['solve_ms']['median']:>11.3f} {b['solve_ms']['median']:>12.3f}")  # fmt: skip
+                  f"{d['solve_ms']['median']:>11.3f} {b['solve_ms']['median']:>12.3f} "
+                  f"{d['event_cpu_ms_median']:>9.3f} {b['event_cpu_ms_median']:>10.3f}")  # fmt: skip
     if before:
         print("before → after (event medians, ms; in-run = the walk's own events, hot = re-solved in a loop):")
         print(f"{'N':>3} {'form':>6} {'in-run before':>13} {'in-run after':>12} {'×':>5} "

@@ -608,8 +608,12 @@ class InterconnectedLIP(LIPNetwork):
         # ∂b/∂r = (mg/ℓ) rows(Δu − 2e), ∂b/∂ṙ = −2m rows(ė), ∂b/∂u = (mg/ℓ) J.
         # The link hold adds −m(2ω_h ė + ω_h² e) to ∂b/∂r and −2mω_h e to ∂b/∂ṙ (per edge, as rows).
         w, m = self.link_hold, self.mass
-        d_r = mg_l * (du - 2.0 * e) - self._edge_diff(dphi) - m * (2.0 * w * ed + w * w * e)
-        rows = self._edge_rows(np.stack([d_r, -2.0 * m * ed - 2.0 * m * w * e]))
+        d_r = mg_l * (du - 2.0 * e) - self._edge_diff(dphi)
+        d_rd = -2.0 * m * ed
+        if w != 0.0:  # (without the hold these terms are exact zeros: skipping them changes no bit)
+            d_r -= m * (2.0 * w * ed + w * w * e)
+            d_rd -= 2.0 * m * w * e
+        rows = self._edge_rows(np.stack([d_r, d_rd]))
         rhs = np.concatenate([rows[0] - J @ Lap, rows[1], mg_l * J], axis=1)
         return J, Lam, Lam_inv, lam, phi, Lap, rhs
 
