@@ -78,6 +78,8 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         nr = nx + m
         self._nr = nr
         self._mask_next, self._mask_prev, self._mask_w = self._stage_masks()
+        self._flat_next, self._flat_prev, self._flat_w = (np.flatnonzero(k) for k in self._stage_masks())
+        self._rows = StageRows(self.model, self.sample_time)
         eq = FixedPattern(Nh * nr, Nh * self._ns)
 
         def entries(mask: np.ndarray, r0: int, c0: int) -> tuple[Array, Array, Array]:
@@ -112,61 +114,91 @@ class BandedSupervisoryMPC(SupervisoryMPC):
 
     def _fill_dynamics(self, x0: Array, lin: tuple, centers: Array, axes: Array) -> None:
         Nh, nw, n, nr = self.horizon, self._nw, self._n, self._nr
-        nxt, prev, u_rows, const = stage_rows(self.model, self.sample_time, *lin)
+        nxt, prev, u_rows, const = self._rows.fill(*lin)
         eq = self._Aeq.data
-        eq[self._idx_next] = nxt[self._mask_next]
+        eq[self._idx_next] = nxt.take(self._flat_next)
         if self._idx_prev is not None:
-            eq[self._idx_prev] = prev[self._mask_prev]
+            eq[self._idx_prev] = prev.take(self._flat_prev)
         # u_rows T per stage and agent: (N, nr, 2) @ (Nh, N, 2, 2) → (Nh, N, nr, 2) → (Nh, nr, N·2)
         UT = np.matmul(u_rows.reshape(nr, n, 2).transpose(1, 0, 2), axes).transpose(0, 2, 1, 3).reshape(Nh, nr, nw)
-        eq[self._idx_w] = UT[:, self._mask_w]
+        eq[self._idx_w] = UT.reshape(Nh, -1)[:, self._flat_w]
         beq = const - centers.reshape(Nh, nw) @ u_rows.T
         beq[0] -= prev @ x0
         self._beq[:] = beq.ravel()
 
 
+class StageRows:
+    """One stage's rows (4N dynamics, then n_edges bar constraints) as dense blocks for a network and a sample
+    time, ``next · [λ̃_j, x_{j+1}] + prev · x_j + u_rows · u_j = const`` (the same rows for every stage of an
+    event), λ = m ω² λ̃. The agent flow's entries are written once; :meth:`fill` rewrites the event's parts in
+    place and returns the blocks (valid until the next call)."""
+
+    def __init__(self, model: InterconnectedLIP, Ts: float):
+        self.n2, self.m = n2, m = model.n_input, model.n_edges
+        self.nx = nx = 2 * n2
+        omega = math.sqrt(model.omega2)
+        ch, sh = math.cosh(omega * Ts), math.sinh(omega * Ts)
+        self._ch_sh = (ch, omega * sh)
+        beta_r, beta_v = (ch - 1.0) / model.omega2, sh / omega  # state per unit acceleration held: r, ṙ
+        self._scale = s = model.mass * model.omega2
+        # factors of the event's terms: λ̃ → acceleration ω² J̄ᵀ; midpoint position → acceleration L̄ / (2m)
+        self._lam_r, self._lam_v = -beta_r * model.omega2, -beta_v * model.omega2
+        self._half_r, self._half_v = -beta_r / (2.0 * model.mass), -beta_v / (2.0 * model.mass)
+        self._beta = (beta_r, beta_v)
+        self._mass = model.mass
+        self._con = -0.5 / s
+        eye = np.eye(n2)
+        self.next = np.zeros((nx + m, m + nx))
+        self.next[n2:nx, m + n2 :] = eye
+        self.prev = np.zeros((nx + m, nx))
+        self.prev[:n2, n2:] = -(sh / omega) * eye
+        self.prev[n2:nx, n2:] = -ch * eye
+        self.u_rows = np.zeros((nx + m, n2))
+        self.u_rows[:n2] = (ch - 1.0) * eye
+        self.u_rows[n2:nx] = omega * sh * eye
+        self.const = np.empty(nx + m)
+        width = m + nx
+        self._diag_next = np.arange(n2) * (width + 1) + m  # flat positions of next[i, m + i], i < 2N
+        self._diag_prev_r = np.arange(n2) * (nx + 1)  # prev[i, i]
+        self._diag_prev_v = (n2 + np.arange(n2)) * nx + np.arange(n2)  # prev[2N + i, i]
+        self._point = np.empty(nx + n2)
+
+    def fill(self, lin: ConstraintLinearization, x_bar: Array, u_bar: Array) -> tuple[Array, Array, Array, Array]:
+        """The blocks ``(next, prev, u_rows, const)`` for the linearisation ``lin`` at ``(x̄, ū)``."""
+        n2, m, nx = self.n2, self.m, self.nx
+        nxt, prev, u_rows, const = self.next, self.prev, self.u_rows, self.const
+        JT, L, C = lin.J.T, lin.laplacian, lin.C
+        np.multiply(JT, self._lam_r, out=nxt[:n2, :m])
+        np.multiply(JT, self._lam_v, out=nxt[n2:nx, :m])
+        np.multiply(L, self._half_r, out=nxt[:n2, m : m + n2])
+        np.multiply(L, self._half_v, out=nxt[n2:nx, m : m + n2])
+        nxt[nx:, :m] = lin.Lam
+        np.multiply(C[:, :nx], self._con, out=nxt[nx:, m:])
+        prev[:n2, :n2] = nxt[:n2, m : m + n2]
+        prev[n2:nx, :n2] = nxt[n2:nx, m : m + n2]
+        prev[nx:] = nxt[nx:, m:]
+        nxt.flat[self._diag_next] += 1.0
+        ch, w_sh = self._ch_sh
+        prev.flat[self._diag_prev_r] -= ch
+        prev.flat[self._diag_prev_v] -= w_sh
+        np.multiply(C[:, nx:], -1.0 / self._scale, out=u_rows[nx:])
+        accel_bar = L @ x_bar[:n2]
+        accel_bar /= self._mass  # L̄ r̄ / m
+        beta_r, beta_v = self._beta
+        np.multiply(accel_bar, -beta_r, out=const[:n2])
+        np.multiply(accel_bar, -beta_v, out=const[n2:nx])
+        point = self._point
+        point[:nx] = x_bar
+        point[nx:] = u_bar
+        np.subtract(lin.Lam @ lin.lam, C @ point, out=const[nx:])
+        const[nx:] /= self._scale
+        return nxt, prev, u_rows, const
+
+
 def stage_rows(model: InterconnectedLIP, Ts: float, lin: ConstraintLinearization, x_bar: Array,
                u_bar: Array) -> tuple[Array, Array, Array, Array]:  # fmt: skip
-    """One stage's rows (4N dynamics, then n_edges bar constraints) as dense blocks ``(next, prev, u_rows, const)``:
-    ``next · [λ̃_j, x_{j+1}] + prev · x_j + u_rows · u_j = const`` for the linearisation ``lin`` at ``(x̄, ū)``
-    over a sample of ``Ts`` s, λ = m ω² λ̃ (the same rows for every stage of an event)."""
-    n2, m = model.n_input, model.n_edges
-    nx = 2 * n2
-    omega = math.sqrt(model.omega2)
-    ch, sh = math.cosh(omega * Ts), math.sinh(omega * Ts)
-    beta_r, beta_v = (ch - 1.0) / model.omega2, sh / omega  # state per unit acceleration held: r, ṙ
-    s = model.mass * model.omega2
-    half_L = lin.laplacian / (2.0 * model.mass)  # L̄ / (2m): the midpoint's acceleration per m of position
-    Cr, Cv, Cu = lin.C[:, :n2] / s, lin.C[:, n2:nx] / s, lin.C[:, nx:] / s
-    eye = np.eye(n2)
-    JT = lin.J.T * model.omega2  # acceleration per unit λ̃
-    nxt = np.zeros((nx + m, m + nx))
-    nxt[:n2, :m] = -beta_r * JT
-    nxt[n2:nx, :m] = -beta_v * JT
-    nxt[:n2, m : m + n2] = eye - beta_r * half_L
-    nxt[n2:nx, m : m + n2] = -beta_v * half_L
-    nxt[n2:nx, m + n2 :] = eye
-    nxt[nx:, :m] = lin.Lam
-    nxt[nx:, m : m + n2] = -0.5 * Cr
-    nxt[nx:, m + n2 :] = -0.5 * Cv
-    prev = np.zeros((nx + m, nx))
-    prev[:n2, :n2] = -ch * eye - beta_r * half_L
-    prev[:n2, n2:] = -(sh / omega) * eye
-    prev[n2:nx, :n2] = -omega * sh * eye - beta_v * half_L
-    prev[n2:nx, n2:] = -ch * eye
-    prev[nx:, :n2] = -0.5 * Cr
-    prev[nx:, n2:] = -0.5 * Cv
-    u_rows = np.zeros((nx + m, n2))
-    u_rows[:n2] = (ch - 1.0) * eye
-    u_rows[n2:nx] = omega * sh * eye
-    u_rows[nx:] = -Cu
-    r_bar, rd_bar = x_bar[:n2], x_bar[n2:]
-    accel_bar = 2.0 * (half_L @ r_bar)  # L̄ r̄ / m
-    const = np.empty(nx + m)
-    const[:n2] = -beta_r * accel_bar
-    const[n2:nx] = -beta_v * accel_bar
-    const[nx:] = lin.Lam @ lin.lam / s - Cr @ r_bar - Cv @ rd_bar - Cu @ u_bar
-    return nxt, prev, u_rows, const
+    """:meth:`StageRows.fill` of a fresh :class:`StageRows` (new arrays)."""
+    return StageRows(model, Ts).fill(lin, x_bar, u_bar)
 
 
 def predict_sample(model: InterconnectedLIP, Ts: float, x: Array, u: Array) -> tuple[Array, Array]:
