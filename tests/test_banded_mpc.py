@@ -4,11 +4,16 @@ network integrated finely, finite differences of the vector field, the dense for
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from coloco.deploy import assemble
-from coloco.deploy.config.scenario import parse_scenario
+from coloco.deploy.config.scenario import load_scenario, parse_scenario
+from coloco.deploy.records.trajectory import summarize
+from coloco.deploy.run.reduced import run_reduced
 from coloco.errors import ConfigError
 from coloco.models.gait import AgentGait, GaitSchedule, TeamGait
 from coloco.models.lip import InterconnectedLIP
@@ -16,6 +21,7 @@ from coloco.supervisor.banded_mpc import BandedSupervisoryMPC, predict_sample, s
 from coloco.supervisor.mpc import SupervisoryMPC
 from coloco.supervisor.planner_settings import MPCSettings
 
+SCENARIOS = Path(__file__).resolve().parents[1] / "deploy" / "scenarios"
 GRAPHS = {
     "path": None,
     "star": [(0, 1), (0, 2), (0, 3), (0, 4)],
@@ -157,3 +163,18 @@ def test_scenario_key_selects_the_planner_and_is_refused_where_unused() -> None:
             parse_scenario({**scenario(formulation="banded"), **extra})
     with pytest.raises(ValueError, match="formulation"):
         MPCSettings(formulation="sparse")  # type: ignore[arg-type]
+
+
+def test_an_out_of_phase_walk_converges_as_with_the_dense_formulation() -> None:
+    """coupled-n4 (pairs out of phase, so the bars turn) walked against the RK4 1 ms world with either form:
+    both converge, to final errors within 0.1 mm of each other, along world trajectories within 1 mm."""
+    base = load_scenario(SCENARIOS / "coupled-n4.yaml")
+    runs = {}
+    for form in ("dense", "banded"):
+        s = dataclasses.replace(base, mpc=dataclasses.replace(base.mpc, formulation=form))
+        record = run_reduced(s)
+        runs[form] = (summarize(s, record), record.arrays()[0])
+    (sd, Xd), (sb, Xb) = runs["dense"], runs["banded"]
+    assert sd["converged"] and sb["converged"] and sb["qp_failures"] == 0
+    assert np.abs(np.subtract(sd["final_error_m"], sb["final_error_m"])).max() < 1e-4
+    assert np.abs(Xd - Xb).max() < 1e-3
