@@ -78,7 +78,9 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         nr = nx + m
         self._nr = nr
         self._mask_next, self._mask_prev, self._mask_w = self._stage_masks()
-        self._flat_next, self._flat_prev, self._flat_w = (np.flatnonzero(k) for k in self._stage_masks())
+        # np.nonzero below and np.flatnonzero list a block's entries in the same (row-major) order
+        self._flat_next, self._flat_prev, self._flat_w = (
+            np.flatnonzero(k) for k in (self._mask_next, self._mask_prev, self._mask_w))
         self._rows = StageRows(self.model, self.sample_time)
         eq = FixedPattern(Nh * nr, Nh * self._ns)
 
@@ -105,7 +107,9 @@ class BandedSupervisoryMPC(SupervisoryMPC):
         Nh = self.horizon
         self._idx_next = self._eq.data_index(self._slot_next).reshape(Nh, -1)
         self._idx_w = self._eq.data_index(self._slot_w).reshape(Nh, -1)
-        self._idx_prev = self._eq.data_index(self._slot_prev).reshape(Nh - 1, -1) if self._slot_prev else None
+        self._idx_prev = None
+        if self._slot_prev is not None:
+            self._idx_prev = self._eq.data_index(self._slot_prev).reshape(Nh - 1, -1)
 
     # -- one event ----------------------------------------------------------------------------
     def _linearize(self, x: Array, u_prev: Array) -> tuple[ConstraintLinearization, Array, Array]:
