@@ -130,7 +130,7 @@ class SupervisoryMPC:
 
     @property
     def n_variables(self) -> int:
-        """Decision variables of the QP (6 N N_h)."""
+        """Decision variables of the QP (6 N N_h; the banded form adds n_edges per stage)."""
         return self.horizon * self._ns
 
     # -- per-domain data, tabulated once ---------------------------------------------------------
