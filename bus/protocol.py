@@ -179,6 +179,9 @@ LOCAL_COP = Tolerance(2e-6, "m")
 #: The bar forces an agent estimates from its own and its neighbours' predictions (measured spread 1.3e-9 N;
 #: the agreement weight 90 instead of 100 moves them by 4.5 N).
 LOCAL_BAR_FORCE = Tolerance(1e-3, "N")
+#: An agent's side of each bar's multiplier, [P, h] per stage (a distributed paper-n3 walk, 8 domains, replayed
+#: under two other OpenBLAS kernels: spread 2.4e-11; the agreement weight 9 instead of 10 moves them by 7.4e-2).
+LOCAL_BAR_BELIEF = Tolerance(1e-3, "m², N·m")
 
 
 def neighbour_plan_key(agent: int) -> str:
@@ -204,7 +207,7 @@ class NeighbourPlan(Message):
     WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
     REPLAY_TOLERANCE = bounds(sample_time=OF_THE_TICK_S, states=LOCAL_STATE, cops=LOCAL_COP,
                               bar_edges=Tolerance(0.0, "-"), bar_forces=LOCAL_BAR_FORCE,
-                              bar_beliefs=Tolerance(1e-3, "m², N·m"))  # fmt: skip
+                              bar_beliefs=LOCAL_BAR_BELIEF)  # fmt: skip
     agent: int  # sender, 1-based
     sample: int  # event sample k
     sample_time: float  # T_s, s
