@@ -27,8 +27,10 @@ grid:
     net.delay_ms: [0, 50, 100, 200]
   - deployment: [admm]
     net.delay_ms: [0, 20, 50]
-  # 2. ADMM with its iterations given most of the domain (250 of 320 ms)
+  # 2. ADMM with its iterations given most of the domain (250 of 320 ms): one event per domain (since session 9
+  #    ADMM plans every sample by default, and a lead must be shorter than the event period)
   - deployment: [admm]
+    mpc.admm_event_samples: [4]
     comms.plan_lead_ms: [250]
     net.delay_ms: [50, 100]
   # 3. loss, minimum delay (1 tick)
