@@ -10,13 +10,24 @@ Participant → conductor (``<name>`` is the role name, or ``_recorder``):
 - ``_clock/bye/<name>``    :class:`Bye` — closed cleanly: summary and counts.
 - ``_clock/rejected/<name>`` :class:`Rejected` — one rejected payload, for the recorder's log.
 
-Role → every other participant (peer to peer, the conductor and the recorder included; in a relayed
-run on ``_clock/done/<name>`` instead, to the conductor and the recorder only):
+Role → the other roles, every tick it grants (peer to peer; in a relayed run on ``@clock/done/<name>``
+instead, to the conductor only, which relays it in a go). These keys start with a verbatim chunk
+(``@clock``), which no wildcard matches: the recorder's ``**`` never sees them.
 
-- ``_clock/tick/<name>``   :class:`Done` — a grant: ticks up to ``tick`` done, the
+- ``@clock/grant/<name>``  :class:`Done` — a grant: ticks up to ``tick`` done, the
   :class:`Announcement` s of every message published since the previous grant, whether the role
   finished, and its promises (per receiver, the first tick it may publish on that receiver's keys;
-  per receiver subscription where that is later).
+  per receiver subscription where that is later). Sent by the roles that may end the run and by those
+  that promise nothing.
+- ``@clock/to/<receiver>/<name>`` :class:`Done` — the grant of a role that promises, for one receiver, sent
+  only when that receiver can use it: news on its keys since its previous grant (their announcements, and
+  only those), a promise that lets it run further, or ``_GRANT_EVERY`` ticks since its previous grant.
+
+Role → conductor and recorder (the run's log and progress, off the critical path):
+
+- ``_clock/tick/<name>``   :class:`Done` — a digest: the role's grant at most every ``DIGEST_EVERY`` ticks
+  (and always its last, a finishing one and one before a failure), with the announcements of everything
+  published since the previous digest; no promises.
 
 Conductor → participants:
 
@@ -51,12 +62,26 @@ REJECTED = f"{CLOCK}/rejected/"
 GO = f"{CLOCK}/go"
 FINISH = f"{CLOCK}/finish"
 TICK = f"{CLOCK}/tick/"
+#: Verbatim first chunk: keys under it are matched only by expressions naming it (never by ``**``).
+VERBATIM = "@clock"
+GRANT = f"{VERBATIM}/grant/"
+#: ``@clock/to/<receiver>/<sender>``: a grant for one receiver (``<receiver>`` escaped by :func:`chunk_of`).
+TO = f"{VERBATIM}/to/"
+RELAYED = f"{VERBATIM}/done/"
+#: A role digests its grants for the conductor and the recorder at most this many ticks apart: a tenth of the
+#: receptions of every grant, and an aborted run's log ends at most this many ticks before its roles stopped.
+DIGEST_EVERY = 10
 ALIVE = "_alive/"
 CONDUCTOR = "_conductor"
 RECORDER = "_recorder"
 
 #: Largest raw payload quoted in a :class:`Rejected` report (bytes); longer ones are cut.
 MAX_QUOTED = 4096
+
+
+def chunk_of(name: str) -> str:
+    """A role name as one key chunk (``agent/1`` → ``agent%2F1``; injective: ``%`` is escaped first)."""
+    return name.replace("%", "%25").replace("/", "%2F")
 
 
 @dataclass(frozen=True)
@@ -78,7 +103,7 @@ class Go:
     finishers: tuple[str, ...] = ()  # go 0: the roles that may end the run (their every grant is awaited)
     limit: int = 0  # go 0: tick limit (0 = none): no role runs tick ``limit``
     window: int = 0  # go 0: most ticks a role may run beyond the recorder's acknowledgement (0 = no recorder)
-    relay: bool = False  # go 0: roles grant to the conductor (``_clock/done/<name>``), which relays them in gos
+    relay: bool = False  # go 0: roles grant to the conductor (``@clock/done/<name>``), which relays them in gos
     grants: tuple[tuple[str, Done], ...] = ()  # go 1, 2, … of a relayed run: (role, one of its grants)
 
 

@@ -179,6 +179,9 @@ LOCAL_COP = Tolerance(2e-6, "m")
 #: The bar forces an agent estimates from its own and its neighbours' predictions (measured spread 1.3e-9 N;
 #: the agreement weight 90 instead of 100 moves them by 4.5 N).
 LOCAL_BAR_FORCE = Tolerance(1e-3, "N")
+#: An agent's side of each bar's multiplier, [P, h] per stage (a distributed paper-n3 walk, 8 domains, replayed
+#: under two other OpenBLAS kernels: spread 2.4e-11; the agreement weight 9 instead of 10 moves them by 7.4e-2).
+LOCAL_BAR_BELIEF = Tolerance(1e-3, "m², N·m")
 
 
 def neighbour_plan_key(agent: int) -> str:
@@ -194,14 +197,17 @@ class NeighbourPlan(Message):
     ``states`` are its own predicted states x_{k+j|k}, j = 0 … N_h, rows ``[r_x, r_y, ṙ_x, ṙ_y]``;
     ``cops`` its planned COPs, j = 0 … N_h − 1; ``bar_edges`` the 1-based numbers of its incident
     edges (graph order) and ``bar_forces`` the force each of those bars exerts on it per stage, rows
-    ``[F_x, F_y]`` edge after edge (len(bar_edges) · N_h rows).
+    ``[F_x, F_y]`` edge after edge (len(bar_edges) · N_h rows); ``bar_beliefs`` per bar and stage its side
+    of the bar's multiplier, rows ``[P, h]`` (m², N·m; :func:`coloco.supervisor.distributed.bar_messages`)
+    in the same order, or no rows (the Jacobi force estimate).
     """
 
     TYPE = "coloco/NeighbourPlan"
-    VERSION = 1
+    VERSION = 2
     WALL_CLOCK = frozenset({"event_ms", "solve_ms"})
     REPLAY_TOLERANCE = bounds(sample_time=OF_THE_TICK_S, states=LOCAL_STATE, cops=LOCAL_COP,
-                              bar_edges=Tolerance(0.0, "-"), bar_forces=LOCAL_BAR_FORCE)  # fmt: skip
+                              bar_edges=Tolerance(0.0, "-"), bar_forces=LOCAL_BAR_FORCE,
+                              bar_beliefs=LOCAL_BAR_BELIEF)  # fmt: skip
     agent: int  # sender, 1-based
     sample: int  # event sample k
     sample_time: float  # T_s, s
@@ -211,6 +217,7 @@ class NeighbourPlan(Message):
     cops: np.ndarray = array_field((-1, 2), max_elements=2 * 64, unit="m")
     bar_edges: np.ndarray = array_field((-1,), max_elements=MAX_AGENTS)
     bar_forces: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS, unit="N")
+    bar_beliefs: np.ndarray = array_field((-1, 2), max_elements=2 * 64 * MAX_AGENTS, unit="m², N·m")
 
 
 @message

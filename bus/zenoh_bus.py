@@ -57,6 +57,7 @@ _FINISH = -2
 _HUB_GONE = -3
 _GRANT = -4
 _ACK = -5
+_GRANT_TO = -6
 
 #: Zenoh ``express`` for the run's publishers (data, grants, gos): False lets a put return once queued.
 EXPRESS = False
@@ -64,8 +65,7 @@ EXPRESS = False
 #: The recorder process's GIL switch interval, s (Python's default: 5 ms).
 RECORDER_SWITCH_S = 1e-4
 
-#: A role that promises silence still grants at least every this many ticks (the conductor's view of
-#: the run's progress, the recorder's commits).
+#: A role that promises silence still grants the other roles at least every this many ticks.
 _GRANT_EVERY = 50
 
 #: Longest blocking wait on the queue before checking parent and deadlines, s.
@@ -252,7 +252,9 @@ class _Participant:
                 return
             self.on_go(go)
         elif source == _GRANT:
-            self.on_grant(key[len(self.prefix) + len(control.TICK):], payload)
+            self.on_grant(key[len(self.prefix) + len(control.GRANT):], payload)
+        elif source == _GRANT_TO:
+            self.on_grant(key[self._to_me:], payload)
         elif source == _ACK:
             try:
                 ack = control.decode_done(payload, control.RECORDER)
@@ -417,7 +419,8 @@ class ZenohRoleRunner(_Participant):
         self.links = links
         self.reports = 0
         subs = list(role.subscriptions())
-        keys = ((_GRANT, control.TICK + "**"), (_ACK, control.DONE + control.RECORDER))
+        to_me = control.TO + control.chunk_of(role.name) + "/"
+        keys = ((_GRANT, control.GRANT + "**"), (_GRANT_TO, to_me + "**"), (_ACK, control.DONE + control.RECORDER))
         super().__init__(session, run_id, role.name, subs, timeouts, index, parent_pid, keys,
                          _implements(role, Role, "finished"))
         self.inbox = RoleInbox(run_id, role.name, subs, links, self._report)
@@ -426,10 +429,23 @@ class ZenohRoleRunner(_Participant):
         self.failed = False
         self.promising = _implements(role, Role, "next_send_tick")
         self._early: list[tuple[str, bytes]] = []  # data before the roster is known (go 0)
-        self._tick_pub = _publisher(session, self.prefix + control.TICK + role.name)
+        self._grant_pub = _publisher(session, self.prefix + control.GRANT + role.name)
+        self._relay_pub = _publisher(session, self.prefix + control.RELAYED + role.name)
+        self._digest_pub = _publisher(session, self.prefix + control.TICK + role.name)
         self._delay: dict[str, int] = {}  # per sender: least delay of its messages to this role, ticks
         self._unsent: list[Sent] = []  # published since the last grant
         self._granted = -1  # tick of the last grant sent
+        self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
+        self._digested = -1  # tick of the last digest sent
+        # Grants per receiver (decided at go 0: a role that promises and may not end the run):
+        self._targeted = False
+        self._to_me = len(self.prefix) + len(to_me)
+        self._to_pubs: dict[str, zenoh.Publisher] = {}
+        self._granted_to: dict[str, int] = {}  # per receiver: the tick of its last grant
+        self._sent_log: list[Sent] = []  # published since the oldest grant some receiver has not had
+        self._log_base = 0  # number of messages published before ``_sent_log[0]``
+        self._since: dict[str, int] = {}  # per receiver: number of messages published before its last grant
+        self._news: set[str] = set()  # receivers of messages published since their last grant
         self._told: dict[str, int] = {}  # per receiver: the first tick it may need to hear from us about
         self._told_on: dict[tuple[str, str], int] = {}  # (receiver, its subscription): the same, where later
         self._told_on_max: dict[str, int] = {}  # per receiver: the largest of its ``_told_on`` promises
@@ -468,6 +484,9 @@ class ZenohRoleRunner(_Participant):
             else:
                 self._delay[name] = max(1, int(min_delay(name, self.name))) if min_delay else 1
         self._routing = Routing(dict(self.roster))
+        self._targeted = self.promising and not self.may_finish and not self.relay
+        self._granted_to = dict.fromkeys(self._peer_subs, -1)
+        self._since = dict.fromkeys(self._peer_subs, 0)
 
     def announce(self, announcements: Sequence[Any]) -> None:
         self.inbox.inbound.announce(announcements)
@@ -495,6 +514,14 @@ class ZenohRoleRunner(_Participant):
     def waiting_at(self) -> float:
         return self.ticks
 
+    def _idle(self, deadline: float) -> None:
+        # Nothing arrived for a while: bring the conductor's view up to every tick granted, so that a hang's
+        # report names the role that is late, not one whose digest was merely not due yet.
+        if self.started and not self.closed and self._digested < self.ticks - 1:
+            with contextlib.suppress(zenoh.ZError):
+                self._put_digest(self.ticks - 1, False)
+        super()._idle(deadline)
+
     def _advance(self) -> bool:
         progressed = False
         while not self.closed and self.ticks <= self.horizon() and self.inbox.inbound.ready:
@@ -504,9 +531,9 @@ class ZenohRoleRunner(_Participant):
             return progressed
         if self.ticks > self.end_tick:
             progressed |= self._finish_run()
-        elif self._granted < self.ticks - 1 and self.window and self.ticks > self.recorder_ack + self.window:
-            # Held by the recorder's window, which waits for every role's grant: give ours (a skipped one).
-            self._grant(self.ticks - 1, bool(self.role.finished), force=True)
+        elif self._digested < self.ticks - 1 and self.window and self.ticks > self.recorder_ack + self.window:
+            # Held by the recorder's window, which waits for every role's digest: give ours (a skipped one).
+            self._catch_up(bool(self.role.finished))
         return progressed
 
     def _finish_run(self) -> bool:
@@ -516,8 +543,8 @@ class ZenohRoleRunner(_Participant):
             self.flush_grant()  # a promising role may have skipped its last grants: the recorder needs them
             self.closed = True  # aborted: ticks before the abort are run; nothing more to wait for
             return True
-        if self._granted < end:
-            self._grant(int(end), bool(self.role.finished), force=True)
+        if self._granted < end or self._digested < end:
+            self._catch_up(bool(self.role.finished))
         if all(k >= end for k in self.known.values()) and self.inbox.inbound.ready:
             self.closed = True
             return True
@@ -546,11 +573,18 @@ class ZenohRoleRunner(_Participant):
         for s in sent:
             self.put(s.envelope.key, s.raw)
         self._unsent.extend(sent)
+        self._undigested.extend(sent)
+        if self._targeted and sent:
+            assert self._routing is not None
+            self._sent_log += sent
+            for s in sent:
+                self._news.update(self._routing.receivers(self.name, s.envelope.key))
         self.ticks = tick + 1
         finished = bool(self.role.finished)
         if finished and tick < self.fin_at:
             self.fin_at = tick
-        self._grant(tick, finished, force=finished or self.may_finish or tick >= self.end_tick)
+        last = finished or tick >= self.end_tick
+        self._grant(tick, finished, force=last or self.may_finish, digest=last)
 
     def _check_promises(self, tick: int, sent: list[Sent]) -> None:
         assert self._routing is not None
@@ -611,10 +645,20 @@ class ZenohRoleRunner(_Participant):
             out[name] = (least, {expr: p for expr, p in per.items() if p > least})
         return out
 
-    def _grant(self, tick: int, finished: bool, force: bool = False) -> None:
-        """Tell every other participant that ticks ``≤ tick`` are done, unless no receiver could use it:
-        a role that promised silence beyond the next tick to every receiver skips grants until a
-        promise would run out (the conductor and the recorder still hear every ``_GRANT_EVERY`` ticks)."""
+    def _grant(self, tick: int, finished: bool, force: bool = False, digest: bool = False) -> None:
+        """Tell the other roles that ticks ``≤ tick`` are done, unless no receiver could use it: a role that
+        promised silence beyond the next tick to every receiver skips grants until a promise would run out
+        (or ``_GRANT_EVERY`` ticks passed). ``digest``: also digest now for the conductor and the recorder."""
+        if self._targeted:
+            self._grant_each(tick, finished, force)
+        else:
+            self._grant_all(tick, finished, force)
+        if digest or tick - self._digested >= control.DIGEST_EVERY:
+            self._put_digest(tick, finished)
+
+    def _grant_all(self, tick: int, finished: bool, force: bool) -> None:
+        """One grant for every other role (a role that may end the run, or promises nothing), or none while every
+        receiver's promise holds."""
         told: list[tuple[str, int]] = []
         told_on: list[tuple[str, str, int]] = []
         if self.promising:
@@ -635,20 +679,89 @@ class ZenohRoleRunner(_Participant):
 
     def _put_grant(self, tick: int, finished: bool, told: tuple[tuple[str, int], ...] = (),
                    told_on: tuple[tuple[str, str, int], ...] = ()) -> None:  # fmt: skip
-        """Send the grant of ``tick``: what was published since the last one, and the promises given."""
+        """Send the grant of ``tick`` to the other roles: what was published since the last one, and the promises
+        given."""
         unsent, self._unsent = self._unsent, []
         grant = control.encode(control.Done(tick, tuple(announce(unsent)), finished, told, told_on))
-        (self._done_pub if self.relay else self._tick_pub).put(grant)
+        (self._relay_pub if self.relay else self._grant_pub).put(grant)
         self._granted = tick
+
+    def _grant_each(self, tick: int, finished: bool, force: bool) -> None:
+        """A promising role's grant of ``tick``, to each receiver that can use it: one with news (messages on its
+        keys since its last grant), one this grant's promise lets run further, one that had none for
+        ``_GRANT_EVERY`` ticks (all of them if ``force``). A receiver it skips keeps the promise it has, which
+        still holds: what it may run is what it would run with the grant."""
+        for name, (p, on) in self._promises(tick).items():
+            if self._granted_to[name] >= tick:
+                continue
+            if not (force or name in self._news or tick - self._granted_to[name] >= _GRANT_EVERY
+                    or self._tells_more(name, p, on)):
+                continue
+            self._told[name] = max(self._told[name], p)
+            for expr, pe in on.items():
+                self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
+                self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
+            told = ((name, p),) if p > tick + 1 else ()
+            self._put_grant_to(name, tick, finished, told, tuple((name, e, pe) for e, pe in on.items()))
+        self._unsent = []
+        self._granted = min(self._granted_to.values(), default=tick)
+        self._trim_sent_log()
+
+    def _put_grant_to(self, name: str, tick: int, finished: bool, told: tuple[tuple[str, int], ...],
+                      told_on: tuple[tuple[str, str, int], ...]) -> None:  # fmt: skip
+        """One receiver's grant: the announcements of what was published on its keys since its last one."""
+        assert self._routing is not None
+        receivers = self._routing.receivers
+        news = [s for s in self._sent_log[self._since[name] - self._log_base:]
+                if name in receivers(self.name, s.envelope.key)]  # fmt: skip
+        pub = self._to_pubs.get(name)
+        if pub is None:
+            pub = self._to_pubs[name] = _publisher(
+                self.session, self.prefix + control.TO + control.chunk_of(name) + "/" + self.name)
+        pub.put(control.encode(control.Done(tick, tuple(announce(news)), finished, told, told_on)))
+        self._granted_to[name] = tick
+        self._since[name] = self._log_base + len(self._sent_log)
+        self._news.discard(name)
+
+    def _trim_sent_log(self) -> None:
+        drop = min(self._since.values(), default=self._log_base + len(self._sent_log)) - self._log_base
+        if drop >= 64 or (drop and drop == len(self._sent_log)):
+            del self._sent_log[:drop]
+            self._log_base += drop
+
+    def _put_digest(self, tick: int, finished: bool) -> None:
+        """To the conductor and the recorder: ticks ``≤ tick`` done, and everything published since the last
+        digest (the log needs every announcement; none of them waits for this)."""
+        undigested, self._undigested = self._undigested, []
+        self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished)))
+        self._digested = tick
+
+    def _catch_up(self, finished: bool) -> None:
+        """Grant and digest every tick run that was not yet (a skipped grant, a digest not yet due)."""
+        last = self.ticks - 1
+        if self._granted < last:
+            self._grant(last, finished, force=True, digest=True)
+        elif self._digested < last:
+            self._put_digest(last, finished)
 
     def flush_grant(self) -> None:
         """Grant every tick run, announcing what was published since the last grant — the last word of a
         role that fails: a promising role skips grants, and without this the recorder (which logs tick t once
         every role has granted it) would end the log at the failing role's last grant, ticks before the
         failure. It promises nothing: the run is ending."""
-        if self.started and self._granted < self.ticks - 1:
+        if self.started:
             with contextlib.suppress(zenoh.ZError):
-                self._put_grant(self.ticks - 1, False)
+                if self._targeted:
+                    last = self.ticks - 1
+                    for name, granted in self._granted_to.items():
+                        if granted < last:
+                            self._put_grant_to(name, last, False, (), ())
+                    self._granted = min(self._granted_to.values(), default=last)
+                    self._unsent = []
+                elif self._granted < self.ticks - 1:
+                    self._put_grant(self.ticks - 1, False)
+                if self._digested < self.ticks - 1:
+                    self._put_digest(self.ticks - 1, False)
 
     def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
         """Would this promise to ``name`` let it run further than the ones it already has?"""
@@ -669,7 +782,7 @@ class ZenohRoleRunner(_Participant):
         if self.control_rejections:
             rejections += (("_clock/go", "control", self.control_rejections),)
         if self.grant_rejections:
-            rejections += (("_clock/tick", "control", self.grant_rejections),)
+            rejections += ((control.GRANT.rstrip("/"), "control", self.grant_rejections),)
         links = tuple((s, tuple(c.as_list())) for s, c in sorted(self.inbox.counts.items()))
         return control.Bye(self.ticks, summary, rejections, links, self.reports)
 
@@ -723,10 +836,7 @@ class ZenohRecorderRunner(_Participant):
         if key.startswith(control.TICK):
             self.on_grant(key[len(control.TICK):], payload)
             return
-        if key.startswith(control.DONE):  # a relayed run's grants (and our own acknowledgements: not here)
-            name = key[len(control.DONE):]
-            if not self.started or (self.relay and name in self.known):
-                self.on_grant(name, payload)  # before go 0: held until the roster says whose it is
+        if key.startswith(control.DONE):  # acknowledgements (ours: not here); grants reach it as digests
             return
         if not key.startswith(control.REJECTED):
             return

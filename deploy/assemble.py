@@ -37,6 +37,7 @@ from coloco.simhost.lip_team import LIPTeamWorld
 from coloco.simhost.lip_world_role import LIPWorldRole
 from coloco.simhost.world_config import TerrainConfig, WorldConfig
 from coloco.supervisor.admm import ADMMNode, ADMMTeam, EdgeConsensus
+from coloco.supervisor.banded_mpc import BandedSupervisoryMPC
 from coloco.supervisor.delayed_events import DelayedEvents
 from coloco.supervisor.distributed import DelayedAgentPlanner, DelayedTeam, team_bars
 from coloco.supervisor.event_planner import EventPlanner
@@ -98,7 +99,8 @@ def planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC:
     walks, settings = team(scenario), scenario.mpc.settings()
     if scenario.controller == "individual":
         return IndividualMPC(walks, settings, scenario.lip.mass, scenario.lip.height, scenario.lip.g)
-    return SupervisoryMPC(network_model(scenario, for_planner=True), walks, settings)
+    planner_class = BandedSupervisoryMPC if settings.formulation == "banded" else SupervisoryMPC
+    return planner_class(network_model(scenario, for_planner=True), walks, settings)
 
 
 def make_event_planner(scenario: Scenario, lead_ms: int | None = None) -> EventPlanner:
@@ -120,7 +122,7 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
         return DelayedTeam(network_model(scenario), team(scenario), scenario.mpc.settings(),
-                           scenario.mpc.agreement_weight, event_samples=scenario.distributed_event_samples(),
+                           scenario.agreement_weight(), event_samples=scenario.distributed_event_samples(),
                            bar_forces_in_plan=scenario.world == "lip")  # fmt: skip
     if scenario.deployment == "admm":
         return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
@@ -257,7 +259,7 @@ def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
     heard = {b.neighbour: starts[b.neighbour] for b in bars}
     return DelayedAgentPlanner(index - 1, walks.agents[index - 1], bars, heard,
                                scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
-                               scenario.mpc.agreement_weight, scenario.world == "lip")  # fmt: skip
+                               scenario.agreement_weight(), scenario.world == "lip")  # fmt: skip
 
 
 def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> NeighbourFollower:
@@ -280,7 +282,8 @@ def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:
               for k, (a, b) in enumerate(model.graph) if a == index - 1]  # fmt: skip
     return ADMMFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                         scenario.plan_lead_ms(), tm.dt, node, hosted, settings.iterations,
-                        scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height)  # fmt: skip
+                        scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height,
+                        event_samples=settings.event_samples)  # fmt: skip
 
 
 def _follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> PlanFollower:
