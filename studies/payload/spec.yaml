@@ -35,10 +35,12 @@ cases:
   - label: N=3 individual
     scenario: ../scenarios/full-n3.yaml
     overrides: {controller: individual}
+    hi: 120  # on the fixed planner it carries the old top of the range (70 kg)
     paper: {text: cannot depart from the initial positions, source: Sec. 6.1.1}
   - label: N=4 individual
     scenario: ../scenarios/full-n4.yaml
     overrides: {controller: individual}
+    hi: 120  # on the fixed planner it carries the old top of the range (70 kg)
     paper: {text: cannot depart from the initial positions, source: Sec. 6.1.1}
   - label: N=2 link hold
     scenario: ../scenarios/full-n2.yaml
