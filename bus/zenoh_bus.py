@@ -433,7 +433,7 @@ class ZenohRoleRunner(_Participant):
         self._relay_pub = _publisher(session, self.prefix + control.RELAYED + role.name)
         self._digest_pub = _publisher(session, self.prefix + control.TICK + role.name)
         self._delay: dict[str, int] = {}  # per sender: least delay of its messages to this role, ticks
-        self._unsent: list[Sent] = []  # published since the last grant
+        self._unsent: list[Sent] = []  # published since the last grant for every role (not in ``_targeted`` mode)
         self._granted = -1  # tick of the last grant sent
         self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
         self._digested = -1  # tick of the last digest sent
@@ -572,9 +572,10 @@ class ZenohRoleRunner(_Participant):
             return
         for s in sent:
             self.put(s.envelope.key, s.raw)
-        self._unsent.extend(sent)
         self._undigested.extend(sent)
-        if self._targeted and sent:
+        if not self._targeted:
+            self._unsent.extend(sent)
+        elif sent:
             assert self._routing is not None
             self._sent_log += sent
             for s in sent:
@@ -667,15 +668,19 @@ class ZenohRoleRunner(_Participant):
             if skip and not any(self._tells_more(name, p, on) for name, (p, on) in promises.items()):
                 return
             for name, (p, on) in promises.items():
-                # A promise once given holds (a later, smaller one does not lift it): the check uses the largest.
-                self._told[name] = max(self._told[name], p)
+                self._record_promise(name, p, on)
                 if p > tick + 1:
                     told.append((name, p))
-                for expr, pe in on.items():
-                    self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
-                    self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
-                    told_on.append((name, expr, pe))
+                told_on += ((name, expr, pe) for expr, pe in on.items())
         self._put_grant(tick, finished, tuple(told), tuple(told_on))
+
+    def _record_promise(self, name: str, least: int, on: dict[str, int]) -> None:
+        """A promise given to ``name``. Once given it holds (a later, smaller one does not lift it): the check of
+        our publications uses the largest."""
+        self._told[name] = max(self._told[name], least)
+        for expr, pe in on.items():
+            self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
+            self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
 
     def _put_grant(self, tick: int, finished: bool, told: tuple[tuple[str, int], ...] = (),
                    told_on: tuple[tuple[str, str, int], ...] = ()) -> None:  # fmt: skip
@@ -697,13 +702,9 @@ class ZenohRoleRunner(_Participant):
             if not (force or name in self._news or tick - self._granted_to[name] >= _GRANT_EVERY
                     or self._tells_more(name, p, on)):
                 continue
-            self._told[name] = max(self._told[name], p)
-            for expr, pe in on.items():
-                self._told_on[(name, expr)] = max(self._told_on.get((name, expr), 0), pe)
-                self._told_on_max[name] = max(self._told_on_max.get(name, 0), pe)
+            self._record_promise(name, p, on)
             told = ((name, p),) if p > tick + 1 else ()
             self._put_grant_to(name, tick, finished, told, tuple((name, e, pe) for e, pe in on.items()))
-        self._unsent = []
         self._granted = min(self._granted_to.values(), default=tick)
         self._trim_sent_log()
 
@@ -757,7 +758,6 @@ class ZenohRoleRunner(_Participant):
                         if granted < last:
                             self._put_grant_to(name, last, False, (), ())
                     self._granted = min(self._granted_to.values(), default=last)
-                    self._unsent = []
                 elif self._granted < self.ticks - 1:
                     self._put_grant(self.ticks - 1, False)
                 if self._digested < self.ticks - 1:
