@@ -34,6 +34,7 @@ from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 from coloco import __version__
 from coloco.bus import log_layout as layout
 from coloco.bus.envelope import Envelope
+from coloco.bus.mcap_messages import MessageAppender
 
 #: Default uncompressed size at which a chunk is closed, bytes.
 DEFAULT_CHUNK_BYTES = 128 * 1024
@@ -78,6 +79,7 @@ class RunLog:
         self._writer = Writer(self._file, chunk_size=1 << 62, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library=f"coloco {__version__}; {LIBRARY_IDENTIFIER}")
         self._writer.add_metadata(layout.RUN_METADATA, {str(k): str(v) for k, v in metadata.items()})
+        self._add_message = MessageAppender(self._writer).add  # the same bytes as Writer.add_message, faster
         self._chunk_bytes = chunk_bytes
         self._flush_interval_s = flush_interval_s
         self._clock = clock
@@ -121,8 +123,8 @@ class RunLog:
              "receivers": deliveries},
             use_bin_type=True,
         )
-        self._writer.add_message(channel, log_time, data, wall, seq)
-        self._writer.add_message(self._internal[layout.DELIVERIES_TOPIC], log_time, fate, wall, seq)
+        self._add_message(channel, log_time, data, wall, seq)
+        self._add_message(self._internal[layout.DELIVERIES_TOPIC], log_time, fate, wall, seq)
         self.sent += 1
         self._open_bytes += 2 * _RECORD_OVERHEAD + len(data) + len(fate)
         self._maybe_flush()
@@ -137,7 +139,7 @@ class RunLog:
              "size": len(raw), "head": bytes(raw[: layout.REJECTED_HEAD_BYTES])},
             use_bin_type=True,
         )
-        self._writer.add_message(self._internal[layout.REJECTED_TOPIC], max(tick, 0) * layout.NS_PER_TICK,
+        self._add_message(self._internal[layout.REJECTED_TOPIC], max(tick, 0) * layout.NS_PER_TICK,
                                  data, time.time_ns(), self.rejected & _U32)
         self.rejected += 1
         self._open_bytes += _RECORD_OVERHEAD + len(data)
@@ -156,7 +158,7 @@ class RunLog:
             {"tick": tick, "kind": kind, "wall": time.time_ns(), "detail": dict(detail)},
             use_bin_type=True, default=_plain,
         )
-        self._writer.add_message(self._internal[layout.EVENTS_TOPIC], max(tick, 0) * layout.NS_PER_TICK,
+        self._add_message(self._internal[layout.EVENTS_TOPIC], max(tick, 0) * layout.NS_PER_TICK,
                                  data, time.time_ns(), self.events & _U32)
         self.events += 1
         self._open_bytes += _RECORD_OVERHEAD + len(data)
