@@ -7,7 +7,8 @@ The library's ``Writer.add_message`` builds a ``Message`` object and writes its 
 the run log the largest single cost of a one-process tick. :class:`MessageAppender` writes the same
 bytes — opcode, length, channel, sequence, log time, publish time (one packed header) and the data —
 and keeps the writer's chunk message index and statistics exactly as ``add_message`` does, so the
-file is byte-identical to the library's (``tests/test_mcap_messages.py`` compares them).
+file is byte-identical to the library's (``tests/test_mcap_messages.py`` compares them). The chunk's message
+indexes it creates write their entries in one pack too.
 
 It reaches into the writer's private chunk builder and statistics. Where they are not what it
 expects (another ``mcap`` release), it falls back to ``Writer.add_message``: slower, never wrong.
@@ -19,8 +20,11 @@ from __future__ import annotations
 
 import struct
 from io import BytesIO
+from itertools import chain
 from typing import Any
 
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
 from mcap.records import MessageIndex
 from mcap.writer import Writer
 
@@ -29,6 +33,20 @@ from mcap.writer import Writer
 _HEADER = struct.Struct("<BQHIQQ")
 _OPCODE_MESSAGE = 0x05
 _FIELDS_LENGTH = 2 + 4 + 8 + 8  # the record's length counts the fields after it and the data
+
+
+class _PackedMessageIndex(MessageIndex):
+    """A chunk's message index for one channel, its (log time, offset) pairs written in one pack when the
+    chunk closes (the library writes two ``struct.pack`` and two ``BytesIO.write`` per message)."""
+
+    def write(self, stream: RecordBuilder) -> None:
+        records = self.records
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write2(self.channel_id)
+        stream.write4(len(records) * 16)
+        if records:
+            stream.write(struct.pack(f"<{2 * len(records)}Q", *chain.from_iterable(records)))
+        stream.finish_record()
 
 
 class MessageAppender:
@@ -70,7 +88,7 @@ class MessageAppender:
         buffer: BytesIO = chunk.record_writer._buffer  # replaced whenever a chunk is closed
         index = chunk.message_indices.get(channel_id)
         if index is None:
-            index = chunk.message_indices[channel_id] = MessageIndex(channel_id=channel_id, records=[])
+            index = chunk.message_indices[channel_id] = _PackedMessageIndex(channel_id=channel_id, records=[])
         index.records.append((log_time, buffer.tell()))
         chunk.num_messages += 1
         buffer.write(_HEADER.pack(_OPCODE_MESSAGE, _FIELDS_LENGTH + len(data), channel_id, sequence, log_time,
