@@ -174,6 +174,22 @@ class _Participant:
         )
         self._entities.append(liveliness.declare_token(self.prefix + control.ALIVE + name))
         self._done_pub = _publisher(session, self.prefix + control.DONE + name)
+        #: Other role processes this one reaches directly (a mesh, docs/PROTOCOL.md): its hello waits until
+        #: their liveliness tokens reached this session, which their subscriptions preceded on the same path,
+        #: so that nothing it publishes from go 0 on can miss a receiver it does not know of yet.
+        self.mesh_peers = 0
+        self._tokens: set[str] = set()
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        name = str(sample.key_expr)[len(self.prefix + control.ALIVE):]
+        if sample.kind == zenoh.SampleKind.DELETE:
+            self._tokens.discard(name)
+        else:
+            self._tokens.add(name)
+
+    def peers_declared(self) -> int:
+        """How many other roles' liveliness tokens (hence subscriptions) this session knows of."""
+        return len(self._tokens - {self.name, control.CONDUCTOR})
 
     # -- Zenoh callbacks (other threads): enqueue only -----------------------------------------
     def _on_sample(self, source: int, sample: zenoh.Sample) -> None:
@@ -200,10 +216,14 @@ class _Participant:
         hello = control.Hello(self.index, os.getpid(), self.kind, self.subscriptions, self.may_finish)
         next_hello = 0.0
         deadline = time.monotonic() + self.timeouts.startup_s + self.timeouts.shutdown_s
+        if self.mesh_peers:
+            self._entities.append(self.session.liveliness().declare_subscriber(
+                self.prefix + control.ALIVE + "**", self._on_token, history=True))
         while not self.closed:
             now = time.monotonic()
             if not self.started:
-                if now >= next_hello:  # repeated: a hello can precede the hub's interest in it
+                # repeated: a hello can precede the hub's interest in it
+                if now >= next_hello and self.peers_declared() >= self.mesh_peers:
                     self.put_control(control.HELLO, hello)
                     next_hello = now + 0.05
                 wait = min(0.05, max(0.0, deadline - now))
@@ -235,6 +255,8 @@ class _Participant:
                 if missing:
                     raise ParticipantAbortError(f"announced messages never arrived ({missing})")
                 raise ParticipantAbortError(f"no grant to go on (waiting at tick {self.waiting_at()})")
+            if self.peers_declared() < self.mesh_peers:
+                raise ParticipantAbortError(f"saw {self.peers_declared()} of the {self.mesh_peers} other roles join")
             raise ParticipantAbortError("no word from the conductor")
 
     def _dispatch(self, source: int, key: str, payload: bytes) -> None:
@@ -981,9 +1003,14 @@ def serve_role(
     timeouts: Timeouts = DEFAULT_TIMEOUTS,
     index: int = -1,
     parent_pid: int | None = None,
+    mesh_peers: int = 0,
 ) -> int:
-    """Run ``role`` until the run stops; close it; return 0 (clean) or 1 (gave up or failed)."""
+    """Run ``role`` until the run stops; close it; return 0 (clean) or 1 (gave up or failed).
+
+    ``mesh_peers``: the other role processes its session connects to directly (:attr:`_Participant.mesh_peers`).
+    """
     runner = ZenohRoleRunner(session, run_id, role, links, timeouts, index, parent_pid)
+    runner.mesh_peers = mesh_peers
     return 1 if _serve(runner, role.close) or runner.failed else 0
 
 
@@ -995,9 +1022,12 @@ def serve_recorder(
     timeouts: Timeouts = DEFAULT_TIMEOUTS,
     index: int = -1,
     parent_pid: int | None = None,
+    mesh_peers: int = 0,
 ) -> int:
-    """Record the run until the conductor's finish; close the recorder; return 0 or 1."""
+    """Record the run until the conductor's finish; close the recorder; return 0 or 1 (``mesh_peers``: as
+    :func:`serve_role`'s)."""
     runner = ZenohRecorderRunner(session, run_id, recorder, links, timeouts, index, parent_pid)
+    runner.mesh_peers = mesh_peers
     # Its main thread records in long stretches while Zenoh's threads wait for the GIL to hand it samples:
     # with Python's 5 ms switch interval its socket backs up and, congestion control being BLOCK, the
     # router stalls everyone's traffic. A short interval lets the samples in.

@@ -1,12 +1,18 @@
 # SPDX-License-Identifier: Apache-2.0
 """The one place that builds Zenoh configurations and opens sessions: closed by default.
 
-A run is a star: one *hub* session in router mode (in the launcher process, which also runs the
-lockstep conductor) listens on ``tcp/127.0.0.1:<port>``; every role process opens a *client*
-session connected to it and listens on nothing. Multicast and gossip scouting are off, so no
-session discovers or is discovered by anything it was not told about; shared memory is off, so
-no ``/dev/shm`` files are left behind. Multi-host use is a change of :class:`ZenohEndpoints`
-(listen on a routable address, connect to remote routers), not of code.
+A run has one *hub* session in router mode (in the launcher process, which also runs the lockstep
+conductor) listening on ``tcp/127.0.0.1:<port>``. When every role runs on this host (the default),
+the role processes form a *mesh*: each opens a *peer* session listening on its own
+``tcp/127.0.0.1:<port>`` (picked by the launcher) and connecting to the hub and to every other role,
+so a message takes one hop to its receivers instead of two through the hub (a third fewer context
+switches per tick, docs/BENCHMARKS.md). Otherwise (roles on other hosts, ``mesh=False``) the run is
+a star: every role opens a *client* session connected to the hub and listens on nothing.
+
+Multicast and gossip scouting are off, so no session discovers or is discovered by anything it was
+not told about; shared memory is off, so no ``/dev/shm`` files are left behind. Multi-host use is a
+change of :class:`ZenohEndpoints` (listen on a routable address, connect to remote routers), not of
+code.
 
 Every key set here differs from Zenoh's default or pins one we rely on; each is explained where
 it is set (and in docs/PROTOCOL.md).
@@ -16,6 +22,7 @@ from __future__ import annotations
 
 import json
 import socket
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,6 +50,8 @@ class ZenohEndpoints:
         client_overrides: keys set after ``overrides`` on every role session only (e.g. the CA to trust).
         client_connect: endpoints role sessions connect to; empty = the hub's listen endpoints
             (:func:`client_endpoints`). Set it when roles reach the hub by another address (other hosts).
+        mesh: local role processes connect to each other directly (peer sessions on loopback ports the
+            launcher picks) besides the hub; see :meth:`meshed` for when it applies.
     """
 
     hub_listen: tuple[str, ...] = ()
@@ -52,6 +61,7 @@ class ZenohEndpoints:
     hub_overrides: Mapping[str, Any] = field(default_factory=dict)
     client_overrides: Mapping[str, Any] = field(default_factory=dict)
     client_connect: tuple[str, ...] = ()
+    mesh: bool = True
 
     def session_overrides(self) -> dict[str, Any]:
         """The keys every session of the run (hub and clients) gets on top of the closed defaults."""
@@ -63,6 +73,13 @@ class ZenohEndpoints:
             out["transport/unicast/qos/enabled"] = False
         out.update(self.overrides)
         return out
+
+    def meshed(self, remote_roles: bool) -> bool:
+        """Whether a run's role processes form a mesh: ``mesh`` is on, every role runs on this host, and no
+        multi-host setting is given (other routers, another address for the hub, the hub's or the roles' own
+        keys: TLS, access control). Otherwise the run is a star, so that the hub sees every message."""
+        return (self.mesh and not remote_roles and not self.hub_connect and not self.client_connect
+                and not self.hub_overrides and not self.client_overrides)  # fmt: skip
 
     def hub_session_overrides(self) -> dict[str, Any]:
         """The keys the hub gets on top of the closed defaults: the shared ones, then its own."""
@@ -137,6 +154,44 @@ def client_config(connect: tuple[str, ...], overrides: Mapping[str, Any] | None 
     for key, value in (overrides or {}).items():
         _insert(config, key, value)
     return config
+
+
+def peer_config(listen: str, connect: tuple[str, ...], overrides: Mapping[str, Any] | None = None) -> zenoh.Config:
+    """Peer-mode config of a role in a mesh: listens on its own loopback endpoint ``listen``, connects to
+    the hub and the other roles (``connect``)."""
+    config = _closed_base("peer")
+    _insert(config, "listen/endpoints", [listen])
+    # Fail at open if the port was taken since the launcher picked it (the launcher names the role).
+    _insert(config, "listen/exit_on_failure", True)
+    _insert(config, "connect/endpoints", list(connect))
+    # Pinned (a peer's default): a role started before another keeps retrying the connection to it in the
+    # background; the launcher's start waits until every role reports all its peers connected.
+    _insert(config, "connect/exit_on_failure", False)
+    for key, value in (overrides or {}).items():
+        _insert(config, key, value)
+    return config
+
+
+def mesh_endpoints(count: int) -> tuple[str, ...]:
+    """``count`` distinct free loopback endpoints for the role sessions of a mesh."""
+    ports: list[int] = []
+    while len(ports) < count:
+        port = free_tcp_port()
+        if port not in ports:
+            ports.append(port)
+    return tuple(loopback_endpoint(p) for p in ports)
+
+
+def wait_for_peers(session: zenoh.Session, count: int, timeout_s: float) -> None:
+    """Return once ``session`` holds a connection to ``count`` peers; raise TimeoutError after ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        connected = sum(1 for _ in session.info.peers_zid())
+        if connected >= count:
+            return
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"connected to {connected} of the {count} other role processes after {timeout_s:g} s")
+        time.sleep(0.005)
 
 
 def open_session(config: zenoh.Config) -> zenoh.Session:

@@ -29,8 +29,16 @@ from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
 from coloco.bus.role import Publish
 from coloco.bus.scheduler import Outbox, announce
-from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
-from coloco.bus.zenoh_config import client_config, client_endpoints, open_hub, open_session
+from coloco.bus.zenoh_bus import ParticipantAbortError, Timeouts, ZenohRoleRunner
+from coloco.bus.zenoh_config import (
+    ZenohEndpoints,
+    client_config,
+    client_endpoints,
+    mesh_endpoints,
+    open_hub,
+    open_session,
+    peer_config,
+)
 from coloco.deploy.run.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec, run_in_process
 
 TIMEOUTS = Timeouts(startup_s=60.0, tick_s=30.0, shutdown_s=10.0, kill_grace_s=1.0)
@@ -153,11 +161,14 @@ def test_run_in_process_takes_the_same_specs(zenoh_reference, tmp_path) -> None:
 
 
 @pytest.mark.slow
-def test_two_process_runs_are_identical(zenoh_reference, tmp_path) -> None:
+@pytest.mark.parametrize("mesh", [True, False], ids=["mesh", "star"])
+def test_two_process_runs_are_identical(zenoh_reference, tmp_path, mesh) -> None:
+    """Again, and as a star of clients around the hub (the multi-host topology): the same run."""
     log = tmp_path / "log.rec"
     with ProcessRun(run_id(), toy_specs(), LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
-                    max_ticks=100, timeouts=TIMEOUTS) as run:
+                    max_ticks=100, timeouts=TIMEOUTS, endpoints=ZenohEndpoints(mesh=mesh)) as run:
         run.start()
+        assert bool(run.mesh) == mesh and len(run.mesh) in (0, len(run.specs))
         result = run.wait()
     first, first_rows, _ = zenoh_reference
     rows, _, closed = toy.read_file_records(str(log))
@@ -433,3 +444,28 @@ def test_a_failed_role_does_not_count_the_others_last_messages_as_unannounced() 
         assert [(k, r) for k, r, _n in late.bye().rejections] == [("state/world", "unannounced")]
     finally:
         session.close()
+
+
+def test_a_mesh_role_says_hello_only_once_it_knows_every_other_role() -> None:
+    """In a mesh a role's hello waits for the other roles' liveliness tokens (their subscriptions came first on
+    the same path): with one of its two peers never joining, it gives up naming that, not the conductor."""
+    hub, listen = open_hub()
+    own, absent = mesh_endpoints(2)
+    session = open_session(peer_config(own, (*client_endpoints(listen), absent)))
+    hellos: list[bytes] = []
+    watch = hub.declare_subscriber("coloco/mesh-run/" + control.HELLO + "**", lambda s: hellos.append(b""))
+    other = open_session(client_config(client_endpoints(listen)))
+    token = other.liveliness().declare_token("coloco/mesh-run/" + control.ALIVE + "agent/2")
+    try:
+        runner = ZenohRoleRunner(session, "mesh-run", toy.make_agent(1), toy.ToyLinks(),
+                                 Timeouts(startup_s=1.0, tick_s=1.0, shutdown_s=0.5, kill_grace_s=0.5))  # fmt: skip
+        runner.mesh_peers = 2
+        with pytest.raises(ParticipantAbortError, match="saw 1 of the 2 other roles join"):
+            runner.serve()
+        assert runner.peers_declared() == 1 and hellos == []
+        runner.close_entities()
+    finally:
+        token.undeclare()
+        watch.undeclare()
+        for s in (other, session, hub):
+            s.close()

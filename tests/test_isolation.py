@@ -26,7 +26,15 @@ from coloco.bus.log_layout import RUN_METADATA
 from coloco.bus.log_reader import inspect
 from coloco.bus.memory import MemoryBus
 from coloco.bus.zenoh_bus import Timeouts
-from coloco.bus.zenoh_config import ZenohEndpoints, client_config, free_tcp_port, hub_config, open_session
+from coloco.bus.zenoh_config import (
+    ZenohEndpoints,
+    client_config,
+    free_tcp_port,
+    hub_config,
+    mesh_endpoints,
+    open_session,
+    peer_config,
+)
 from coloco.bus.zenoh_files import endpoints_from_files, read_zenoh_file
 from coloco.deploy.run.launch import LaunchOptions, launch
 from coloco.deploy.run.processes import LinksSpec, ProcessRun, RecorderSpec, RoleSpec
@@ -68,12 +76,23 @@ def test_two_runs_at_once_stay_apart_and_closed(tmp_path) -> None:
             assert procfs.exposure(everyone) == []
             ports = {seed: hub_port(live.run.hub_endpoints) for seed, live in runs.items()}
             assert ports[SEEDS[0]] != ports[SEEDS[1]]
+            # The hubs listen in this process; each child listens on its own mesh port only (the port its
+            # launcher picked) and talks only to its own run: its hub and the other roles' mesh ports.
+            mesh = {seed: {pid: int(live.run.mesh[i].rpartition(":")[2]) for i, pid in live.pids.items()}
+                    for seed, live in runs.items()}  # fmt: skip
+            for seed in runs:
+                assert sorted(mesh[seed]) == sorted(children[seed])
+                assert len(set(mesh[seed].values())) == len(children[seed])
             listening = sorted((pid, s.local_port) for pid, s in procfs.sockets_of(everyone) if s.listening)
-            assert listening == sorted((os.getpid(), port) for port in ports.values())  # the two hubs only
+            expected = [(os.getpid(), port) for port in ports.values()]
+            expected += [(pid, port) for by_pid in mesh.values() for pid, port in by_pid.items()]
+            assert listening == sorted(expected)
             for seed, pids in children.items():
-                held = procfs.sockets_of(pids)
+                held = [(pid, s) for pid, s in procfs.sockets_of(pids) if not s.listening]
                 assert len(held) >= len(pids)  # each child holds its connection to the hub …
-                assert {s.remote_port for _pid, s in held} == {ports[seed]}  # … and nothing else
+                own_ends = {ports[seed], *mesh[seed].values(), *(s.local_port for _pid, s in held)}
+                for pid, s in held:  # … and the others only to this run's hub and roles, whichever side dialled
+                    assert s.remote_port in own_ends, (seed, pid, s)
             assert procfs.multicast_groups() <= groups_before
             outcomes = {seed: live.join() for seed, live in runs.items()}
         finally:
@@ -118,6 +137,26 @@ def test_without_files_every_session_is_closed_and_on_loopback() -> None:
     assert config_value(hub, "listen/endpoints") == ["tcp/127.0.0.1:7447"]
     assert config_value(client, "listen/endpoints") == []
     assert config_value(client, "connect/endpoints") == ["tcp/127.0.0.1:7447"]
+
+
+def test_a_mesh_peer_listens_on_its_own_loopback_port_only_and_multi_host_settings_keep_the_star() -> None:
+    endpoints = ZenohEndpoints()
+    own, other = mesh_endpoints(2)
+    assert own != other and all(ep.startswith("tcp/127.0.0.1:") for ep in (own, other))
+    peer = peer_config(own, ("tcp/127.0.0.1:7447", other), endpoints.client_session_overrides())
+    assert config_value(peer, "mode") == "peer"
+    assert config_value(peer, "scouting/multicast/enabled") is False
+    assert config_value(peer, "scouting/gossip/enabled") is False
+    assert config_value(peer, "transport/shared_memory/enabled") is False
+    assert config_value(peer, "listen/endpoints") == [own]
+    assert config_value(peer, "connect/endpoints") == ["tcp/127.0.0.1:7447", other]
+    assert endpoints.meshed(remote_roles=False)
+    assert not endpoints.meshed(remote_roles=True)
+    for multi_host in (ZenohEndpoints(mesh=False), ZenohEndpoints(hub_connect=("tcp/10.0.0.6:7447",)),
+                       ZenohEndpoints(client_connect=("tcp/10.0.0.5:7447",)),
+                       ZenohEndpoints(hub_overrides={"access_control/enabled": True}),
+                       ZenohEndpoints(client_overrides={"transport/link/tls/root_ca_certificate": "ca.pem"})):
+        assert not multi_host.meshed(remote_roles=False), multi_host
 
 
 def test_the_shipped_multihost_files_fit_the_installed_zenoh_and_are_applied() -> None:

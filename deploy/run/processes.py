@@ -46,7 +46,15 @@ from coloco.bus.conductor import DEFAULT_RECORDER_LAG, Conductor
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import INTERRUPTED_AT_STARTUP, RunFailure, RunResult
 from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, Timeouts, serve_recorder, serve_role
-from coloco.bus.zenoh_config import ZenohEndpoints, client_config, open_hub, open_session
+from coloco.bus.zenoh_config import (
+    ZenohEndpoints,
+    client_config,
+    mesh_endpoints,
+    open_hub,
+    open_session,
+    peer_config,
+    wait_for_peers,
+)
 from coloco.proctitle import set_title
 from coloco.signals import held_sigint
 
@@ -97,6 +105,8 @@ class _ChildArgs:
     overrides: Mapping[str, Any]
     timeouts: Timeouts
     parent_pid: int
+    listen: str = ""  # its own endpoint in a mesh ("": a client of the hub)
+    peers: int = 0  # other role processes it connects to directly in a mesh
 
 
 def die_with_parent(parent_pid: int) -> None:
@@ -181,10 +191,16 @@ def _child_main(args: _ChildArgs, errors: multiprocessing.connection.Connection)
             sys.exit(3)
         errors.close()
         _unwind_on_sigterm = True
-        session = open_session(client_config(args.connect, args.overrides))
+        if args.listen:
+            session = open_session(peer_config(args.listen, args.connect, args.overrides))
+        else:
+            session = open_session(client_config(args.connect, args.overrides))
         try:
+            if args.listen:
+                wait_for_peers(session, args.peers, args.timeouts.startup_s)
             serve = serve_recorder if args.kind == "recorder" else serve_role
-            code = serve(session, args.run_id, built, links, args.timeouts, args.index, args.parent_pid)
+            code = serve(session, args.run_id, built, links, args.timeouts, args.index, args.parent_pid,
+                         mesh_peers=args.peers)
         finally:
             session.close()
     finally:
@@ -240,6 +256,8 @@ class ProcessRun:
         self.recorder_lag = recorder_lag
         self.processes: dict[int, multiprocessing.process.BaseProcess] = {}
         self.hub_endpoints: tuple[str, ...] = ()
+        #: Per launch index, the loopback endpoint its peer session listens on (empty: a star of clients).
+        self.mesh: dict[int, str] = {}
         self.conductor: Conductor | None = None
         self._session: Any = None
         self._watcher: threading.Thread | None = None
@@ -294,12 +312,21 @@ class ProcessRun:
         overrides = self.endpoints.client_session_overrides()
         readers: dict[int, multiprocessing.connection.Connection] = {}
         order = sorted(range(len(specs)), key=lambda i: specs[i][0] != "recorder")  # recorder first
+        local = [i for i in order if i not in self.remote]
+        if self.endpoints.meshed(bool(self.remote)) and len(local) > 1:
+            self.mesh = dict(zip(local, mesh_endpoints(len(local)), strict=True))
         for i in order:
             if i in self.remote:
                 continue  # served from another host (serve_remote); the conductor waits for its hello
             kind, spec = specs[i]
             reader, writer = _SPAWN.Pipe(duplex=False)
-            args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, overrides, self.timeouts, os.getpid())
+            if self.mesh:  # each role connects to the hub and to every other role (whichever starts later)
+                others = tuple(ep for j, ep in self.mesh.items() if j != i)
+                args = _ChildArgs(self.run_id, i, kind, spec, self.links, (*connect, *others), overrides,
+                                  self.timeouts, os.getpid(), self.mesh[i], len(others))  # fmt: skip
+            else:
+                args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, overrides, self.timeouts,
+                                  os.getpid())  # fmt: skip
             proc = _SPAWN.Process(target=_child_main, args=(args, writer), name=f"coloco-{kind}-{i}", daemon=True)
             proc.start()
             writer.close()
