@@ -7,7 +7,12 @@ between the starts of two ticks. For Zenoh it also prints, from timestamps taken
 (same monotonic clock), the medians over roles and ticks of:
 
 - ``wait``: from the end of a role's tick until the start of its next one (the grants it needs);
-- ``tick``: the role's on_tick and publishing its messages and its grant.
+- ``tick``: the role's on_tick and publishing its messages and its grant;
+
+and, counted (load-independent), the voluntary context switches per tick summed over the role
+processes (every thread), and those of the launcher (hub and conductor, this process). Both topologies
+run side by side: ``mesh`` (the default of local runs: role processes are peers connected to each
+other) and ``star`` (every role a client of the hub, as multi-host runs are).
 
 Run: ``python benchmarks/bench_bus.py [--ticks 3000] [--agents 2 4]``.
 """
@@ -79,26 +84,44 @@ class _TracingRunner(zb.ZenohRoleRunner):
         self.events.append((time.perf_counter(), 2))
 
 
-def _child(index: int, listen: tuple[str, ...], out: str, overrides: dict) -> None:
+def _voluntary_switches() -> int:
+    """Voluntary context switches of every thread of this process so far."""
+    total = 0
+    for tid in Path("/proc/self/task").iterdir():
+        for line in (tid / "status").read_text().splitlines():
+            if line.startswith("voluntary_ctxt_switches"):
+                total += int(line.split()[1])
+    return total
+
+
+def _child(index: int, connect: tuple[str, ...], out: str, overrides: dict, mesh: tuple[str, ...]) -> None:
     role = _World(finish_at=10**9) if index == 0 else _Agent(f"agent/{index}")
-    session = zc.open_session(zc.client_config(listen, overrides))
+    if mesh:
+        others = tuple(ep for i, ep in enumerate(mesh) if i != index)
+        session = zc.open_session(zc.peer_config(mesh[index], (*connect, *others), overrides))
+        zc.wait_for_peers(session, len(others), 30.0)
+    else:
+        session = zc.open_session(zc.client_config(connect, overrides))
     runner = _TracingRunner(session, "bench", role, IdealLinks(), zb.Timeouts(), index)
+    runner.mesh_peers = len(mesh) - 1 if mesh else 0
     try:
         runner.serve()
     finally:
         zb._farewell(runner, role.close, "")
         session.close()
-        Path(out).write_text(json.dumps(runner.events))
+        Path(out).write_text(json.dumps({"events": runner.events, "switches": _voluntary_switches()}))
 
 
 def bench_zenoh(n_agents: int, ticks: int, tmp: Path, endpoints: zc.ZenohEndpoints
                 ) -> tuple[list[float], dict[str, float]]:
     n = n_agents + 1
+    launcher_before = _voluntary_switches()
     hub, listen = zc.open_hub(endpoints)
     conductor = Conductor(hub, "bench", n, ticks, zb.Timeouts())
     ctx = multiprocessing.get_context("spawn")
-    procs = [ctx.Process(target=_child, args=(i, listen, str(tmp / f"ev{i}.json"),
-                                                endpoints.session_overrides()), daemon=True) for i in range(n)]
+    mesh = zc.mesh_endpoints(n) if endpoints.meshed(remote_roles=False) else ()
+    procs = [ctx.Process(target=_child, args=(i, listen, str(tmp / f"ev{i}.json"), endpoints.session_overrides(),
+                                                mesh), daemon=True) for i in range(n)]  # fmt: skip
     try:
         for p in procs:
             p.start()
@@ -114,7 +137,10 @@ def bench_zenoh(n_agents: int, ticks: int, tmp: Path, endpoints: zc.ZenohEndpoin
         hub.close()
     if not result.ok:
         raise RuntimeError(result.report())
-    events = [json.loads((tmp / f"ev{i}.json").read_text()) for i in range(n)]
+    launcher = (_voluntary_switches() - launcher_before) / max(result.ticks, 1)
+    records = [json.loads((tmp / f"ev{i}.json").read_text()) for i in range(n)]
+    events = [r["events"] for r in records]
+    switches = sum(r["switches"] for r in records) / max(result.ticks, 1)
     starts = [t for t, kind in events[0] if kind == 1]
     periods = [(b - a) * 1e6 for a, b in zip(starts[WARMUP:-2], starts[WARMUP + 1:-1], strict=False)]
     parts: dict[str, list[float]] = {"wait": [], "tick": []}
@@ -125,7 +151,8 @@ def bench_zenoh(n_agents: int, ticks: int, tmp: Path, endpoints: zc.ZenohEndpoin
                 parts["wait"].append((t1 - t0) * 1e6)
             elif (k0, k1) == (1, 2):
                 parts["tick"].append((t1 - t0) * 1e6)
-    return periods, {k: statistics.median(v) for k, v in parts.items() if v}
+    return periods, {**{k: statistics.median(v) for k, v in parts.items() if v}, "switches/tick": switches,
+            "launcher switches/tick": launcher}
 
 
 def main() -> None:
@@ -134,9 +161,9 @@ def main() -> None:
     parser.add_argument("--agents", type=int, nargs="+", default=[2, 4])
     parser.add_argument("--low-latency", action="store_true", help="also measure Zenoh's low-latency transport")
     args = parser.parse_args()
-    variants = [("zenoh", zc.ZenohEndpoints())]
+    variants = [("mesh", zc.ZenohEndpoints()), ("star", zc.ZenohEndpoints(mesh=False))]
     if args.low_latency:
-        variants.append(("zenoh-ll", zc.ZenohEndpoints(low_latency=True)))
+        variants.append(("mesh-ll", zc.ZenohEndpoints(low_latency=True)))
     load = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     print(f"lockstep overhead per tick, {args.ticks} ticks ({WARMUP} warm-up), load average {load}")
     for n in args.agents:
@@ -145,9 +172,11 @@ def main() -> None:
         for label, endpoints in variants:
             with tempfile.TemporaryDirectory() as tmp:
                 zen, parts = bench_zenoh(n, args.ticks, Path(tmp), endpoints)
+            switches, launcher = parts.pop("switches/tick"), parts.pop("launcher switches/tick")
             where = ", ".join(f"{k} {v:.0f}" for k, v in parts.items())
             print(f"  {label + ',':9} {n} agents: median {statistics.median(zen):7.1f} µs  "
-                  f"p99 {_pct(zen, 0.99):7.1f} µs  (medians, µs: {where})")
+                  f"p99 {_pct(zen, 0.99):7.1f} µs  (medians, µs: {where}; voluntary context switches per tick: "
+                  f"role processes {switches:.1f}, launcher {launcher:.1f})")
 
 
 if __name__ == "__main__":
