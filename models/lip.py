@@ -90,6 +90,9 @@ class ConstraintLinearization:
 
 
 _TAYLOR_COEFFS = tuple(1.0 / math.factorial(k) for k in range(13))
+#: Paterson–Stockmeyer blocks of the degree-12 Taylor polynomial as rows over [I, A, A², A³, A⁴]:
+#: B_0, B_1 and B_2 + c_12 A⁴ (B_i = c_{4i} I + c_{4i+1} A + c_{4i+2} A² + c_{4i+3} A³).
+_PS_COEFFS = np.array([[*_TAYLOR_COEFFS[4 * i : 4 * i + 4], _TAYLOR_COEFFS[12] if i == 2 else 0.0] for i in range(3)])
 
 
 def expm_taylor(M: Array) -> Array:
@@ -97,26 +100,28 @@ def expm_taylor(M: Array) -> Array:
 
     ``M`` is scaled by 2⁻ˢ until its 1-norm is ≤ 1/4; the truncation error of the degree-12
     polynomial is then below (1/4)¹³/13! ≈ 2e-18 relative, before squaring. The polynomial is
-    evaluated by Paterson–Stockmeyer in powers of A⁴ (5 matrix products instead of Horner's 12).
-    For the small, well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5) this is as accurate as
-    a general Padé implementation and several times cheaper (tests compare it with scipy.linalg.expm).
+    evaluated by Paterson–Stockmeyer in powers of A⁴, p(A) = B₀ + A⁴(B₁ + A⁴(B₂ + c₁₂A⁴)), with the three
+    blocks B_i formed in one product of the coefficients with the stacked powers [I, A, A², A³, A⁴]
+    (5 matrix products and one coefficient product instead of Horner's 12; the numpy calls, not the flops,
+    are the cost at these sizes). For the small, well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5)
+    this is as accurate as a general Padé implementation and several times cheaper (tests compare it
+    with scipy.linalg.expm).
     """
+    n = M.shape[0]
     norm = float(np.abs(M).sum(axis=0).max())
     s = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
-    A = M * (0.5**s)
-    c = _TAYLOR_COEFFS
-    A2 = A @ A
-    A3 = A2 @ A
-    A4 = A2 @ A2
-    # p(A) = B0 + A4 (B1 + A4 (B2 + c12 A4)), B_i = c_{4i} I + c_{4i+1} A + c_{4i+2} A² + c_{4i+3} A³
-    E = c[9] * A + c[10] * A2 + c[11] * A3 + c[12] * A4
-    E.flat[:: E.shape[0] + 1] += c[8]
+    S = np.zeros((5, n, n))  # I, A, A², A³, A⁴
+    S[0].flat[:: n + 1] = 1.0
+    np.multiply(M, 0.5**s, out=S[1])
+    # (not matmul(..., out=S[k]): an output overlapping the inputs' buffer takes numpy's slow non-BLAS loop)
+    S[2] = S[1] @ S[1]
+    S[3] = S[2] @ S[1]
+    S[4] = A4 = S[2] @ S[2]
+    B = (_PS_COEFFS @ S.reshape(5, n * n)).reshape(3, n, n)
+    E = A4 @ B[2]
+    E += B[1]
     E = A4 @ E
-    E += c[5] * A + c[6] * A2 + c[7] * A3
-    E.flat[:: E.shape[0] + 1] += c[4]
-    E = A4 @ E
-    E += c[1] * A + c[2] * A2 + c[3] * A3
-    E.flat[:: E.shape[0] + 1] += c[0]
+    E += B[0]
     for _ in range(s):
         E = E @ E
     return E
@@ -169,6 +174,14 @@ class LIPNetwork:
     ) -> tuple[Array, Array | None, Array | None, Array | None]:
         """Accelerations (2N,) and, if ``jac``, their Jacobians wrt r, ṙ, u (each (2N, 2N))."""
         raise NotImplementedError
+
+    def _accel_jacobian(self, z: Array) -> tuple[Array, Array]:
+        """Accelerations (2N,) and their Jacobian wrt (r, ṙ, u) as one block (2N, 6N), at ``z = [r, ṙ, u]``
+        (6N,); subclasses may compute it directly (:class:`InterconnectedLIP` does)."""
+        n2 = 2 * self.n_agents
+        a, a_r, a_rd, a_u = self._accel_jac(z[:n2], z[n2 : 2 * n2], z[2 * n2 :], jac=True)
+        assert a_r is not None and a_rd is not None and a_u is not None
+        return a, np.concatenate([a_r, a_rd, a_u], axis=1)
 
     def accel(self, r: Array, rdot: Array, u: Array) -> Array:
         """COM accelerations (N, 2) in m/s², world frame, for positions/velocities/COPs (N, 2)."""
@@ -263,18 +276,16 @@ class LIPNetwork:
 
     def _linearize_zoh(self, x: Array, u: Array, Ts: float) -> tuple[Array, Array, Array]:
         """ZOH of the continuous linearisation as one exponential of ``Ts [[f_x, f_u, c], [0, 0, 0]]``,
-        ``c = f − f_x x − f_u u``, the blocks written straight into the augmented matrix."""
+        ``c = f − f_x x − f_u u``, the Jacobian block written straight into the augmented matrix."""
         n2 = 2 * self.n_agents
         nx, nu = 2 * n2, n2
-        r, rd = x[:n2], x[n2:]
-        a, a_r, a_rd, a_u = self._accel_jac(r, rd, u, jac=True)
+        z = np.concatenate((x, u))
+        a, jac = self._accel_jacobian(z)
         M = np.zeros((nx + nu + 1, nx + nu + 1))
         M[:n2, n2:nx].flat[:: n2 + 1] = Ts
-        np.multiply(a_r, Ts, out=M[n2:nx, :n2])
-        np.multiply(a_rd, Ts, out=M[n2:nx, n2:nx])
-        np.multiply(a_u, Ts, out=M[n2:nx, nx : nx + nu])
+        np.multiply(jac, Ts, out=M[n2:nx, : nx + nu])
         # c = f − f_x x − f_u u: zero in the position rows (ṙ − I ṙ), a − a_r r − a_ṙ ṙ − a_u u below
-        M[n2:nx, -1] = Ts * (a - a_r @ r - a_rd @ rd - a_u @ u)
+        M[n2:nx, -1] = Ts * (a - jac @ z)
         E = expm_taylor(M)
         return E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1].copy()
 
@@ -438,6 +449,10 @@ class InterconnectedLIP(LIPNetwork):
         self._diag = np.arange(m) * (m + 1)
         self._upper = np.arange(m - 1) * (m + 1) + 1
         self._lower = np.arange(1, m) * (m + 1) - 1
+        self._D4 = D[:, :, None]  # (m, N, 1): the incidence broadcast over (x, y)
+        #: ω² [I, 0, −I] (2N, 6N): the LIPs' own part of ∂a/∂(r, ṙ, u).
+        self._omega2_block = np.concatenate([np.eye(2 * n), np.zeros((2 * n, 2 * n)), -np.eye(2 * n)], axis=1)
+        self._omega2_block *= self.omega2
 
     # -- the graph ----------------------------------------------------------------------------
     @property
@@ -619,18 +634,58 @@ class InterconnectedLIP(LIPNetwork):
 
     def _accel_jac(self, r, rdot, u, jac):
         n = self.n_agents
-        R, Rd, U = r.reshape(n, 2), rdot.reshape(n, 2), u.reshape(n, 2)
-        e, ed, du = self._edge_diff(R), self._edge_diff(Rd), self._edge_diff(U)
         if not jac:
-            lam = self._edge_multipliers(e, ed, du)
+            e = self._edge_diff(r.reshape(n, 2))
+            lam = self._edge_multipliers(e, self._edge_diff(rdot.reshape(n, 2)), self._edge_diff(u.reshape(n, 2)))
             return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, None, None, None
-        J, _, Lam_inv, lam, phi, Lap, rhs = self._constraint_terms(e, ed, du)
-        a = self.omega2 * (r - u) + phi / self.mass
-        dlam = Lam_inv @ rhs
         n2 = 2 * n
-        JT_m = J.T / self.mass
-        jac_all = JT_m @ dlam  # (2N, 6N)
-        jac_all[:, :n2] += Lap / self.mass
-        jac_all[:, :n2].flat[:: n2 + 1] += self.omega2
-        jac_all[:, 2 * n2 :].flat[:: n2 + 1] -= self.omega2
+        a, jac_all = self._accel_jacobian(np.concatenate((r, rdot, u)))
         return a, jac_all[:, :n2], jac_all[:, n2 : 2 * n2], jac_all[:, 2 * n2 :]
+
+    def _accel_jacobian(self, z: Array) -> tuple[Array, Array]:
+        """Accelerations (2N,) and ∂a/∂(r, ṙ, u) (2N, 6N) at ``z = [r, ṙ, u]`` (6N,).
+
+        ``a = ω²(r − u) + Jᵀλ/m`` with ``λ = Λ⁻¹ b``, so ``∂a/∂z = ω²[I, 0, −I] + [L(λ), 0, 0]/m +
+        Jᵀ Λ⁻¹ C / m`` with C = ∂(b − Λ(r)λ)/∂z at fixed λ (the rows of :meth:`_constraint_terms`). The same
+        products in the same order as there (so the same values to the last bit), with fewer numpy calls: the
+        three edge differences in one, J and the rows of C by broadcasting the incidence, Λ⁻¹ = 1/(2‖e‖²) for
+        one bar, and no concatenation.
+        """
+        n, m = self.n_agents, self.n_edges
+        n2 = 2 * n
+        Z = z.reshape(3, n, 2)
+        V = Z[:, :-1] - Z[:, 1:] if self.is_path else Z[:, self._heads] - Z[:, self._tails]  # (3, m, 2)
+        e, ed, du = V[0], V[1], V[2]
+        mass, mg_l = self.mass, self.mass * self.omega2
+        # b of Eq. (5) as _edge_b forms it (the same sums: the same bits), from two reductions
+        ee, _, e_du = (V * e).sum(axis=2)  # ‖e‖², eᵀė, eᵀΔu per edge
+        if not (ee >= self.min_edge_length**2).all():
+            self._check_edges(ee)
+        b = mg_l * (e_du - ee) - mass * (ed * ed).sum(axis=1)
+        if self.link_hold != 0.0:
+            b -= self._hold_term(e, ed)
+        D = self._D
+        J = (D[:, :, None] * e[:, None, :]).reshape(m, n2)  # row k: e_kᵀ at agent a, −e_kᵀ at b
+        Lam_inv = (1.0 / (2.0 * ee)).reshape(1, 1) if m == 1 else np.linalg.inv(self._lambda_matrix(e))
+        lam = Lam_inv @ b
+        phi = J.T @ lam  # interaction forces (2N,), N
+        Lap = (self._E.T * np.repeat(lam, 2)) @ self._E  # L(λ)
+        P = phi.reshape(n, 2)
+        # Per edge the (r, ṙ, u) terms of C: (mg/ℓ)(Δu − 2e) − Δφ, −2m ė, (mg/ℓ) e (+ the link hold's)
+        terms = np.empty((m, 3, 1, 2))
+        d_r, d_rd = terms[:, 0, 0], terms[:, 1, 0]
+        np.subtract(mg_l * (du - 2.0 * e), P[:-1] - P[1:] if self.is_path else P[self._heads] - P[self._tails],
+                    out=d_r)  # fmt: skip
+        np.multiply(-2.0 * mass, ed, out=d_rd)
+        np.multiply(mg_l, e, out=terms[:, 2, 0])
+        w = self.link_hold
+        if w != 0.0:  # (without the hold these terms are exact zeros: skipping them changes no bit)
+            d_r -= mass * (2.0 * w * ed + w * w * e)
+            d_rd -= 2.0 * mass * w * e
+        rows = self._D4[:, None] * terms  # (m, 3, N, 2): at agent a, minus at b
+        C = rows.reshape(m, 3 * n2)
+        C[:, :n2] -= J @ Lap
+        jac_all = (J.T / mass) @ (Lam_inv @ C)  # (2N, 6N)
+        jac_all[:, :n2] += Lap / mass
+        jac_all += self._omega2_block
+        return self.omega2 * (z[:n2] - z[2 * n2 :]) + phi / mass, jac_all

@@ -125,7 +125,7 @@ class SupervisoryMPC:
         self._tabulate_team()
         self._build_pattern()
         self._solver: piqp.SparseSolver | None = None
-        self._last_axes: Array | None = None
+        self._last_axes: bytes | None = None  # the support axes of the last event's stages, as bytes
         self._shapes_changed = True
 
     @property
@@ -235,6 +235,8 @@ class SupervisoryMPC:
         Nh, nx, nw = self.horizon, self._nx, self._nw
         self._idx_A = self._eq.data_index(self._slot_A).reshape(Nh - 1, nx, nx) if self._slot_A is not None else None
         self._idx_BT = self._eq.data_index(self._slot_BT).reshape(Nh, nx, nw)
+        # ... in the layout of the per-agent products B_i T_ji: (Nh, N, 4N, 2)
+        self._idx_BT_agent = np.ascontiguousarray(self._idx_BT.reshape(Nh, nx, self._n, 2).transpose(0, 2, 1, 3))
 
     def _tabulate_event_constants(self) -> None:
         """What an event writes that depends only on the domains and the sample, never on the state:
@@ -259,6 +261,13 @@ class SupervisoryMPC:
         self._xdes = xdes  # (samples, 4N): row s − 1 is sample s
         self._neg_x_weights = -self._x_weights[self._xcols].reshape(Nh, nx)
         self._stage = np.arange(Nh)
+        #: The domain of every sample of the walk and the horizon beyond it (an event reads a slice).
+        self._dom_s = np.minimum(np.arange(sched.n_samples + Nh) // sched.samples_per_domain + 1, sched.n_domains)
+        # Per-stage views of the vectors (stage j's variables are one row of ``ns``: w_j, multipliers, x_{j+1}).
+        ns, nl = self._ns, self._nl
+        self._c_w, self._c_x = self._c.reshape(Nh, ns)[:, :nw], self._c.reshape(Nh, ns)[:, nw + nl :]
+        self._x_l_w, self._x_u_w = self._x_l.reshape(Nh, ns)[:, :nw], self._x_u.reshape(Nh, ns)[:, :nw]
+        self._h_l_st, self._h_u_st = self._h_l.reshape(Nh, nw), self._h_u.reshape(Nh, nw)
 
     # -- one event ----------------------------------------------------------------------------
     def solve(self, sample: int, x: Array, u_prev: Array) -> Plan:
@@ -291,12 +300,12 @@ class SupervisoryMPC:
         t2 = time.perf_counter()
         if status != piqp.PIQP_SOLVED:
             raise PlanningError(getattr(status, "name", str(status)), sample)
-        z = np.asarray(solver.result.x)
         Nh, n = self.horizon, self._n
+        z = np.asarray(solver.result.x).reshape(Nh, self._ns)
         states = np.empty((Nh + 1, self._nx))
         states[0] = x
-        states[1:] = z[self._xcols].reshape(Nh, self._nx)
-        w = z[self._wcols].reshape(Nh, n, 2)
+        states[1:] = z[:, self._nw + self._nl :]
+        w = z[:, : self._nw].reshape(Nh, n, 2)
         cops = (centers + np.einsum("jiab,jib->jia", axes, w)).reshape(Nh, 2 * n)
         t3 = time.perf_counter()
         return Plan(
@@ -316,31 +325,36 @@ class SupervisoryMPC:
         return self.model.linearize(x, u_prev, self.sample_time, s.discretization, s.substeps)
 
     def _fill(self, sample: int, x0: Array, lin: tuple[Array, ...]) -> tuple[Array, Array]:
-        """Write the event's values into the fixed-pattern matrices and vectors (in place)."""
+        """Write the event's values into the fixed-pattern matrices and vectors (in place; the vectors through
+        per-stage views)."""
         Nh, nw = self.horizon, self._nw
-        sched = self.team.schedule
-        doms = np.minimum((sample + self._stage) // sched.samples_per_domain + 1, sched.n_domains)
+        if sample + Nh <= len(self._dom_s):
+            doms = self._dom_s[sample : sample + Nh]
+        else:
+            sched = self.team.schedule
+            doms = np.minimum((sample + self._stage) // sched.samples_per_domain + 1, sched.n_domains)
         centers, axes = self._centers[doms], self._axes[doms]  # (Nh, N, 2), (Nh, N, 2, 2)
         self._fill_dynamics(x0, lin, centers, axes)
-        self._shapes_changed = self._last_axes is None or not np.array_equal(axes, self._last_axes)
-        self._last_axes = axes
+        key = axes.tobytes()
+        self._shapes_changed = key != self._last_axes
+        self._last_axes = key
         if self._shapes_changed:
             self._G.data[self._idx_T] = -axes
             self._P.data[self._idx_Pw] = self._Pw_dom[doms]
-        h_l, h_u = self._h_l_dom[doms], self._h_u_dom[doms]
+        h_l, h_u = self._h_l_st, self._h_u_st
+        np.take(self._h_l_dom, doms, axis=0, out=h_l)
+        np.take(self._h_u_dom, doms, axis=0, out=h_u)
         h_l[0] -= x0[:nw]
         h_u[0] -= x0[:nw]
-        self._h_l[:] = h_l.ravel()
-        self._h_u[:] = h_u.ravel()
-        self._x_l[self._wcols] = self._lower_dom[doms].ravel()
-        self._x_u[self._wcols] = self._upper_dom[doms].ravel()
+        self._x_l_w[:] = self._lower_dom[doms]
+        self._x_u_w[:] = self._upper_dom[doms]
         # Cost: x terms −2 W x_des; COP terms R‖c + T w‖² = R(wᵀTᵀT w + 2 cᵀT w) + const.
         xdes = self._xdes[sample : sample + Nh]
         if len(xdes) < Nh:  # past the tabulated walk (settle domains): the reference holds its end
             pos, vel = self.reference((sample + 1 + self._stage) * self.sample_time)
             xdes = np.concatenate([pos.reshape(Nh, nw), vel.reshape(Nh, nw)], axis=1)
-        self._c[self._xcols] = (self._neg_x_weights * xdes).ravel()
-        self._c[self._wcols] = self._c_w_dom[doms].ravel()
+        np.multiply(self._neg_x_weights, xdes, out=self._c_x)
+        self._c_w[:] = self._c_w_dom[doms]
         return centers, axes
 
     def _fill_dynamics(self, x0: Array, lin: tuple[Array, ...], centers: Array, axes: Array) -> None:
@@ -350,10 +364,9 @@ class SupervisoryMPC:
         eq = self._Aeq.data
         if self._idx_A is not None:
             eq[self._idx_A] = -A
-        # B T per stage and agent: (N, 4N, 2) @ (Nh, N, 2, 2) → (Nh, N, 4N, 2) → (Nh, 4N, N·2)
-        BT = np.matmul(B.reshape(nx, n, 2).transpose(1, 0, 2), axes)
-        eq[self._idx_BT] = -BT.transpose(0, 2, 1, 3).reshape(Nh, nx, nw)
-        beq = centers.reshape(Nh, nw) @ B.T
+        # −B T per stage and agent: (N, 4N, 2) @ (Nh, N, 2, 2) → (Nh, N, 4N, 2), written in that layout
+        eq[self._idx_BT_agent] = np.matmul(np.negative(B).reshape(nx, n, 2).transpose(1, 0, 2), axes)
+        beq = self._beq.reshape(Nh, nx)
+        np.matmul(centers.reshape(Nh, nw), B.T, out=beq)
         beq += d
         beq[0] += A @ x0
-        self._beq[:] = beq.ravel()
