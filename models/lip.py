@@ -90,9 +90,6 @@ class ConstraintLinearization:
 
 
 _TAYLOR_COEFFS = tuple(1.0 / math.factorial(k) for k in range(13))
-#: Paterson–Stockmeyer blocks of the degree-12 Taylor polynomial as rows over [I, A, A², A³, A⁴]:
-#: B_0, B_1 and B_2 + c_12 A⁴ (B_i = c_{4i} I + c_{4i+1} A + c_{4i+2} A² + c_{4i+3} A³).
-_PS_COEFFS = np.array([[*_TAYLOR_COEFFS[4 * i : 4 * i + 4], _TAYLOR_COEFFS[12] if i == 2 else 0.0] for i in range(3)])
 
 
 def expm_taylor(M: Array) -> Array:
@@ -100,28 +97,26 @@ def expm_taylor(M: Array) -> Array:
 
     ``M`` is scaled by 2⁻ˢ until its 1-norm is ≤ 1/4; the truncation error of the degree-12
     polynomial is then below (1/4)¹³/13! ≈ 2e-18 relative, before squaring. The polynomial is
-    evaluated by Paterson–Stockmeyer in powers of A⁴, p(A) = B₀ + A⁴(B₁ + A⁴(B₂ + c₁₂A⁴)), with the three
-    blocks B_i formed in one product of the coefficients with the stacked powers [I, A, A², A³, A⁴]
-    (5 matrix products and one coefficient product instead of Horner's 12; the numpy calls, not the flops,
-    are the cost at these sizes). For the small, well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5)
-    this is as accurate as a general Padé implementation and several times cheaper (tests compare it
-    with scipy.linalg.expm).
+    evaluated by Paterson–Stockmeyer in powers of A⁴ (5 matrix products instead of Horner's 12).
+    For the small, well-scaled matrices of a LIP network (‖M T_s‖₁ ≈ 1.5) this is as accurate as
+    a general Padé implementation and several times cheaper (tests compare it with scipy.linalg.expm).
     """
-    n = M.shape[0]
     norm = float(np.abs(M).sum(axis=0).max())
     s = max(0, int(np.ceil(np.log2(norm / 0.25)))) if norm > 0.25 else 0
-    S = np.zeros((5, n, n))  # I, A, A², A³, A⁴
-    S[0].flat[:: n + 1] = 1.0
-    np.multiply(M, 0.5**s, out=S[1])
-    # (not matmul(..., out=S[k]): an output overlapping the inputs' buffer takes numpy's slow non-BLAS loop)
-    S[2] = S[1] @ S[1]
-    S[3] = S[2] @ S[1]
-    S[4] = A4 = S[2] @ S[2]
-    B = (_PS_COEFFS @ S.reshape(5, n * n)).reshape(3, n, n)
-    E = A4 @ B[2]
-    E += B[1]
+    A = M * (0.5**s)
+    c = _TAYLOR_COEFFS
+    A2 = A @ A
+    A3 = A2 @ A
+    A4 = A2 @ A2
+    # p(A) = B0 + A4 (B1 + A4 (B2 + c12 A4)), B_i = c_{4i} I + c_{4i+1} A + c_{4i+2} A² + c_{4i+3} A³
+    E = c[9] * A + c[10] * A2 + c[11] * A3 + c[12] * A4
+    E.flat[:: E.shape[0] + 1] += c[8]
     E = A4 @ E
-    E += B[0]
+    E += c[5] * A + c[6] * A2 + c[7] * A3
+    E.flat[:: E.shape[0] + 1] += c[4]
+    E = A4 @ E
+    E += c[1] * A + c[2] * A2 + c[3] * A3
+    E.flat[:: E.shape[0] + 1] += c[0]
     for _ in range(s):
         E = E @ E
     return E
@@ -285,7 +280,7 @@ class LIPNetwork:
         M[:n2, n2:nx].flat[:: n2 + 1] = Ts
         np.multiply(jac, Ts, out=M[n2:nx, : nx + nu])
         # c = f − f_x x − f_u u: zero in the position rows (ṙ − I ṙ), a − a_r r − a_ṙ ṙ − a_u u below
-        M[n2:nx, -1] = Ts * (a - jac @ z)
+        M[n2:nx, -1] = Ts * (a - jac[:, :n2] @ z[:n2] - jac[:, n2:nx] @ z[n2:nx] - jac[:, nx:] @ z[nx:])
         E = expm_taylor(M)
         return E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1].copy()
 

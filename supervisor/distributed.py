@@ -192,10 +192,15 @@ class DelayedAgentPlanner:
         self.last_plan: LocalPlan | None = None
         self._bar_forces: dict[int, Array] = {}
         self._forces_sample = 0
-        # Per-event buffers: the neighbours' shifted predictions and their other bars' forces, per bar.
-        self._nb_x = np.empty((len(bars), self.horizon + 1, 4))
-        self._nb_u = np.empty((len(bars), self.horizon, 2))
+        # Per-event buffers: the own (row 0) and the neighbours' (rows 1 …, one per bar) shifted predictions,
+        # the predictions they are shifted from, and the neighbours' other bars' forces, per bar.
+        self._all_x = np.empty((len(bars) + 1, self.horizon + 1, 4))
+        self._all_u = np.empty((len(bars) + 1, self.horizon, 2))
+        self._nb_x, self._nb_u = self._all_x[1:], self._all_u[1:]
+        self._src_x = np.empty((len(bars) + 1, self.horizon + 1, 4))
+        self._src_u = np.empty((len(bars) + 1, self.horizon, 2))
         self._f_nb = np.empty((len(bars), self.horizon, 2))
+        self._in_beliefs = np.empty((len(bars), self.horizon, 2))  # the far ends' messages [P, h] per bar
         self._zero_forces = np.zeros((len(bars), self.horizon, 2))
         self._held_rows, self._held_made = self._zero_forces, None  # own forces of the last event, stacked
         #: Timing of the last event (wall ms): the whole local event, and PIQP's update and solve.
@@ -217,21 +222,28 @@ class DelayedAgentPlanner:
         t0 = time.perf_counter()  # (no CPU clock here: process_time costs 4–60 µs a call on a loaded VM)
         bars = self.bars
         x_own = np.asarray(x_own, float)
-        own_x, own_u = self._own_nominal(sample, x_own)
         acc = H = gl = None
         forces: dict[int, Array] = {}
+        jacobi = self.force_estimate == "jacobi"
+        together = bool(bars) and not jacobi and self._shift_together(sample)
+        if together:  # the own and the neighbours' predictions shifted in one go
+            own_x, own_u = self._all_x[0], self._all_u[0]
+            own_x[0] = x_own
+        else:
+            own_x, own_u = self._own_nominal(sample, x_own)
         if bars:  # every incident bar at once: arrays (bars, stages, …)
             nb_x, nb_u, f_nb = self._nb_x, self._nb_u, self._f_nb
-            nb_forces = False  # whether any neighbour reported forces of its other bars
-            for j, bar in enumerate(bars):
-                nb_forces |= self._neighbour_nominal_into(j, bar, sample)
+            nb_forces = False  # whether any neighbour reported forces of its other bars (read by Jacobi only)
+            if not together:
+                for j, bar in enumerate(bars):
+                    nb_forces |= self._neighbour_nominal_into(j, bar, sample, jacobi)
             sign = self._signs
             sd = sign * (own_x[None, :-1] - nb_x[:, :-1])
-            e, ed = sd[:, :, :2], sd[:, :, 2:]  # e_k = r_a − r_b per bar and stage, and its rate
+            e = sd[:, :, :2]  # e_k = r_a − r_b per bar and stage (and its rate in sd[:, :, 2:])
             du = sign * (own_u[None] - nb_u)
-            ee = (e * e).sum(axis=2)
-            b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * (ed * ed).sum(axis=2)
-            if self.force_estimate == "jacobi":
+            ee, edd = (sd * sd).reshape(len(bars), self.horizon, 2, 2).sum(axis=3).transpose(2, 0, 1)  # ‖e‖², ‖ė‖²
+            b = self.mg_l * ((e * du).sum(axis=2) - ee) - self.mass * edd
+            if jacobi:
                 f_own = self._other_own_forces(sample)  # the forces of the agent's other bars, per bar
                 if nb_forces or f_own is not self._zero_forces:
                     df = sign * (f_own - f_nb)  # F_a^other − F_b^other
@@ -241,7 +253,8 @@ class DelayedAgentPlanner:
             else:
                 p_in, h_in = self._incoming_beliefs(sample, ee, b)
                 lam, p_out, h_out = bar_messages(ee, b, sd[:, :, :2] * sign if len(bars) > 1 else None, p_in, h_in)
-                beliefs = {bar.edge: np.column_stack([p_out[j], h_out[j]]) for j, bar in enumerate(bars)}
+                out = np.stack((p_out, h_out), axis=2)  # (bars, N_h, 2): rows [P, h]
+                beliefs = {bar.edge: out[j] for j, bar in enumerate(bars)}
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
             self._held_rows, self._held_made = bar_forces, forces
@@ -265,6 +278,35 @@ class DelayedAgentPlanner:
         return plan, message
 
     # -- nominal trajectories ---------------------------------------------------------------------
+    def _shift_together(self, sample: int) -> bool:
+        """The common case in one shift: the agent's last plan and a message from every neighbour, all made at
+        one sample over one horizon, shifted to ``sample`` together (the same rows and sums as :func:`shifted`
+        per prediction) into ``_all_x`` / ``_all_u`` (row 0 the own, 1 … the bars' neighbours: ``_nb_x`` and
+        ``_nb_u`` are views of them); False (nothing written) otherwise."""
+        own = self.last_plan
+        if own is None:
+            return False
+        msgs = [self.heard.get(bar.neighbour) for bar in self.bars]
+        k0, h0 = own.sample, len(own.cops)
+        for m in msgs:
+            if m is None or m.sample != k0 or len(m.cops) != h0 or len(m.states) != h0 + 1:
+                return False
+        src_x, src_u = self._src_x, self._src_u
+        if h0 != src_u.shape[1]:
+            self._src_x = src_x = np.empty((len(msgs) + 1, h0 + 1, 4))
+            self._src_u = src_u = np.empty((len(msgs) + 1, h0, 2))
+        np.concatenate([own.states, *(m.states for m in msgs)], out=src_x.reshape(-1, 4))
+        np.concatenate([own.cops, *(m.cops for m in msgs)], out=src_u.reshape(-1, 2))
+        rows, n_in, times, c_in = _shift_plan(h0, sample - k0, self.horizon, self.sample_time)
+        st, u, d = self._all_x, self._all_u, sample - k0
+        np.take(src_x, rows, axis=1, out=st)
+        if n_in <= self.horizon:  # beyond its end: constant velocity from its last state
+            st[:, n_in:, :2] += times * src_x[:, h0, None, 2:]
+        u[:, :c_in] = src_u[:, d : d + c_in]
+        if c_in < self.horizon:  # the COP keeps its last offset from the COM
+            u[:, c_in:] = st[:, c_in : self.horizon, :2] + (src_u[:, h0 - 1] - src_x[:, h0 - 1, :2])[:, None]
+        return True
+
     def _own_nominal(self, sample: int, x_own: Array) -> tuple[Array, Array]:
         Nh, Ts = self.horizon, self.sample_time
         p = self.last_plan
@@ -275,10 +317,11 @@ class DelayedAgentPlanner:
         states[0] = x_own
         return states, cops
 
-    def _neighbour_nominal_into(self, j: int, bar: Bar, sample: int) -> bool:
-        """Bar j's neighbour's shifted prediction and the sum of its other bars' forces on it, written into
-        row j of the event buffers (``_nb_x``, ``_nb_u``, ``_f_nb``); False if that sum is zero by construction
-        (no message, or a neighbour without other bars)."""
+    def _neighbour_nominal_into(self, j: int, bar: Bar, sample: int, other_forces: bool = True) -> bool:
+        """Bar j's neighbour's shifted prediction and (if ``other_forces``: the Jacobi estimate reads it) the sum
+        of its other bars' forces on it, written into row j of the event buffers (``_nb_x``, ``_nb_u``,
+        ``_f_nb``); False if that sum is zero by construction (no message, or a neighbour without other bars) or
+        not wanted."""
         msg = self.heard.get(bar.neighbour)
         if msg is None:
             start = self._neighbour_starts[bar.neighbour]
@@ -288,6 +331,8 @@ class DelayedAgentPlanner:
             return False
         shifted(msg.states, msg.cops, msg.sample, sample, self.sample_time, self.horizon,
                 out=(self._nb_x[j], self._nb_u[j]))  # fmt: skip
+        if not other_forces:
+            return False
         others = [np.asarray(f, float) for k, f in msg.bar_forces.items() if k != bar.edge]
         if not others:
             self._f_nb[j] = 0.0
@@ -299,14 +344,16 @@ class DelayedAgentPlanner:
     def _incoming_beliefs(self, sample: int, ee: Array, b: Array) -> tuple[Array, Array]:
         """Per bar (bars, N_h): the far end's message ``[P, h]`` on the bar's multiplier, shifted to ``sample``;
         the bar's far half ``(‖e‖², b/2)`` from a neighbour not heard from or sending none."""
-        p_in, h_in = ee.copy(), 0.5 * b
+        got = self._in_beliefs
         for j, bar in enumerate(self.bars):
             msg = self.heard.get(bar.neighbour)
             rows = None if msg is None else msg.bar_beliefs.get(bar.edge)
-            if rows is not None:
-                got = shifted_rows(np.asarray(rows, float), msg.sample, sample, self.horizon)
-                p_in[j], h_in[j] = got[:, 0], got[:, 1]
-        return p_in, h_in
+            if rows is None:
+                got[j, :, 0], got[j, :, 1] = ee[j], 0.5 * b[j]
+            else:
+                np.take(np.asarray(rows, float), _row_index(len(rows), sample - msg.sample, self.horizon), axis=0,
+                        out=got[j])  # fmt: skip
+        return got[:, :, 0], got[:, :, 1]
 
     def _other_own_forces(self, sample: int) -> Array:
         """Per bar, the sum of the agent's other bars' forces on it (bars, N_h, 2): its own estimates of its
@@ -349,13 +396,13 @@ def bar_messages(ee: Array, b: Array, ev: Array | None, p_in: Array, h_in: Array
     d = len(ee)
     info = half + h_in  # (bars, N_h)
     diag = ee + p_in
-    if d == 2:
+    if d == 2:  # each bar's row against the other's (the reversed rows): the 2 × 2 solve and Schur complements
         c = np.einsum("tc,tc->t", ev[0], ev[1])
-        det = diag[0] * diag[1] - c * c
-        lam = np.stack([(diag[1] * info[0] - c * info[1]) / det, (diag[0] * info[1] - c * info[0]) / det])
-        p_out = np.stack([ee[0] - c * c / diag[1], ee[1] - c * c / diag[0]])
-        h_out = np.stack([half[0] - c * info[1] / diag[1], half[1] - c * info[0] / diag[0]])
-        return lam, p_out, h_out
+        cc = c * c
+        det = diag[0] * diag[1] - cc
+        diag_o, info_o = diag[::-1], info[::-1]
+        lam = (diag_o * info - c * info_o) / det
+        return lam, ee - cc / diag_o, half - c * info_o / diag_o
     K = np.einsum("itc,jtc->tij", ev, ev)  # (N_h, bars, bars) e_iᵀ e_j
     idx = np.arange(d)
     K[:, idx, idx] = diag.T

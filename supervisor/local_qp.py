@@ -153,17 +153,17 @@ class LocalLIPQP:
         self._c = np.zeros(nz)
         self._h_l = np.zeros(Nh * 2)
         self._h_u = np.zeros(Nh * 2)
-        self._x_l = np.full(nz, -np.inf)
-        self._x_u = np.full(nz, np.inf)
         self._beq_st = self._beq.reshape(Nh, 4)
         self._c_st = self._c.reshape(Nh, ns)
         self._h_l_st, self._h_u_st = self._h_l.reshape(Nh, 2), self._h_u.reshape(Nh, 2)
-        self._x_l_st, self._x_u_st = self._x_l.reshape(Nh, ns), self._x_u.reshape(Nh, ns)
+        self._no_forces = np.empty((Nh, 0))  # LocalPlan.forces without force variables (read-only, shared)
+        self._no_forces.flags.writeable = False
+        self._tabulate_vectors()
         self._solver: piqp.SparseSolver | None = None
         self._last_doms: bytes | None = None
         self._last_dirs: Array | None = None
         self._last_rho: float | None = None
-        self._last_H: Array | None = None
+        self._last_H: bytes | None = None  # the last position Hessian's bytes
         self._sample: int | None = None
 
     @property
@@ -198,22 +198,40 @@ class LocalLIPQP:
         pos, vel = self.reference(np.arange(n_samples + 1) * self.sample_time)
         self._ref_s = np.concatenate([pos, vel], axis=1)  # at the start of each sample, (n_samples + 1, 4)
 
+    def _tabulate_vectors(self) -> None:
+        """Per event sample k (0 … len(tables) − N_h − 1) the whole vectors that depend on k only: the variable
+        bounds (the support box on w, free elsewhere) and the linear cost without the caller's terms
+        (2R Tᵀc on w, −2 W x_des on the states; zero on the forces), (samples, n_variables) each: an event
+        passes its rows to PIQP as they are, or copies one and adds the caller's terms."""
+        Nh, ns, nf = self.horizon, self._ns, self.n_force
+        k = len(self._dom_s) - Nh  # event samples 0 … k − 1 (their stages and the reference after them)
+
+        def windows(per_sample: Array) -> Array:  # (k, Nh, …): row s holds samples s … s + N_h − 1
+            return np.lib.stride_tricks.sliding_window_view(per_sample, Nh, axis=0)[:k].transpose(0, -1, 1)
+
+        x_l, x_u = np.full((k, Nh, ns), -np.inf), np.full((k, Nh, ns), np.inf)
+        x_l[:, :, :2], x_u[:, :, :2] = windows(self._lower_s), windows(self._upper_s)
+        c = np.zeros((k, Nh, ns))
+        c[:, :, :2] = windows(self._cw_s)
+        c[:, :, 2 + nf :] = -2.0 * self._wx[:, None] * windows(self._ref_s[1:])
+        self._xl_s, self._xu_s, self._c_s = (v.reshape(k, Nh * ns) for v in (x_l, x_u, c))
+        for table in (self._xl_s, self._xu_s, self._c_s):
+            table.flags.writeable = False
+
     def _per_sample(self, sample: int) -> None:
         """Everything of the fill that depends on the event sample only (reused by repeated solves, ADMM)."""
-        Nh, nf = self.horizon, self.n_force
+        Nh = self.horizon
         if sample + Nh + 1 > len(self._dom_s):
             self._tabulate(sample + Nh + 1)
+            self._tabulate_vectors()
         self._sample = sample
         rows = slice(sample, sample + Nh)
         self._rows = rows
         self._doms_key = self._dom_s[rows].tobytes()
         self._centers_h, self._axes_h = self._centers_s[rows], self._axes_s[rows]
         self._beq_c = self._beqc_s[rows]
-        self._x_l_st[:, :2] = self._lower_s[rows]
-        self._x_u_st[:, :2] = self._upper_s[rows]
-        self._cx = -2.0 * self._wx[:, None] * self._ref_s[sample + 1 : sample + 1 + Nh]
-        self._c_st[:, 2 + nf :] = self._cx
-        self._c_st[:, :2] = self._cw_s[rows]
+        self._x_l, self._x_u = self._xl_s[sample], self._xu_s[sample]
+        self._c0 = self._c_s[sample]
         # Friction rows r_j − c_j − T_j w_j ∈ [−b, b]; only row 0 (r_0 = x0 known) changes with the state.
         self._h_l_st[:] = self._hl_s[rows]
         self._h_u_st[:] = self._hu_s[rows]
@@ -255,9 +273,10 @@ class LocalLIPQP:
                 P_changed = True
         # Position block of the cost: 2W I plus the caller's H_t (rewritten only when it changes).
         H = self._zero_H if pos_hess is None else np.asarray(pos_hess, float).reshape(Nh, 3)
-        if self._last_H is None or not np.array_equal(H, self._last_H):
+        H_key = H.tobytes()
+        if H_key != self._last_H:
             P_data[self._idx_Pr] = H + self._Pr0
-            self._last_H = H.copy()
+            self._last_H = H_key
             P_changed = True
         # Equality right-hand side: B_u c_j + B_a â_j (+ A x0 at j = 0).
         beq = self._beq_st
@@ -271,14 +290,13 @@ class LocalLIPQP:
         bound = self._friction_bound
         self._h_l_st[0] = shift0 - bound
         self._h_u_st[0] = shift0 + bound
-        # Linear cost: −2 W x_des on the states and 2R Tᵀc on w (set per sample), the caller's terms.
+        # Linear cost: −2 W x_des on the states and 2R Tᵀc on w (the sample's table row), the caller's terms.
         c = self._c_st
-        if pos_lin is None:
-            c[:, 2 + nf : 4 + nf] = self._cx[:, :2]
-        else:
-            np.add(self._cx[:, :2], np.asarray(pos_lin, float).reshape(Nh, 2), out=c[:, 2 + nf : 4 + nf])
-        if nf:
-            c[:, 2 : 2 + nf] = 0.0 if force_lin is None else np.asarray(force_lin, float).reshape(Nh, nf)
+        np.copyto(self._c, self._c0)
+        if pos_lin is not None:
+            c[:, 2 + nf : 4 + nf] += np.asarray(pos_lin, float).reshape(Nh, 2)
+        if nf and force_lin is not None:
+            c[:, 2 : 2 + nf] = np.asarray(force_lin, float).reshape(Nh, nf)
         t1 = time.perf_counter()
         solver = self._solver
         if solver is None:
@@ -309,5 +327,5 @@ class LocalLIPQP:
         states[0] = x0
         states[1:] = z[:, 2 + nf :]
         cops = centers + np.einsum("jab,jb->ja", axes, np.ascontiguousarray(z[:, :2]))
-        forces = z[:, 2 : 2 + nf].copy()
+        forces = z[:, 2 : 2 + nf].copy() if nf else self._no_forces
         return LocalPlan(sample, states, cops, forces, int(solver.result.info.iter), (t2 - t1) * 1e3)
