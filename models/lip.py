@@ -445,6 +445,12 @@ class InterconnectedLIP(LIPNetwork):
         self._upper = np.arange(m - 1) * (m + 1) + 1
         self._lower = np.arange(1, m) * (m + 1) - 1
         self._D4 = D[:, :, None]  # (m, N, 1): the incidence broadcast over (x, y)
+        #: E_kᵀE_k per edge, flattened (m, 4N²), so that L(λ) = Σ_k λ_k E_kᵀE_k (E_k: edge k's two rows of E) is one
+        #: product — where no agent has more than two bars: every entry then sums at most two terms, so any
+        #: summation order gives the bits of ``Eᵀ diag(λ) E`` (None otherwise: that product is used).
+        E3 = self._E.reshape(m, 2, 2 * n)
+        self._edge_laplacians = (np.einsum("kci,kcj->kij", E3, E3).reshape(m, 4 * n * n)
+                                 if np.abs(D).sum(axis=0).max() <= 2 else None)  # fmt: skip
         #: ω² [I, 0, −I] (2N, 6N): the LIPs' own part of ∂a/∂(r, ṙ, u).
         self._omega2_block = np.concatenate([np.eye(2 * n), np.zeros((2 * n, 2 * n)), -np.eye(2 * n)], axis=1)
         self._omega2_block *= self.omega2
@@ -654,7 +660,7 @@ class InterconnectedLIP(LIPNetwork):
         mass, mg_l = self.mass, self.mass * self.omega2
         # b of Eq. (5) as _edge_b forms it (the same sums: the same bits), from two reductions
         ee, _, e_du = (V * e).sum(axis=2)  # ‖e‖², eᵀė, eᵀΔu per edge
-        if not (ee >= self.min_edge_length**2).all():
+        if not (float(ee[0]) >= self.min_edge_length**2 if m == 1 else (ee >= self.min_edge_length**2).all()):
             self._check_edges(ee)
         b = mg_l * (e_du - ee) - mass * (ed * ed).sum(axis=1)
         if self.link_hold != 0.0:
@@ -664,7 +670,10 @@ class InterconnectedLIP(LIPNetwork):
         Lam_inv = (1.0 / (2.0 * ee)).reshape(1, 1) if m == 1 else np.linalg.inv(self._lambda_matrix(e))
         lam = Lam_inv @ b
         phi = J.T @ lam  # interaction forces (2N,), N
-        Lap = (self._E.T * np.repeat(lam, 2)) @ self._E  # L(λ)
+        if self._edge_laplacians is not None:  # L(λ) = Σ_k λ_k E_kᵀE_k in one product
+            Lap = (lam @ self._edge_laplacians).reshape(n2, n2)
+        else:
+            Lap = (self._E.T * np.repeat(lam, 2)) @ self._E
         P = phi.reshape(n, 2)
         # Per edge the (r, ṙ, u) terms of C: (mg/ℓ)(Δu − 2e) − Δφ, −2m ė, (mg/ℓ) e (+ the link hold's)
         terms = np.empty((m, 3, 1, 2))

@@ -253,7 +253,8 @@ class DelayedAgentPlanner:
             else:
                 p_in, h_in = self._incoming_beliefs(sample, ee, b)
                 lam, p_out, h_out = bar_messages(ee, b, sd[:, :, :2] * sign if len(bars) > 1 else None, p_in, h_in)
-                out = np.stack((p_out, h_out), axis=2)  # (bars, N_h, 2): rows [P, h]
+                out = np.empty((len(bars), self.horizon, 2))  # rows [P, h] (fresh: the messages keep them)
+                out[:, :, 0], out[:, :, 1] = p_out, h_out
                 beliefs = {bar.edge: out[j] for j, bar in enumerate(bars)}
             bar_forces = sign * e * lam[:, :, None]
             forces = {bar.edge: bar_forces[j] for j, bar in enumerate(bars)}
@@ -397,7 +398,7 @@ def bar_messages(ee: Array, b: Array, ev: Array | None, p_in: Array, h_in: Array
     info = half + h_in  # (bars, N_h)
     diag = ee + p_in
     if d == 2:  # each bar's row against the other's (the reversed rows): the 2 × 2 solve and Schur complements
-        c = np.einsum("tc,tc->t", ev[0], ev[1])
+        c = (ev[0] * ev[1]).sum(axis=1)
         cc = c * c
         det = diag[0] * diag[1] - cc
         diag_o, info_o = diag[::-1], info[::-1]

@@ -326,6 +326,6 @@ class LocalLIPQP:
         states = np.empty((Nh + 1, 4))
         states[0] = x0
         states[1:] = z[:, 2 + nf :]
-        cops = centers + np.einsum("jab,jb->ja", axes, np.ascontiguousarray(z[:, :2]))
+        cops = centers + (axes * z[:, None, :2]).sum(axis=2)  # c_j + T_j w_j
         forces = z[:, 2 : 2 + nf].copy() if nf else self._no_forces
         return LocalPlan(sample, states, cops, forces, int(solver.result.info.iter), (t2 - t1) * 1e3)

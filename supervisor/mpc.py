@@ -306,7 +306,7 @@ class SupervisoryMPC:
         states[0] = x
         states[1:] = z[:, self._nw + self._nl :]
         w = z[:, : self._nw].reshape(Nh, n, 2)
-        cops = (centers + np.einsum("jiab,jib->jia", axes, w)).reshape(Nh, 2 * n)
+        cops = (centers + (axes * w[:, :, None, :]).sum(axis=3)).reshape(Nh, 2 * n)  # c + T w per agent
         t3 = time.perf_counter()
         return Plan(
             sample=sample,
