@@ -322,10 +322,11 @@ class LocalLIPQP:
         t2 = time.perf_counter()
         if status != piqp.PIQP_SOLVED:
             raise PlanningError(getattr(status, "name", str(status)), sample)
-        z = np.asarray(solver.result.x).reshape(Nh, self._ns)
+        result = solver.result  # (each attribute access of the solver builds a new wrapper: once)
+        z = np.asarray(result.x).reshape(Nh, self._ns)
         states = np.empty((Nh + 1, 4))
         states[0] = x0
         states[1:] = z[:, 2 + nf :]
         cops = centers + (axes * z[:, None, :2]).sum(axis=2)  # c_j + T_j w_j
         forces = z[:, 2 : 2 + nf].copy() if nf else self._no_forces
-        return LocalPlan(sample, states, cops, forces, int(solver.result.info.iter), (t2 - t1) * 1e3)
+        return LocalPlan(sample, states, cops, forces, int(result.info.iter), (t2 - t1) * 1e3)

@@ -301,7 +301,9 @@ class SupervisoryMPC:
         if status != piqp.PIQP_SOLVED:
             raise PlanningError(getattr(status, "name", str(status)), sample)
         Nh, n = self.horizon, self._n
-        z = np.asarray(solver.result.x).reshape(Nh, self._ns)
+        result = solver.result  # (each attribute access of the solver builds a new wrapper: once)
+        info = result.info
+        z = np.asarray(result.x).reshape(Nh, self._ns)
         states = np.empty((Nh + 1, self._nx))
         states[0] = x
         states[1:] = z[:, self._nw + self._nl :]
@@ -313,8 +315,8 @@ class SupervisoryMPC:
             sample_time=self.sample_time,
             states=states,
             cops=cops,
-            cost=float(solver.result.info.primal_obj),
-            iterations=int(solver.result.info.iter),
+            cost=float(info.primal_obj),
+            iterations=int(info.iter),
             solve_ms=(t2 - t1) * 1e3,
             event_ms=(t3 - t0) * 1e3,
         )
