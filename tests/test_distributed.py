@@ -102,6 +102,41 @@ def test_shifted_writes_into_given_buffers_what_it_returns() -> None:
         assert np.array_equal(st[: max(9 - d, 0)], states[d:])  # the rows the prediction covers, as they were
 
 
+@pytest.mark.parametrize("name", ["paper-n3", "star-n5"])
+def test_an_agent_shifting_all_predictions_at_once_plans_what_it_plans_shifting_each(name: str) -> None:
+    """DelayedAgentPlanner's one-go shift of its own and its neighbours' predictions (the common case) against
+    the per-prediction :func:`shifted` it replaces: the same local QP inputs (known forces, agreement terms) and
+    belief messages to the last bit, also with a neighbour's message one event late (which takes the
+    per-prediction path for that agent)."""
+    s = shape(name)
+    team = DelayedTeam(s.model(), s.team(), delays={(1, 0): 1} if name == "star-n5" else 0)
+    run_closed_loop(team, LIPWorld(s.model(), s.x0()), s.team(), n_domains=3)
+    k = 3 * s.team().schedule.samples_per_domain
+    x = s.x0()
+    n = s.n
+    own = np.concatenate([x[: 2 * n].reshape(n, 2), x[2 * n :].reshape(n, 2)], axis=1)
+    together = 0
+    for agent in team.agents:
+        for at, m in team._mail[agent.agent]:  # what the team would deliver before its next event
+            if at <= team._event:
+                agent.receive(m)
+        fresh = DelayedTeam(s.model(), s.team()).agents[agent.agent]  # the same inputs, the other path
+        fresh.heard, fresh.last_plan = dict(agent.heard), agent.last_plan
+        fresh._shift_together = lambda sample: False  # type: ignore[method-assign]
+        together += agent._shift_together(k)
+        qp_inputs = []
+        for planner in (agent, fresh):  # record what each hands its local QP (whose solver states differ)
+            solve = planner.qp.solve
+            planner.qp.solve = lambda *a, solve=solve, rec=qp_inputs, **kw: rec.append(kw) or solve(*a, **kw)  # type: ignore
+        _, msg_a = agent.plan(k, own[agent.agent])
+        _, msg_b = fresh.plan(k, own[agent.agent])
+        for key in ("known_acc", "pos_hess", "pos_lin"):
+            assert np.array_equal(qp_inputs[0][key], qp_inputs[1][key]), key
+        for edge, rows in msg_a.bar_beliefs.items():
+            assert np.array_equal(rows, msg_b.bar_beliefs[edge])
+    assert 0 < together < n if name == "star-n5" else together == n  # (the late message: one agent shifts alone)
+
+
 def test_shifted_prediction_extrapolates_at_constant_velocity() -> None:
     states = np.zeros((9, 4))
     states[:, 0] = np.arange(9) * 0.01

@@ -131,6 +131,32 @@ def test_the_world_s_acceleration_is_equation_6_with_lambda_from_equation_5(n: i
     np.testing.assert_allclose(lip.accel(r, rd, u).ravel(), expected, rtol=1e-12, atol=1e-12)
 
 
+RINGS = [(6, [(k, (k + 1) % 6) for k in range(6)], 0.0), (4, None, 0.0)]
+
+
+@pytest.mark.parametrize(("n", "graph", "hold"), SHAPES + RINGS)
+def test_the_planner_s_jacobian_is_the_constraint_terms_formula_to_the_last_bit(n: int, graph, hold: float) -> None:
+    """``_accel_jacobian`` (the linearisation's, fewer numpy calls) against the products of ``_constraint_terms``
+    (which the banded planner shares) in their original order: equal bits, so the plans of the dense planner do
+    not move (docs/SUPERVISOR.md, "Timing")."""
+    rng = np.random.default_rng(7 * n + int(hold))
+    r = rng.normal(size=(n, 2)) * 1.5
+    rd, u = rng.normal(scale=0.3, size=(n, 2)), r + rng.normal(scale=0.1, size=(n, 2))
+    edges = graph or [(k, k + 1) for k in range(n - 1)]
+    lengths = np.array([np.linalg.norm(r[a] - r[b]) for a, b in edges]) * 0.98
+    lip = InterconnectedLIP(n, graph=graph, link_hold=hold, link_lengths=lengths if hold else None)
+    e, ed, du = (lip._edge_diff(v) for v in (r, rd, u))
+    J, _, Lam_inv, _, phi, Lap, rhs = lip._constraint_terms(e, ed, du)
+    n2 = 2 * n
+    expected = (J.T / M) @ (Lam_inv @ rhs)
+    expected[:, :n2] += Lap / M
+    expected[:, :n2].flat[:: n2 + 1] += G / ELL
+    expected[:, 2 * n2 :].flat[:: n2 + 1] -= G / ELL
+    a, jac = lip._accel_jacobian(np.concatenate([r.ravel(), rd.ravel(), u.ravel()]))
+    assert np.array_equal(jac, expected)
+    assert np.array_equal(a, G / ELL * (r - u).ravel() + phi / M)
+
+
 def test_coincident_neighbours_raise_a_clear_error() -> None:
     lip = InterconnectedLIP(3)
     r = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
