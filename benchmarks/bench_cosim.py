@@ -7,13 +7,11 @@ links: (1) the roles over the in-memory bus without a log, (2) ``coloco launch -
 (memory bus + MCAP log), (3) ``coloco launch`` as processes over Zenoh (log on). Printed: simulated
 seconds per wall second (RTF) over the ticking phase (``ticking_wall_s`` of the summaries: spawning
 and shut-down excluded), the ratio processes / in-process, wall ms per 1 ms tick and the processes'
-overhead per tick over in-process. Counted beside them, from ``getrusage`` of this process and its children:
-CPU ms per tick of ``--in-process`` and of the processes, and the processes' voluntary context switches per
-tick (every process and thread of the run) — each the difference between the case's launch and a one-domain
-launch of the same scenario divided by the difference of their ticks, so that start-up and shut-down (imports,
-models, spawning) cancel: figures that the machine's load moves far less than the wall clock.
-The machine's load average is printed before and after each case (the machine is shared: repeat a case whose
-load is high with ``--only``).
+overhead per tick over in-process. Counted beside them, from the run's own summary (``process_usage``: every
+process's CPU and voluntary context switches over the ticking phase, the launcher's hub and conductor
+included): the processes' CPU ms per tick and context switches per tick — figures that the machine's load
+moves far less than the wall clock. The machine's load average is printed before and after each case (the
+machine is shared: repeat a case whose load is high with ``--only``).
 
     python benchmarks/bench_cosim.py [--reduced-domains 4] [--full-domains 4] [--only full-n2] [--repeat 1]
                                      [--direct-max N]   # grants peer to peer up to N roles (default 4)
@@ -23,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import tempfile
 import time
 from pathlib import Path
@@ -57,50 +54,27 @@ def _shortened(name: str, domains: int, tmp: Path) -> Path:
     return path
 
 
-def _usage() -> tuple[float, int]:
-    """CPU seconds and voluntary context switches so far of this process and its reaped children."""
-    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return (own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime, own.ru_nvcsw + kids.ru_nvcsw)
-
-
-def _counted(path: Path, transport: str, out: Path) -> tuple[float, int, int]:
-    """CPU seconds, voluntary context switches (this process and its children) and ticks of one launch."""
-    cpu0, switches0 = _usage()
-    s, _ = launch(path, LaunchOptions(transport=transport, out=out, plots=False))
-    cpu1, switches1 = _usage()
-    return cpu1 - cpu0, switches1 - switches0, int(s["ticks"])
-
-
 def measure(name: str, domains: int, tmp: Path, processes: bool) -> dict[str, float]:
-    """Ticking wall seconds of the three ways to run one shortened scenario, its ticks, and the counted
-    per-tick CPU and context switches (see the module docstring)."""
-    (tmp / "short").mkdir(exist_ok=True)
-    short = _shortened(name, 1, tmp / "short")
+    """Ticking wall seconds of the three ways to run one shortened scenario, its ticks, and the processes'
+    CPU ms and voluntary context switches per tick (their summary's ``process_usage``, summed)."""
     path = _shortened(name, domains, tmp)
     scenario = load_scenario(path)
     ticks = total_ticks(scenario) + 10
     out: dict[str, float] = {"ticks": ticks}
     result = MemoryBus("bench", build_roles(scenario)).run(ticks)
     out["memory"] = result.wall_s
-    cpu0, _ = _usage()
     s, _ = launch(path, LaunchOptions(transport="memory", out=tmp / f"m-{name}", plots=False))
-    cpu_long = _usage()[0] - cpu0
     out["inproc"] = s["ticking_wall_s"]
     out["ticks"] = s["ticks"]
-    cpu_short, _, ticks_short = _counted(short, "memory", tmp / f"ms-{name}")
-    out["inproc_cpu"] = (cpu_long - cpu_short) / (s["ticks"] - ticks_short)
     if processes:
         t0 = time.perf_counter()
-        cpu0, switches0 = _usage()
         s, _ = launch(path, LaunchOptions(transport="processes", out=tmp / f"p-{name}", plots=False))
-        cpu1, switches1 = _usage()
-        cpu_long, switches_long = cpu1 - cpu0, switches1 - switches0
         out["processes"] = s["ticking_wall_s"]
         out["launch"] = time.perf_counter() - t0
         out["ok"] = float(bool(s["ok"]))
-        cpu_short, switches_short, ticks_short = _counted(short, "processes", tmp / f"ps-{name}")
-        out["proc_cpu"] = (cpu_long - cpu_short) / (s["ticks"] - ticks_short)
-        out["switches"] = (switches_long - switches_short) / (s["ticks"] - ticks_short)
+        usage = s.get("process_usage", {}).values()
+        out["proc_cpu"] = sum(u["cpu_ms_per_tick"] for u in usage)
+        out["switches"] = sum(u["switches_per_tick"] for u in usage)
     return out
 
 
@@ -119,8 +93,8 @@ def main() -> None:
           f" {args.reduced_domains} domains reduced, {args.full_domains} full order; grants peer to peer up to "
           f"{conductor.DIRECT_MAX_ROLES} roles")
     head = (f"{'case':<13} {'ticks':>6} {'mem RTF':>8} {'inproc RTF':>10} {'proc RTF':>9} {'proc/inproc':>11} "
-            f"{'ms/tick mem':>11} {'inproc':>7} {'proc':>7} {'overhead':>9} {'cpu inproc':>10} {'proc':>7} "
-            f"{'switches':>8} {'load':>10}")
+            f"{'ms/tick mem':>11} {'inproc':>7} {'proc':>7} {'overhead':>9} {'proc cpu':>8} {'switches':>8} "
+            f"{'load':>10}")
     print(head)
     with tempfile.TemporaryDirectory() as tmp:
         for label, name, reduced in CASES:
@@ -138,13 +112,13 @@ def main() -> None:
                 proc_ms = f"{ms['processes']:7.3f}" if proc else f"{'-':>7}"
                 over = f"{ms['processes'] - ms['inproc']:9.3f}" if proc else f"{'-':>9}"
                 flag = "" if m.get("ok", 1.0) else "  (run failed)"
-                cpu_proc = f"{1e3 * m['proc_cpu']:7.3f}" if proc else f"{'-':>7}"
+                cpu_proc = f"{m['proc_cpu']:8.3f}" if proc else f"{'-':>8}"
                 switches = f"{m['switches']:8.1f}" if proc else f"{'-':>8}"
                 print(f"{label:<13} {ticks:>6.0f} {sim / m['memory']:8.2f} {sim / m['inproc']:10.2f} {proc_rtf} "
                       f"{ratio} {ms['memory']:11.3f} {ms['inproc']:7.3f} {proc_ms} {over} "
-                      f"{1e3 * m['inproc_cpu']:10.3f} {cpu_proc} {switches} {_load():>10}{flag}", flush=True)
-    print("ms/tick: wall of the ticking phase; cpu: CPU ms per tick and switches: voluntary context switches per "
-          "tick of every process of the run, both over a one-domain launch's (start-up and shut-down cancel)")
+                      f"{cpu_proc} {switches} {_load():>10}{flag}", flush=True)
+    print("ms/tick: wall of the ticking phase; proc cpu: CPU ms per tick and switches: voluntary context switches "
+          "per tick, every process of the run (launcher included) over the ticking phase")
 
 
 if __name__ == "__main__":

@@ -34,7 +34,7 @@ from coloco.bus.envelope import DecodeError
 from coloco.bus.keyexpr import KeyExprError, check_expr
 from coloco.bus.result import INTERRUPTED, INTERRUPTED_AT_STARTUP, LinkCounts, RunFailure, RunResult
 from coloco.bus.scheduler import check_role_name
-from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, EXPRESS, Timeouts
+from coloco.bus.zenoh_bus import DEFAULT_TIMEOUTS, EXPRESS, Timeouts, process_usage
 
 _SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR, _INTERRUPT = range(6)
 
@@ -47,6 +47,9 @@ DEFAULT_RECORDER_LAG = 1000
 #: Peer to peer saves a hop per tick but each grant is received by every other role (N² receptions
 #: per tick against 2 N relayed); measured: docs/BENCHMARKS.md.
 DIRECT_MAX_ROLES = 4
+
+#: The name :attr:`RunResult.usage` gives the launcher's process (the hub and this conductor).
+LAUNCHER = "_launcher"
 
 #: A relayed run passes on the grants it holds once no event is queued, or once it holds this many.
 _RELAY_MAX = 64
@@ -348,8 +351,12 @@ class Conductor:
             self._join()
             joined = True
             start = time.perf_counter()
+            usage_at_go = process_usage()
             self._ticking = True
             self._tick_loop(result)
+            cpu, switches = process_usage()
+            # the launcher's own process (hub, conductor, watcher) over the ticking phase
+            result.usage[LAUNCHER] = (cpu - usage_at_go[0], switches - usage_at_go[1])
             self._ticking = False
             self._publish_go(control.Go(result.ticks, (), stop=True))
         except _RunFailedError as exc:
@@ -456,6 +463,7 @@ class Conductor:
             if m.hello.kind == "role":
                 result.summaries[m.name] = m.bye.summary
             result.rejections[m.name] = {(k, r): n for k, r, n in m.bye.rejections}
+            result.usage[m.name] = (m.bye.cpu_s, m.bye.switches)
             for sender, counts in m.bye.links:
                 result.links[(sender, m.name)] = LinkCounts.from_list(list(counts))
         if self.rejections:

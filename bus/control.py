@@ -45,6 +45,7 @@ counted and ignored, never fatal.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -132,6 +133,8 @@ class Bye:
     rejections: tuple[tuple[str, str, int], ...]  # (key, reason, count)
     links: tuple[tuple[str, tuple[int, ...]], ...]  # (sender, LinkCounts.as_list())
     reports: int  # Rejected reports published
+    cpu_s: float = 0.0  # CPU seconds of the whole process (every thread) from go 0 to the bye
+    switches: int = 0  # voluntary context switches of the whole process from go 0 to the bye
 
 
 @dataclass(frozen=True)
@@ -183,7 +186,8 @@ def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
         return _pack({"tick": msg.tick, "reason": msg.reason, "detail": msg.detail})
     if isinstance(msg, Bye):
         return _pack({"ticks": msg.ticks, "summary": msg.summary, "rej": [list(r) for r in msg.rejections],
-                      "links": [[s, list(c)] for s, c in msg.links], "reports": msg.reports})
+                      "links": [[s, list(c)] for s, c in msg.links], "reports": msg.reports, "cpu": msg.cpu_s,
+                      "csw": msg.switches})
     if isinstance(msg, Rejected):
         return _pack({"tick": msg.tick, "key": msg.full_key, "raw": msg.raw[:MAX_QUOTED],
                       "reason": msg.reason, "detail": msg.detail})
@@ -299,7 +303,12 @@ def decode_bye(data: bytes) -> Bye:
                 and isinstance(entry[1], list) and len(entry[1]) == 5 and all(_int(c) for c in entry[1])):
             raise _bad("bad link counts")
         links.append((entry[0], tuple(entry[1])))
-    return Bye(raw["ticks"], raw["summary"], tuple(rej), tuple(links), raw["reports"])
+    cpu, switches = raw.get("cpu", 0.0), raw.get("csw", 0)
+    if isinstance(cpu, bool) or not isinstance(cpu, (int, float)) or not math.isfinite(cpu) or cpu < 0:
+        raise _bad("bad cpu seconds")
+    if not _int(switches) or switches < 0:
+        raise _bad("bad context switch count")
+    return Bye(raw["ticks"], raw["summary"], tuple(rej), tuple(links), raw["reports"], float(cpu), switches)
 
 
 def decode_rejected(data: bytes) -> Rejected:

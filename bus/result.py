@@ -83,6 +83,9 @@ class RunResult:
         rejections: per receiving participant, rejected payloads counted by ``(key, reason)``.
         links: per ``(sender, receiver)``, the link's counts.
         wall_s: wall-clock duration of the ticking phase, s.
+        usage: per process of a process run (roles, the recorder, and ``_launcher``: the hub and the
+            conductor), its CPU seconds (every thread) and voluntary context switches over the ticking phase
+            (a participant's from go 0 to its farewell); empty in one process.
     """
 
     run_id: str
@@ -93,6 +96,7 @@ class RunResult:
     rejections: dict[str, dict[tuple[str, str], int]] = field(default_factory=dict)
     links: dict[tuple[str, str], LinkCounts] = field(default_factory=dict)
     wall_s: float = 0.0
+    usage: dict[str, tuple[float, int]] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

@@ -26,6 +26,7 @@ import contextlib
 import math
 import os
 import queue
+import resource
 import sys
 import time
 import traceback
@@ -101,6 +102,12 @@ DEFAULT_TIMEOUTS = Timeouts()
 
 class ParticipantAbortError(Exception):
     """The participant gives up (hub gone, parent gone, timeout); the message says why."""
+
+
+def process_usage() -> tuple[float, int]:
+    """CPU seconds (user + system) and voluntary context switches of this process, every thread."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime, usage.ru_nvcsw
 
 
 def _publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
@@ -179,6 +186,7 @@ class _Participant:
         #: so that nothing it publishes from go 0 on can miss a receiver it does not know of yet.
         self.mesh_peers = 0
         self._tokens: set[str] = set()
+        self._usage_at_go: tuple[float, int] | None = None  # process CPU s and voluntary switches at go 0
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         name = str(sample.key_expr)[len(self.prefix + control.ALIVE):]
@@ -186,6 +194,13 @@ class _Participant:
             self._tokens.discard(name)
         else:
             self._tokens.add(name)
+
+    def ticking_usage(self) -> tuple[float, int]:
+        """CPU seconds and voluntary context switches of this whole process (every thread) since go 0."""
+        if self._usage_at_go is None:
+            return 0.0, 0
+        cpu, switches = process_usage()
+        return max(cpu - self._usage_at_go[0], 0.0), max(switches - self._usage_at_go[1], 0)
 
     def peers_declared(self) -> int:
         """How many other roles' liveliness tokens (hence subscriptions) this session knows of."""
@@ -319,6 +334,7 @@ class _Participant:
         """Take up a go: go 0's roster, then every role's grant of tick ``go.tick - 1`` (its announcements)."""
         if go.roster and not self.started:
             self.started = True
+            self._usage_at_go = process_usage()
             self.roster = go.roster
             self.known = {n: -1 for n, _ in go.roster if n != self.name}
             self.promised = dict.fromkeys(self.known, 0)
@@ -806,7 +822,7 @@ class ZenohRoleRunner(_Participant):
         if self.grant_rejections:
             rejections += ((control.GRANT.rstrip("/"), "control", self.grant_rejections),)
         links = tuple((s, tuple(c.as_list())) for s, c in sorted(self.inbox.counts.items()))
-        return control.Bye(self.ticks, summary, rejections, links, self.reports)
+        return control.Bye(self.ticks, summary, rejections, links, self.reports, *self.ticking_usage())
 
 
 class ZenohRecorderRunner(_Participant):
@@ -964,7 +980,8 @@ class ZenohRecorderRunner(_Participant):
         rejections = tuple((k, r, n) for (k, r), n in sorted(self.inbound.rejections.items()))
         if self.control_rejections:
             rejections += (("_clock", "control", self.control_rejections),)
-        return control.Bye(0, {"recorded": self.recorded, "recorded_upto": self.recorded_upto}, rejections, (), 0)
+        return control.Bye(0, {"recorded": self.recorded, "recorded_upto": self.recorded_upto}, rejections, (), 0,
+                           *self.ticking_usage())
 
 
 def _farewell(runner: ZenohRoleRunner | ZenohRecorderRunner, close: Callable[[], None], failed: str) -> None:

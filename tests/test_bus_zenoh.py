@@ -23,8 +23,8 @@ import toy_roles as toy
 import zenoh
 from procfs import ANY_HEX, LOOPBACK_HEX, multicast_groups, sockets_of
 
-from coloco.bus import control
-from coloco.bus.envelope import Envelope
+from coloco.bus import conductor, control
+from coloco.bus.envelope import DecodeError, Envelope
 from coloco.bus.memory import MemoryBus
 from coloco.bus.result import RunResult
 from coloco.bus.role import Publish
@@ -150,6 +150,27 @@ def test_processes_give_the_memory_bus_messages_and_delivery_ticks(memory_refere
     assert zen.summaries == mem.summaries  # includes each role's full delivery trace (tick, order, copy)
     assert zen.links == mem.links
     assert rejected == [] and zen.rejection_total() == 0
+
+
+@pytest.mark.slow
+def test_every_process_reports_its_cpu_and_wake_ups_over_the_ticking(memory_reference, zenoh_reference) -> None:
+    mem, _ = memory_reference
+    zen, _, _ = zenoh_reference
+    assert mem.usage == {}  # one process: nothing to split
+    assert sorted(zen.usage) == sorted([*zen.summaries, control.RECORDER, conductor.LAUNCHER])
+    for name, (cpu_s, switches) in zen.usage.items():
+        assert 0.0 < cpu_s < 60.0 and switches >= zen.ticks, (name, cpu_s, switches)  # it waited at least per tick
+
+
+def test_a_bye_carries_its_process_usage_and_a_bad_one_is_refused() -> None:
+    bye = control.Bye(3, {"a": 1}, (("k", "schema", 2),), (("simhost", (1, 1, 0, 1, 0)),), 0, 1.25, 42)
+    assert control.decode_bye(control.encode(bye)) == bye
+    older = msgpack.packb({"ticks": 3, "summary": {}, "rej": [], "links": [], "reports": 0})
+    assert control.decode_bye(older).cpu_s == 0.0 and control.decode_bye(older).switches == 0
+    for cpu, csw in ((-1.0, 0), (float("nan"), 0), (True, 0), ("1", 0), (1.0, -3), (1.0, 2.5)):
+        raw = msgpack.packb({"ticks": 3, "summary": {}, "rej": [], "links": [], "reports": 0, "cpu": cpu, "csw": csw})
+        with pytest.raises(DecodeError):
+            control.decode_bye(raw)
 
 
 def test_run_in_process_takes_the_same_specs(zenoh_reference, tmp_path) -> None:

@@ -366,6 +366,10 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
     summary["wall_s"] = wall  # the whole launch: start-up, ticking, shutdown
     summary["ticking_wall_s"] = ticking
     summary["rtf"] = result.ticks * TICK_S / ticking if ticking > 0 else None  # over the ticking phase
+    if result.usage and result.ticks > 0:  # processes: where the CPU and the wake-ups go, per process
+        summary["process_usage"] = {name: {"cpu_ms_per_tick": 1e3 * cpu / result.ticks,
+                                           "switches_per_tick": switches / result.ticks}
+                                    for name, (cpu, switches) in sorted(result.usage.items())}  # fmt: skip
     interrupted = result.failure.interrupted if result.failure is not None else ""
     if interrupted:
         summary["interrupted"] = interrupted  # "start-up" or "run"
