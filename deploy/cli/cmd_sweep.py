@@ -22,6 +22,7 @@ from coloco.deploy.sweeps.sweep_executors import EXECUTORS, Executor, ExecutorUn
 from coloco.deploy.sweeps.sweep_grid import expand
 from coloco.deploy.sweeps.sweep_report import unique_runs, worker_seconds, write_report, write_results_csv
 from coloco.deploy.sweeps.sweep_run import finished_summary
+from coloco.deploy.sweeps.sweep_select import ORDERS, Selection, SelectionError, parse_only
 from coloco.deploy.sweeps.sweep_spec import SweepSpec, load_spec
 from coloco.outputs import check_out_dir
 
@@ -40,6 +41,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("spec", type=Path, help="sweep spec YAML file")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: sweeps/<spec name>)")
     p.add_argument("--dry-run", action="store_true", help="list the runs and what would be done; run nothing")
+    p.add_argument("--only", action="append", default=[], metavar="KEY=LABEL[,LABEL…]",
+                   help="start only the runs whose axis KEY (or 'block', 'seed') has one of these labels; "
+                   "repeatable (every key must match); finished runs outside it are still reported")
+    p.add_argument("--order", choices=ORDERS, default="seed",
+                   help="start seed by seed (default: a cut-off sweep holds whole seeds) or grid point by grid "
+                   "point (all seeds of a point first: it holds whole points)")  # fmt: skip
     add_run_options(p, "runs")
     p.set_defaults(func=main)
 
@@ -62,8 +69,13 @@ def main(args: argparse.Namespace) -> int:
         print(f"coloco sweep: error: --jobs must be ≥ 1, got {args.jobs}", file=sys.stderr)
         return 2
     out = args.out or Path("sweeps") / spec.name
+    try:
+        select = parse_only(args.only, spec, expand(spec, out))
+    except SelectionError as exc:
+        print(f"coloco sweep: error: {exc}", file=sys.stderr)
+        return 2
     if args.dry_run:
-        print(dry_run(spec, out))
+        print(dry_run(spec, out, select))
         return 0
     check_out_dir(out)
     executor = start(args, out)
@@ -81,7 +93,8 @@ def main(args: argparse.Namespace) -> int:
             write_results_csv(out / "results.csv", spec, rows)
 
     with stoppable(executor):
-        result = run_sweep(spec, out, executor, force=args.force, log=log, on_rows=refresh)
+        result = run_sweep(spec, out, executor, force=args.force, log=log, on_rows=refresh, select=select,
+                           order=args.order)  # fmt: skip
         if result.interrupted:
             print(f"coloco sweep {spec.name}: interrupted; waiting for the runs in flight to end (their folders "
                   "are resumed next time), then writing the tables of the finished runs", file=sys.stderr, flush=True)
@@ -89,7 +102,8 @@ def main(args: argparse.Namespace) -> int:
     figures = write_report(out, spec, result.rows, info, figures=not args.no_figures)
     (out / "sweep.json").write_text(json.dumps(info, indent=2) + "\n")
     print(f"{spec.name}: {len(result.rows)} rows; {result.executed} runs executed, {result.skipped} already done, "
-          f"{result.failed} failed, {result.crashed} crashed; {info['wall']} wall")  # fmt: skip
+          f"{result.failed} failed, {result.crashed} crashed; {info['wall']} wall"
+          + (f"; {result.not_selected} unfinished runs not selected by --only" if select else ""))  # fmt: skip
     print(f"  wrote {out}/results.csv, points.csv, results.md" + (f" and {len(figures)} figures" if figures else ""))
     if result.interrupted:
         print(f"  INTERRUPTED: {info['finished_runs']} of {info['total_runs']} runs finished; the same command resumes")
@@ -143,6 +157,7 @@ def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepRes
         command += ["--out", str(args.out)]
     if args.executor != "local":
         command += ["--executor", args.executor]
+    selection = [f"--only {item}" for item in args.only] + (["--order point"] if args.order == "point" else [])
     return {
         "spec": str(args.spec), "name": spec.name, "command": shlex.join(command), "commit": result.commit,
         "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"), "executed": result.executed,
@@ -150,14 +165,17 @@ def _info(args: argparse.Namespace, spec: SweepSpec, out: Path, result: SweepRes
         "wall_s": result.wall_s, "wall": f"{result.wall_s:.0f} s", "out": str(out), "machine": machine(),
         "commits": commits or [result.commit], "worker_s": worker_s, "rerun_s": worker_s / max(capacity, 1),
         "interrupted": result.interrupted, "finished_runs": len(runs), "total_runs": len({r.key for r in result.runs}),
+        "selection": " ".join(selection), "not_selected": result.not_selected,
     }  # fmt: skip
 
 
-def dry_run(spec: SweepSpec, out: Path) -> str:
-    """What the sweep would do: one line per row (key, state, label) and the counts."""
+def dry_run(spec: SweepSpec, out: Path, select: Selection | None = None) -> str:
+    """What the sweep would do: one line per row (key, state, label) and the counts; with ``select``
+    (``--only``), the unfinished runs it leaves out read ``not selected``."""
     runs = expand(spec, out, current_commit())
+    chosen = {r.key for r in runs if select is None or not select or select.row_matches(r)}
     seen: dict[str, str] = {}
-    lines, counts = [], {"run": 0, "done": 0, "invalid": 0, "same as": 0}
+    lines, counts = [], {"run": 0, "done": 0, "invalid": 0, "same as": 0, "not selected": 0}
     for r in runs:
         if r.key in seen:
             state = f"same as {seen[r.key]}"
@@ -168,6 +186,9 @@ def dry_run(spec: SweepSpec, out: Path) -> str:
         elif finished_summary(r) is not None:
             state = "done"
             counts["done"] += 1
+        elif r.key not in chosen:
+            state = "not selected"
+            counts["not selected"] += 1
         else:
             state = "to run"
             counts["run"] += 1
@@ -175,5 +196,6 @@ def dry_run(spec: SweepSpec, out: Path) -> str:
         lines.append(f"{r.key}  {r.label}  [{state}]")
     lines.append(f"{spec.name}: {len(runs)} rows = {len(runs) // len(spec.seeds)} grid points × {len(spec.seeds)} "
                  f"seeds; {counts['run']} to run, {counts['done']} already done in {out}/, {counts['invalid']} "
-                 f"invalid, {counts['same as']} identical to an earlier row (run once)")  # fmt: skip
+                 f"invalid, {counts['same as']} identical to an earlier row (run once)"
+                 + (f", {counts['not selected']} not selected by --only" if select else ""))  # fmt: skip
     return "\n".join(lines)

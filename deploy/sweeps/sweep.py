@@ -24,6 +24,7 @@ from typing import Any, TextIO
 from coloco.deploy.sweeps.sweep_executors import Executor
 from coloco.deploy.sweeps.sweep_grid import expand
 from coloco.deploy.sweeps.sweep_run import code_commit, finished_summary
+from coloco.deploy.sweeps.sweep_select import Selection, selected_keys, start_order
 from coloco.deploy.sweeps.sweep_spec import RunSpec, SweepSpec
 
 
@@ -39,6 +40,7 @@ class SweepResult:
     wall_s: float = 0.0
     commit: str = "unknown"
     runs: list[RunSpec] = field(default_factory=list)
+    not_selected: int = 0  # unfinished runs that ``select`` left out: not run, no row
     interrupted: bool = False  # stopped by Ctrl-C (or SIGTERM): ``rows`` holds the runs finished until then
 
 
@@ -165,8 +167,7 @@ def seed_major(runs: Iterable[RunSpec], seeds: Sequence[int]) -> list[RunSpec]:
     A sweep cut off part-way (or grown by more seeds) then holds whole seeds: every grid point has
     the same number of finished runs, so its rates compare like with like.
     """
-    rank = {seed: i for i, seed in enumerate(seeds)}
-    return sorted(runs, key=lambda r: rank[r.seed])  # stable: grid order within a seed
+    return start_order(list(runs), seeds, "seed")
 
 
 def run_sweep(
@@ -177,8 +178,15 @@ def run_sweep(
     force: bool = False,
     log: TextIO | None = None,
     on_rows: Callable[[list[dict[str, Any]]], None] | None = None,
+    select: Selection | None = None,
+    order: str = "seed",
 ) -> SweepResult:
     """Run the sweep into ``out``; returns every row. ``force`` re-runs finished runs too.
+
+    ``select`` (``--only``, :mod:`coloco.deploy.sweeps.sweep_select`) limits what is started (and what
+    ``force`` re-runs): a finished run outside it is still a resumed row, an unfinished one is not run and
+    has no row. ``order`` is ``seed`` (:func:`seed_major`) or ``point`` (all seeds of a grid point, grid
+    point by grid point).
 
     Progress goes to ``log`` (default stderr), one line per finished run.
 
@@ -194,10 +202,16 @@ def run_sweep(
     result = SweepResult(rows=[], commit=commit, runs=runs)
     todo: deque[RunSpec] = deque()
     invalid: list[RunSpec] = []
+    chosen = selected_keys(runs, select) if select else {r.key for r in runs}
+    left_out = 0  # rows of the runs that ``select`` leaves out and that have not finished
     for indices in by_key.values():
         first = runs[indices[0]]
-        done = None if force or first.error is not None else finished_summary(first)
-        if first.error is not None:
+        picked = first.key in chosen
+        done = None if (force and picked) or first.error is not None else finished_summary(first)
+        if not picked and done is None:
+            result.not_selected += 1
+            left_out += len(indices)
+        elif first.error is not None:
             invalid.append(first)
         elif done is None:
             todo.append(first)
@@ -205,8 +219,8 @@ def run_sweep(
             for i in indices:
                 rows[i] = row(runs[i], {"status": "ok", "summary": done}, resumed=True)
             result.skipped += 1
-    todo = deque(seed_major(todo, spec.seeds))
-    progress = Progress(len(runs), len(todo) + len(invalid), log)
+    todo = deque(start_order(list(todo), spec.seeds, order))
+    progress = Progress(len(runs) - left_out, len(todo) + len(invalid), log)
     progress.skipped(sum(r is not None for r in rows), result.skipped)
 
     def record(spec: RunSpec, outcome: dict[str, Any], ran: bool = True) -> None:
