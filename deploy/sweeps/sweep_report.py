@@ -196,6 +196,7 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
                float(r["values"][x]))  # fmt: skip
         groups.setdefault(key, []).append(r)
     lines = _ordered(k[1] for k in groups)
+    fullest = max(len(g) for g in groups.values())  # runs of the best-covered marker: fewer are drawn hollow
     fig, axes = plt.subplots(len(FIGURE_METRICS), len(columns), figsize=(4.2 * len(columns) + 1.0, 9.5),
                              squeeze=False, sharex=True)  # fmt: skip
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -212,6 +213,7 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
             for m, (metric, _title, scale, _log) in enumerate(FIGURE_METRICS):
                 ys = [math.nan if s[metric] is None else s[metric] * scale for s in stats]
                 axes[m, c].plot(xs, ys, label=", ".join(line) or "all", **style)
+            _success_marks(axes[0, c], xs, stats, fullest, style["color"])
         for m, (_metric, title, _scale, log) in enumerate(FIGURE_METRICS):
             ax = axes[m, c]
             ax.grid(True, alpha=0.3)
@@ -240,6 +242,10 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=", ".join(line_axes) or None,
                title_fontsize=8)  # fmt: skip
     width_chars = int(fig.get_figwidth() * 12)  # ≈ characters of a 10 pt title per inch
+    if any(len(g) > 1 for g in groups.values()):
+        axes[0, 0].text(0.0, 1.0 + 0.1 * bool(col_axis), f"bars: 95 % Wilson interval; hollow: fewer than {fullest} "
+                        "runs (n per point in points.csv)", transform=axes[0, 0].transAxes, fontsize=6,
+                        va="bottom")  # fmt: skip
     fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars), fontsize=10)
     legend_rows = math.ceil(len(labels) / ncol) if labels else 0
     fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.97))
@@ -247,6 +253,18 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _success_marks(ax: Any, xs: list[float], stats: list[dict[str, Any]], fullest: int, color: str) -> None:
+    """On the success-rate panel: each marker's 95 % Wilson interval (over more than one run) as a bar, and
+    a hollow marker where it stands for fewer runs than ``fullest`` — a rate over 1 run is not one over 5."""
+    for xv, st in zip(xs, stats, strict=True):
+        if st["success_rate"] is None:
+            continue
+        if st["runs"] > 1:
+            ax.plot([xv, xv], [st["success_ci_low"], st["success_ci_high"]], color=color, lw=0.9, alpha=0.45)
+        if st["runs"] < fullest:
+            ax.plot([xv], [st["success_rate"]], marker="o", ms=5.5, mfc="white", mec=color, ls="none")
 
 
 #: Outcome classes of :func:`outcome_class`, in legend order, with their colours.
