@@ -90,3 +90,5 @@ figures:
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
+  - {kind: outcomes, blocks: [0, 2, 3], name: fig-outcomes,
+     title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}

@@ -380,8 +380,8 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
         f"- spec: `{info.get('spec', spec.file)}`; command: `{info.get('command', '')}`",
         f"- commit: `{info.get('commit', 'unknown')}`; written {info.get('date', '')}",
         f"- {len(rows)} rows ({len(table)} grid points × {len(spec.seeds)} seeds {list(spec.seeds)}"
-        + (f"; {info.get('not_selected')} unfinished runs not started, this invocation ran only the runs of "
-           f"`{info.get('selection')}`: the per-point `runs` column gives each point's seed count"
+        + (f"; {info.get('not_selected')} runs not finished yet, left out of the tables — this invocation started "
+           f"only those of `{info.get('selection')}`; the per-point `runs` column gives each point's seed count"
            if info.get("not_selected") else "") + "); "
         f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
         f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall; "
