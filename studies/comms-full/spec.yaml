@@ -8,7 +8,10 @@
 # 30 ms ahead ('lead30'); the leader with only its uplink (states) or only its downlink (plans) delayed by
 # 20, 50, 100 ms; the stale states carried forward with constant acceleration ('const_acc') instead of the
 # LIP. And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
-# 82 runs, about 1.7 h on 2 cores.
+# 82 grid points × 5 seeds (jitter draws and link fates differ per seed) = 410 runs. Seed 0 ran (82 runs,
+# 4604 s of worker time: 56 s per run on average); the other 328 runs need ≈ 5.1 core-hours more, ≈ 2.6 h
+# wall with --jobs 2 on an otherwise idle 2-core machine; the same command resumes them. The 12 points with
+# delay 0 and no loss draw nothing at random (their other seeds repeat them: ≈ 48 runs, 45 core-minutes).
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
@@ -17,7 +20,7 @@ description: >-
   error and COM tracking versus one-way delay (normal jitter 20 %) and loss (Bernoulli, bursts of 4) on
   the wireless links; leader vs homogeneous deployment; stale-state prediction on vs off; and N = 3.
 scenario: ../scenarios/full-n2.yaml
-seeds: [0]
+seeds: [0, 1, 2, 3, 4]
 keep_logs: false
 keep_trajectories: false
 network: {jitter_ratio: 0.2, distribution: normal, burst_length: 4}
@@ -87,3 +90,5 @@ figures:
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
+  - {kind: outcomes, blocks: [0, 2, 3], name: fig-outcomes,
+     title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}
