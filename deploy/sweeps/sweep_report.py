@@ -242,13 +242,11 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=", ".join(line_axes) or None,
                title_fontsize=8)  # fmt: skip
     width_chars = int(fig.get_figwidth() * 12)  # ≈ characters of a 10 pt title per inch
-    if any(len(g) > 1 for g in groups.values()):
-        axes[0, 0].text(0.0, 1.0 + 0.1 * bool(col_axis), f"bars: 95 % Wilson interval; hollow: fewer than {fullest} "
-                        "runs (n per point in points.csv)", transform=axes[0, 0].transAxes, fontsize=6,
-                        va="bottom")  # fmt: skip
-    fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars), fontsize=10)
+    note = (f"\nsuccess rate: bars = 95 % Wilson interval; hollow = fewer than {fullest} runs (n per point: "
+            "points.csv)" if fullest > 1 else "")  # fmt: skip
+    fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars) + note, fontsize=10)
     legend_rows = math.ceil(len(labels) / ncol) if labels else 0
-    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.97))
+    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.95 if note else 0.97))
     path = out / f"{fig_spec.name or 'fig-' + x.replace('.', '_')}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
