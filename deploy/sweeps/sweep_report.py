@@ -196,6 +196,7 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
                float(r["values"][x]))  # fmt: skip
         groups.setdefault(key, []).append(r)
     lines = _ordered(k[1] for k in groups)
+    fullest = max(len(g) for g in groups.values())  # runs of the best-covered marker: fewer are drawn hollow
     fig, axes = plt.subplots(len(FIGURE_METRICS), len(columns), figsize=(4.2 * len(columns) + 1.0, 9.5),
                              squeeze=False, sharex=True)  # fmt: skip
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -212,6 +213,7 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
             for m, (metric, _title, scale, _log) in enumerate(FIGURE_METRICS):
                 ys = [math.nan if s[metric] is None else s[metric] * scale for s in stats]
                 axes[m, c].plot(xs, ys, label=", ".join(line) or "all", **style)
+            _success_marks(axes[0, c], xs, stats, fullest, style["color"])
         for m, (_metric, title, _scale, log) in enumerate(FIGURE_METRICS):
             ax = axes[m, c]
             ax.grid(True, alpha=0.3)
@@ -240,13 +242,27 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=", ".join(line_axes) or None,
                title_fontsize=8)  # fmt: skip
     width_chars = int(fig.get_figwidth() * 12)  # ≈ characters of a 10 pt title per inch
-    fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars), fontsize=10)
+    note = (f"\nsuccess rate: bars = 95 % Wilson interval; hollow = fewer than {fullest} runs (n per point: "
+            "points.csv)" if fullest > 1 else "")  # fmt: skip
+    fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars) + note, fontsize=10)
     legend_rows = math.ceil(len(labels) / ncol) if labels else 0
-    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.97))
+    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.95 if note else 0.97))
     path = out / f"{fig_spec.name or 'fig-' + x.replace('.', '_')}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _success_marks(ax: Any, xs: list[float], stats: list[dict[str, Any]], fullest: int, color: str) -> None:
+    """On the success-rate panel: each marker's 95 % Wilson interval (over more than one run) as a bar, and
+    a hollow marker where it stands for fewer runs than ``fullest`` — a rate over 1 run is not one over 5."""
+    for xv, st in zip(xs, stats, strict=True):
+        if st["success_rate"] is None:
+            continue
+        if st["runs"] > 1:
+            ax.plot([xv, xv], [st["success_ci_low"], st["success_ci_high"]], color=color, lw=0.9, alpha=0.45)
+        if st["runs"] < fullest:
+            ax.plot([xv], [st["success_rate"]], marker="o", ms=5.5, mfc="white", mec=color, ls="none")
 
 
 #: Outcome classes of :func:`outcome_class`, in legend order, with their colours.
@@ -361,7 +377,10 @@ def write_results_md(path: Path, spec: SweepSpec, rows: list[dict[str, Any]], ta
     text += [
         f"- spec: `{info.get('spec', spec.file)}`; command: `{info.get('command', '')}`",
         f"- commit: `{info.get('commit', 'unknown')}`; written {info.get('date', '')}",
-        f"- {len(rows)} rows ({len(table)} grid points × {len(spec.seeds)} seeds {list(spec.seeds)}); "
+        f"- {len(rows)} rows ({len(table)} grid points × {len(spec.seeds)} seeds {list(spec.seeds)}"
+        + (f"; {info.get('not_selected')} runs not finished yet, left out of the tables — this invocation started "
+           f"only those of `{info.get('selection')}`; the per-point `runs` column gives each point's seed count"
+           if info.get("not_selected") else "") + "); "
         f"{info.get('executed', 0)} runs executed, {info.get('skipped', 0)} already done, "
         f"{info.get('failed', 0)} failed, {info.get('crashed', 0)} crashed; {info.get('wall', '')} wall; "
         f"the runs took {worker_seconds(rows):.0f} s of worker time in all",
