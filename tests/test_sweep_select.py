@@ -23,8 +23,8 @@ SHORT = Path(__file__).resolve().parent / "fixtures" / "short-n2.yaml"
 
 
 def _spec(folder: Path) -> SweepSpec:
-    body = {"name": "t", "scenario": str(SHORT), "seeds": [0, 1, 2],
-            "grid": [{"deployment": ["leader", "homogeneous"], "net.delay_ms": [0, 20]}, {"net.loss": [0.2]}]}  # fmt: skip
+    grid = [{"deployment": ["leader", "homogeneous"], "net.delay_ms": [0, 20]}, {"net.loss": [0.2]}]
+    body = {"name": "t", "scenario": str(SHORT), "seeds": [0, 1, 2], "grid": grid}
     path = folder / "spec.yaml"
     path.write_text(yaml.safe_dump(body, sort_keys=False))
     return load_spec(path)
@@ -100,8 +100,9 @@ def test_an_absent_axis_is_selected_by_an_empty_label(tmp_path: Path) -> None:
     assert {r.point.block for r in runs if select.row_matches(r)} == {0}
 
 
-def test_the_cli_dry_run_marks_unselected_runs_and_a_bad_item_exits_2(tmp_path: Path,
-                                                                      capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_the_cli_dry_run_marks_unselected_runs_and_a_bad_item_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     spec = _spec(tmp_path)
     args = ["sweep", spec.file, "--out", str(tmp_path / "out"), "--dry-run", "--only", "net.loss=0.2"]
     assert coloco_main(args) == 0
