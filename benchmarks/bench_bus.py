@@ -86,12 +86,7 @@ class _TracingRunner(zb.ZenohRoleRunner):
 
 def _voluntary_switches() -> int:
     """Voluntary context switches of every thread of this process so far."""
-    total = 0
-    for tid in Path("/proc/self/task").iterdir():
-        for line in (tid / "status").read_text().splitlines():
-            if line.startswith("voluntary_ctxt_switches"):
-                total += int(line.split()[1])
-    return total
+    return zb.process_usage()[1]
 
 
 def _child(index: int, connect: tuple[str, ...], out: str, overrides: dict, mesh: tuple[str, ...]) -> None:

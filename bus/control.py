@@ -306,7 +306,7 @@ def decode_bye(data: bytes) -> Bye:
     cpu, switches = raw.get("cpu", 0.0), raw.get("csw", 0)
     if isinstance(cpu, bool) or not isinstance(cpu, (int, float)) or not math.isfinite(cpu) or cpu < 0:
         raise _bad("bad cpu seconds")
-    if not _int(switches) or switches < 0:
+    if not _int(switches):
         raise _bad("bad context switch count")
     return Bye(raw["ticks"], raw["summary"], tuple(rej), tuple(links), raw["reports"], float(cpu), switches)
 

@@ -140,7 +140,7 @@ class RunLog:
             use_bin_type=True,
         )
         self._add_message(self._internal[layout.REJECTED_TOPIC], max(tick, 0) * layout.NS_PER_TICK,
-                                 data, time.time_ns(), self.rejected & _U32)
+                          data, time.time_ns(), self.rejected & _U32)
         self.rejected += 1
         self._open_bytes += _RECORD_OVERHEAD + len(data)
         self._maybe_flush()
@@ -159,7 +159,7 @@ class RunLog:
             use_bin_type=True, default=_plain,
         )
         self._add_message(self._internal[layout.EVENTS_TOPIC], max(tick, 0) * layout.NS_PER_TICK,
-                                 data, time.time_ns(), self.events & _U32)
+                          data, time.time_ns(), self.events & _U32)
         self.events += 1
         self._open_bytes += _RECORD_OVERHEAD + len(data)
         self.flush()

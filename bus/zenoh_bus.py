@@ -200,7 +200,7 @@ class _Participant:
         if self._usage_at_go is None:
             return 0.0, 0
         cpu, switches = process_usage()
-        return max(cpu - self._usage_at_go[0], 0.0), max(switches - self._usage_at_go[1], 0)
+        return cpu - self._usage_at_go[0], switches - self._usage_at_go[1]
 
     def peers_declared(self) -> int:
         """How many other roles' liveliness tokens (hence subscriptions) this session knows of."""

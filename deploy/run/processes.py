@@ -320,13 +320,10 @@ class ProcessRun:
                 continue  # served from another host (serve_remote); the conductor waits for its hello
             kind, spec = specs[i]
             reader, writer = _SPAWN.Pipe(duplex=False)
-            if self.mesh:  # each role connects to the hub and to every other role (whichever starts later)
-                others = tuple(ep for j, ep in self.mesh.items() if j != i)
-                args = _ChildArgs(self.run_id, i, kind, spec, self.links, (*connect, *others), overrides,
-                                  self.timeouts, os.getpid(), self.mesh[i], len(others))  # fmt: skip
-            else:
-                args = _ChildArgs(self.run_id, i, kind, spec, self.links, connect, overrides, self.timeouts,
-                                  os.getpid())  # fmt: skip
+            # in a mesh each role connects to the hub and to every other role (whichever starts later)
+            others = tuple(ep for j, ep in self.mesh.items() if j != i)
+            args = _ChildArgs(self.run_id, i, kind, spec, self.links, (*connect, *others), overrides, self.timeouts,
+                              os.getpid(), self.mesh.get(i, ""), len(others))  # fmt: skip
             proc = _SPAWN.Process(target=_child_main, args=(args, writer), name=f"coloco-{kind}-{i}", daemon=True)
             proc.start()
             writer.close()
