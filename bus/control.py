@@ -27,7 +27,8 @@ Role → conductor and recorder (the run's log and progress, off the critical pa
 
 - ``_clock/tick/<name>``   :class:`Done` — a digest: the role's grant at most every ``DIGEST_EVERY`` ticks
   (and always its last, a finishing one and one before a failure), with the announcements of everything
-  published since the previous digest; no promises.
+  published since the previous digest and the wire bytes of its log-only messages (keys no role
+  subscribes to: they reach the recorder here, never on their own keys); no promises.
 
 Conductor → participants:
 
@@ -117,6 +118,9 @@ class Done:
     #: (receiver, one of its subscriptions, first tick it may publish on that expression), if later than the
     #: receiver's promise above (its least over the receiver's subscriptions).
     key_promises: tuple[tuple[str, str, int], ...] = ()
+    #: A digest's log-only messages (no role subscribes to their keys): (relative key, wire bytes) of each,
+    #: published since the previous digest and announced in it; they are never put on their own keys.
+    payloads: tuple[tuple[str, bytes], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,8 @@ def _done_map(msg: Done) -> dict[str, Any]:
         out["prom"] = [[n, t] for n, t in msg.promises]
     if msg.key_promises:
         out["kprom"] = [[n, k, t] for n, k, t in msg.key_promises]
+    if msg.payloads:
+        out["raw"] = [[k, b] for k, b in msg.payloads]
     return out
 
 
@@ -274,7 +280,14 @@ def decode_done(data: bytes | dict[str, Any], sender: str) -> Done:
                 and isinstance(entry[1], str) and _int(entry[2])):  # fmt: skip
             raise _bad("bad key promise")
         key_promises.append((entry[0], entry[1], entry[2]))
-    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"], tuple(promises), tuple(key_promises))
+    payloads = []
+    for entry in raw.get("raw", []):
+        if not (isinstance(entry, list) and len(entry) == 2 and isinstance(entry[0], str)
+                and isinstance(entry[1], bytes)):  # fmt: skip
+            raise _bad("bad log-only payload")
+        payloads.append((entry[0], entry[1]))
+    return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"], tuple(promises), tuple(key_promises),
+                tuple(payloads))
 
 
 def decode_hello(data: bytes) -> Hello:

@@ -370,17 +370,17 @@ class _Participant:
             return
         self.take_grant(name, grant)
 
-    def take_grant(self, name: str, grant: control.Done) -> None:
-        """A decoded grant of role ``name`` (direct, or out of a relayed go)."""
+    def take_grant(self, name: str, grant: control.Done) -> bool:
+        """A decoded grant of role ``name`` (direct, or out of a relayed go); False if rejected."""
         last = self.known.get(name)
         if last is None or grant.tick <= last:
             self.grant_rejections += 1
-            return
+            return False
         try:
             self.announce(grant.announcements)
         except ValueError:
             self.grant_rejections += 1
-            return
+            return False
         self.known[name] = grant.tick
         promise = grant.tick + 1
         for receiver, tick in grant.promises:
@@ -390,6 +390,7 @@ class _Participant:
         self.promised_on[name] = {expr: tick for receiver, expr, tick in grant.key_promises if receiver == self.name}
         if grant.finished and grant.tick < self.fin_at:
             self.fin_at = grant.tick
+        return True
 
     @property
     def end_tick(self) -> float:
@@ -474,6 +475,7 @@ class ZenohRoleRunner(_Participant):
         self._unsent: list[Sent] = []  # published since the last grant for every role (not in ``_targeted`` mode)
         self._granted = -1  # tick of the last grant sent
         self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
+        self._log_only_keys: dict[str, bool] = {}  # per key published: no role subscribes to it (log only)
         self._digested = -1  # tick of the last digest sent
         # Grants per receiver (decided at go 0: a role that promises and may not end the run):
         self._targeted = False
@@ -608,8 +610,7 @@ class ZenohRoleRunner(_Participant):
             # abort at ``tick``, they are not counted as unannounced.
             self.aborted_at = tick
             return
-        for s in sent:
-            self.put(s.envelope.key, s.raw)
+        self._send(sent)
         self._undigested.extend(sent)
         if not self._targeted:
             self._unsent.extend(sent)
@@ -624,6 +625,21 @@ class ZenohRoleRunner(_Participant):
             self.fin_at = tick
         last = finished or tick >= self.end_tick
         self._grant(tick, finished, force=last or self.may_finish, digest=last)
+
+    def _send(self, sent: list[Sent]) -> None:
+        """Put each message on its key, except the log-only ones (no role subscribes to their keys): those
+        wait for the next digest, which carries their bytes to the recorder. (Grants and digests announce
+        them all, as before: a relayed run's conductor counts what the recorder must log from the grants.)"""
+        for s in sent:
+            if not self._log_only(s.envelope.key):
+                self.put(s.envelope.key, s.raw)
+
+    def _log_only(self, key: str) -> bool:
+        only = self._log_only_keys.get(key)
+        if only is None:
+            assert self._routing is not None
+            only = self._log_only_keys[key] = not self._routing.receivers(self.name, key)
+        return only
 
     def _check_promises(self, tick: int, sent: list[Sent]) -> None:
         assert self._routing is not None
@@ -772,7 +788,9 @@ class ZenohRoleRunner(_Participant):
         """To the conductor and the recorder: ticks ``≤ tick`` done, and everything published since the last
         digest (the log needs every announcement; none of them waits for this)."""
         undigested, self._undigested = self._undigested, []
-        self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished)))
+        payloads = tuple((s.envelope.key, s.raw) for s in undigested if self._log_only(s.envelope.key))
+        self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished,
+                                                         payloads=payloads)))
         self._digested = tick
 
     def _catch_up(self, finished: bool) -> None:
@@ -889,6 +907,14 @@ class ZenohRecorderRunner(_Participant):
 
     def on_finish(self, finish: control.Finish) -> None:
         self.finish = finish
+
+    def take_grant(self, name: str, grant: control.Done) -> bool:
+        """A role's digest: its announcements, then the bytes of its log-only messages (announced in it)."""
+        if not super().take_grant(name, grant):
+            return False
+        for key, raw in grant.payloads:
+            self.inbound.offer(key, raw)
+        return True
 
     def on_roster(self) -> None:
         self.routing = Routing(dict(self.roster))

@@ -46,6 +46,7 @@ def test_delivery_is_send_tick_plus_link_delay() -> None:
             "answer/agent/2": {"simhost", "supervisor"},
             "plan/agent/1": {"agent/1", "agent/2"},
             "plan/agent/2": {"agent/1", "agent/2"},
+            "status/world": set(),  # log only: no fates
         }[env.key]
         assert set(fates) == subscribers - {env.sender}
         for receiver, ticks in fates.items():

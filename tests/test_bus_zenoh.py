@@ -261,6 +261,42 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
 
 
 @pytest.mark.slow
+def test_log_only_messages_reach_the_log_in_digests_never_on_their_keys(live_run, zenoh_reference, tmp_path) -> None:
+    """No role subscribes to the toy world's ``status/world``: it is never put on its key (a subscriber there
+    hears nothing, while ``state/world`` flows), yet the log holds every one of them, as the memory bus's does."""
+    rid = run_id()
+    gate = tmp_path / "open"
+    log = tmp_path / "log.rec"
+    specs = [*toy_specs(), RoleSpec("toy_roles:make_gate", {"path": str(gate), "at_tick": 5})]
+    live = live_run(rid, specs, LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
+                    max_ticks=100, timeouts=TIMEOUTS)
+    live.wait_for(lambda: live.run.conductor.tick == 5)
+    heard: dict[str, int] = {}
+    lock = threading.Lock()
+
+    def hear(sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr).removeprefix(f"coloco/{rid}/")
+        with lock:
+            heard[key] = heard.get(key, 0) + 1
+
+    foreign = open_session(client_config(client_endpoints(live.run.hub_endpoints)))
+    try:
+        subscriber = foreign.declare_subscriber(f"coloco/{rid}/**", hear)
+        time.sleep(0.3)  # the subscription reaches the hub and the peers before the gate opens
+        gate.touch()
+        result = live.join()
+        subscriber.undeclare()
+    finally:
+        foreign.close()
+    assert result.ok, result.report()
+    assert heard.get("state/world", 0) > 10 and "status/world" not in heard, heard
+    rows, _, closed = toy.read_file_records(str(log))
+    status = [row for row in rows if row[0] == "status/world"]
+    assert closed and len(status) == result.ticks // 3 + (result.ticks % 3 > 0)  # ticks 0, 3, 6, …
+    assert rows == zenoh_reference[1]
+
+
+@pytest.mark.slow
 def test_killed_role_is_reported_and_every_process_reaped(live_run) -> None:
     specs = [RoleSpec("toy_roles:make_world", {"finish_at": 10**6}), RoleSpec("toy_roles:make_agent", {"index": 1}),
              RoleSpec("toy_roles:make_sleeper", {"sleep_s": 0.001})]

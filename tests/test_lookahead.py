@@ -9,13 +9,16 @@ import itertools
 import os
 from collections.abc import Iterator, Sequence
 
+import msgpack
 import numpy as np
 import pytest
 import toy_roles as toy
 
 from coloco.bus import control, zenoh_bus
+from coloco.bus.envelope import DecodeError
 from coloco.bus.keyexpr import matches
 from coloco.bus.role import NEVER, Delivery, Publish, Role
+from coloco.bus.scheduler import Announcement
 from coloco.bus.zenoh_bus import Timeouts, ZenohRoleRunner
 from coloco.bus.zenoh_config import open_hub
 
@@ -172,6 +175,17 @@ def test_digests_carry_every_announcement_at_most_digest_every_ticks_apart(sessi
     assert runner._advance() and runner.closed
     # Before it closes: a digest of every tick it ran, with what it published since the last one.
     assert digests[-1].tick == 2 * every + 4 and digests[-1].announcements[0].first_seq == every
+
+
+def test_a_digest_carries_its_log_only_payloads_and_a_bad_one_is_refused() -> None:
+    ann = (Announcement("simhost", "truth/world", 4, (11, 12)),)
+    digest = control.Done(9, ann, payloads=(("truth/world", b"\x01\x02"), ("truth/world", b"")))
+    assert control.decode_done(control.encode(digest), "simhost") == digest
+    assert control.decode_done(control.encode(control.Done(9, ann)), "simhost").payloads == ()
+    for bad in ([["truth/world"]], [["truth/world", "text"]], [[3, b"x"]], ["x"]):
+        raw = msgpack.packb({"tick": 9, "ann": [], "fin": False, "raw": bad})
+        with pytest.raises(DecodeError):
+            control.decode_done(raw, "simhost")
 
 
 def test_a_broken_promise_is_the_roles_failure(session) -> None:

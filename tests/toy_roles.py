@@ -77,14 +77,17 @@ class World(Role):
             self.answers += 1
         self.last_tick = tick
         pos = np.array([tick * 0.001, self.value / MODULUS, -0.5])
-        return [Publish("state/world", ToyState(tick=tick, value=self.value, pos=pos))]
+        out = [Publish("state/world", ToyState(tick=tick, value=self.value, pos=pos))]
+        if tick % 3 == 0:  # log only (no role subscribes): the Zenoh bus carries it in the world's digests
+            out.append(Publish("status/world", ToyState(tick=tick, value=self.answers, pos=pos)))
+        return out
 
     @property
     def finished(self) -> bool:
         return self.last_tick >= self.finish_at
 
     def next_send_tick(self, key: str, tick: int) -> int:
-        return tick + 1 if matches(key, "state/world") else NEVER  # it publishes nothing else
+        return tick + 1 if matches(key, "state/world") else NEVER  # nothing else that a role hears
 
     def summary(self) -> dict[str, Any]:
         return {"value": self.value, "answers": self.answers, "trace": self.trace}
