@@ -27,8 +27,9 @@ Role → conductor and recorder (the run's log and progress, off the critical pa
 
 - ``_clock/tick/<name>``   :class:`Done` — a digest: the role's grant at most every ``DIGEST_EVERY`` ticks
   (and always its last, a finishing one and one before a failure), with the announcements of everything
-  published since the previous digest and the wire bytes of its log-only messages (keys no role
-  subscribes to: they reach the recorder here, never on their own keys); no promises.
+  published since the previous digest and their wire bytes (the recorder subscribes to no data key:
+  this is how every message reaches the log; a log-only one, on a key no role subscribes to, is never
+  put on its key at all); no promises.
 
 Conductor → participants:
 
@@ -118,8 +119,8 @@ class Done:
     #: (receiver, one of its subscriptions, first tick it may publish on that expression), if later than the
     #: receiver's promise above (its least over the receiver's subscriptions).
     key_promises: tuple[tuple[str, str, int], ...] = ()
-    #: A digest's log-only messages (no role subscribes to their keys): (relative key, wire bytes) of each,
-    #: published since the previous digest and announced in it; they are never put on their own keys.
+    #: A digest's messages: (relative key, wire bytes) of each one published since the previous digest and
+    #: announced in it — how the recorder gets them (it subscribes to no data key). Empty in grants.
     payloads: tuple[tuple[str, bytes], ...] = ()
 
 

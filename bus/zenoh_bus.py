@@ -59,6 +59,7 @@ _HUB_GONE = -3
 _GRANT = -4
 _ACK = -5
 _GRANT_TO = -6
+_LOGGED = -7  # the recorder's: digests and rejection reports (``_clock/tick/*``, ``_clock/rejected/*``)
 
 #: Zenoh ``express`` for the run's publishers (data, grants, gos): False lets a put return once queued.
 EXPRESS = False
@@ -292,6 +293,8 @@ class _Participant:
             self.on_grant(key[len(self.prefix) + len(control.GRANT):], payload)
         elif source == _GRANT_TO:
             self.on_grant(key[self._to_me:], payload)
+        elif source == _LOGGED:
+            self.on_control_sample(key[len(self.prefix):], payload)
         elif source == _ACK:
             try:
                 ack = control.decode_done(payload, control.RECORDER)
@@ -627,9 +630,9 @@ class ZenohRoleRunner(_Participant):
         self._grant(tick, finished, force=last or self.may_finish, digest=last)
 
     def _send(self, sent: list[Sent]) -> None:
-        """Put each message on its key, except the log-only ones (no role subscribes to their keys): those
-        wait for the next digest, which carries their bytes to the recorder. (Grants and digests announce
-        them all, as before: a relayed run's conductor counts what the recorder must log from the grants.)"""
+        """Put each message on its key for the roles that subscribe to it; a log-only one (no role does) is not
+        put at all. The recorder gets them all from the next digest. (Grants announce log-only messages too:
+        a relayed run's conductor counts what the recorder must log from the grants.)"""
         for s in sent:
             if not self._log_only(s.envelope.key):
                 self.put(s.envelope.key, s.raw)
@@ -788,7 +791,7 @@ class ZenohRoleRunner(_Participant):
         """To the conductor and the recorder: ticks ``≤ tick`` done, and everything published since the last
         digest (the log needs every announcement; none of them waits for this)."""
         undigested, self._undigested = self._undigested, []
-        payloads = tuple((s.envelope.key, s.raw) for s in undigested if self._log_only(s.envelope.key))
+        payloads = tuple((s.envelope.key, s.raw) for s in undigested)
         self._digest_pub.put(control.encode(control.Done(tick, tuple(announce(undigested)), finished,
                                                          payloads=payloads)))
         self._digested = tick
@@ -863,13 +866,15 @@ class ZenohRecorderRunner(_Participant):
         index: int = -1,
         parent_pid: int | None = None,
     ):
-        super().__init__(session, run_id, control.RECORDER, ["**"], timeouts, index, parent_pid)
+        # No data key: every message reaches it in its sender's digests (``_clock/tick/<name>``); the rejection
+        # reports come on ``_clock/rejected/<name>``.
+        keys = ((_LOGGED, control.TICK + "**"), (_LOGGED, control.REJECTED + "**"))
+        super().__init__(session, run_id, control.RECORDER, [], timeouts, index, parent_pid, keys)
         self.recorder = recorder
         self.links = links
         self.inbound = Inbound(run_id, control.RECORDER, ["**"], self._resolved)
         self.routing: Routing | None = None
         self._batch: list[tuple[Envelope, bytes]] = []
-        self._early: list[tuple[str, bytes]] = []
         self.reports: dict[str, int] = {}
         self.finish: control.Finish | None = None
         self.recorded = 0
@@ -881,18 +886,11 @@ class ZenohRecorderRunner(_Participant):
         self._batch.append((env, raw))
 
     def on_data(self, key: str, payload: bytes) -> None:
-        if self.routing is not None:
-            self.inbound.offer(key, payload)
-        elif len(self._early) < MAX_HELD:
-            self._early.append((key, payload))
-        else:
-            self.inbound.reject(key, payload, "overflow", f"more than {MAX_HELD} payloads before the run started")
+        """Never called: the recorder subscribes to no data key (the messages come in the digests)."""
 
     def on_control_sample(self, key: str, payload: bytes) -> None:
         if key.startswith(control.TICK):
             self.on_grant(key[len(control.TICK):], payload)
-            return
-        if key.startswith(control.DONE):  # acknowledgements (ours: not here); grants reach it as digests
             return
         if not key.startswith(control.REJECTED):
             return
@@ -909,7 +907,7 @@ class ZenohRecorderRunner(_Participant):
         self.finish = finish
 
     def take_grant(self, name: str, grant: control.Done) -> bool:
-        """A role's digest: its announcements, then the bytes of its log-only messages (announced in it)."""
+        """A role's digest: its announcements, then the bytes of the messages they announce."""
         if not super().take_grant(name, grant):
             return False
         for key, raw in grant.payloads:
@@ -920,9 +918,6 @@ class ZenohRecorderRunner(_Participant):
         self.routing = Routing(dict(self.roster))
         self.inbound.roster = frozenset(self.routing.roles)
         self.finishers = frozenset()  # the recorder waits for no role's ticks but to record them
-        for key, payload in self._early:
-            self.inbound.offer(key, payload)
-        self._early.clear()
 
     def on_batch(self, go: control.Go) -> None:
         """The recorder reads the grants themselves (``**``), not the conductor's relay."""

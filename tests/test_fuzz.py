@@ -173,7 +173,8 @@ def test_a_foreign_zenoh_session_fuzzing_a_process_run_is_counted_and_changes_no
     assert content(out / "log.mcap") == content(reference.log)  # the fuzzer changed no message or fate
 
     roster = reference.roster | {"gate"}
-    participants = {**{name: reference.receivers for name in reference.roster}, "_recorder": lambda key: ["_recorder"]}
+    # The recorder subscribes to no data key (the messages reach it in their senders' digests): it hears none.
+    participants = {**{name: reference.receivers for name in reference.roster}, "_recorder": lambda key: []}
     for name, receivers_of in participants.items():
         counts = dict(result.rejections[name])
         control = counts.pop(("_clock", "control") if name == "_recorder" else ("_clock/go", "control"))
