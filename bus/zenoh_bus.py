@@ -60,6 +60,7 @@ _GRANT = -4
 _ACK = -5
 _GRANT_TO = -6
 _LOGGED = -7  # the recorder's: digests and rejection reports (``_clock/tick/*``, ``_clock/rejected/*``)
+_CARRIED = -8  # a grant carried by a data message (its attachment), queued right after the message
 
 #: Zenoh ``express`` for the run's publishers (data, grants, gos): False lets a put return once queued.
 EXPRESS = False
@@ -166,6 +167,9 @@ class _Participant:
         self._next_batch = 1
         self.recorder_ack = -1
         self._early_grants: list[tuple[str, bytes]] = []
+        self._next_number: dict[str, int] = {}  # per sender: the number of the next grant for us alone
+        self._needs: dict[str, int] = {}  # per role: the first of our ticks it needs granted (``Done.need``)
+        self._held_grants: dict[str, dict[int, control.Done]] = {}  # per sender: numbered grants that came early
         self._entities: list[Any] = []
         self._pubs: dict[str, zenoh.Publisher] = {}
         remote = zenoh.Locality.REMOTE
@@ -210,17 +214,23 @@ class _Participant:
     # -- Zenoh callbacks (other threads): enqueue only -----------------------------------------
     def _on_sample(self, source: int, sample: zenoh.Sample) -> None:
         self.q.put((source, str(sample.key_expr), sample.payload.to_bytes()))
+        attachment = sample.attachment
+        if attachment is not None:
+            self.q.put((_CARRIED, "", attachment.to_bytes()))
 
     def _on_hub(self, sample: zenoh.Sample) -> None:
         if sample.kind == zenoh.SampleKind.DELETE:
             self.q.put((_HUB_GONE, "", b""))
 
     # -- publishing -----------------------------------------------------------------------------
-    def put(self, relative_key: str, payload: bytes) -> None:
+    def put(self, relative_key: str, payload: bytes, attachment: bytes | None = None) -> None:
         pub = self._pubs.get(relative_key)
         if pub is None:
             pub = self._pubs[relative_key] = _publisher(self.session, self.prefix + relative_key)
-        pub.put(payload)
+        if attachment is None:
+            pub.put(payload)
+        else:
+            pub.put(payload, attachment=attachment)
 
     def put_control(self, prefix: str, msg: Any) -> None:
         self.session.put(self.prefix + prefix + self.name, control.encode(msg),
@@ -295,6 +305,8 @@ class _Participant:
             self.on_grant(key[self._to_me:], payload)
         elif source == _LOGGED:
             self.on_control_sample(key[len(self.prefix):], payload)
+        elif source == _CARRIED:
+            self.on_carried(payload)
         elif source == _ACK:
             try:
                 ack = control.decode_done(payload, control.RECORDER)
@@ -371,7 +383,51 @@ class _Participant:
         except DecodeError:
             self.grant_rejections += 1
             return
-        self.take_grant(name, grant)
+        if grant.number:
+            self._take_in_order(name, grant)
+        else:
+            self.take_grant(name, grant)
+
+    def on_carried(self, attachment: bytes) -> None:
+        """A data message's attachment: a grant it carries (roles in a mesh only; counted and ignored else)."""
+        if not self.carry_grants:
+            self.grant_rejections += 1
+            return
+        try:
+            name, payload = control.decode_carried(attachment)
+        except DecodeError:
+            self.grant_rejections += 1
+            return
+        self.on_grant(name, payload)
+
+    @property
+    def carry_grants(self) -> bool:
+        """Grants for one receiver may ride on a data message only it subscribes to: in a mesh (one host, no
+        access control — there a role could forge another's grant on its own keys), roles only."""
+        return self.mesh_peers > 0 and self.kind == "role"
+
+    def _take_in_order(self, name: str, grant: control.Done) -> None:
+        """A numbered grant (for this receiver alone): taken in its sender's order, whichever path each came by;
+        one that overtook an earlier one waits for it."""
+        expected = self._next_number.get(name, 1)
+        if grant.number < expected:
+            self.grant_rejections += 1
+            return
+        held = self._held_grants.setdefault(name, {})
+        if grant.number > expected:
+            if len(held) < MAX_HELD:
+                held[grant.number] = grant
+            else:
+                self.grant_rejections += 1
+            return
+        while True:
+            self.take_grant(name, grant)
+            expected += 1
+            next_grant = held.pop(expected, None)
+            if next_grant is None:
+                break
+            grant = next_grant
+        self._next_number[name] = expected
 
     def take_grant(self, name: str, grant: control.Done) -> bool:
         """A decoded grant of role ``name`` (direct, or out of a relayed go); False if rejected."""
@@ -385,6 +441,7 @@ class _Participant:
             self.grant_rejections += 1
             return False
         self.known[name] = grant.tick
+        self._needs[name] = grant.need
         promise = grant.tick + 1
         for receiver, tick in grant.promises:
             if receiver == self.name:
@@ -478,13 +535,15 @@ class ZenohRoleRunner(_Participant):
         self._unsent: list[Sent] = []  # published since the last grant for every role (not in ``_targeted`` mode)
         self._granted = -1  # tick of the last grant sent
         self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
-        self._log_only_keys: dict[str, bool] = {}  # per key published: no role subscribes to it (log only)
+        self._key_receivers: dict[str, tuple[str, ...]] = {}  # per key published: the roles that subscribe to it
         self._digested = -1  # tick of the last digest sent
         # Grants per receiver (decided at go 0: a role that promises and may not end the run):
         self._targeted = False
         self._to_me = len(self.prefix) + len(to_me)
         self._to_pubs: dict[str, zenoh.Publisher] = {}
         self._granted_to: dict[str, int] = {}  # per receiver: the tick of its last grant
+        self._numbered: dict[str, int] = {}  # per receiver: grants sent to it (each numbered)
+        self._need_told: dict[str, int] = {}  # per role that may end the run: the last need we told it
         self._sent_log: list[Sent] = []  # published since the oldest grant some receiver has not had
         self._log_base = 0  # number of messages published before ``_sent_log[0]``
         self._since: dict[str, int] = {}  # per receiver: number of messages published before its last grant
@@ -527,7 +586,7 @@ class ZenohRoleRunner(_Participant):
             else:
                 self._delay[name] = max(1, int(min_delay(name, self.name))) if min_delay else 1
         self._routing = Routing(dict(self.roster))
-        self._targeted = self.promising and not self.may_finish and not self.relay
+        self._targeted = self.promising and not self.relay
         self._granted_to = dict.fromkeys(self._peer_subs, -1)
         self._since = dict.fromkeys(self._peer_subs, 0)
 
@@ -613,7 +672,6 @@ class ZenohRoleRunner(_Participant):
             # abort at ``tick``, they are not counted as unannounced.
             self.aborted_at = tick
             return
-        self._send(sent)
         self._undigested.extend(sent)
         if not self._targeted:
             self._unsent.extend(sent)
@@ -627,22 +685,34 @@ class ZenohRoleRunner(_Participant):
         if finished and tick < self.fin_at:
             self.fin_at = tick
         last = finished or tick >= self.end_tick
-        self._grant(tick, finished, force=last or self.may_finish, digest=last)
+        # A role that may end the run grants each tick to every role, unless it grants per receiver: then to each
+        # receiver from the tick that receiver needs on (``need``), or with news for it.
+        force = last or (self.may_finish and not self._targeted)
+        self._grant(tick, finished, force=force, digest=last, sent=sent)
 
-    def _send(self, sent: list[Sent]) -> None:
+    def _send(self, sent: list[Sent], grants: dict[str, bytes]) -> None:
         """Put each message on its key for the roles that subscribe to it; a log-only one (no role does) is not
-        put at all. The recorder gets them all from the next digest. (Grants announce log-only messages too:
-        a relayed run's conductor counts what the recorder must log from the grants.)"""
+        put at all: the recorder gets them all from the next digest. (Grants announce log-only messages too: a
+        relayed run's conductor counts what the recorder must log from the grants.) A message only one role
+        subscribes to carries that role's grant of this tick (taken out of ``grants``) when
+        :attr:`carry_grants`: one put and one wake-up instead of two."""
         for s in sent:
-            if not self._log_only(s.envelope.key):
-                self.put(s.envelope.key, s.raw)
+            key = s.envelope.key
+            receivers = self._receivers_of(key)
+            if not receivers:
+                continue
+            grant = grants.pop(receivers[0], None) if len(receivers) == 1 and grants else None
+            if grant is None:
+                self.put(key, s.raw)
+            else:
+                self.put(key, s.raw, control.encode_carried(self.name, grant))
 
-    def _log_only(self, key: str) -> bool:
-        only = self._log_only_keys.get(key)
-        if only is None:
+    def _receivers_of(self, key: str) -> tuple[str, ...]:
+        receivers = self._key_receivers.get(key)
+        if receivers is None:
             assert self._routing is not None
-            only = self._log_only_keys[key] = not self._routing.receivers(self.name, key)
-        return only
+            receivers = self._key_receivers[key] = self._routing.receivers(self.name, key)
+        return receivers
 
     def _check_promises(self, tick: int, sent: list[Sent]) -> None:
         assert self._routing is not None
@@ -703,13 +773,21 @@ class ZenohRoleRunner(_Participant):
             out[name] = (least, {expr: p for expr, p in per.items() if p > least})
         return out
 
-    def _grant(self, tick: int, finished: bool, force: bool = False, digest: bool = False) -> None:
-        """Tell the other roles that ticks ``≤ tick`` are done, unless no receiver could use it: a role that
-        promised silence beyond the next tick to every receiver skips grants until a promise would run out
-        (or ``_GRANT_EVERY`` ticks passed). ``digest``: also digest now for the conductor and the recorder."""
+    def _grant(self, tick: int, finished: bool, force: bool = False, digest: bool = False,
+               sent: Sequence[Sent] = ()) -> None:  # fmt: skip
+        """Put the messages ``sent`` at ``tick`` (:meth:`_send`), then tell the other roles that ticks ``≤ tick``
+        are done, unless no receiver could use it: a role that promised silence beyond the next tick to every
+        receiver skips grants until a promise would run out (or ``_GRANT_EVERY`` ticks passed). ``digest``:
+        also digest now for the conductor and the recorder."""
         if self._targeted:
-            self._grant_each(tick, finished, force)
+            grants = self._grants_due(tick, finished, force)
+            if sent:
+                self._send(list(sent), grants if self.carry_grants else {})
+            for name, grant in grants.items():
+                self._put_to(name, grant)
         else:
+            if sent:
+                self._send(list(sent), {})
             self._grant_all(tick, finished, force)
         if digest or tick - self._digested >= control.DIGEST_EVERY:
             self._put_digest(tick, finished)
@@ -748,38 +826,62 @@ class ZenohRoleRunner(_Participant):
         (self._relay_pub if self.relay else self._grant_pub).put(grant)
         self._granted = tick
 
-    def _grant_each(self, tick: int, finished: bool, force: bool) -> None:
-        """A promising role's grant of ``tick``, to each receiver that can use it: one with news (messages on its
-        keys since its last grant), one this grant's promise lets run further, one that had none for
-        ``_GRANT_EVERY`` ticks (all of them if ``force``). A receiver it skips keeps the promise it has, which
-        still holds: what it may run is what it would run with the grant."""
-        for name, (p, on) in self._promises(tick).items():
+    def _grants_due(self, tick: int, finished: bool, force: bool) -> dict[str, bytes]:
+        """A promising role's grant of ``tick`` (wire bytes), for each receiver that can use it: one with news
+        (messages on its keys since its last grant), one this grant's promise lets run further, one that had none
+        for ``_GRANT_EVERY`` ticks (all of them if ``force``). A receiver it skips keeps the promise it has, which
+        still holds: what it may run is what it would run with the grant. The caller sends them."""
+        promises = self._promises(tick)
+        chosen = []
+        for name, (p, on) in promises.items():
             if self._granted_to[name] >= tick:
                 continue
             if not (force or name in self._news or tick - self._granted_to[name] >= _GRANT_EVERY
-                    or self._tells_more(name, p, on)):
+                    or self._tells_more(name, p, on) or (self.may_finish and tick >= self._needs.get(name, 0))):
                 continue
             self._record_promise(name, p, on)
+            chosen.append(name)
+        # What a role that may end the run must grant us, and when: the tick before the first one at which we may
+        # publish anything (each promise given holds: the least of them), told again whenever it moves.
+        need = max(0, min(self._told.values(), default=NEVER) - 1) if self.finishers else 0
+        for name in self.finishers:
+            if self._need_told.get(name) != need and self._granted_to[name] < tick and name not in chosen:
+                chosen.append(name)
+        due = {}
+        for name in chosen:
+            p, on = promises[name]
             told = ((name, p),) if p > tick + 1 else ()
-            self._put_grant_to(name, tick, finished, told, tuple((name, e, pe) for e, pe in on.items()))
+            told_on = tuple((name, e, pe) for e, pe in on.items())
+            due[name] = self._grant_to(name, tick, finished, told, told_on, need if name in self.finishers else 0)
         self._granted = min(self._granted_to.values(), default=tick)
         self._trim_sent_log()
+        return due
 
-    def _put_grant_to(self, name: str, tick: int, finished: bool, told: tuple[tuple[str, int], ...],
-                      told_on: tuple[tuple[str, str, int], ...]) -> None:  # fmt: skip
-        """One receiver's grant: the announcements of what was published on its keys since its last one."""
+    def _grant_to(self, name: str, tick: int, finished: bool, told: tuple[tuple[str, int], ...],
+                  told_on: tuple[tuple[str, str, int], ...], need: int = 0) -> bytes:  # fmt: skip
+        """One receiver's grant (wire bytes, numbered): the announcements of what was published on its keys since
+        its last one; ``need`` for a role that may end the run (:attr:`control.Done.need`)."""
         assert self._routing is not None
         receivers = self._routing.receivers
         news = [s for s in self._sent_log[self._since[name] - self._log_base:]
                 if name in receivers(self.name, s.envelope.key)]  # fmt: skip
+        number = self._numbered[name] = self._numbered.get(name, 0) + 1
+        grant = control.encode(control.Done(tick, tuple(announce(news)), finished, told, told_on, number=number,
+                                            need=need))
+        if need:
+            self._need_told[name] = need
+        self._granted_to[name] = tick
+        self._since[name] = self._log_base + len(self._sent_log)
+        self._news.discard(name)
+        return grant
+
+    def _put_to(self, name: str, grant: bytes) -> None:
+        """A grant for ``name`` alone, on its own key ``@clock/to/<name>/<us>``."""
         pub = self._to_pubs.get(name)
         if pub is None:
             pub = self._to_pubs[name] = _publisher(
                 self.session, self.prefix + control.TO + control.chunk_of(name) + "/" + self.name)
-        pub.put(control.encode(control.Done(tick, tuple(announce(news)), finished, told, told_on)))
-        self._granted_to[name] = tick
-        self._since[name] = self._log_base + len(self._sent_log)
-        self._news.discard(name)
+        pub.put(grant)
 
     def _trim_sent_log(self) -> None:
         drop = min(self._since.values(), default=self._log_base + len(self._sent_log)) - self._log_base
@@ -815,7 +917,7 @@ class ZenohRoleRunner(_Participant):
                     last = self.ticks - 1
                     for name, granted in self._granted_to.items():
                         if granted < last:
-                            self._put_grant_to(name, last, False, (), ())
+                            self._put_to(name, self._grant_to(name, last, False, (), ()))
                     self._granted = min(self._granted_to.values(), default=last)
                 elif self._granted < self.ticks - 1:
                     self._put_grant(self.ticks - 1, False)
