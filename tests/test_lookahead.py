@@ -318,6 +318,77 @@ def test_a_grant_for_one_receiver_reaches_it_on_its_own_key(session) -> None:
     assert runner.known["simhost"] == 3 and runner.grant_rejections == 0
 
 
+def _to_key(runner: ZenohRoleRunner, sender: str) -> str:
+    return runner.prefix + control.TO + control.chunk_of(runner.name) + "/" + sender
+
+
+def test_grants_for_one_receiver_are_taken_in_their_senders_order_whichever_path_each_came_by(session) -> None:
+    runner = agent_runner(session, finishers=())
+    runner.mesh_peers = 2  # in a mesh: a data message may carry a grant
+    first = control.encode(control.Done(3, (), promises=(("agent/1", 9),), number=1))
+    second = control.encode(control.Done(5, (), number=2))
+    runner._dispatch(zenoh_bus._CARRIED, "", control.encode_carried("supervisor", second))  # overtook the first
+    assert runner.known["supervisor"] == -1 and runner.grant_rejections == 0  # held for number 1
+    runner._dispatch(zenoh_bus._GRANT_TO, _to_key(runner, "supervisor"), first)
+    assert runner.known["supervisor"] == 5 and runner.promised["supervisor"] == 6  # both, in order
+    runner._dispatch(zenoh_bus._GRANT_TO, _to_key(runner, "supervisor"), first)  # a repeat: counted, ignored
+    assert runner.known["supervisor"] == 5 and runner.grant_rejections == 1
+
+
+def test_a_carried_grant_is_refused_outside_a_mesh_and_a_bad_one_is_counted(session) -> None:
+    runner = agent_runner(session, finishers=())
+    carried = control.encode_carried("supervisor", control.encode(control.Done(3, (), number=1)))
+    runner._dispatch(zenoh_bus._CARRIED, "", carried)  # a star: access control may rule the grant keys
+    assert runner.known["supervisor"] == -1 and runner.grant_rejections == 1
+    runner.mesh_peers = 2
+    for bad in (b"\xc1", msgpack.packb(["supervisor"]), msgpack.packb([3, b"x"]),
+                control.encode_carried("supervisor", b"\x00")):
+        runner._dispatch(zenoh_bus._CARRIED, "", bad)
+    assert runner.known["supervisor"] == -1 and runner.grant_rejections == 5
+    runner._dispatch(zenoh_bus._CARRIED, "", carried)
+    assert runner.known["supervisor"] == 3
+
+
+class _EndingWorld(_Promiser):
+    """A world that may end the run (it never does here) and sends agent/1 news every tick."""
+
+    @property
+    def finished(self) -> bool:
+        return False
+
+
+def test_a_role_that_may_end_the_run_grants_a_silent_receiver_from_the_tick_it_needs_on(session) -> None:
+    runner, sent = _world_runner(session, _EndingWorld(at=list(range(100))))
+    assert runner.may_finish and runner._targeted
+    runner.on_grant("supervisor", control.encode(control.Done(0, (), promises=(("simhost", NEVER),), number=1,
+                                                              need=20)))  # fmt: skip
+    for tick in range(31):
+        runner.execute(control.Go(tick, ()))
+    assert ticks(sent["agent/1"]) == list(range(31))  # news every tick
+    assert ticks(sent["supervisor"]) == [0, *range(20, 31)]  # its first promise, then from tick 20 on
+    runner.on_grant("supervisor", control.encode(control.Done(21, (), number=2, need=60)))  # its next event
+    for tick in range(31, 75):
+        runner.execute(control.Go(tick, ()))
+    assert [t for t in ticks(sent["supervisor"]) if t > 30] == [*range(60, 75)]
+
+
+def test_a_role_tells_one_that_may_end_the_run_the_tick_it_needs_whenever_that_moves(session) -> None:
+    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", toy.Supervisor(period=10), toy.ToyLinks(),
+                             TIMEOUTS)
+    runner.start(control.Go(0, (), ROSTER, finishers=("simhost",)))
+    grants: Sent = {}
+    for name in ("agent/1", "simhost"):
+        key = runner.prefix + control.TO + control.chunk_of(name) + "/" + runner.name
+        runner._to_pubs[name] = _Capture(session.declare_publisher(key), grants.setdefault(name, []))
+    for tick in range(25):
+        runner.known.update({"agent/1": tick, "simhost": tick})  # (the inputs are not what this is about)
+        runner.execute(control.Go(tick, ()))
+    # Its plans go out at multiples of 10: it may publish at 10 and 20, so the world must grant it 9 and 19.
+    needs = [(g.tick, g.need) for g in grants["simhost"]]
+    assert needs[0] == (0, 9) and (10, 19) in needs and (20, 29) in needs
+    assert all(g.need == 9 for g in grants["simhost"] if g.tick < 10)  # told again only when it moves
+
+
 def test_a_role_name_is_one_key_chunk_and_no_two_names_share_one() -> None:
     names = ["agent/1", "agent%2F1", "a/b/c", "a%b", "a%25b", "simhost"]
     chunks = [control.chunk_of(n) for n in names]
