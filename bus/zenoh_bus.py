@@ -71,6 +71,10 @@ RECORDER_SWITCH_S = 1e-4
 #: A role that promises silence still grants the other roles at least every this many ticks.
 _GRANT_EVERY = 50
 
+#: A role that may end the run sends a receiver that needs its ticks their messages (and the grant announcing
+#: them) at least every this many ticks, and whenever it cannot run further itself.
+_NEWS_BATCH = 10
+
 #: Longest blocking wait on the queue before checking parent and deadlines, s.
 _IDLE_CHECK_S = 0.25
 
@@ -544,6 +548,7 @@ class ZenohRoleRunner(_Participant):
         self._granted_to: dict[str, int] = {}  # per receiver: the tick of its last grant
         self._numbered: dict[str, int] = {}  # per receiver: grants sent to it (each numbered)
         self._need_told: dict[str, int] = {}  # per role that may end the run: the last need we told it
+        self._deferred: dict[str, list[Sent]] = {}  # per receiver: messages held until its grant is due
         self._sent_log: list[Sent] = []  # published since the oldest grant some receiver has not had
         self._log_base = 0  # number of messages published before ``_sent_log[0]``
         self._since: dict[str, int] = {}  # per receiver: number of messages published before its last grant
@@ -631,6 +636,9 @@ class ZenohRoleRunner(_Participant):
             progressed = True
         if self.closed:
             return progressed
+        if self._news and self.may_finish and self._targeted and self.ticks <= self.end_tick:
+            # It cannot run further: whoever it holds messages for gets them now (it may be what we wait for).
+            self._grant(self.ticks - 1, bool(self.role.finished), flush=True)
         if self.ticks > self.end_tick:
             progressed |= self._finish_run()
         elif self._digested < self.ticks - 1 and self.window and self.ticks > self.recorder_ack + self.window:
@@ -690,22 +698,44 @@ class ZenohRoleRunner(_Participant):
         force = last or (self.may_finish and not self._targeted)
         self._grant(tick, finished, force=force, digest=last, sent=sent)
 
-    def _send(self, sent: list[Sent], grants: dict[str, bytes]) -> None:
+    def _send_all(self, sent: Sequence[Sent]) -> None:
         """Put each message on its key for the roles that subscribe to it; a log-only one (no role does) is not
         put at all: the recorder gets them all from the next digest. (Grants announce log-only messages too: a
-        relayed run's conductor counts what the recorder must log from the grants.) A message only one role
-        subscribes to carries that role's grant of this tick (taken out of ``grants``) when
-        :attr:`carry_grants`: one put and one wake-up instead of two."""
+        relayed run's conductor counts what the recorder must log from the grants.)"""
         for s in sent:
-            key = s.envelope.key
-            receivers = self._receivers_of(key)
-            if not receivers:
+            if self._receivers_of(s.envelope.key):
+                self.put(s.envelope.key, s.raw)
+
+    def _send(self, sent: Sequence[Sent], grants: dict[str, bytes]) -> None:
+        """Per receiver: this tick's messages (as :meth:`_send_all`) and its grant, if due. A message only one role
+        subscribes to carries that role's grant (:attr:`carry_grants`): one put and one wake-up instead of two.
+        A role that may end the run holds a receiver's messages (those only it subscribes to) while that
+        receiver's grant is not due — before the tick it needs (:attr:`control.Done.need`): it could not run
+        their ticks before the grant anyway, and it wakes once for the batch instead of once per message."""
+        batches: dict[str, list[Sent]] = {}
+        for s in sent:
+            receivers = self._receivers_of(s.envelope.key)
+            if len(receivers) == 1:
+                batches.setdefault(receivers[0], []).append(s)
+            elif receivers:
+                self.put(s.envelope.key, s.raw)
+        for name, batch in batches.items():
+            if name not in grants:
+                if self.may_finish:
+                    self._deferred.setdefault(name, []).extend(batch)
+                else:  # (its news makes its grant due: not reached)
+                    self._send_all(batch)
+        carry = self.carry_grants
+        for name, grant in grants.items():
+            batch = self._deferred.pop(name, []) + batches.get(name, [])
+            for s in batch[:-1]:
+                self.put(s.envelope.key, s.raw)
+            if batch and carry:
+                self.put(batch[-1].envelope.key, batch[-1].raw, control.encode_carried(self.name, grant))
                 continue
-            grant = grants.pop(receivers[0], None) if len(receivers) == 1 and grants else None
-            if grant is None:
-                self.put(key, s.raw)
-            else:
-                self.put(key, s.raw, control.encode_carried(self.name, grant))
+            if batch:
+                self.put(batch[-1].envelope.key, batch[-1].raw)
+            self._put_to(name, grant)
 
     def _receivers_of(self, key: str) -> tuple[str, ...]:
         receivers = self._key_receivers.get(key)
@@ -774,20 +804,15 @@ class ZenohRoleRunner(_Participant):
         return out
 
     def _grant(self, tick: int, finished: bool, force: bool = False, digest: bool = False,
-               sent: Sequence[Sent] = ()) -> None:  # fmt: skip
+               sent: Sequence[Sent] = (), flush: bool = False) -> None:  # fmt: skip
         """Put the messages ``sent`` at ``tick`` (:meth:`_send`), then tell the other roles that ticks ``≤ tick``
         are done, unless no receiver could use it: a role that promised silence beyond the next tick to every
         receiver skips grants until a promise would run out (or ``_GRANT_EVERY`` ticks passed). ``digest``:
         also digest now for the conductor and the recorder."""
         if self._targeted:
-            grants = self._grants_due(tick, finished, force)
-            if sent:
-                self._send(list(sent), grants if self.carry_grants else {})
-            for name, grant in grants.items():
-                self._put_to(name, grant)
+            self._send(sent, self._grants_due(tick, finished, force, flush))
         else:
-            if sent:
-                self._send(list(sent), {})
+            self._send_all(sent)
             self._grant_all(tick, finished, force)
         if digest or tick - self._digested >= control.DIGEST_EVERY:
             self._put_digest(tick, finished)
@@ -826,18 +851,28 @@ class ZenohRoleRunner(_Participant):
         (self._relay_pub if self.relay else self._grant_pub).put(grant)
         self._granted = tick
 
-    def _grants_due(self, tick: int, finished: bool, force: bool) -> dict[str, bytes]:
+    def _grants_due(self, tick: int, finished: bool, force: bool, flush: bool = False) -> dict[str, bytes]:
         """A promising role's grant of ``tick`` (wire bytes), for each receiver that can use it: one with news
         (messages on its keys since its last grant), one this grant's promise lets run further, one that had none
         for ``_GRANT_EVERY`` ticks (all of them if ``force``). A receiver it skips keeps the promise it has, which
-        still holds: what it may run is what it would run with the grant. The caller sends them."""
+        still holds: what it may run is what it would run with the grant. The caller sends them.
+
+        A role that may end the run (whose every tick its receivers need) grants a receiver that told it the tick
+        it needs (:attr:`control.Done.need`) from that tick on: each tick if it has no news for it, with news every
+        ``_NEWS_BATCH`` ticks and whenever ``flush`` (it cannot run further: :meth:`_advance`)."""
         promises = self._promises(tick)
         chosen = []
         for name, (p, on) in promises.items():
-            if self._granted_to[name] >= tick:
+            waited = tick - self._granted_to[name]
+            if waited <= 0:
                 continue
-            if not (force or name in self._news or tick - self._granted_to[name] >= _GRANT_EVERY
-                    or self._tells_more(name, p, on) or (self.may_finish and tick >= self._needs.get(name, 0))):
+            if self.may_finish and name in self._needs:
+                # Its receivers run no further than its grant's tick + 1 whatever it promises: a promise tells them
+                # something only where it reaches beyond that (what their own promises may hang on).
+                due = tick >= self._needs[name] and (flush or waited >= _NEWS_BATCH or name not in self._news)
+                if not (force or due or waited >= _GRANT_EVERY or self._tells_more(name, p, on, tick + 1)):
+                    continue
+            elif not (force or name in self._news or waited >= _GRANT_EVERY or self._tells_more(name, p, on)):
                 continue
             self._record_promise(name, p, on)
             chosen.append(name)
@@ -915,21 +950,22 @@ class ZenohRoleRunner(_Participant):
             with contextlib.suppress(zenoh.ZError):
                 if self._targeted:
                     last = self.ticks - 1
-                    for name, granted in self._granted_to.items():
-                        if granted < last:
-                            self._put_to(name, self._grant_to(name, last, False, (), ()))
+                    late = {name: self._grant_to(name, last, False, (), ())
+                            for name, granted in self._granted_to.items() if granted < last}  # fmt: skip
+                    self._send((), late)
                     self._granted = min(self._granted_to.values(), default=last)
                 elif self._granted < self.ticks - 1:
                     self._put_grant(self.ticks - 1, False)
                 if self._digested < self.ticks - 1:
                     self._put_digest(self.ticks - 1, False)
 
-    def _tells_more(self, name: str, least: int, on: dict[str, int]) -> bool:
-        """Would this promise to ``name`` let it run further than the ones it already has?"""
+    def _tells_more(self, name: str, least: int, on: dict[str, int], beyond: int = 0) -> bool:
+        """Would this promise to ``name`` let it run further than the ones it already has? (Only where it reaches
+        beyond tick ``beyond``.)"""
         told = self._told[name]
-        if least > told:
+        if least > told and least > beyond:
             return True
-        return any(p > max(told, self._told_on.get((name, expr), 0)) for expr, p in on.items())
+        return any(p > max(told, beyond, self._told_on.get((name, expr), 0)) for expr, p in on.items())
 
     def bye(self) -> control.Bye:
         """Close the role and build the farewell (summary and counts)."""

@@ -372,6 +372,20 @@ def test_a_role_that_may_end_the_run_grants_a_silent_receiver_from_the_tick_it_n
     assert [t for t in ticks(sent["supervisor"]) if t > 30] == [*range(60, 75)]
 
 
+def test_a_role_that_may_end_the_run_batches_a_receivers_news_until_ten_ticks_or_it_cannot_go_on(session) -> None:
+    runner, sent = _world_runner(session, _EndingWorld(at=list(range(100))))
+    put: list[tuple[int, str]] = []
+    runner.put = lambda key, raw, attachment=None: put.append((runner.ticks, key))  # type: ignore[method-assign]
+    runner.on_grant("agent/1", control.encode(control.Done(0, (), number=1)))  # it needs every tick (need 0)
+    for tick in range(25):
+        runner.execute(control.Go(tick, ()))
+    assert ticks(sent["agent/1"]) == [0, 10, 20]  # its first promise, then every 10 ticks
+    assert [(a.first_seq, len(a.crcs)) for g in sent["agent/1"] for a in g.announcements] == [(0, 1), (1, 10), (11, 10)]
+    assert [t for t, key in put if key == "state/world"] == [1] + [11] * 10 + [21] * 10  # held, then sent together
+    assert not runner._advance() and ticks(sent["agent/1"])[-1] == 24  # it cannot go on: the rest goes out
+    assert len(put) == 25 and runner.known["agent/1"] == 0
+
+
 def test_a_role_tells_one_that_may_end_the_run_the_tick_it_needs_whenever_that_moves(session) -> None:
     runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", toy.Supervisor(period=10), toy.ToyLinks(),
                              TIMEOUTS)
