@@ -44,9 +44,11 @@ _SAMPLE, _ALIVE, _DEAD, _EXIT, _ERROR, _INTERRUPT = range(6)
 DEFAULT_RECORDER_LAG = 1000
 
 #: Runs of at most this many roles grant peer to peer; larger ones through the conductor's relay.
-#: Peer to peer saves a hop per tick but each grant is received by every other role (N² receptions
-#: per tick against 2 N relayed); measured: docs/BENCHMARKS.md.
-DIRECT_MAX_ROLES = 4
+#: Peer to peer saves a hop per tick; a grant for every role is received by every other role (N²
+#: receptions per tick against 2 N relayed), but the roles that promise (all of coloco's) grant each
+#: receiver only when it can use it, mostly on the data message it needs anyway: peer to peer then
+#: beats the relay at every size measured (chain-n16: 9.4 against 16.0 ms per tick; docs/BENCHMARKS.md).
+DIRECT_MAX_ROLES = 64
 
 #: The name :attr:`RunResult.usage` gives the launcher's process (the hub and this conductor).
 LAUNCHER = "_launcher"
