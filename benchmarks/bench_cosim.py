@@ -14,7 +14,7 @@ moves far less than the wall clock. The machine's load average is printed before
 machine is shared: repeat a case whose load is high with ``--only``).
 
     python benchmarks/bench_cosim.py [--reduced-domains 4] [--full-domains 4] [--only full-n2] [--repeat 1]
-                                     [--direct-max N]   # grants peer to peer up to N roles (default 4)
+                                     [--direct-max N]   # grants peer to peer up to N roles (default 64)
 """
 
 from __future__ import annotations

@@ -214,8 +214,7 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
     specs = [*toy_specs(), RoleSpec("toy_roles:make_gate", {"path": str(gate), "at_tick": 5})]
     live = live_run(rid, specs, LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
                     max_ticks=100, timeouts=TIMEOUTS)
-    conductor = live.run.conductor
-    live.wait_for(lambda: conductor.tick == 5)  # every process joined; the gate holds tick 5
+    live.wait_for(lambda: toy.gate_held(gate))  # every process joined; the gate holds tick 5
 
     # Every socket of the run is on loopback; none is UDP (no scouting); no multicast group joined.
     seen = 0
@@ -270,7 +269,7 @@ def test_log_only_messages_reach_the_log_in_digests_never_on_their_keys(live_run
     specs = [*toy_specs(), RoleSpec("toy_roles:make_gate", {"path": str(gate), "at_tick": 5})]
     live = live_run(rid, specs, LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
                     max_ticks=100, timeouts=TIMEOUTS)
-    live.wait_for(lambda: live.run.conductor.tick == 5)
+    live.wait_for(lambda: toy.gate_held(gate))
     heard: dict[str, int] = {}
     lock = threading.Lock()
 

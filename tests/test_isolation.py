@@ -287,7 +287,7 @@ def test_the_hub_access_control_drops_what_its_rules_do_not_allow(tmp_path, toy_
         results: list = []
         waiter.start()
         deadline = time.monotonic() + 60
-        while run.conductor.tick < 5:  # every participant joined through the ACL; the gate holds tick 5
+        while not toy.gate_held(gate):  # every participant joined through the ACL; the gate holds tick 5
             assert time.monotonic() < deadline and waiter.is_alive(), "the run did not start through the ACL"
             time.sleep(0.01)
         garbage = b"\xc1 not msgpack"

@@ -9,6 +9,7 @@ so the outcome depends on every delivery's tick and order.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -285,7 +286,8 @@ def read_file_records(path: str) -> tuple[list[list[Any]], list[list[Any]], bool
 
 
 class Gate(Role):
-    """Holds the whole run at tick ``at_tick`` until file ``path`` exists (or ``max_wait_s`` passed)."""
+    """Holds the whole run at tick ``at_tick`` until file ``path`` exists (or ``max_wait_s`` passed); creates
+    ``<path>.held`` when it starts holding (the conductor's view of the ticks lags by up to a digest)."""
 
     def __init__(self, path: str, at_tick: int = 5, max_wait_s: float = 20.0, name: str = "gate"):
         self.name = name
@@ -302,9 +304,15 @@ class Gate(Role):
             import time
 
             deadline = time.monotonic() + self.max_wait_s
+            open(self.path + ".held", "w").close()
             while not os.path.exists(self.path) and time.monotonic() < deadline:
                 time.sleep(0.01)
         return []
+
+
+def gate_held(path: str | os.PathLike[str]) -> bool:
+    """Has the :class:`Gate` of file ``path`` started holding the run?"""
+    return os.path.exists(f"{os.fspath(path)}.held")
 
 
 def make_gate(path: str, at_tick: int = 5, max_wait_s: float = 20.0) -> Role:
