@@ -549,6 +549,7 @@ class ZenohRoleRunner(_Participant):
         self._numbered: dict[str, int] = {}  # per receiver: grants sent to it (each numbered)
         self._need_told: dict[str, int] = {}  # per role that may end the run: the last need we told it
         self._deferred: dict[str, list[Sent]] = {}  # per receiver: messages held until its grant is due
+        self._promise_floor = 0  # the least promise given to any receiver (``_grants_due`` decides from then on)
         self._sent_log: list[Sent] = []  # published since the oldest grant some receiver has not had
         self._log_base = 0  # number of messages published before ``_sent_log[0]``
         self._since: dict[str, int] = {}  # per receiver: number of messages published before its last grant
@@ -859,7 +860,15 @@ class ZenohRoleRunner(_Participant):
 
         A role that may end the run (whose every tick its receivers need) grants a receiver that told it the tick
         it needs (:attr:`control.Done.need`) from that tick on: each tick if it has no news for it, with news every
-        ``_NEWS_BATCH`` ticks and whenever ``flush`` (it cannot run further: :meth:`_advance`)."""
+        ``_NEWS_BATCH`` ticks and whenever ``flush`` (it cannot run further: :meth:`_advance`).
+
+        Nothing to decide (and its promises are not even asked) while it has no news, every promise it gave holds
+        beyond the next tick, no receiver's grant is due by time, and no receiver needs its every tick yet: a
+        promise it could give now would only extend one that still holds, and it gives that one when the first
+        of them runs out."""
+        if not (force or flush or self._news or tick + 1 >= self._promise_floor or tick - self._granted >= _GRANT_EVERY
+                or (self.may_finish and tick >= min(self._needs.values(), default=0))):
+            return {}
         promises = self._promises(tick)
         chosen = []
         for name, (p, on) in promises.items():
@@ -889,6 +898,7 @@ class ZenohRoleRunner(_Participant):
             told_on = tuple((name, e, pe) for e, pe in on.items())
             due[name] = self._grant_to(name, tick, finished, told, told_on, need if name in self.finishers else 0)
         self._granted = min(self._granted_to.values(), default=tick)
+        self._promise_floor = min(self._told.values(), default=NEVER)
         self._trim_sent_log()
         return due
 

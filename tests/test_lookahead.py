@@ -403,6 +403,30 @@ def test_a_role_tells_one_that_may_end_the_run_the_tick_it_needs_whenever_that_m
     assert all(g.need == 9 for g in grants["simhost"] if g.tick < 10)  # told again only when it moves
 
 
+class _CountingSupervisor(toy.Supervisor):
+    """The toy supervisor (plans at multiples of 10), noting the ticks at which its promises are asked."""
+
+    def __init__(self) -> None:
+        super().__init__(period=10)
+        self.asked: set[int] = set()
+
+    def next_send_tick(self, key: str, tick: int) -> int:
+        self.asked.add(tick)
+        return super().next_send_tick(key, tick)
+
+
+def test_a_role_is_not_asked_its_promises_while_every_one_it_gave_still_holds(session) -> None:
+    role = _CountingSupervisor()
+    runner = ZenohRoleRunner(session, f"la{os.getpid()}-{next(_ids)}", role, toy.ToyLinks(), TIMEOUTS)
+    runner.start(control.Go(0, (), ROSTER))
+    for tick in range(25):
+        runner.known.update({"agent/1": tick, "simhost": tick})
+        runner.execute(control.Go(tick, ()))
+    # It promises plans at 10 (then 20): asked at tick 0, then as each promise runs out (9: still 10; 10: now 20;
+    # 19, 20); nothing to decide in between.
+    assert sorted(role.asked) == [0, 9, 10, 19, 20]
+
+
 def test_a_role_name_is_one_key_chunk_and_no_two_names_share_one() -> None:
     names = ["agent/1", "agent%2F1", "a/b/c", "a%b", "a%25b", "simhost"]
     chunks = [control.chunk_of(n) for n in names]
