@@ -15,9 +15,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from coloco.bus.keyexpr import covers_any
-from coloco.bus.protocol import STATUS_WORLD, TRUTH_WORLD, AgentState, CopCommand, WorldTruth, sent_by_agent, state_key
-from coloco.bus.role import NEVER, Delivery, Publish
+from coloco.bus.protocol import TRUTH_WORLD, AgentState, CopCommand, WorldTruth, sent_by_agent, state_key
+from coloco.bus.role import Delivery, Publish
 from coloco.models.lip import CoincidentNeighboursError
 from coloco.simhost.lip_record import ReducedRecord
 from coloco.simhost.lip_team import LIPTeamWorld
@@ -29,12 +28,11 @@ class LIPWorldRole(WorldRole):
 
     def __init__(self, world: LIPTeamWorld, total_ticks: int, subscriptions: Sequence[str],
                  keep_record: bool = True, name: str = "simhost"):  # fmt: skip
-        super().__init__(subscriptions, name)
+        super().__init__(subscriptions, world.n_robots, TRUTH_WORLD, name)
         self.world = world
         self.n = world.n_robots
         self.total_ticks = total_ticks
         self.record = ReducedRecord(dt=world.lip.dt, states=[world.x.copy()]) if keep_record else None
-        self._keys = (*(state_key(i + 1) for i in range(self.n)), TRUTH_WORLD, STATUS_WORLD)  # what it sends on
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         w = self.world
@@ -62,11 +60,6 @@ class LIPWorldRole(WorldRole):
         elif now >= self.total_ticks:
             out.extend(self._finish("completed"))
         return out
-
-    def next_send_tick(self, key: str, tick: int) -> int:
-        """Every tick on the agents' states, ``truth/world`` and ``status/world``; never on anything else (so an
-        agent whose command waits only on plans need not wait for the world's grants to promise it)."""
-        return tick + 1 if covers_any(key, self._keys) else NEVER
 
     def _finish(self, outcome: str) -> list[Publish]:
         if self.record is not None:

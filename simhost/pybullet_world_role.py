@@ -16,9 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from coloco.bus.keyexpr import covers_any
 from coloco.bus.protocol import (
-    STATUS_WORLD,
     TRUTH_FULL,
     FullState,
     FullTruth,
@@ -26,7 +24,7 @@ from coloco.bus.protocol import (
     sent_by_agent,
     state_key,
 )
-from coloco.bus.role import NEVER, Delivery, Publish
+from coloco.bus.role import Delivery, Publish
 from coloco.models.timing import Timing
 from coloco.simhost.falls import FallWatch
 from coloco.simhost.pybullet_world import PyBulletWorld
@@ -38,13 +36,12 @@ class PyBulletWorldRole(WorldRole):
 
     def __init__(self, world: PyBulletWorld, timing: Timing, subscriptions: Sequence[str],
                  fall_check_ticks: int = 10, name: str = "simhost"):  # fmt: skip
-        super().__init__(subscriptions, name)
+        super().__init__(subscriptions, world.n_robots, TRUTH_FULL, name)
         self.n = world.n_robots
         self.world = world
         self.tau = np.zeros((self.n, len(world.description.joint_names)))
         self.total_ticks = timing.total_ticks
         self.falls = FallWatch(world, fall_check_ticks)
-        self._keys = (*(state_key(i + 1) for i in range(self.n)), TRUTH_FULL, STATUS_WORLD)  # what it sends on
 
     def on_tick(self, tick: int, inbox: Sequence[Delivery]) -> Sequence[Publish]:
         for d in inbox:
@@ -73,11 +70,6 @@ class PyBulletWorldRole(WorldRole):
         elif tick + 1 >= self.total_ticks:
             out.append(self.finish(tick + 1, "completed"))
         return out
-
-    def next_send_tick(self, key: str, tick: int) -> int:
-        """Every tick on the agents' states, ``truth/full`` and ``status/world``; never on anything else (the
-        supervisor hears nothing from it: on the Zenoh bus it needs the world's grants only where it acts)."""
-        return tick + 1 if covers_any(key, self._keys) else NEVER
 
     def summary(self) -> dict[str, Any]:
         saturated = [int(self.world.saturation_counts(i).sum()) for i in range(self.n)]
