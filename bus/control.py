@@ -119,13 +119,10 @@ class Done:
     #: (receiver, one of its subscriptions, first tick it may publish on that expression), if later than the
     #: receiver's promise above (its least over the receiver's subscriptions).
     key_promises: tuple[tuple[str, str, int], ...] = ()
-    #: A digest's messages: (relative key, wire bytes) of each one published since the previous digest and
-    #: announced in it — how the recorder gets them (it subscribes to no data key). Empty in grants.
+    #: Messages it carries: (relative key, wire bytes) of each, announced in it. A digest carries every message
+    #: published since the previous one (how the recorder gets them: it subscribes to no data key); a grant for
+    #: one receiver, in a mesh, the messages only that receiver subscribes to (instead of a put on their keys).
     payloads: tuple[tuple[str, bytes], ...] = ()
-    #: A grant for one receiver: its number among the sender's grants to that receiver (1, 2, …), so that the
-    #: receiver takes them in order whichever path each came by (its own key, or carried by a data message);
-    #: 0: not numbered (grants for every role, digests).
-    number: int = 0
     #: A grant for a role that may end the run (whose every tick its receivers need before they run the next):
     #: the first of its ticks the sender needs to have been granted, at the latest once it gets there — the tick
     #: before the first one at which the sender may publish anything (its least promise to any role). Until
@@ -183,8 +180,6 @@ def _done_map(msg: Done) -> dict[str, Any]:
         out["kprom"] = [[n, k, t] for n, k, t in msg.key_promises]
     if msg.payloads:
         out["raw"] = [[k, b] for k, b in msg.payloads]
-    if msg.number:
-        out["n"] = msg.number
     if msg.need:
         out["need"] = msg.need
     return out
@@ -300,28 +295,11 @@ def decode_done(data: bytes | dict[str, Any], sender: str) -> Done:
                 and isinstance(entry[1], bytes)):  # fmt: skip
             raise _bad("bad log-only payload")
         payloads.append((entry[0], entry[1]))
-    number, need = raw.get("n", 0), raw.get("need", 0)
-    if not (_int(number) and _int(need)):
-        raise _bad("bad grant number or need")
+    need = raw.get("need", 0)
+    if not _int(need):
+        raise _bad("bad need")
     return Done(raw["tick"], _anns_in(raw["ann"], sender), raw["fin"], tuple(promises), tuple(key_promises),
-                tuple(payloads), number, need)
-
-
-def encode_carried(sender: str, grant: bytes) -> bytes:
-    """The attachment of a data message that carries ``sender``'s grant (its wire bytes) for the one role that
-    subscribes to the message's key."""
-    return _pack([sender, grant])
-
-
-def decode_carried(data: bytes) -> tuple[str, bytes]:
-    """(sender, grant wire bytes) of a data message's attachment."""
-    try:
-        raw = msgpack.unpackb(data, raw=False)
-    except Exception as exc:  # msgpack raises several unrelated types
-        raise _bad(f"not msgpack ({type(exc).__name__})") from None
-    if not (isinstance(raw, list) and len(raw) == 2 and isinstance(raw[0], str) and isinstance(raw[1], bytes)):
-        raise _bad("bad carried grant")
-    return raw[0], raw[1]
+                tuple(payloads), need)
 
 
 def decode_hello(data: bytes) -> Hello:

@@ -31,7 +31,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from typing import Any
 
@@ -60,7 +60,6 @@ _GRANT = -4
 _ACK = -5
 _GRANT_TO = -6
 _LOGGED = -7  # the recorder's: digests and rejection reports (``_clock/tick/*``, ``_clock/rejected/*``)
-_CARRIED = -8  # a grant carried by a data message (its attachment), queued right after the message
 
 #: Zenoh ``express`` for the run's publishers (data, grants, gos): False lets a put return once queued.
 EXPRESS = False
@@ -171,9 +170,7 @@ class _Participant:
         self._next_batch = 1
         self.recorder_ack = -1
         self._early_grants: list[tuple[str, bytes]] = []
-        self._next_number: dict[str, int] = {}  # per sender: the number of the next grant for us alone
         self._needs: dict[str, int] = {}  # per role: the first of our ticks it needs granted (``Done.need``)
-        self._held_grants: dict[str, dict[int, control.Done]] = {}  # per sender: numbered grants that came early
         self._entities: list[Any] = []
         self._pubs: dict[str, zenoh.Publisher] = {}
         remote = zenoh.Locality.REMOTE
@@ -218,23 +215,17 @@ class _Participant:
     # -- Zenoh callbacks (other threads): enqueue only -----------------------------------------
     def _on_sample(self, source: int, sample: zenoh.Sample) -> None:
         self.q.put((source, str(sample.key_expr), sample.payload.to_bytes()))
-        attachment = sample.attachment
-        if attachment is not None:
-            self.q.put((_CARRIED, "", attachment.to_bytes()))
 
     def _on_hub(self, sample: zenoh.Sample) -> None:
         if sample.kind == zenoh.SampleKind.DELETE:
             self.q.put((_HUB_GONE, "", b""))
 
     # -- publishing -----------------------------------------------------------------------------
-    def put(self, relative_key: str, payload: bytes, attachment: bytes | None = None) -> None:
+    def put(self, relative_key: str, payload: bytes) -> None:
         pub = self._pubs.get(relative_key)
         if pub is None:
             pub = self._pubs[relative_key] = _publisher(self.session, self.prefix + relative_key)
-        if attachment is None:
-            pub.put(payload)
-        else:
-            pub.put(payload, attachment=attachment)
+        pub.put(payload)
 
     def put_control(self, prefix: str, msg: Any) -> None:
         self.session.put(self.prefix + prefix + self.name, control.encode(msg),
@@ -309,8 +300,7 @@ class _Participant:
             self.on_grant(key[self._to_me:], payload)
         elif source == _LOGGED:
             self.on_control_sample(key[len(self.prefix):], payload)
-        elif source == _CARRIED:
-            self.on_carried(payload)
+
         elif source == _ACK:
             try:
                 ack = control.decode_done(payload, control.RECORDER)
@@ -387,51 +377,13 @@ class _Participant:
         except DecodeError:
             self.grant_rejections += 1
             return
-        if grant.number:
-            self._take_in_order(name, grant)
-        else:
-            self.take_grant(name, grant)
-
-    def on_carried(self, attachment: bytes) -> None:
-        """A data message's attachment: a grant it carries (roles in a mesh only; counted and ignored else)."""
-        if not self.carry_grants:
-            self.grant_rejections += 1
-            return
-        try:
-            name, payload = control.decode_carried(attachment)
-        except DecodeError:
-            self.grant_rejections += 1
-            return
-        self.on_grant(name, payload)
+        self.take_grant(name, grant)
 
     @property
-    def carry_grants(self) -> bool:
-        """Grants for one receiver may ride on a data message only it subscribes to: in a mesh (one host, no
-        access control — there a role could forge another's grant on its own keys), roles only."""
+    def carry_data(self) -> bool:
+        """A grant for one receiver may carry the messages only it subscribes to: in a mesh (one host, no access
+        control — behind one a role could so publish on keys the rules deny it), roles only."""
         return self.mesh_peers > 0 and self.kind == "role"
-
-    def _take_in_order(self, name: str, grant: control.Done) -> None:
-        """A numbered grant (for this receiver alone): taken in its sender's order, whichever path each came by;
-        one that overtook an earlier one waits for it."""
-        expected = self._next_number.get(name, 1)
-        if grant.number < expected:
-            self.grant_rejections += 1
-            return
-        held = self._held_grants.setdefault(name, {})
-        if grant.number > expected:
-            if len(held) < MAX_HELD:
-                held[grant.number] = grant
-            else:
-                self.grant_rejections += 1
-            return
-        while True:
-            self.take_grant(name, grant)
-            expected += 1
-            next_grant = held.pop(expected, None)
-            if next_grant is None:
-                break
-            grant = next_grant
-        self._next_number[name] = expected
 
     def take_grant(self, name: str, grant: control.Done) -> bool:
         """A decoded grant of role ``name`` (direct, or out of a relayed go); False if rejected."""
@@ -546,7 +498,6 @@ class ZenohRoleRunner(_Participant):
         self._to_me = len(self.prefix) + len(to_me)
         self._to_pubs: dict[str, zenoh.Publisher] = {}
         self._granted_to: dict[str, int] = {}  # per receiver: the tick of its last grant
-        self._numbered: dict[str, int] = {}  # per receiver: grants sent to it (each numbered)
         self._need_told: dict[str, int] = {}  # per role that may end the run: the last need we told it
         self._deferred: dict[str, list[Sent]] = {}  # per receiver: messages held until its grant is due
         self._promise_floor = 0  # the least promise given to any receiver (``_grants_due`` decides from then on)
@@ -598,6 +549,17 @@ class ZenohRoleRunner(_Participant):
 
     def announce(self, announcements: Sequence[Any]) -> None:
         self.inbox.inbound.announce(announcements)
+
+    def take_grant(self, name: str, grant: control.Done) -> bool:
+        """A grant, then the messages it carries (announced in it; only in a mesh: :attr:`carry_data`)."""
+        if grant.payloads and not self.carry_data:
+            self.grant_rejections += 1
+            return False
+        if not super().take_grant(name, grant):
+            return False
+        for key, raw in grant.payloads:
+            self.on_data(key, raw)
+        return True
 
     def is_ready(self) -> bool:
         return self.inbox.inbound.ready
@@ -670,7 +632,7 @@ class ZenohRoleRunner(_Participant):
         try:
             outputs = self.role.on_tick(tick, self.inbox.take(tick))
             sent = self.outbox.publish(tick, outputs)
-            if self.promising:
+            if sent and self.promising:
                 self._check_promises(tick, sent)
         except Exception as exc:  # the role's bug ends the run with a report naming it
             self.flush_grant()  # first: ticks < ``tick`` ran, and the recorder logs them once granted
@@ -707,12 +669,14 @@ class ZenohRoleRunner(_Participant):
             if self._receivers_of(s.envelope.key):
                 self.put(s.envelope.key, s.raw)
 
-    def _send(self, sent: Sequence[Sent], grants: dict[str, bytes]) -> None:
-        """Per receiver: this tick's messages (as :meth:`_send_all`) and its grant, if due. A message only one role
-        subscribes to carries that role's grant (:attr:`carry_grants`): one put and one wake-up instead of two.
+    def _send(self, sent: Sequence[Sent], grants: dict[str, control.Done]) -> None:
+        """Per receiver: this tick's messages (as :meth:`_send_all`) and its grant, if due. The messages only that
+        receiver subscribes to ride in its grant (:attr:`carry_data`): one put and one wake-up for them all.
         A role that may end the run holds a receiver's messages (those only it subscribes to) while that
         receiver's grant is not due — before the tick it needs (:attr:`control.Done.need`): it could not run
         their ticks before the grant anyway, and it wakes once for the batch instead of once per message."""
+        if not (sent or grants):
+            return
         batches: dict[str, list[Sent]] = {}
         for s in sent:
             receivers = self._receivers_of(s.envelope.key)
@@ -726,17 +690,14 @@ class ZenohRoleRunner(_Participant):
                     self._deferred.setdefault(name, []).extend(batch)
                 else:  # (its news makes its grant due: not reached)
                     self._send_all(batch)
-        carry = self.carry_grants
+        carry = self.carry_data
         for name, grant in grants.items():
             batch = self._deferred.pop(name, []) + batches.get(name, [])
-            for s in batch[:-1]:
-                self.put(s.envelope.key, s.raw)
             if batch and carry:
-                self.put(batch[-1].envelope.key, batch[-1].raw, control.encode_carried(self.name, grant))
-                continue
-            if batch:
-                self.put(batch[-1].envelope.key, batch[-1].raw)
-            self._put_to(name, grant)
+                grant = replace(grant, payloads=tuple((s.envelope.key, s.raw) for s in batch))
+            else:
+                self._send_all(batch)
+            self._put_to(name, control.encode(grant))
 
     def _receivers_of(self, key: str) -> tuple[str, ...]:
         receivers = self._key_receivers.get(key)
@@ -852,8 +813,8 @@ class ZenohRoleRunner(_Participant):
         (self._relay_pub if self.relay else self._grant_pub).put(grant)
         self._granted = tick
 
-    def _grants_due(self, tick: int, finished: bool, force: bool, flush: bool = False) -> dict[str, bytes]:
-        """A promising role's grant of ``tick`` (wire bytes), for each receiver that can use it: one with news
+    def _grants_due(self, tick: int, finished: bool, force: bool, flush: bool = False) -> dict[str, control.Done]:
+        """A promising role's grant of ``tick``, for each receiver that can use it: one with news
         (messages on its keys since its last grant), one this grant's promise lets run further, one that had none
         for ``_GRANT_EVERY`` ticks (all of them if ``force``). A receiver it skips keeps the promise it has, which
         still holds: what it may run is what it would run with the grant. The caller sends them.
@@ -903,16 +864,14 @@ class ZenohRoleRunner(_Participant):
         return due
 
     def _grant_to(self, name: str, tick: int, finished: bool, told: tuple[tuple[str, int], ...],
-                  told_on: tuple[tuple[str, str, int], ...], need: int = 0) -> bytes:  # fmt: skip
-        """One receiver's grant (wire bytes, numbered): the announcements of what was published on its keys since
-        its last one; ``need`` for a role that may end the run (:attr:`control.Done.need`)."""
+                  told_on: tuple[tuple[str, str, int], ...], need: int = 0) -> control.Done:  # fmt: skip
+        """One receiver's grant: the announcements of what was published on its keys since its last one; ``need``
+        for a role that may end the run (:attr:`control.Done.need`)."""
         assert self._routing is not None
         receivers = self._routing.receivers
         news = [s for s in self._sent_log[self._since[name] - self._log_base:]
                 if name in receivers(self.name, s.envelope.key)]  # fmt: skip
-        number = self._numbered[name] = self._numbered.get(name, 0) + 1
-        grant = control.encode(control.Done(tick, tuple(announce(news)), finished, told, told_on, number=number,
-                                            need=need))
+        grant = control.Done(tick, tuple(announce(news)), finished, told, told_on, need=need)
         if need:
             self._need_told[name] = need
         self._granted_to[name] = tick
@@ -920,7 +879,7 @@ class ZenohRoleRunner(_Participant):
         self._news.discard(name)
         return grant
 
-    def _put_to(self, name: str, grant: bytes) -> None:
+    def _put_to(self, name: str, grant: bytes) -> None:  # (wire bytes)
         """A grant for ``name`` alone, on its own key ``@clock/to/<name>/<us>``."""
         pub = self._to_pubs.get(name)
         if pub is None:

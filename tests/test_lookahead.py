@@ -322,31 +322,28 @@ def _to_key(runner: ZenohRoleRunner, sender: str) -> str:
     return runner.prefix + control.TO + control.chunk_of(runner.name) + "/" + sender
 
 
-def test_grants_for_one_receiver_are_taken_in_their_senders_order_whichever_path_each_came_by(session) -> None:
-    runner = agent_runner(session, finishers=())
-    runner.mesh_peers = 2  # in a mesh: a data message may carry a grant
-    first = control.encode(control.Done(3, (), promises=(("agent/1", 9),), number=1))
-    second = control.encode(control.Done(5, (), number=2))
-    runner._dispatch(zenoh_bus._CARRIED, "", control.encode_carried("supervisor", second))  # overtook the first
-    assert runner.known["supervisor"] == -1 and runner.grant_rejections == 0  # held for number 1
-    runner._dispatch(zenoh_bus._GRANT_TO, _to_key(runner, "supervisor"), first)
-    assert runner.known["supervisor"] == 5 and runner.promised["supervisor"] == 6  # both, in order
-    runner._dispatch(zenoh_bus._GRANT_TO, _to_key(runner, "supervisor"), first)  # a repeat: counted, ignored
-    assert runner.known["supervisor"] == 5 and runner.grant_rejections == 1
-
-
-def test_a_carried_grant_is_refused_outside_a_mesh_and_a_bad_one_is_counted(session) -> None:
-    runner = agent_runner(session, finishers=())
-    carried = control.encode_carried("supervisor", control.encode(control.Done(3, (), number=1)))
-    runner._dispatch(zenoh_bus._CARRIED, "", carried)  # a star: access control may rule the grant keys
-    assert runner.known["supervisor"] == -1 and runner.grant_rejections == 1
-    runner.mesh_peers = 2
-    for bad in (b"\xc1", msgpack.packb(["supervisor"]), msgpack.packb([3, b"x"]),
-                control.encode_carried("supervisor", b"\x00")):
-        runner._dispatch(zenoh_bus._CARRIED, "", bad)
-    assert runner.known["supervisor"] == -1 and runner.grant_rejections == 5
-    runner._dispatch(zenoh_bus._CARRIED, "", carried)
-    assert runner.known["supervisor"] == 3
+def test_a_grant_carries_the_messages_only_its_receiver_subscribes_to_in_a_mesh(session) -> None:
+    sender, _sent = _world_runner(session, _Promiser(at=[0, 1]))
+    sender.mesh_peers = 2
+    put: list[str] = []
+    sender.put = lambda key, raw: put.append(key)  # type: ignore[method-assign]
+    for tick in range(2):
+        sender.execute(control.Go(tick, ()))
+    grants = sender._to_pubs["agent/1"].sent  # state/world: agent/1 alone subscribes to it
+    assert put == [] and [len(g.payloads) for g in grants] == [1, 1] and grants[1].payloads[0][0] == "state/world"
+    # The receiver (of the same run) takes the grant, then the messages it announces.
+    receivers = []
+    for mesh_peers in (2, 0):
+        runner = ZenohRoleRunner(session, sender.run_id, toy.Agent("agent/1"), toy.ToyLinks(), TIMEOUTS)
+        runner.mesh_peers = mesh_peers
+        runner.start(control.Go(0, (), ROSTER, finishers=()))
+        runner._dispatch(zenoh_bus._GRANT_TO, _to_key(runner, "simhost"), control.encode(grants[0]))
+        receivers.append(runner)
+    mesh, star = receivers
+    assert mesh.known["simhost"] == 0 and mesh.grant_rejections == 0 and mesh.inbox.inbound.missing() == []
+    assert [d.envelope.seq for d in mesh.inbox.take(0) + mesh.inbox.take(1) + mesh.inbox.take(2)] == [0]
+    # In a star (an access-control list may rule who publishes on which key) such a grant is refused, counted.
+    assert star.known["simhost"] == -1 and star.grant_rejections == 1
 
 
 class _EndingWorld(_Promiser):
@@ -360,13 +357,12 @@ class _EndingWorld(_Promiser):
 def test_a_role_that_may_end_the_run_grants_a_silent_receiver_from_the_tick_it_needs_on(session) -> None:
     runner, sent = _world_runner(session, _EndingWorld(at=list(range(100))))
     assert runner.may_finish and runner._targeted
-    runner.on_grant("supervisor", control.encode(control.Done(0, (), promises=(("simhost", NEVER),), number=1,
-                                                              need=20)))  # fmt: skip
+    runner.on_grant("supervisor", control.encode(control.Done(0, (), promises=(("simhost", NEVER),), need=20)))
     for tick in range(31):
         runner.execute(control.Go(tick, ()))
     assert ticks(sent["agent/1"]) == list(range(31))  # news every tick
     assert ticks(sent["supervisor"]) == [0, *range(20, 31)]  # its first promise, then from tick 20 on
-    runner.on_grant("supervisor", control.encode(control.Done(21, (), number=2, need=60)))  # its next event
+    runner.on_grant("supervisor", control.encode(control.Done(21, (), need=60)))  # its next event
     for tick in range(31, 75):
         runner.execute(control.Go(tick, ()))
     assert [t for t in ticks(sent["supervisor"]) if t > 30] == [*range(60, 75)]
@@ -375,8 +371,8 @@ def test_a_role_that_may_end_the_run_grants_a_silent_receiver_from_the_tick_it_n
 def test_a_role_that_may_end_the_run_batches_a_receivers_news_until_ten_ticks_or_it_cannot_go_on(session) -> None:
     runner, sent = _world_runner(session, _EndingWorld(at=list(range(100))))
     put: list[tuple[int, str]] = []
-    runner.put = lambda key, raw, attachment=None: put.append((runner.ticks, key))  # type: ignore[method-assign]
-    runner.on_grant("agent/1", control.encode(control.Done(0, (), number=1)))  # it needs every tick (need 0)
+    runner.put = lambda key, raw: put.append((runner.ticks, key))  # type: ignore[method-assign]
+    runner.on_grant("agent/1", control.encode(control.Done(0, ())))  # it needs every tick (need 0)
     for tick in range(25):
         runner.execute(control.Go(tick, ()))
     assert ticks(sent["agent/1"]) == [0, 10, 20]  # its first promise, then every 10 ticks
