@@ -879,8 +879,8 @@ class ZenohRoleRunner(_Participant):
         self._news.discard(name)
         return grant
 
-    def _put_to(self, name: str, grant: bytes) -> None:  # (wire bytes)
-        """A grant for ``name`` alone, on its own key ``@clock/to/<name>/<us>``."""
+    def _put_to(self, name: str, grant: bytes) -> None:
+        """A grant for ``name`` alone (wire bytes), on its own key ``@clock/to/<name>/<us>``."""
         pub = self._to_pubs.get(name)
         if pub is None:
             pub = self._to_pubs[name] = _publisher(
