@@ -206,15 +206,22 @@ def _forged_state(rid: str, **fields) -> bytes:
 
 
 @pytest.mark.slow
-def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_reference, tmp_path) -> None:
-    groups_before = multicast_groups()
+def _gated_run(live_run, tmp_path: Path) -> tuple[str, Path, Path, LiveRun]:
+    """The toy run with a gate that holds it at tick 5 until ``gate`` exists: (run id, gate, log, live run),
+    once every process joined and the gate holds."""
     rid = run_id()
     gate = tmp_path / "open"
     log = tmp_path / "log.rec"
     specs = [*toy_specs(), RoleSpec("toy_roles:make_gate", {"path": str(gate), "at_tick": 5})]
     live = live_run(rid, specs, LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
                     max_ticks=100, timeouts=TIMEOUTS)
-    live.wait_for(lambda: toy.gate_held(gate))  # every process joined; the gate holds tick 5
+    live.wait_for(lambda: toy.gate_held(gate))
+    return rid, gate, log, live
+
+
+def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_reference, tmp_path) -> None:
+    groups_before = multicast_groups()
+    rid, gate, log, live = _gated_run(live_run, tmp_path)
 
     # Every socket of the run is on loopback; none is UDP (no scouting); no multicast group joined.
     seen = 0
@@ -263,13 +270,7 @@ def test_closed_network_and_foreign_garbage_change_nothing(live_run, zenoh_refer
 def test_log_only_messages_reach_the_log_in_digests_never_on_their_keys(live_run, zenoh_reference, tmp_path) -> None:
     """No role subscribes to the toy world's ``status/world``: it is never put on its key (a subscriber there
     hears nothing, while ``state/world`` flows), yet the log holds every one of them, as the memory bus's does."""
-    rid = run_id()
-    gate = tmp_path / "open"
-    log = tmp_path / "log.rec"
-    specs = [*toy_specs(), RoleSpec("toy_roles:make_gate", {"path": str(gate), "at_tick": 5})]
-    live = live_run(rid, specs, LINKS, RecorderSpec("toy_roles:FileRecorder", {"path": str(log)}),
-                    max_ticks=100, timeouts=TIMEOUTS)
-    live.wait_for(lambda: toy.gate_held(gate))
+    rid, gate, log, live = _gated_run(live_run, tmp_path)
     heard: dict[str, int] = {}
     lock = threading.Lock()
 
