@@ -548,6 +548,23 @@ def test_the_study_specs_load_and_expand_to_their_documented_sizes() -> None:
     assert 3 <= len({r.key for r in quick}) <= 8 and all(r.error is None for r in quick)
 
 
+def test_comms_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> None:
+    """Blocks appended to comms-full.yaml (the distributed deployment, issue 14) add rows without moving the
+    committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
+    blocks keep their indices (the figures name them)."""
+    runs = expand(load_spec(STUDIES / "comms-full.yaml"), Path("unused"))
+    assert len(runs) == 99 * 5 and len({r.key for r in runs}) == len(runs)
+    by_key = {r.key: r for r in runs}
+    folders = (ROOT / "studies" / "comms-full" / "runs").glob("*/summary.json")
+    finished = [json.loads(f.read_text())["sweep"] for f in folders]
+    assert len(finished) >= 228
+    for s in finished:
+        assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
+    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(15)}
+    assert deployments[0] == {"leader", "homogeneous"} and deployments[13] == {"leader"}
+    assert all(deployments[b] == {"distributed"} for b in (9, 10, 11, 12, 14))
+
+
 def test_results_columns_are_unique_with_a_scenario_axis(tmp_path: Path) -> None:
     """The grid's ``scenario`` axis (n2, n3, …) and the run's scenario name are two columns."""
     spec = load_spec(write_spec(tmp_path, {"grid": {"scenario": {"short": str(SHORT)}}}))
