@@ -553,16 +553,16 @@ def test_comms_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> Non
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
     runs = expand(load_spec(STUDIES / "comms-full.yaml"), Path("unused"))
-    assert len(runs) == 99 * 5 and len({r.key for r in runs}) == len(runs)
+    assert len(runs) == 102 * 5 and len({r.key for r in runs}) == len(runs)
     by_key = {r.key: r for r in runs}
     folders = (ROOT / "studies" / "comms-full" / "runs").glob("*/summary.json")
     finished = [json.loads(f.read_text())["sweep"] for f in folders]
     assert len(finished) >= 228
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
-    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(15)}
+    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(17)}
     assert deployments[0] == {"leader", "homogeneous"} and deployments[13] == {"leader"}
-    assert all(deployments[b] == {"distributed"} for b in (9, 10, 11, 12, 14))
+    assert all(deployments[b] == {"distributed"} for b in (9, 10, 11, 12, 14, 15, 16))
 
 
 def test_results_columns_are_unique_with_a_scenario_axis(tmp_path: Path) -> None:

@@ -9,9 +9,9 @@
 # 20, 50, 100 ms; the stale states carried forward with constant acceleration ('const_acc') instead of the
 # LIP. And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
 # Issue 14: the distributed deployment (one-step-delay local QPs, no supervisor; only its agent <-> agent links
-# carry anything) at N = 2 at 0-400 ms and the same losses, N = 3 at 0 / 100 ms without and with 20 % loss, and the
-# leader with prediction at 200 ms (blocks 9-14, appended so that the earlier blocks keep their indices and runs).
-# 99 grid points × 5 seeds (jitter draws and link fates differ per seed) = 495 runs. Seed 0 of the first 82
+# carry anything) at N = 2 at 0-400 and 1000 ms, the same losses and 60 / 80 %, N = 3 at 0 / 100 ms without and with 20 % loss, and the
+# leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs).
+# 102 grid points × 5 seeds (jitter draws and link fates differ per seed) = 510 runs. Seed 0 of the first 82
 # points ran first (4604 s of worker time: 56 s per run); a distributed run takes ≈ 65-70 s of wall at --jobs 2
 # (load 4-6, session 11). ≈ 7.5 core-hours in all; the same command resumes what has not run. The points with
 # delay 0 and no loss draw nothing at random (their other seeds repeat seed 0).
@@ -114,15 +114,23 @@ grid:
   - scenario: {n2: ../scenarios/full-n2.yaml}
     deployment: [distributed]
     net.delay_ms: [300, 400]
+  # blocks 15, 16: where the distributed deployment breaks, if it does (it held every point above, session 11)
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.delay_ms: [1000]
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.loss_model: [bernoulli]
+    net.loss: [0.6, 0.8]
 
 figures:
-  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14], columns: scenario, lines: [deployment, comms], log_x: true,
+  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14, 15], columns: scenario, lines: [deployment, comms], log_x: true,
      title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
-  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11], columns: scenario, lines: [deployment, net.loss_model],
+  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11, 16], columns: scenario, lines: [deployment, net.loss_model],
      title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
   - {name: fig-split, x: net.delay_ms, blocks: [6], lines: [net.links], log_x: true,
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4, 12], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
-  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14], name: fig-outcomes,
+  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16], name: fig-outcomes,
      title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}
