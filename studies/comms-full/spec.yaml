@@ -8,17 +8,20 @@
 # 30 ms ahead ('lead30'); the leader with only its uplink (states) or only its downlink (plans) delayed by
 # 20, 50, 100 ms; the stale states carried forward with constant acceleration ('const_acc') instead of the
 # LIP. And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
-# 82 grid points × 5 seeds (jitter draws and link fates differ per seed) = 410 runs. Seed 0 ran (82 runs,
-# 4604 s of worker time: 56 s per run on average); the other 328 runs need ≈ 5.1 core-hours more, ≈ 2.6 h
-# wall with --jobs 2 on an otherwise idle 2-core machine; the same command resumes them. The 12 points with
-# delay 0 and no loss draw nothing at random (their other seeds repeat them: ≈ 48 runs, 45 core-minutes).
+# Issue 14: the distributed deployment (one-step-delay local QPs, no supervisor; only its agent <-> agent links
+# carry anything) at N = 2 at 0-400 and 1000 ms, the same losses and 60 / 80 %, N = 3 at 0 / 100 ms without and with 20 % loss, and the
+# leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs).
+# 102 grid points × 5 seeds (jitter draws and link fates differ per seed) = 510 runs. Seed 0 of the first 82
+# points ran first (4604 s of worker time: 56 s per run); a distributed run takes ≈ 65-70 s of wall at --jobs 2
+# (load 4-6, session 11). ≈ 7.5 core-hours in all; the same command resumes what has not run. The points with
+# delay 0 and no loss draw nothing at random (their other seeds repeat seed 0).
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
 description: >-
   Full-order N = 2 (0.5 kg bar; with and without an unknown 20 kg payload on agent 1): success, final
   error and COM tracking versus one-way delay (normal jitter 20 %) and loss (Bernoulli, bursts of 4) on
-  the wireless links; leader vs homogeneous deployment; stale-state prediction on vs off; and N = 3.
+  the wireless links; leader vs homogeneous vs distributed deployment; stale-state prediction on vs off; and N = 3.
 scenario: ../scenarios/full-n2.yaml
 seeds: [0, 1, 2, 3, 4]
 keep_logs: false
@@ -80,15 +83,54 @@ grid:
     comms:
       const_acc: {predict_stale: true, predict_model: const_acc}
     net.delay_ms: [50, 100]
+  # the distributed deployment (issue 14; one-step-delay local QPs, once per domain in full order, no supervisor):
+  # only the agent <-> agent links carry anything (each agent's prediction, once per domain). No comms axis:
+  # predict_stale / predict_model / plan_lead_ms act on the leader's and homogeneous agents' EventPlanner; a
+  # distributed agent plans from its own state measured at the event (1 ms lead) and its neighbours' newest
+  # predictions as received. Blocks 9-12, after the others so that their indices and keys stay.
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.delay_ms: [0, 10, 20, 50, 100, 200]
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.loss_model: [bernoulli, gilbert_elliott]
+    net.loss: [0.2]
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.loss_model: [bernoulli]
+    net.loss: [0.05, 0.4]
+  - scenario: {n3: ../scenarios/full-n3.yaml}
+    deployment: [distributed]
+    net.delay_ms: [0, 100]
+    net.loss: [0, 0.2]
+  # block 13: the leader with prediction at 200 ms, so that leader and distributed meet at the same delays
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [leader]
+    comms:
+      predict: {predict_stale: true}
+    net.delay_ms: [200]
+  # block 14: the distributed deployment past one domain (320 ms, its event period): its neighbours' predictions
+  # then arrive one event late (two events old)
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.delay_ms: [300, 400]
+  # blocks 15, 16: where the distributed deployment breaks, if it does (it held every point above, session 11)
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.delay_ms: [1000]
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [distributed]
+    net.loss_model: [bernoulli]
+    net.loss: [0.6, 0.8]
 
 figures:
-  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8], columns: scenario, lines: [deployment, comms], log_x: true,
+  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14, 15], columns: scenario, lines: [deployment, comms], log_x: true,
      title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
-  - {name: fig-loss, x: net.loss, blocks: [2, 3], columns: scenario, lines: [deployment, net.loss_model],
+  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11, 16], columns: scenario, lines: [deployment, net.loss_model],
      title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
   - {name: fig-split, x: net.delay_ms, blocks: [6], lines: [net.links], log_x: true,
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
-  - {name: fig-n3, x: net.delay_ms, blocks: [4], lines: [deployment, net.loss],
+  - {name: fig-n3, x: net.delay_ms, blocks: [4, 12], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
-  - {kind: outcomes, blocks: [0, 2, 3], name: fig-outcomes,
+  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16], name: fig-outcomes,
      title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}
