@@ -15,7 +15,8 @@
 # points ran first (4604 s of worker time: 56 s per run). Session 11: 384 of the 510 runs done (21285 s of worker
 # time in all; the 95 distributed runs 72 s each on average at --jobs 2, load 3-20); the other 126 need
 # ≈ 2.4 core-hours, and the same command resumes them. The points with delay 0 and no loss draw nothing at random
-# (their five seeds are the same run to the last digit, checked on every such point of blocks 0, 1, 9).
+# (seeds made by the same code are the same run to the last digit; the homogeneous seed 0, of an older commit,
+# differs from its seeds 1-4 by up to 0.04 mm).
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
 
 name: comms-full
