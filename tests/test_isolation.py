@@ -88,11 +88,17 @@ def test_two_runs_at_once_stay_apart_and_closed(tmp_path) -> None:
             expected += [(pid, port) for by_pid in mesh.values() for pid, port in by_pid.items()]
             assert listening == sorted(expected)
             for seed, pids in children.items():
-                held = [(pid, s) for pid, s in procfs.sockets_of(pids) if not s.listening]
+                # The socket tables are read one process after another: a connection being set up (or a duplicate
+                # being dropped) may show one end only; read them again before calling it a stray.
+                for _attempt in range(5):
+                    held = [(pid, s) for pid, s in procfs.sockets_of(pids) if not s.listening]
+                    own_ends = {ports[seed], *mesh[seed].values(), *(s.local_port for _pid, s in held)}
+                    stray = [(pid, s) for pid, s in held if s.remote_port not in own_ends]
+                    if not stray:
+                        break
+                    time.sleep(0.2)
                 assert len(held) >= len(pids)  # each child holds its connection to the hub …
-                own_ends = {ports[seed], *mesh[seed].values(), *(s.local_port for _pid, s in held)}
-                for pid, s in held:  # … and the others only to this run's hub and roles, whichever side dialled
-                    assert s.remote_port in own_ends, (seed, pid, s)
+                assert stray == [], seed  # … and the others only to this run's hub and roles, whichever side dialled
             assert procfs.multicast_groups() <= groups_before
             outcomes = {seed: live.join() for seed, live in runs.items()}
         finally:
