@@ -685,11 +685,8 @@ class ZenohRoleRunner(_Participant):
             elif receivers:
                 self.put(s.envelope.key, s.raw)
         for name, batch in batches.items():
-            if name not in grants:
-                if self.may_finish:
-                    self._deferred.setdefault(name, []).extend(batch)
-                else:  # (its news makes its grant due: not reached)
-                    self._send_all(batch)
+            if name not in grants:  # (only a role that may end the run skips a receiver it has news for)
+                self._deferred.setdefault(name, []).extend(batch)
         carry = self.carry_data
         for name, grant in grants.items():
             batch = self._deferred.pop(name, []) + batches.get(name, [])
@@ -848,7 +845,8 @@ class ZenohRoleRunner(_Participant):
             chosen.append(name)
         # What a role that may end the run must grant us, and when: the tick before the first one at which we may
         # publish anything (each promise given holds: the least of them), told again whenever it moves.
-        need = max(0, min(self._told.values(), default=NEVER) - 1) if self.finishers else 0
+        self._promise_floor = min(self._told.values(), default=NEVER)
+        need = max(0, self._promise_floor - 1) if self.finishers else 0
         for name in self.finishers:
             if self._need_told.get(name) != need and self._granted_to[name] < tick and name not in chosen:
                 chosen.append(name)
@@ -859,7 +857,6 @@ class ZenohRoleRunner(_Participant):
             told_on = tuple((name, e, pe) for e, pe in on.items())
             due[name] = self._grant_to(name, tick, finished, told, told_on, need if name in self.finishers else 0)
         self._granted = min(self._granted_to.values(), default=tick)
-        self._promise_floor = min(self._told.values(), default=NEVER)
         self._trim_sent_log()
         return due
 
