@@ -106,6 +106,9 @@ class Envelope:
             raw = msgpack.unpackb(data, raw=False, strict_map_key=True)
         except Exception as exc:  # msgpack raises several unrelated types
             raise DecodeError("msgpack", f"not msgpack ({type(exc).__name__})") from None
+        fast = _well_formed(raw, run_id)
+        if fast is not None:
+            return fast
         if not isinstance(raw, dict):
             raise DecodeError("not-a-map", f"envelope is a {type(raw).__name__}")
         for name, kind in _FIELDS.items():
@@ -122,3 +125,30 @@ class Envelope:
             raw["run"], raw["key"], raw["src"], raw["seq"], raw["tick"], raw["wall"],
             raw["type"], raw["ver"], raw["body"],
         )
+
+
+def _well_formed(raw: Any, run_id: str | None) -> Envelope | None:
+    """The envelope of an unpacked payload whose every field has exactly its builtin type (what msgpack gives for
+    a well-formed envelope), of this protocol and run, with seq and tick ≥ 0; None for anything else, which
+    :meth:`Envelope.decode` then checks field by field (accepting, say, an int subclass, or naming the fault).
+    One pass of exact type tests instead of the per-field ``isinstance`` loop: every message a receiver or the
+    recorder takes comes this way."""
+    if type(raw) is not dict:
+        return None
+    try:
+        p, run, key, src, seq, tick = raw["p"], raw["run"], raw["key"], raw["src"], raw["seq"], raw["tick"]
+        wall, kind, ver, body = raw["wall"], raw["type"], raw["ver"], raw["body"]
+    except KeyError:
+        return None
+    if not (type(p) is int and type(run) is str and type(key) is str and type(src) is str and type(seq) is int
+            and type(tick) is int and type(wall) is int and type(kind) is str and type(ver) is int
+            and type(body) is dict):  # fmt: skip
+        return None
+    if p != PROTOCOL_VERSION or (run_id is not None and run != run_id) or seq < 0 or tick < 0:
+        return None
+    # ``Envelope(...)`` without the frozen dataclass's ``__init__`` (one ``object.__setattr__`` per field): the
+    # same ``__dict__``, in field order.
+    env = object.__new__(Envelope)
+    env.__dict__.update(run_id=run, key=key, sender=src, seq=seq, tick=tick, wall_ns=wall, type=kind, version=ver,
+                        body=body)  # fmt: skip
+    return env

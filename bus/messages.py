@@ -61,6 +61,8 @@ def array_field(shape: tuple[int, ...], max_elements: int = DEFAULT_MAX_ELEMENTS
 
 def message(cls: type[M]) -> type[M]:
     """Class decorator: make ``cls`` a frozen dataclass and register it by ``TYPE``."""
+    if "__post_init__" in vars(cls):
+        raise TypeError(f"message type {cls.TYPE!r}: no __post_init__ (received messages are built without __init__)")
     cls = dataclasses.dataclass(frozen=True, eq=False)(cls)
     if cls.TYPE in REGISTRY:
         raise ValueError(f"message type {cls.TYPE!r} registered twice")
@@ -105,6 +107,9 @@ class Message:
     @classmethod
     def from_body(cls: type[M], body: dict[str, Any]) -> M:
         """Validate a body and build the message; raise :class:`DecodeError` if it does not fit."""
+        values = _plain_values(cls, body)
+        if values is not None:
+            return _built(cls, values)
         hints = _hints(cls)
         fields, names = _fields(cls)
         extra = body.keys() - names
@@ -143,6 +148,83 @@ def _kinds(cls: type) -> tuple[tuple[dataclasses.Field, bool, bool], ...]:
 def _hints(cls: type) -> dict[str, Any]:
     """Resolved field annotations of a message class (cached: resolving them costs ~50 µs)."""
     return get_type_hints(cls)
+
+
+_ARRAY, _BOOL, _INT, _FLOAT, _STR = range(5)
+_SCALAR_KINDS = {bool: _BOOL, int: _INT, float: _FLOAT, str: _STR}
+
+
+@functools.cache
+def _plan(cls: type) -> tuple[frozenset[str], tuple[tuple[str, int, tuple[int, ...], int], ...]] | None:
+    """A message class's field names and, per field in order, (name, kind, shape, element cap); None if a field
+    has a type :func:`_check_field` does not support (its programming error is raised there)."""
+    hints = _hints(cls)
+    fields, names = _fields(cls)
+    steps = []
+    for f in fields:
+        if "shape" in f.metadata:
+            steps.append((f.name, _ARRAY, tuple(f.metadata["shape"]), int(f.metadata["max_elements"])))
+        elif hints[f.name] in _SCALAR_KINDS:
+            steps.append((f.name, _SCALAR_KINDS[hints[f.name]], (), 0))
+        else:
+            return None
+    return names, tuple(steps)
+
+
+def _plain_values(cls: type, body: dict[str, Any]) -> dict[str, Any] | None:
+    """The field values of a body that fits ``cls`` with every value of exactly its builtin type (what msgpack
+    gives for a well-formed message) — the values :meth:`Message.from_body`'s field checks would return; None
+    for anything else (missing, unknown or odd fields, a value outside its bounds), which those checks then
+    take up, accepting or naming the fault. Exact type tests and no per-field strings: this is every received
+    message's path."""
+    plan = _plan(cls)
+    if plan is None:
+        return None
+    names, steps = plan
+    if len(body) != len(names) or body.keys() != names:
+        return None
+    values: dict[str, Any] = {}
+    isfinite = math.isfinite
+    for name, kind, shape, cap in steps:
+        value = body[name]
+        t = type(value)
+        if kind == _ARRAY:
+            if t is not list or len(value) > cap:
+                return None
+            try:
+                arr = np.array(value, dtype=float)
+                if arr.size > cap or arr.ndim != len(shape) or not _finite(value, arr):
+                    return None
+            except Exception:  # odd contents: the checks name (or raise) what is wrong
+                return None
+            for s, a in zip(shape, arr.shape, strict=True):
+                if s != -1 and s != a:
+                    return None
+            value = arr
+        elif kind == _FLOAT:
+            if t is int:
+                value = float(value)
+            elif t is not float or not isfinite(value):
+                return None
+        elif kind == _INT:
+            if t is not int:
+                return None
+        elif kind == _BOOL:
+            if t is not bool:
+                return None
+        elif t is not str or len(value) > 256:
+            return None
+        values[name] = value
+    return values
+
+
+def _built(cls: type[M], values: dict[str, Any]) -> M:
+    """``cls(**values)`` for the checked values of every field, in field order, without the frozen dataclass's
+    ``__init__`` (one ``object.__setattr__`` per field): the instance's ``__dict__`` is what ``__init__`` would
+    make of them (a message class has no ``__post_init__``: :func:`message` refuses one)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
 
 
 def _check_field(type_name: str, f: dataclasses.Field, hint: Any, value: Any) -> Any:

@@ -156,6 +156,7 @@ class Routing:
     def __init__(self, subscriptions: Mapping[str, Sequence[str]]):
         self._matchers = {name: KeyMatcher(exprs) for name, exprs in sorted(subscriptions.items())}
         self._by_key: dict[str, tuple[str, ...]] = {}
+        self._by_sender_key: dict[tuple[str, str], tuple[str, ...]] = {}
 
     @property
     def roles(self) -> tuple[str, ...]:
@@ -171,8 +172,14 @@ class Routing:
         return hit
 
     def receivers(self, sender: str, key: str) -> tuple[str, ...]:
-        """The receivers of a message ``sender`` publishes on ``key``, sorted by name."""
-        return tuple(r for r in self.subscribers(key) if r != sender)
+        """The receivers of a message ``sender`` publishes on ``key``, sorted by name (cached like
+        :meth:`subscribers`: every message of every tick asks, on a handful of keys)."""
+        hit = self._by_sender_key.get((sender, key))
+        if hit is None:
+            hit = tuple(r for r in self.subscribers(key) if r != sender)
+            if len(self._by_sender_key) < 65536:
+                self._by_sender_key[(sender, key)] = hit
+        return hit
 
 
 class LinkModelError(RuntimeError):

@@ -650,7 +650,7 @@ class ZenohRoleRunner(_Participant):
             assert self._routing is not None
             self._sent_log += sent
             for s in sent:
-                self._news.update(self._routing.receivers(self.name, s.envelope.key))
+                self._news.update(self._receivers_of(s.envelope.key))
         self.ticks = tick + 1
         finished = bool(self.role.finished)
         if finished and tick < self.fin_at:
@@ -707,7 +707,7 @@ class ZenohRoleRunner(_Participant):
         assert self._routing is not None
         for s in sent:
             key = s.envelope.key
-            for receiver in self._routing.receivers(self.name, key):
+            for receiver in self._receivers_of(key):
                 promised = self._told.get(receiver, 0)
                 if tick >= max(promised, self._told_on_max.get(receiver, 0)):
                     continue  # no promise to this receiver reaches beyond this tick
@@ -864,10 +864,8 @@ class ZenohRoleRunner(_Participant):
                   told_on: tuple[tuple[str, str, int], ...], need: int = 0) -> control.Done:  # fmt: skip
         """One receiver's grant: the announcements of what was published on its keys since its last one; ``need``
         for a role that may end the run (:attr:`control.Done.need`)."""
-        assert self._routing is not None
-        receivers = self._routing.receivers
-        news = [s for s in self._sent_log[self._since[name] - self._log_base:]
-                if name in receivers(self.name, s.envelope.key)]  # fmt: skip
+        receivers = self._receivers_of
+        news = [s for s in self._sent_log[self._since[name] - self._log_base:] if name in receivers(s.envelope.key)]
         grant = control.Done(tick, tuple(announce(news)), finished, told, told_on, need=need)
         if need:
             self._need_told[name] = need
