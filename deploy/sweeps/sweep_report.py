@@ -224,8 +224,12 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
                 xs_all = sorted({k[2] for k in groups})
                 positive = [v for v in xs_all if v > 0]
                 ax.set_xscale("symlog", linthresh=min(positive) if positive else 1.0)
-                ax.set_xticks(xs_all)  # the grid's values, labelled as written
-                ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+                ax.set_xticks(xs_all)  # the grid's values, labelled as written where the labels do not collide
+                width_in = ax.get_position().width * fig.get_figwidth()
+                labels = spaced_labels(xs_all, ax.xaxis.get_transform().transform(np.asarray(xs_all, float)),
+                                       width_in)  # fmt: skip
+                shown = dict(zip(xs_all, labels, strict=True))
+                ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos, shown=shown: shown.get(v, f"{v:g}")))
                 ax.xaxis.set_minor_locator(NullLocator())
             if c == 0:
                 ax.set_ylabel(title, fontsize=8)
@@ -316,6 +320,26 @@ def plot_outcomes(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[d
     fig.savefig(path, dpi=110, bbox_inches="tight")  # the labels, counts and legend sit outside the axes
     plt.close(fig)
     return path
+
+
+def spaced_labels(values: list[float], positions: Any, width_in: float, char_in: float = 0.08,
+                  pad_in: float = 0.1) -> list[str]:  # fmt: skip
+    """Tick labels for ``values`` at axis ``positions`` (any monotonic scale) on an axis ``width_in`` inches wide:
+    each value as written, blank where it would come closer to the last label shown than half their widths
+    (``char_in`` inches per character) plus ``pad_in`` (the first is always shown; on a log axis 200, 300 and
+    400 crowd each other)."""
+    pos = [float(p) for p in positions]
+    per_unit = max(width_in, 0.1) / ((max(pos) - min(pos)) or 1.0)  # inches per unit of the scale
+    out: list[str] = []
+    last_at, last_len = -math.inf, 0
+    for v, p in zip(values, pos, strict=True):
+        text = f"{v:g}"
+        if (p - last_at) * per_unit >= (last_len + len(text)) / 2 * char_in + pad_in:
+            out.append(text)
+            last_at, last_len = p, len(text)
+        else:
+            out.append("")
+    return out
 
 
 def _plain_log_labels(ax: Any) -> None:
