@@ -30,6 +30,7 @@ class CopSchedule:
         #: Samples that began with no plan covering them.
         self.uncovered_samples = 0
         self._last_uncovered = -1
+        self._last: tuple[int, HeldPlan | None] | None = None  # (sample, plan) of the last command asked for
 
     def next_sample_tick(self, tick: int) -> int:
         """The first tick after ``tick`` whose command takes effect in a new sample (the only ticks, besides
@@ -41,6 +42,9 @@ class CopSchedule:
         ``covering(sample)`` is the newest plan held that covers a sample."""
         sample = (tick + 1) // self.ticks_per_sample  # the command takes effect next tick
         plan = covering(sample)
+        if self._last is not None and self._last[0] == sample and self._last[1] is plan:
+            return None  # the same sample of the same plan: the COP sent last (every call leaves it sent)
+        self._last = (sample, plan)
         if plan is not None:
             self.cop = plan.cops[sample - plan.sample][self.own].copy()
         elif sample != self._last_uncovered:

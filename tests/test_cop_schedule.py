@@ -46,3 +46,21 @@ def test_before_any_plan_it_sends_the_start_once() -> None:
     np.testing.assert_array_equal(first[1], [0.5, -1.0])
     assert all(schedule.command(t, PlanBook().covering) is None for t in range(1, 200))
     assert schedule.uncovered_samples == 3  # samples 0, 1, 2 began uncovered
+
+
+def test_a_plan_arriving_mid_sample_takes_effect_at_once_and_the_same_one_twice_does_not() -> None:
+    book = _book_with_plan(0, horizon=8)
+    schedule = CopSchedule((9.0, 9.0), slice(0, 2), TICKS_PER_SAMPLE)
+    assert schedule.command(0, book.covering) is not None
+    assert schedule.command(5, book.covering) is None
+    book.hold(0 + 1, np.zeros((9, 8)), np.full((8, 4), 0.25))  # a newer plan, made at sample 1 (covers 1 …)
+    assert schedule.command(6, book.covering) is None  # sample 0 is still the first plan's
+    newer = schedule.command(TICKS_PER_SAMPLE - 1, book.covering)
+    assert newer is not None and newer[0] == 1
+    np.testing.assert_array_equal(newer[1], [0.25, 0.25])
+    replaced = _book_with_plan(0, horizon=8)
+    replaced.hold(1, np.zeros((9, 8)), np.full((8, 4), -1.0))  # the same sample, another plan object
+    changed = schedule.command(TICKS_PER_SAMPLE, replaced.covering)
+    assert changed is not None and changed[0] == 1
+    np.testing.assert_array_equal(changed[1], [-1.0, -1.0])
+    assert schedule.command(TICKS_PER_SAMPLE + 1, replaced.covering) is None
