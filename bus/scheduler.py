@@ -418,7 +418,8 @@ class RoleInbox:
         entries = self._pending.pop(tick, None)
         if not entries:
             return []
-        entries.sort(key=lambda e: e[0])
+        if len(entries) > 1:
+            entries.sort(key=lambda e: e[0])
         for _, d in entries:
             self.counts[d.envelope.sender].delivered += 1
         return [d for _, d in entries]
