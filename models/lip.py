@@ -214,15 +214,16 @@ class LIPNetwork:
         x = np.asarray(x, float).copy()
         u = np.asarray(u, float).ravel()
         for _ in range(substeps):
-            if method == "euler":
-                x = x + h * self.f(x, u)
-            else:
-                k1 = self.f(x, u)
-                k2 = self.f(x + 0.5 * h * k1, u)
-                k3 = self.f(x + 0.5 * h * k2, u)
-                k4 = self.f(x + h * k3, u)
-                x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            x = x + h * self.f(x, u) if method == "euler" else self._rk4(x, u, h, self.f(x, u))
         return x
+
+    def _rk4(self, x: Array, u: Array, h: float, k1: Array) -> Array:
+        """One classical Runge–Kutta step of ``h`` s from ``x`` (4N,) with COPs ``u`` (2N,) held, given its first
+        stage ``k1 = f(x, u)``."""
+        k2 = self.f(x + 0.5 * h * k1, u)
+        k3 = self.f(x + 0.5 * h * k2, u)
+        k4 = self.f(x + h * k3, u)
+        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     def linearize(
         self, x: Array, u: Array, Ts: float, method: Linearization = "euler", substeps: int = 1
@@ -496,6 +497,19 @@ class InterconnectedLIP(LIPNetwork):
             return 0.0
         phi = 0.5 * (np.einsum("ij,ij->i", e, e) - self.link_c)
         return self.mass * (2.0 * w * np.einsum("ij,ij->i", e, ed) + w * w * phi)
+
+    def rk4_step_with_multipliers(self, x: Array, u: Array, Ts: float) -> tuple[Array, Array]:
+        """:meth:`step` with ``method="rk4"`` (one step of ``Ts`` s, COPs ``u`` (2N,) held) and the multipliers
+        λ (n_edges,) N/m at ``(x, u)`` — those its first stage evaluates, so the world's per-tick λ costs no
+        evaluation of its own (the same values as :meth:`multipliers`, to the last bit)."""
+        x = np.asarray(x, float).copy()
+        u = np.asarray(u, float).ravel()
+        n, n2 = self.n_agents, 2 * self.n_agents
+        r, rdot = x[:n2], x[n2:]
+        e = self._edge_diff(r.reshape(n, 2))
+        lam = self._edge_multipliers(e, self._edge_diff(rdot.reshape(n, 2)), self._edge_diff(u.reshape(n, 2)))
+        k1 = np.concatenate([rdot, self.omega2 * (r - u) + self._interaction(e, lam) / self.mass])  # f(x, u)
+        return self._rk4(x, u, Ts, k1), lam
 
     def multipliers(self, r: Array, rdot: Array, u: Array) -> Array:
         """Lagrange multipliers λ (n_edges,) in N/m, one per edge (Eq. 5, Theorem 1)."""

@@ -63,9 +63,8 @@ class LIPTeamWorld:
         """One tick with the held COPs moved onto the current supports; raises
         :class:`~coloco.models.lip.CoincidentNeighboursError` if two neighbours coincide."""
         u = self._feasible(self.lip.tick).ravel()
-        lam = self.lip.multipliers(u)
-        self.lip.step(u)
-        self.applied, self.multipliers = u, lam
+        self.multipliers = self.lip.step_with_multipliers(u)
+        self.applied = u
 
     def state(self, i: int) -> tuple[Array, Array]:
         r, rd = self.lip.model.unpack(self.lip.x)

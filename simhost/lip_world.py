@@ -38,6 +38,13 @@ class LIPWorld:
         self.tick += 1
         return self.x
 
+    def step_with_multipliers(self, u: Array) -> Array:
+        """:meth:`step` and the multipliers λ (N−1,) N/m of the state it started from (:meth:`multipliers`
+        before the step), from the step's own first stage."""
+        self.x, lam = self.model.rk4_step_with_multipliers(self.x, u, self.dt)
+        self.tick += 1
+        return lam
+
     def constraint_drift(self) -> float:
         """max_k | ‖e_k‖² − c_k | (m²) of the current state against the initial lengths."""
         return float(np.max(np.abs(self.model.constraint_residuals(self.x)[0] - self._c0)))

@@ -157,6 +157,26 @@ def test_the_planner_s_jacobian_is_the_constraint_terms_formula_to_the_last_bit(
     assert np.array_equal(a, G / ELL * (r - u).ravel() + phi / M)
 
 
+@pytest.mark.parametrize(("n", "graph", "hold"), SHAPES + RINGS)
+def test_the_world_s_step_with_multipliers_is_step_and_multipliers_to_the_last_bit(n: int, graph, hold: float) -> None:
+    """The world's tick takes λ from its RK4's first stage (``rk4_step_with_multipliers``): the same state and the
+    same λ, bit for bit, as :meth:`multipliers` then :meth:`step` with ``rk4``."""
+    rng = np.random.default_rng(11 * n + int(hold))
+    r = rng.normal(size=(n, 2)) * 1.5
+    edges = graph or [(k, k + 1) for k in range(n - 1)]
+    lengths = np.array([np.linalg.norm(r[a] - r[b]) for a, b in edges])
+    lip = InterconnectedLIP(n, graph=graph, link_hold=hold, link_lengths=lengths if hold else None)
+    x = np.concatenate([r.ravel(), rng.normal(scale=0.3, size=2 * n)])
+    for _ in range(20):
+        u = (x[: 2 * n] + rng.normal(scale=0.05, size=2 * n)).reshape(n, 2)
+        r_now, rd_now = lip.unpack(x)
+        expected_lam = lip.multipliers(r_now, rd_now, u)
+        expected_x = lip.step(x, u, 1e-3, "rk4")
+        x_next, lam = lip.rk4_step_with_multipliers(x, u, 1e-3)
+        assert np.array_equal(lam, expected_lam) and np.array_equal(x_next, expected_x)
+        x = x_next
+
+
 def test_coincident_neighbours_raise_a_clear_error() -> None:
     lip = InterconnectedLIP(3)
     r = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
