@@ -85,6 +85,10 @@ class ADMMFollower(PlanFollower):
         """The event sample planned at this tick (:func:`event_sample`, with events every ``event_samples``)."""
         return event_sample(tick, self.lead_ticks, self.ticks_per_sample, self.ticks_per_domain, self.n_samples)
 
+    def plans_at(self, tick: int) -> bool:
+        """The agent needs its own state at its event ticks only (the iterations in between use the event's)."""
+        return self.event_sample(tick) is not None
+
     # -- messages in --------------------------------------------------------------------------------
     def take(self, inbox: Sequence[Delivery]) -> None:
         me = self.index - 1
@@ -228,6 +232,8 @@ class ADMMFollower(PlanFollower):
     def _bar_acc(self) -> Array:
         plan = self.node.last_plan
         acc = np.zeros((len(plan.cops), 2))
+        if not self.node.bar_forces_in_plan:
+            return acc  # planned without bar forces: predicted without them
         for c, bar in enumerate(self.node.bars):
             acc += bar.sign * self.node.targets[bar.edge].directions * plan.forces[:, c : c + 1]
         return acc

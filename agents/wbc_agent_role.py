@@ -5,9 +5,11 @@ Each tick the agent takes its own full state from the world (onboard link) and i
 (:class:`~coloco.agents.plan_follower.PlanFollower`, into the agent's plan book), runs the
 per-robot step (:meth:`LocomotionAgent.tick`) and sends the torques (applied by the world from
 the next tick) with the tick's diagnostics; every ``com_period`` ticks it reports its COM x-y
-state from its own kinematic model. In the homogeneous and distributed deployments it plans first, on
-the COM it measures at that tick (distributed: its :class:`~coloco.agents.neighbour_follower.NeighbourFollower`
-plans its own COPs with the neighbours' predictions and sends them its own; no COM reports).
+state from its own kinematic model. In the homogeneous, distributed and ADMM deployments it plans first, on
+the COM it measures at its planning ticks (distributed: its :class:`~coloco.agents.neighbour_follower.NeighbourFollower`
+plans its own COPs with the neighbours' predictions and sends them its own; ADMM: its
+:class:`~coloco.agents.admm_follower.ADMMFollower` starts an event there and moves its iterations on at every tick
+of the lead with whatever targets and iterates arrived; no COM reports).
 """
 
 from __future__ import annotations
@@ -44,8 +46,8 @@ class WBCAgentRole(FollowingAgentRole):
         out: list[Publish] = []
         planning = f.plans_at(tick)
         com = self.agent.measure(q, v) if planning or f.report_due(tick) else None
-        if com is not None and planning:
-            out += f.plan_if_event(tick, (t, com.position, com.velocity))
+        # Every tick: an ADMM follower's iterations move on between its events (own state at the events only).
+        out += f.plan_if_event(tick, (t, com.position, com.velocity) if com is not None and planning else None)
         diag = self.agent.tick(tick, q, v, t)
         dyn, ref = self.agent.dynamics, self.agent.reference
         out.append(Publish(cmd_key(self.index), TorqueCommand(agent=self.index, tick=self.state.tick, tau=diag.tau)))

@@ -423,8 +423,8 @@ BOTH_WORLDS: tuple[World, ...] = ("lip", "pybullet")
 ALL_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous", "distributed", "admm")
 #: The deployments in which every agent reports its COM state and plans are team plans.
 BOTH_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous")
-#: The deployments the full-order world runs (ADMM is reduced-order only).
-FULL_DEPLOYMENTS: tuple[Deployment, ...] = ("leader", "homogeneous", "distributed")
+#: The deployments the full-order world runs (all of them since session 12's full-order ADMM agent).
+FULL_DEPLOYMENTS: tuple[Deployment, ...] = ALL_DEPLOYMENTS
 
 
 @dataclass(frozen=True)
@@ -457,9 +457,11 @@ TOPICS: tuple[Topic, ...] = (
     Topic("plan/agent/<i>", PlanMessage, "agent/<i>", (), "log", deployments=("homogeneous",)),
     Topic("nplan/agent/<i>", NeighbourPlan, "agent/<i>", ("agent/<neighbour>",), "wireless", BOTH_WORLDS,
           ("distributed",)),
-    Topic("atarget/agent/<i>", ADMMTargets, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",), ("admm",)),
-    Topic("aiterate/agent/<i>", ADMMIterate, "agent/<i>", ("agent/<neighbour>",), "wireless", ("lip",), ("admm",)),
-    Topic("admm/agent/<i>", ADMMEvent, "agent/<i>", (), "log", ("lip",), ("admm",)),
+    Topic("atarget/agent/<i>", ADMMTargets, "agent/<i>", ("agent/<neighbour>",), "wireless", BOTH_WORLDS,
+          ("admm",)),
+    Topic("aiterate/agent/<i>", ADMMIterate, "agent/<i>", ("agent/<neighbour>",), "wireless", BOTH_WORLDS,
+          ("admm",)),
+    Topic("admm/agent/<i>", ADMMEvent, "agent/<i>", (), "log", BOTH_WORLDS, ("admm",)),
     Topic("event/<planner>", PlannerEvent, "<planner>", (), "log", deployments=ALL_DEPLOYMENTS),
     Topic("diag/agent/<i>", AgentDiagnostics, "agent/<i>", (), "log", ("pybullet",), FULL_DEPLOYMENTS),
     Topic(TRUTH_WORLD, WorldTruth, "simhost", (), "log", ("lip",), ALL_DEPLOYMENTS),

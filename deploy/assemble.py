@@ -204,7 +204,7 @@ def agent_controller(full: Scenario, description: RobotDescription, i: int, *, b
     gains, settings, refs = controller_parts(full)
     settings = dataclasses.replace(settings, actuation_delay_ticks=1 if behind_bus else 0)
     step = StepSettings(timing(full), full.n_agents, full.domains, full.comms.late_plan, predict_delay=behind_bus,
-                        own_plans=behind_bus and full.deployment == "distributed")  # fmt: skip
+                        own_plans=behind_bus and full.deployment in ("distributed", "admm"))  # fmt: skip
     return LocomotionAgent(i, team(full).agents[i], description, gains, settings, refs, step)
 
 
@@ -270,19 +270,30 @@ def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent |
                              event_samples=scenario.distributed_event_samples())  # fmt: skip
 
 
-def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:
+def admm_bar_forces_in_plan(scenario: Scenario) -> bool:
+    """Do the ADMM nodes plan with their bars' forces as variables (docs/SUPERVISOR.md, "Full order")?"""
+    return ADMM_BAR_FORCES_FULL if scenario.world == "pybullet" else True
+
+
+#: Trial switch (session 12): full-order ADMM nodes with force variables.
+ADMM_BAR_FORCES_FULL = True
+
+
+def _admm_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> ADMMFollower:
     tm, model, walks = timing(scenario), network_model(scenario), team(scenario)
     starts, settings = walks.starts(), scenario.mpc.admm()
     bars = team_bars(model, starts)[index - 1]
     lip = (scenario.lip.mass, scenario.lip.height, scenario.lip.g)
-    node = ADMMNode(index - 1, LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), len(bars), *lip), bars,
-                    settings)  # fmt: skip
+    forces = admm_bar_forces_in_plan(scenario)
+    qp = LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), len(bars) if forces else 0, *lip)
+    node = ADMMNode(index - 1, qp, bars, settings, forces)
     lengths = np.linalg.norm(model.edges(starts), axis=1)
     hosted = [EdgeConsensus(k, a, b, starts[a], starts[b], lengths[k], node.qp.horizon, settings)
               for k, (a, b) in enumerate(model.graph) if a == index - 1]  # fmt: skip
     return ADMMFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                         scenario.plan_lead_ms(), tm.dt, node, hosted, settings.iterations,
                         scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height,
+                        book=agent.book if agent is not None else None,
                         event_samples=settings.event_samples)  # fmt: skip
 
 
@@ -306,5 +317,5 @@ def _wbc_agent_role(scenario: Scenario, index: int, subs: list[str]) -> Role:
 
     full, desc = full_order(scenario)
     agent = agent_controller(full, desc, index - 1, behind_bus=True)
-    make = _neighbour_follower if full.deployment == "distributed" else _follower
+    make = {"distributed": _neighbour_follower, "admm": _admm_follower}.get(full.deployment, _follower)
     return WBCAgentRole(make(full, index, agent), agent, subs)

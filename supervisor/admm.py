@@ -170,10 +170,17 @@ class EdgeConsensus:
 
 
 class ADMMNode:
-    """Agent ``agent``'s node: its local QP with one force variable per incident bar."""
+    """Agent ``agent``'s node: its local QP with one force variable per incident bar, or (``bar_forces_in_plan``
+    false, the full-order default: docs/SUPERVISOR.md "Full order") without force variables — its LIP planned
+    without bar forces, the consensus on the bars' positions only (its iterates' forces are zero)."""
 
-    def __init__(self, agent: int, qp: LocalLIPQP, bars: tuple[Bar, ...], settings: ADMMSettings):
+    def __init__(self, agent: int, qp: LocalLIPQP, bars: tuple[Bar, ...], settings: ADMMSettings,
+                 bar_forces_in_plan: bool = True):  # fmt: skip
+        expected = len(bars) if bar_forces_in_plan else 0
+        if qp.n_force != expected:
+            raise ValueError(f"node {agent}: its QP has {qp.n_force} force variables, expected {expected}")
         self.agent, self.qp, self.bars, self.settings = agent, qp, bars, settings
+        self.bar_forces_in_plan = bool(bar_forces_in_plan)
         # ρ_r I per incident bar, as the upper triangles [xx, xy, yy] of H_t (the same at every stage and event).
         hess = np.zeros((qp.horizon, 3))
         for _ in bars:
@@ -201,13 +208,17 @@ class ADMMNode:
             dirs[:, :, c] = bar.sign * t.directions
             gl -= s.rho_position * t.positions
             fl[:, c] = -s.rho_force * t.force
-        plan = self.qp.solve(sample, x_own, force_dirs=dirs, pos_hess=self._hess, pos_lin=gl,
-                             force_weight=s.rho_force, force_lin=fl)  # fmt: skip
+        if self.bar_forces_in_plan:
+            plan = self.qp.solve(sample, x_own, force_dirs=dirs, pos_hess=self._hess, pos_lin=gl,
+                                 force_weight=s.rho_force, force_lin=fl)  # fmt: skip
+        else:
+            plan = self.qp.solve(sample, x_own, pos_hess=self._hess, pos_lin=gl)
         self.last_plan = plan
         self.solve_ms += plan.solve_ms
         self.event_ms += (time.perf_counter() - t0) * 1e3
         pos = plan.states[1:, :2]
-        return [NodeIterate(bar.edge, self.agent, sample, iteration, pos, plan.forces[:, c])
+        forces = plan.forces if self.bar_forces_in_plan else np.zeros((Nh, nf))
+        return [NodeIterate(bar.edge, self.agent, sample, iteration, pos, forces[:, c])
                 for c, bar in enumerate(self.bars)]  # fmt: skip
 
 

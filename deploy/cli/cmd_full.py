@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from coloco.deploy.run.fullorder import FullOrderRecord
 
 from coloco.deploy.config.scenario import load_scenario
+from coloco.errors import ConfigError
 from coloco.outputs import check_out_dir
 from coloco.stats import median_p99
 
@@ -52,6 +53,9 @@ def main(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.controller is not None:
         scenario = dataclasses.replace(scenario, controller=args.controller)
+    if scenario.deployment == "admm":
+        raise ConfigError(str(args.scenario), "deployment", "coloco full has no ADMM team (its iterations run over "
+                          "the agent <-> agent links): run it with coloco launch (--in-process for one process)")
     out = check_out_dir(args.out or Path("runs") / f"{scenario.name}-full")
     out.mkdir(parents=True, exist_ok=True)
 

@@ -261,9 +261,6 @@ class Scenario:
                 f"must be shorter than a domain ({domain_ms} ms), got {self.comms.plan_lead_ms}")  # fmt: skip
         if self.deployment in ("distributed", "admm"):
             d = self.deployment
-            require(d == "distributed" or self.world == "lip", file, "deployment",
-                    "admm runs in the reduced-order world only (world: lip): no full-order ADMM agent is "
-                    "built yet (docs/SUPERVISOR.md); full order runs leader, homogeneous or distributed")  # fmt: skip
             require(self.controller == "supervisory", file, "controller",
                     f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
             require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
@@ -319,11 +316,14 @@ class Scenario:
     def plan_lead_ms(self) -> int:
         """The planners' lead (ms): ``comms.plan_lead_ms``, or the default: 1 in the distributed deployment
         (its plans use the neighbours' previous predictions, so it needs no lead for the links; one tick
-        lets the first COP act at the domain start), else the world's (30 lip, 0 pybullet)."""
+        lets the first COP act at the domain start), 30 in the ADMM deployment in either world (its K iterations
+        run inside the lead, two link hops each), else the world's (30 lip, 0 pybullet)."""
         lead = self.comms.plan_lead_ms
         if lead is not None:
             return lead
-        return 1 if self.deployment == "distributed" else 30 if self.world == "lip" else 0
+        if self.deployment in ("distributed", "admm"):
+            return 1 if self.deployment == "distributed" else 30
+        return 30 if self.world == "lip" else 0
 
     def agreement_weight(self) -> float:
         """The distributed agents' agreement weight ρ (1/m²): ``mpc.agreement_weight``, or the default: the

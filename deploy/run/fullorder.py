@@ -213,6 +213,10 @@ def run_fullorder(
         # The idealised loop plans at the domain starts from states measured there (no lead, age 0); the
         # distributed agents plan every distributed_event_samples() samples, each from its own state.
         planners: list[EventPlanner | DelayedEvents]
+        if scenario.deployment == "admm":
+            raise ValueError("coloco full has no ADMM team (its iterations run over the agent <-> agent links, "
+                             "ticks apart): run deployment: admm through coloco launch (--in-process for one "
+                             "process)")  # fmt: skip
         if scenario.deployment == "distributed":
             if loop.bus_planning:
                 raise ValueError("the bus's planning timing (--loop bus) is built for the leader and homogeneous "
