@@ -271,12 +271,10 @@ def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent |
 
 
 def admm_bar_forces_in_plan(scenario: Scenario) -> bool:
-    """Do the ADMM nodes plan with their bars' forces as variables (docs/SUPERVISOR.md, "Full order")?"""
-    return ADMM_BAR_FORCES_FULL if scenario.world == "pybullet" else True
-
-
-#: Trial switch (session 12): full-order ADMM nodes with force variables.
-ADMM_BAR_FORCES_FULL = True
+    """Do the ADMM nodes plan with their bars' forces as variables? In the reduced-order world; in full order
+    they plan without them and agree on the bars' positions only: the rigid-bar forces are fictitious there
+    (compliant arms hold the bars), and planning with them stretched the arms (docs/SUPERVISOR.md, "Full order")."""
+    return scenario.world == "lip"
 
 
 def _admm_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> ADMMFollower:

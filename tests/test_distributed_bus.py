@@ -74,7 +74,7 @@ def test_bad_graphs_are_one_line_config_errors_naming_the_graph(graph, agents, r
     assert err.value.field == "graph" and reason in err.value.reason and "\n" not in str(err.value)
 
 
-def test_full_order_accepts_distributed_and_refuses_admm_with_its_reason() -> None:
+def test_full_order_accepts_distributed_and_admm_and_keeps_the_refusals_that_hold() -> None:
     cycle = {**TRIANGLE, "graph": [[1, 2], [2, 3], [3, 1]], "world": "pybullet"}
     s = parse_scenario({**cycle, "deployment": "distributed"}, "ok.yaml")
     assert role_names(s) == ["simhost", "agent/1", "agent/2", "agent/3"]  # no supervisor
@@ -82,10 +82,17 @@ def test_full_order_accepts_distributed_and_refuses_admm_with_its_reason() -> No
     assert subscriptions("agent/3", "pybullet", "distributed", neighbours(s, 3)) == [
         "state/agent/3", "nplan/agent/1", "nplan/agent/2"]  # fmt: skip
     assert subscriptions("simhost", "pybullet", "distributed") == ["cmd/agent/*"]
-    with pytest.raises(ConfigError, match=r"admm runs in the reduced-order world only .*no full-order ADMM agent"):
-        parse_scenario({**cycle, "deployment": "admm"}, "bad.yaml")
-    with pytest.raises(ConfigError, match="controller must be supervisory"):
-        parse_scenario({**cycle, "deployment": "distributed", "controller": "individual"}, "bad.yaml")
+    admm = parse_scenario({**cycle, "deployment": "admm"}, "ok.yaml")  # the full-order ADMM agent (session 12)
+    assert role_names(admm) == ["simhost", "agent/1", "agent/2", "agent/3"] and admm.plan_lead_ms() == 30
+    assert subscriptions("agent/3", "pybullet", "admm", neighbours(admm, 3)) == [
+        "state/agent/3", "atarget/agent/1", "atarget/agent/2", "aiterate/agent/1", "aiterate/agent/2"]  # fmt: skip
+    for d in ("distributed", "admm"):
+        with pytest.raises(ConfigError, match="controller must be supervisory"):
+            parse_scenario({**cycle, "deployment": d, "controller": "individual"}, "bad.yaml")
+        with pytest.raises(ConfigError, match="no link hold"):
+            parse_scenario({**cycle, "deployment": d, "mpc": {"link_hold": 5.0}}, "bad.yaml")
+    with pytest.raises(ConfigError, match="ADMM event period"):
+        parse_scenario({**cycle, "deployment": "admm", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
     with pytest.raises(ConfigError, match="admm_iterations"):
         parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_iterations": 0}}, "bad.yaml")
     with pytest.raises(ConfigError, match="at most the samples per domain"):
