@@ -125,7 +125,7 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
                            scenario.agreement_weight(), event_samples=scenario.distributed_event_samples(),
                            bar_forces_in_plan=scenario.world == "lip")  # fmt: skip
     if scenario.deployment == "admm":
-        return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
+        return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.admm())
     return planner(scenario)
 
 
@@ -279,7 +279,7 @@ def admm_bar_forces_in_plan(scenario: Scenario) -> bool:
 
 def _admm_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> ADMMFollower:
     tm, model, walks = timing(scenario), network_model(scenario), team(scenario)
-    starts, settings = walks.starts(), scenario.mpc.admm()
+    starts, settings = walks.starts(), scenario.admm()
     bars = team_bars(model, starts)[index - 1]
     lip = (scenario.lip.mass, scenario.lip.height, scenario.lip.g)
     forces = admm_bar_forces_in_plan(scenario)

@@ -84,6 +84,8 @@ def test_full_order_accepts_distributed_and_admm_and_keeps_the_refusals_that_hol
     assert subscriptions("simhost", "pybullet", "distributed") == ["cmd/agent/*"]
     admm = parse_scenario({**cycle, "deployment": "admm"}, "ok.yaml")  # the full-order ADMM agent (session 12)
     assert role_names(admm) == ["simhost", "agent/1", "agent/2", "agent/3"] and admm.plan_lead_ms() == 30
+    assert admm.admm().event_samples == 4  # once per domain in full order, every sample in reduced order
+    assert parse_scenario({**TRIANGLE, "deployment": "admm"}, "ok.yaml").admm().event_samples == 1
     assert subscriptions("agent/3", "pybullet", "admm", neighbours(admm, 3)) == [
         "state/agent/3", "atarget/agent/1", "atarget/agent/2", "aiterate/agent/1", "aiterate/agent/2"]  # fmt: skip
     for d in ("distributed", "admm"):
@@ -92,7 +94,8 @@ def test_full_order_accepts_distributed_and_admm_and_keeps_the_refusals_that_hol
         with pytest.raises(ConfigError, match="no link hold"):
             parse_scenario({**cycle, "deployment": d, "mpc": {"link_hold": 5.0}}, "bad.yaml")
     with pytest.raises(ConfigError, match="ADMM event period"):
-        parse_scenario({**cycle, "deployment": "admm", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
+        parse_scenario({**cycle, "deployment": "admm", "comms": {"plan_lead_ms": 80},
+                        "mpc": {"admm_event_samples": 1}}, "bad.yaml")  # fmt: skip
     with pytest.raises(ConfigError, match="admm_iterations"):
         parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_iterations": 0}}, "bad.yaml")
     with pytest.raises(ConfigError, match="at most the samples per domain"):
@@ -103,7 +106,7 @@ def test_full_order_accepts_distributed_and_admm_and_keeps_the_refusals_that_hol
         parse_scenario({**TRIANGLE, "deployment": "admm", "comms": {"plan_lead_ms": 80}}, "bad.yaml")
     once = parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 4},
                            "comms": {"plan_lead_ms": 250}}, "ok.yaml")  # fmt: skip
-    assert once.mpc.admm().event_samples == 4
+    assert once.admm().event_samples == 4
     with pytest.raises(ConfigError, match="admm_event_samples"):
         parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 0}}, "bad.yaml")
 

@@ -74,7 +74,7 @@ def test_a_full_order_admm_walk_iterates_k_times_per_event_and_arrives(tmp_path:
     assert max(summary["final_error_m"]) < 0.01
     log = out / "log.mcap"
     k = s.mpc.admm_iterations
-    per_domain = s.gait.samples_per_domain // s.mpc.admm().event_samples
+    per_domain = s.gait.samples_per_domain // s.admm().event_samples
     for agent in (1, 2):
         events = admm_events(log, agent)
         assert len(events) == 6 * per_domain

@@ -144,13 +144,15 @@ class MPCSpec:
     admm_iterations: int = ADMMSettings.iterations
     admm_rho_position: float = ADMMSettings.rho_position
     admm_rho_force: float = ADMMSettings.rho_force
-    #: ``deployment: admm``: samples between two events (:attr:`coloco.supervisor.admm.ADMMSettings.event_samples`).
-    admm_event_samples: int = ADMMSettings.event_samples
+    #: ``deployment: admm``: samples between two events; None: the world's default (:meth:`Scenario.admm`:
+    #: :attr:`coloco.supervisor.admm.ADMMSettings.event_samples` in the reduced-order world, once per domain in
+    #: full order; docs/SUPERVISOR.md).
+    admm_event_samples: int | None = None
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
                 f"must be 1 … 1000, got {self.admm_iterations}")  # fmt: skip
-        require(self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
+        require(self.admm_event_samples is None or self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
                 f"must be ≥ 1, got {self.admm_event_samples}")  # fmt: skip
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
@@ -171,8 +173,6 @@ class MPCSpec:
     def settings(self) -> MPCSettings:
         return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
 
-    def admm(self) -> ADMMSettings:
-        return ADMMSettings(self.admm_iterations, self.admm_rho_position, self.admm_rho_force, self.admm_event_samples)
 
 
 @dataclass(frozen=True)
@@ -278,7 +278,7 @@ class Scenario:
             require(lead < event_ms, file, "comms.plan_lead_ms",
                     f"must be shorter than the distributed event period ({event_ms} ms), got {lead}")  # fmt: skip
         if self.deployment == "admm":
-            every, n_g = self.mpc.admm_event_samples, self.gait.samples_per_domain
+            every, n_g = self.admm().event_samples, self.gait.samples_per_domain
             require(every <= n_g, file, "mpc.admm_event_samples",
                     f"must be at most the samples per domain ({n_g}), got {every}")  # fmt: skip
             event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
@@ -344,6 +344,17 @@ class Scenario:
         if every is not None:
             return every
         return self.gait.samples_per_domain if self.world == "pybullet" else EVENT_SAMPLES
+
+    def admm(self) -> ADMMSettings:
+        """The ADMM agents' settings (``mpc.admm_*``); events (``mpc.admm_event_samples``) by default every sample
+        in the reduced-order world (:attr:`~coloco.supervisor.planner_settings.ADMMSettings.event_samples`), once per
+        domain in the full-order one: with every-sample events distributed-full-n3 ended with 16 mm of link drift
+        against 0.8 mm (docs/SUPERVISOR.md, "Full order")."""
+        m = self.mpc
+        every = m.admm_event_samples
+        if every is None:
+            every = self.gait.samples_per_domain if self.world == "pybullet" else ADMMSettings.event_samples
+        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, every)
 
     @property
     def n_agents(self) -> int:

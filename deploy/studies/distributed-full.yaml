@@ -19,9 +19,15 @@ seeds: [0]
 keep_logs: false
 keep_trajectories: false
 grid:
-  scenario:
-    n2: ../scenarios/distributed-full-n2.yaml
-    n3: ../scenarios/distributed-full-n3.yaml
-    n4: ../scenarios/distributed-full-n4.yaml
-    triangle: ../scenarios/triangle-full-n3.yaml
-  deployment: [leader, distributed]
+  - scenario:
+      n2: ../scenarios/distributed-full-n2.yaml
+      n3: ../scenarios/distributed-full-n3.yaml
+      n4: ../scenarios/distributed-full-n4.yaml
+      triangle: ../scenarios/triangle-full-n3.yaml
+    deployment: [leader, distributed]
+  # node-edge consensus ADMM (session 12): K = 10 iterations per event inside the 30 ms lead, an event every
+  # sample, the nodes planning without bar forces (docs/SUPERVISOR.md "Full order")
+  - scenario:
+      n2: ../scenarios/distributed-full-n2.yaml
+      n3: ../scenarios/distributed-full-n3.yaml
+    deployment: [admm]
