@@ -25,8 +25,8 @@ grid:
       n4: ../scenarios/distributed-full-n4.yaml
       triangle: ../scenarios/triangle-full-n3.yaml
     deployment: [leader, distributed]
-  # node-edge consensus ADMM (session 12): K = 10 iterations per event inside the 30 ms lead, an event every
-  # sample, the nodes planning without bar forces (docs/SUPERVISOR.md "Full order")
+  # node-edge consensus ADMM (session 12): K = 10 iterations per event inside the 30 ms lead, an event once per
+  # domain, the nodes planning without bar forces (the full-order defaults; docs/SUPERVISOR.md "Full order")
   - scenario:
       n2: ../scenarios/distributed-full-n2.yaml
       n3: ../scenarios/distributed-full-n3.yaml
