@@ -12,8 +12,8 @@
 name: distributed-full
 description: >-
   Full-order N = 2, 3, 4 straight walks and the triangle (N = 3 cycle) carrying 0.5 kg bars over 50 domains:
-  deployment leader (supervisory MPC) vs distributed (one-step-delay local QPs), and for N = 2, 3 node-edge
-  consensus ADMM (K = 10 iterations per event over the agent links); success, final error, peak / RMS bar force,
+  deployment leader (supervisory MPC) vs distributed (one-step-delay local QPs) vs node-edge consensus ADMM
+  (K = 10 iterations per event over the agent links); success, final error, peak / RMS bar force,
   link drift, per-agent planning time.
 scenario: ../scenarios/distributed-full-n2.yaml
 seeds: [0]
@@ -31,4 +31,6 @@ grid:
   - scenario:
       n2: ../scenarios/distributed-full-n2.yaml
       n3: ../scenarios/distributed-full-n3.yaml
+      n4: ../scenarios/distributed-full-n4.yaml
+      triangle: ../scenarios/triangle-full-n3.yaml
     deployment: [admm]
