@@ -5,15 +5,15 @@
 # each (16 s simulated), flat ground, ideal links. A flat run on ideal links is deterministic: one seed per point.
 # 8 runs in one process each (the memory bus): the leader's took 45-64 s each at load 2-3.5 (rerun after the
 # footholds fix; 677-1264 s at load 12-24 before) on this shared 2-core machine, the distributed ones 111-381 s
-# at load 6-11. The ADMM block (2 runs, session 12) took 176-200 s each at load 9-12.
+# at load 6-11. The ADMM block (session 12) took 263-311 s a run at load 9-20.
 # Run:  coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
 
 name: distributed-full
 description: >-
   Full-order N = 2, 3, 4 straight walks and the triangle (N = 3 cycle) carrying 0.5 kg bars over 50 domains:
-  deployment leader (supervisory MPC) vs distributed (one-step-delay local QPs), and for N = 2, 3 node-edge
-  consensus ADMM (K = 10 iterations per event over the agent links); success, final error, peak / RMS bar force,
+  deployment leader (supervisory MPC) vs distributed (one-step-delay local QPs) vs node-edge consensus ADMM
+  (K = 10 iterations per event over the agent links); success, final error, peak / RMS bar force,
   link drift, per-agent planning time.
 scenario: ../scenarios/distributed-full-n2.yaml
 seeds: [0]
@@ -31,4 +31,6 @@ grid:
   - scenario:
       n2: ../scenarios/distributed-full-n2.yaml
       n3: ../scenarios/distributed-full-n3.yaml
+      n4: ../scenarios/distributed-full-n4.yaml
+      triangle: ../scenarios/triangle-full-n3.yaml
     deployment: [admm]
