@@ -125,7 +125,7 @@ def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | Delayed
                            scenario.agreement_weight(), event_samples=scenario.distributed_event_samples(),
                            bar_forces_in_plan=scenario.world == "lip")  # fmt: skip
     if scenario.deployment == "admm":
-        return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.mpc.admm())
+        return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.admm())
     return planner(scenario)
 
 
@@ -204,7 +204,7 @@ def agent_controller(full: Scenario, description: RobotDescription, i: int, *, b
     gains, settings, refs = controller_parts(full)
     settings = dataclasses.replace(settings, actuation_delay_ticks=1 if behind_bus else 0)
     step = StepSettings(timing(full), full.n_agents, full.domains, full.comms.late_plan, predict_delay=behind_bus,
-                        own_plans=behind_bus and full.deployment == "distributed")  # fmt: skip
+                        own_plans=behind_bus and full.deployment in ("distributed", "admm"))  # fmt: skip
     return LocomotionAgent(i, team(full).agents[i], description, gains, settings, refs, step)
 
 
@@ -270,19 +270,28 @@ def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent |
                              event_samples=scenario.distributed_event_samples())  # fmt: skip
 
 
-def _admm_follower(scenario: Scenario, index: int) -> ADMMFollower:
+def admm_bar_forces_in_plan(scenario: Scenario) -> bool:
+    """Do the ADMM nodes plan with their bars' forces as variables? In the reduced-order world; in full order
+    they plan without them and agree on the bars' positions only: the rigid-bar forces are fictitious there
+    (compliant arms hold the bars), and planning with them stretched the arms (docs/SUPERVISOR.md, "Full order")."""
+    return scenario.world == "lip"
+
+
+def _admm_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> ADMMFollower:
     tm, model, walks = timing(scenario), network_model(scenario), team(scenario)
-    starts, settings = walks.starts(), scenario.mpc.admm()
+    starts, settings = walks.starts(), scenario.admm()
     bars = team_bars(model, starts)[index - 1]
     lip = (scenario.lip.mass, scenario.lip.height, scenario.lip.g)
-    node = ADMMNode(index - 1, LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), len(bars), *lip), bars,
-                    settings)  # fmt: skip
+    forces = admm_bar_forces_in_plan(scenario)
+    qp = LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), len(bars) if forces else 0, *lip)
+    node = ADMMNode(index - 1, qp, bars, settings, forces)
     lengths = np.linalg.norm(model.edges(starts), axis=1)
     hosted = [EdgeConsensus(k, a, b, starts[a], starts[b], lengths[k], node.qp.horizon, settings)
               for k, (a, b) in enumerate(model.graph) if a == index - 1]  # fmt: skip
     return ADMMFollower(index, scenario.n_agents, tm.ticks_per_sample, tm.samples_per_domain, tm.total_samples,
                         scenario.plan_lead_ms(), tm.dt, node, hosted, settings.iterations,
                         scenario.agents[index - 1].start, scenario.lip.g / scenario.lip.height,
+                        book=agent.book if agent is not None else None,
                         event_samples=settings.event_samples)  # fmt: skip
 
 
@@ -306,5 +315,5 @@ def _wbc_agent_role(scenario: Scenario, index: int, subs: list[str]) -> Role:
 
     full, desc = full_order(scenario)
     agent = agent_controller(full, desc, index - 1, behind_bus=True)
-    make = _neighbour_follower if full.deployment == "distributed" else _follower
+    make = {"distributed": _neighbour_follower, "admm": _admm_follower}.get(full.deployment, _follower)
     return WBCAgentRole(make(full, index, agent), agent, subs)

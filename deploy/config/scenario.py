@@ -144,13 +144,15 @@ class MPCSpec:
     admm_iterations: int = ADMMSettings.iterations
     admm_rho_position: float = ADMMSettings.rho_position
     admm_rho_force: float = ADMMSettings.rho_force
-    #: ``deployment: admm``: samples between two events (:attr:`coloco.supervisor.admm.ADMMSettings.event_samples`).
-    admm_event_samples: int = ADMMSettings.event_samples
+    #: ``deployment: admm``: samples between two events; None: the world's default (:meth:`Scenario.admm`:
+    #: :attr:`coloco.supervisor.admm.ADMMSettings.event_samples` in the reduced-order world, once per domain in
+    #: full order; docs/SUPERVISOR.md).
+    admm_event_samples: int | None = None
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
                 f"must be 1 … 1000, got {self.admm_iterations}")  # fmt: skip
-        require(self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
+        require(self.admm_event_samples is None or self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
                 f"must be ≥ 1, got {self.admm_event_samples}")  # fmt: skip
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
@@ -171,8 +173,6 @@ class MPCSpec:
     def settings(self) -> MPCSettings:
         return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
 
-    def admm(self) -> ADMMSettings:
-        return ADMMSettings(self.admm_iterations, self.admm_rho_position, self.admm_rho_force, self.admm_event_samples)
 
 
 @dataclass(frozen=True)
@@ -261,9 +261,6 @@ class Scenario:
                 f"must be shorter than a domain ({domain_ms} ms), got {self.comms.plan_lead_ms}")  # fmt: skip
         if self.deployment in ("distributed", "admm"):
             d = self.deployment
-            require(d == "distributed" or self.world == "lip", file, "deployment",
-                    "admm runs in the reduced-order world only (world: lip): no full-order ADMM agent is "
-                    "built yet (docs/SUPERVISOR.md); full order runs leader, homogeneous or distributed")  # fmt: skip
             require(self.controller == "supervisory", file, "controller",
                     f"the {d} deployment plans with local QPs: controller must be supervisory")  # fmt: skip
             require(self.mpc.link_hold == 0.0, file, "mpc.link_hold",
@@ -281,7 +278,7 @@ class Scenario:
             require(lead < event_ms, file, "comms.plan_lead_ms",
                     f"must be shorter than the distributed event period ({event_ms} ms), got {lead}")  # fmt: skip
         if self.deployment == "admm":
-            every, n_g = self.mpc.admm_event_samples, self.gait.samples_per_domain
+            every, n_g = self.admm().event_samples, self.gait.samples_per_domain
             require(every <= n_g, file, "mpc.admm_event_samples",
                     f"must be at most the samples per domain ({n_g}), got {every}")  # fmt: skip
             event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
@@ -319,11 +316,14 @@ class Scenario:
     def plan_lead_ms(self) -> int:
         """The planners' lead (ms): ``comms.plan_lead_ms``, or the default: 1 in the distributed deployment
         (its plans use the neighbours' previous predictions, so it needs no lead for the links; one tick
-        lets the first COP act at the domain start), else the world's (30 lip, 0 pybullet)."""
+        lets the first COP act at the domain start), 30 in the ADMM deployment in either world (its K iterations
+        run inside the lead, two link hops each), else the world's (30 lip, 0 pybullet)."""
         lead = self.comms.plan_lead_ms
         if lead is not None:
             return lead
-        return 1 if self.deployment == "distributed" else 30 if self.world == "lip" else 0
+        if self.deployment in ("distributed", "admm"):
+            return 1 if self.deployment == "distributed" else 30
+        return 30 if self.world == "lip" else 0
 
     def agreement_weight(self) -> float:
         """The distributed agents' agreement weight ρ (1/m²): ``mpc.agreement_weight``, or the default: the
@@ -344,6 +344,17 @@ class Scenario:
         if every is not None:
             return every
         return self.gait.samples_per_domain if self.world == "pybullet" else EVENT_SAMPLES
+
+    def admm(self) -> ADMMSettings:
+        """The ADMM agents' settings (``mpc.admm_*``); events (``mpc.admm_event_samples``) by default every sample
+        in the reduced-order world (:attr:`~coloco.supervisor.planner_settings.ADMMSettings.event_samples`), once per
+        domain in the full-order one: with every-sample events distributed-full-n3 ended with 16 mm of link drift
+        against 0.8 mm (docs/SUPERVISOR.md, "Full order")."""
+        m = self.mpc
+        every = m.admm_event_samples
+        if every is None:
+            every = self.gait.samples_per_domain if self.world == "pybullet" else ADMMSettings.event_samples
+        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, every)
 
     @property
     def n_agents(self) -> int:
