@@ -28,9 +28,14 @@ grid:
     deployment: [leader, distributed]
   # node-edge consensus ADMM (session 12): K = 10 iterations per event inside the 30 ms lead, an event once per
   # domain, the nodes planning without bar forces (the full-order defaults; docs/SUPERVISOR.md "Full order")
-  - scenario:
+  - scenario: &four
       n2: ../scenarios/distributed-full-n2.yaml
       n3: ../scenarios/distributed-full-n3.yaml
       n4: ../scenarios/distributed-full-n4.yaml
       triangle: ../scenarios/triangle-full-n3.yaml
     deployment: [admm]
+  # ADMM with an event every sample (the reduced-order cadence) instead of once per domain (session 12): once per
+  # domain the triangle fell at 15.75 s, its residuals growing from domain 15; every sample held it in a trial
+  - scenario: *four
+    deployment: [admm]
+    mpc: {every-sample: {admm_event_samples: 1}}
