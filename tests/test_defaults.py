@@ -23,7 +23,6 @@ SPEC_FILES = (ROOT / "deploy" / "config" / "scenario.py", ROOT / "deploy" / "con
 SCENARIO_ONLY = {
     "AgentSpec.step", "AgentSpec.turns", "AgentSpec.payload_kg", "MPCSpec.link_hold", "CommsSpec.plan_lead_ms",
     "MPCSpec.distributed_event_samples",  # None: by world (Scenario.distributed_event_samples), as plan_lead_ms
-    "MPCSpec.admm_event_samples",  # None: by world (Scenario.admm, from ADMMSettings.event_samples in lip)
     "MPCSpec.agreement_weight",  # None: by world (Scenario.agreement_weight), from the planner settings' two
     "TerrainSpec.seed", "WbcSpec.arm",
     *(f"Scenario.{k}" for k in ("description", "world", "controller", "deployment", "seed", "tolerance_m",

@@ -84,7 +84,7 @@ def test_full_order_accepts_distributed_and_admm_and_keeps_the_refusals_that_hol
     assert subscriptions("simhost", "pybullet", "distributed") == ["cmd/agent/*"]
     admm = parse_scenario({**cycle, "deployment": "admm"}, "ok.yaml")  # the full-order ADMM agent (session 12)
     assert role_names(admm) == ["simhost", "agent/1", "agent/2", "agent/3"] and admm.plan_lead_ms() == 30
-    assert admm.admm().event_samples == 4  # once per domain in full order, every sample in reduced order
+    assert admm.admm().event_samples == 1  # every sample in both worlds (docs/SUPERVISOR.md, "Full order")
     assert parse_scenario({**TRIANGLE, "deployment": "admm"}, "ok.yaml").admm().event_samples == 1
     assert subscriptions("agent/3", "pybullet", "admm", neighbours(admm, 3)) == [
         "state/agent/3", "atarget/agent/1", "atarget/agent/2", "aiterate/agent/1", "aiterate/agent/2"]  # fmt: skip

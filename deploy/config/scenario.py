@@ -144,15 +144,14 @@ class MPCSpec:
     admm_iterations: int = ADMMSettings.iterations
     admm_rho_position: float = ADMMSettings.rho_position
     admm_rho_force: float = ADMMSettings.rho_force
-    #: ``deployment: admm``: samples between two events; None: the world's default (:meth:`Scenario.admm`:
-    #: :attr:`coloco.supervisor.admm.ADMMSettings.event_samples` in the reduced-order world, once per domain in
-    #: full order; docs/SUPERVISOR.md).
-    admm_event_samples: int | None = None
+    #: ``deployment: admm``: samples between two events (:attr:`coloco.supervisor.admm.ADMMSettings.event_samples`,
+    #: every sample in both worlds; in full order once per domain lost the triangle: docs/SUPERVISOR.md).
+    admm_event_samples: int = ADMMSettings.event_samples
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
                 f"must be 1 … 1000, got {self.admm_iterations}")  # fmt: skip
-        require(self.admm_event_samples is None or self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
+        require(self.admm_event_samples >= 1, file, f"{path}.admm_event_samples",
                 f"must be ≥ 1, got {self.admm_event_samples}")  # fmt: skip
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
@@ -346,15 +345,11 @@ class Scenario:
         return self.gait.samples_per_domain if self.world == "pybullet" else EVENT_SAMPLES
 
     def admm(self) -> ADMMSettings:
-        """The ADMM agents' settings (``mpc.admm_*``); events (``mpc.admm_event_samples``) by default every sample
-        in the reduced-order world (:attr:`~coloco.supervisor.planner_settings.ADMMSettings.event_samples`), once per
-        domain in the full-order one: with every-sample events distributed-full-n3 ended with 16 mm of link drift
-        against 0.8 mm (docs/SUPERVISOR.md, "Full order")."""
+        """The ADMM agents' settings (``mpc.admm_*``), the same in both worlds: events every sample by default
+        (in full order once per domain held the chains' links closer but let the triangle fall: docs/SUPERVISOR.md,
+        "Full order")."""
         m = self.mpc
-        every = m.admm_event_samples
-        if every is None:
-            every = self.gait.samples_per_domain if self.world == "pybullet" else ADMMSettings.event_samples
-        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, every)
+        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples)
 
     @property
     def n_agents(self) -> int:

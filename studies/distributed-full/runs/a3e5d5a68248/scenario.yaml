@@ -22,4 +22,6 @@ step:
 domains: 50
 bars:
   mass_kg: 0.5
+mpc:
+  admm_event_samples: 4
 seed: 0
