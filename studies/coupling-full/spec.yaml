@@ -9,18 +9,20 @@
 # (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
 # to the torso); the same gains for every planner of a point.
 #
-# Blocks 0, 1, 4 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
+# Blocks 0, 1 (unknown ±1 cm steps on 0.05 m cells from x = 0.35 m, so the front feet meet them from the
+# first steps and each step of 0.05 m lands on a cell of its own): the ground profile is what a seed
+# changes, terrain.seed 0 … 9, so each point is a rate over 10 profiles: out of phase N = 2 × network MPC /
+# baseline × locked arms = 20 runs (with compliant arms the flat runs and the terrain study already show
+# both walking; link hold left out for the budget). The first version used 0.25 m cells: in 12 domains the
+# pair crossed only two of them, and the 10 seeds gave three distinct outcomes.
+# Blocks 2 … 9 (flat ground, ideal links): a run is deterministic, so one run per point (seeds [0]; rerunning
 # a flat point gives the same figures): 6 scenarios — the straight walk as the control, out of phase
 # (N = 2), the turn in place (N = 3), the direction change (N = 3), the zig-zag with alternating phases
 # (N = 4), the heavy bars (4.5 kg each, N = 3) — × 3 planners × 3 arms = 54 runs.
-# Blocks 2, 3 (unknown ±1 cm steps, 0.25 m cells from x = 0.35 m, so the front feet meet them from the first
-# steps): the ground profile is what a seed changes, terrain.seed 0 … 9, so each point is a rate over
-# 10 profiles: out of phase N = 2 × network MPC / baseline × locked arms = 20 runs (with compliant arms
-# the flat runs and the terrain study already show both walking; link hold left out for the budget).
-# 74 runs: 4043 s of worker time here (one worker at nice 19, load 3-18; 17-107 s per run). Left out for
+# 74 runs: the first version took 4043 s of worker time (one worker at nice 19, load 3-18; 17-107 s per run);
+# it was rerun from scratch after the supervisor-footholds fix (docs/COSIM.md), terrain first. Left out for
 # the budget: the turning chain coupled-full-steps-n3 (like the turn in place, milder), heavy-full-n2
-# (symmetric: both planners identical) and heavy-full-n4. In 12 domains the pair crosses only two 0.25 m
-# cells, so the 10 profiles gave three distinct outcomes: a rerun should use finer cells.
+# (symmetric: both planners identical) and heavy-full-n4.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
@@ -97,9 +99,33 @@ grid:
     controller: [individual]
     mpc: *none
     wbc.arm: *arms
+  # 10: the distributed deployment (one-step-delay local QPs, docs/SUPERVISOR.md "Full order"; controller
+  # supervisory, link hold 0) on the six flat manoeuvres × the three arms (appended: blocks 0 … 9 keep their
+  # indices and their runs their keys; tests/test_sweep.py)
+  - scenario: &flat
+      straight-n3: ../scenarios/straight-full-n3.yaml
+      phase-n2: ../scenarios/coupled-full-phase-n2.yaml
+      corner-n3: ../scenarios/corner-full-n3.yaml
+      turn-n3: ../scenarios/turn-full-n3.yaml
+      zigzag-n4: ../scenarios/coupled-full-n4.yaml
+      heavy-n3: ../scenarios/heavy-full-n3.yaml
+    terrain.kind: [flat]
+    deployment: &distributed [distributed]
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: *arms
+  # 11: the distributed deployment out of phase on the 10 step profiles, locked arms (as blocks 0, 1)
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    deployment: *distributed
+    controller: [supervisory]
+    mpc: {network: {link_hold: 0.0}}
+    wbc.arm: [locked]
 pools:
-  - [terrain.kind, controller, mpc, wbc.arm]
-  - [scenario, terrain.kind, controller, mpc]
+  - [terrain.kind, deployment, controller, mpc, wbc.arm]
+  - [scenario, terrain.kind, deployment, controller, mpc]
 figures:
   - {kind: outcomes, blocks: [2, 3, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
   - {kind: outcomes, blocks: [0, 1], name: fig-outcomes-steps}
+  - {kind: outcomes, blocks: [10, 11], name: fig-outcomes-distributed}
