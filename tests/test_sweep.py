@@ -570,22 +570,25 @@ def test_coupling_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> 
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
     runs = expand(load_spec(STUDIES / "coupling-full.yaml"), Path("unused"))
-    assert len(runs) == 74 + 6 * 3 + 10 and len({r.key for r in runs}) == len(runs)
+    assert len(runs) == 74 + 2 * (6 * 3 + 10) and len({r.key for r in runs}) == len(runs)
     by_key = {r.key: r for r in runs}
     folders = (ROOT / "studies" / "coupling-full" / "runs").glob("*/summary.json")
     finished = [json.loads(f.read_text())["sweep"] for f in folders]
     assert len(finished) >= 74
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
-    blocks = range(12)
+    blocks = range(14)
     deployments = {b: {r.scenario.get("deployment", "leader") for r in runs if r.point.block == b} for b in blocks}
     controllers = {b: {r.scenario["controller"] for r in runs if r.point.block == b} for b in blocks}
     assert all(deployments[b] == {"leader"} for b in range(10))
-    assert deployments[10] == deployments[11] == {"distributed"}
+    assert all(deployments[b] == {"distributed"} for b in (10, 11, 12, 13))
     assert controllers[0] == controllers[2] == controllers[10] == {"supervisory"}
     assert controllers[1] == controllers[3] == controllers[9] == {"individual"}
     terrain = {b: {r.scenario["terrain"]["kind"] for r in runs if r.point.block == b} for b in blocks}
-    assert terrain[0] == terrain[1] == terrain[11] == {"steps"} and terrain[10] == {"flat"}
+    assert terrain[0] == terrain[1] == terrain[11] == terrain[13] == {"steps"}
+    assert terrain[2] == terrain[10] == terrain[12] == {"flat"}
+    rho = {b: {r.scenario["mpc"].get("agreement_weight") for r in runs if r.point.block == b} for b in (10, 12)}
+    assert rho == {10: {None}, 12: {1000.0}}  # 10, 11: the full-order default; 12, 13: the sensitivity
 
 
 def test_results_columns_are_unique_with_a_scenario_axis(tmp_path: Path) -> None:

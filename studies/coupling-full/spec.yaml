@@ -1,11 +1,12 @@
 # SPDX-License-Identifier: Apache-2.0
 # Full order where the coupling matters (issue 15), sized to one core of this shared 2-core machine
-# (67 min of worker time at nice 19). Every run walks 12 domains (3.84 s simulated; the scenario files have 20,
+# (90 min of worker time at nice 19). Every run walks 12 domains (3.84 s simulated; the scenario files have 20,
 # corner-full-n3 has 12; the steps of turn-full-n3 were derived for 20, so over 12 its end links would
 # shorten by ≈ 5 mm mid-way: far inside the 5 cm tolerance).
 #
 # Planners: the paper's network MPC (controller: supervisory, link hold 0), the network MPC with link hold
-# 5 rad/s (mpc: link-hold), the individual baseline (controller: individual). Arms: wbc.arm compliant
+# 5 rad/s (mpc: link-hold), the individual baseline (controller: individual), the distributed deployment
+# (blocks 10-13). Arms: wbc.arm compliant
 # (the shipped gains), stiff (STIFF_ARM_GAIN on end effector and wrist), locked (the end effector welded
 # to the torso); the same gains for every planner of a point.
 #
@@ -23,6 +24,15 @@
 # it was rerun from scratch after the supervisor-footholds fix (docs/COSIM.md), terrain first. Left out for
 # the budget: the turning chain coupled-full-steps-n3 (like the turn in place, milder), heavy-full-n2
 # (symmetric: both planners identical) and heavy-full-n4.
+# Blocks 10, 11 (appended in session 12, so blocks 0 … 9 keep their indices and their runs their keys;
+# tests/test_sweep.py guards both): the distributed deployment (one-step-delay local QPs over the agent <-> agent
+# links, docs/SUPERVISOR.md "Full order"; it needs controller supervisory and link hold 0) on the same six flat
+# manoeuvres × 3 arms = 18 runs (all six accept it), and out of phase on the 10 step profiles with locked arms =
+# 10 runs. Rows without a deployment label (blocks 0 … 9) are the scenarios' default, the leader.
+# Blocks 12, 13 (appended in session 12): blocks 10, 11 again with the agreement weight rho = 1000 /m^2 (a
+# sensitivity picked on one diagnostic point, out of phase with locked arms; the notes say so) = 28 runs.
+# 130 runs: the 28 distributed ones of blocks 10, 11 took 1081 s of worker time (one worker at nice 19, load
+# 10-42; 21-59 s per run), those of blocks 12, 13 1377 s (16-90 s per run), the 74 others 4325 s.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
@@ -31,8 +41,8 @@ name: coupling-full
 description: >-
   Full-order coupled manoeuvres (straight control, out of phase, turn in place, direction change, zig-zag,
   heavy bars; 12 domains) on flat ground, and out of phase on 10 unknown ±1 cm step profiles: network MPC vs
-  link hold vs the individual baseline × compliant / stiff / locked arms; success (Wilson 95 %), final
-  error, peak / RMS bar force, link drift, peak leg torque.
+  link hold vs the individual baseline vs the distributed deployment × compliant / stiff / locked arms; success
+  (Wilson 95 %), final error, peak / RMS bar force, link drift, peak leg torque.
 scenario: ../scenarios/coupled-full-phase-n2.yaml
 seeds: [0]
 keep_logs: false
@@ -122,6 +132,22 @@ grid:
     controller: [supervisory]
     mpc: {network: {link_hold: 0.0}}
     wbc.arm: [locked]
+  # 12, 13: blocks 10, 11 with the agreement weight ρ = 1000 /m² instead of the full-order default 100 (a
+  # sensitivity: chosen on one diagnostic point, out of phase with locked arms, where 1000 arrived and 100, 10000
+  # did not; the zig-zag missed at all three)
+  - scenario: *flat
+    terrain.kind: [flat]
+    deployment: *distributed
+    controller: [supervisory]
+    mpc: &rho {rho1000: {link_hold: 0.0, agreement_weight: 1000.0}}
+    wbc.arm: *arms
+  - scenario: *phase
+    terrain.kind: [steps]
+    terrain.seed: *profiles
+    deployment: *distributed
+    controller: [supervisory]
+    mpc: *rho
+    wbc.arm: [locked]
 pools:
   - [terrain.kind, deployment, controller, mpc, wbc.arm]
   - [scenario, terrain.kind, deployment, controller, mpc]
@@ -129,3 +155,4 @@ figures:
   - {kind: outcomes, blocks: [2, 3, 4, 5, 6, 7, 8, 9], name: fig-outcomes-flat}
   - {kind: outcomes, blocks: [0, 1], name: fig-outcomes-steps}
   - {kind: outcomes, blocks: [10, 11], name: fig-outcomes-distributed}
+  - {kind: outcomes, blocks: [12, 13], name: fig-outcomes-distributed-rho1000}
