@@ -565,6 +565,31 @@ def test_comms_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> Non
     assert all(deployments[b] == {"distributed"} for b in (9, 10, 11, 12, 14, 15, 16))
 
 
+def test_comms_distributed_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> None:
+    """Blocks appended to comms-distributed.yaml (session 12: more delays and losses, fewer ADMM iterations, the
+    graph shapes) add rows without moving the committed runs: every finished run that the spec still has is a row
+    under the same key and label, the 65 runs of blocks 0-3 among them, and the blocks keep their indices."""
+    runs = expand(load_spec(STUDIES / "comms-distributed.yaml"), Path("unused"))
+    assert len(runs) == 64 * 5 and len({r.key for r in runs}) == len(runs)
+    assert all(r.error is None for r in runs)
+    by_key = {r.key: r for r in runs}
+    folders = (ROOT / "studies" / "comms-distributed" / "runs").glob("*/summary.json")
+    finished = [json.loads(f.read_text())["sweep"] for f in folders]
+    # ten folders of an older ADMM block (a 250 ms lead without admm_event_samples) are in no row any more
+    kept = [s for s in finished if s["key"] in by_key]
+    assert len(kept) >= 65 and len(finished) - len(kept) <= 10
+    for s in kept:
+        assert by_key[s["key"]].label == s["label"], s["label"]
+    first = [r for r in runs if r.point.block <= 3]
+    assert len(first) == 65 and all(r.key in {s["key"] for s in kept} for r in first)
+    blocks = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(13)}
+    assert blocks[0] == blocks[4] == blocks[5] == blocks[6] == {"distributed"}
+    assert all(blocks[b] == {"admm"} for b in (1, 2, 7, 8, 9, 10)) and blocks[3] == blocks[11] == blocks[12]
+    names = {r.scenario["name"] for r in runs if r.point.block in (11, 12)}
+    assert names == {"triangle-n3", "star-n5", "ring-n6", "coupled-n4"}
+    assert {r.scenario["name"] for r in runs if r.point.block <= 10} == {"paper-n2"}
+
+
 def test_results_columns_are_unique_with_a_scenario_axis(tmp_path: Path) -> None:
     """The grid's ``scenario`` axis (n2, n3, …) and the run's scenario name are two columns."""
     spec = load_spec(write_spec(tmp_path, {"grid": {"scenario": {"short": str(SHORT)}}}))

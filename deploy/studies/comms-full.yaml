@@ -13,8 +13,8 @@
 # leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs).
 # 102 grid points × 5 seeds (jitter draws and link fates differ per seed) = 510 runs. Seed 0 of the first 82
 # points ran first (4604 s of worker time: 56 s per run). Session 11: 425 of the 510 runs done (the 95 distributed
-# runs 72 s each on average at --jobs 2, load 3-20); the other 85 need ≈ 1.6 core-hours, and the same command
-# resumes them. The points with delay 0 and no loss draw nothing at random
+# runs 72 s each on average at --jobs 2, load 3-20). Session 12: the other 85 (8698 s of worker time, 20 of them
+# at load 10-34): all 510 done, every point has five seeds. The points with delay 0 and no loss draw nothing at random
 # (seeds made by the same code are the same run to the last digit; the homogeneous seed 0, of an older commit,
 # differs from its seeds 1-4 by up to 0.04 mm).
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)

@@ -245,16 +245,26 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
     ncol = max(1, min(len(labels), int(fig.get_figwidth() / entry_in)))
     fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, title=", ".join(line_axes) or None,
                title_fontsize=8)  # fmt: skip
-    width_chars = int(fig.get_figwidth() * 12)  # ≈ characters of a 10 pt title per inch
-    note = (f"\nsuccess rate: bars = 95 % Wilson interval; hollow = fewer than {fullest} runs (n per point: "
+    note = (f"success rate: bars = 95 % Wilson interval; hollow = fewer than {fullest} runs (n per point: "
             "points.csv)" if fullest > 1 else "")  # fmt: skip
-    fig.suptitle(textwrap.fill(fig_spec.title or f"{spec.name}: versus {x}", width_chars) + note, fontsize=10)
+    heading, top = figure_heading(fig_spec.title or f"{spec.name}: versus {x}", note, fig.get_figwidth(),
+                                  fig.get_figheight())  # fmt: skip
+    fig.suptitle(heading, fontsize=10)
     legend_rows = math.ceil(len(labels) / ncol) if labels else 0
-    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, 0.95 if note else 0.97))
+    fig.tight_layout(rect=(0, 0.03 + 0.025 * legend_rows, 1, top))
     path = out / f"{fig_spec.name or 'fig-' + x.replace('.', '_')}.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def figure_heading(title: str, note: str, width_in: float, height_in: float) -> tuple[str, float]:
+    """A figure's 10 pt heading, title then note, each wrapped to the figure's width (≈ 12 characters per inch),
+    and the top of the axes' area (figure fraction) that leaves room for its lines (≈ 0.19 in each)."""
+    width_chars = max(20, int(width_in * 12))
+    lines = textwrap.wrap(title, width_chars) + (textwrap.wrap(note, width_chars) if note else [])
+    top = 1.0 - (0.1 + 0.19 * len(lines)) / height_in
+    return "\n".join(lines), top
 
 
 def _success_marks(ax: Any, xs: list[float], stats: list[dict[str, Any]], fullest: int, color: str) -> None:
