@@ -12,16 +12,13 @@ from pathlib import Path
 
 import pytest
 from log_checks import topic_violations
-from test_cosim import log_content
-from test_distributed_bus import lossy_neighbours
-from test_fullorder_distributed import cut
+from test_fullorder_distributed import cut, processes_log_what_one_process_logs
 
 from coloco.bus.log_reader import iter_sent
 from coloco.bus.messages import decode_message
 from coloco.deploy.assemble import neighbours, role_names
 from coloco.deploy.config.scenario import load_scenario
 from coloco.deploy.run.launch import LaunchOptions, launch
-from coloco.deploy.run.replay import replay
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,20 +42,10 @@ def test_coloco_full_refuses_admm_in_one_line(tmp_path: Path) -> None:
 def test_processes_log_what_one_process_logs_byte_for_byte(tmp_path: Path) -> None:
     """A short N = 2 walk over delayed, jittered, lossy agent ↔ agent links: the same messages, bodies,
     delivery ticks and fates as processes over Zenoh as in one process; every component replays."""
-    path = cut(tmp_path, "distributed-full-n2", 3, deployment="admm")
-    opts = {"net": lossy_neighbours(tmp_path, loss=0.1), "seed": 5, "plots": False}
-    memory, m_out = launch(path, LaunchOptions(transport="memory", out=tmp_path / "m", **opts))
-    procs, p_out = launch(path, LaunchOptions(transport="processes", out=tmp_path / "p", **opts))
-    assert memory["ok"] and procs["ok"], procs.get("failure")
-    reference = log_content(m_out / "log.mcap")
-    assert len(reference) > 4000  # 960 ticks × (state, command, diagnostics) per agent, plus the iterations
-    assert log_content(p_out / "log.mcap") == reference
+    memory = processes_log_what_one_process_logs(tmp_path, cut(tmp_path, "distributed-full-n2", 3, deployment="admm"))
     keys = Counter(ln["key"].split("/")[0] for ln in memory["links"])
     assert keys["atarget"] == 1 and keys["aiterate"] == 1  # agent 1 hosts the bar: one link each way
     assert all(ln["delay_ms"]["min"] >= 1 for ln in memory["links"] if ln["key"].startswith(("atarget", "aiter")))
-    for component in role_names(load_scenario(path)):
-        r = replay(m_out / "log.mcap", component)
-        assert r.ok and r.outputs_compared > 0, (component, r.verdict)
 
 
 @pytest.mark.slow

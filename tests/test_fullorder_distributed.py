@@ -40,22 +40,29 @@ def nplan_links(log: Path) -> Counter:
                    for rcv in fates)  # fmt: skip
 
 
-def test_processes_log_what_one_process_logs_byte_for_byte(tmp_path: Path) -> None:
-    """A short N = 2 walk over delayed, jittered, lossy agent ↔ agent links: the same messages, bodies,
-    delivery ticks and fates as processes over Zenoh as on the memory bus; every component replays."""
-    path = cut(tmp_path, "distributed-full-n2", 3)
+def processes_log_what_one_process_logs(tmp_path: Path, path: Path) -> dict:
+    """Run the scenario at ``path`` over delayed, jittered, lossy agent ↔ agent links on the memory bus and as
+    processes over Zenoh; assert the same messages, bodies, delivery ticks and fates in both logs and that every
+    component replays; return the memory run's summary."""
     opts = {"net": lossy_neighbours(tmp_path, loss=0.1), "seed": 5, "plots": False}
     memory, m_out = launch(path, LaunchOptions(transport="memory", out=tmp_path / "m", **opts))
     procs, p_out = launch(path, LaunchOptions(transport="processes", out=tmp_path / "p", **opts))
     assert memory["ok"] and procs["ok"], procs.get("failure")
     reference = log_content(m_out / "log.mcap")
-    assert len(reference) > 4000  # 960 ticks × (state, command, diagnostics) per agent, plus the plans
+    assert len(reference) > 4000  # 960 ticks × (state, command, diagnostics) per agent, plus the planners'
     assert log_content(p_out / "log.mcap") == reference
-    plans = [ln for ln in memory["links"] if ln["key"].startswith("nplan/")]  # one prediction per domain
-    assert len(plans) == 2 and all(ln["sent"] == 3 and ln["delay_ms"]["min"] >= 1 for ln in plans)  # delayed
     for component in role_names(load_scenario(path)):
         r = replay(m_out / "log.mcap", component)
         assert r.ok and r.outputs_compared > 0, (component, r.verdict)
+    return memory
+
+
+def test_processes_log_what_one_process_logs_byte_for_byte(tmp_path: Path) -> None:
+    """A short N = 2 walk over delayed, jittered, lossy agent ↔ agent links: the same messages, bodies,
+    delivery ticks and fates as processes over Zenoh as on the memory bus; every component replays."""
+    memory = processes_log_what_one_process_logs(tmp_path, cut(tmp_path, "distributed-full-n2", 3))
+    plans = [ln for ln in memory["links"] if ln["key"].startswith("nplan/")]  # one prediction per domain
+    assert len(plans) == 2 and all(ln["sent"] == 3 and ln["delay_ms"]["min"] >= 1 for ln in plans)  # delayed
 
 
 def test_a_full_order_distributed_walk_arrives_on_the_bus_and_in_coloco_full(tmp_path: Path) -> None:

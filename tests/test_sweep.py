@@ -548,16 +548,22 @@ def test_the_study_specs_load_and_expand_to_their_documented_sizes() -> None:
     assert 3 <= len({r.key for r in quick}) <= 8 and all(r.error is None for r in quick)
 
 
+def committed_runs(study: str, rows: int) -> tuple[dict, list[dict]]:
+    """The study's spec expanded (``rows`` rows, unique keys), by key, and the sweep record of every finished run
+    committed under studies/<study>/runs/."""
+    runs = expand(load_spec(STUDIES / f"{study}.yaml"), Path("unused"))
+    assert len(runs) == rows and len({r.key for r in runs}) == len(runs)
+    folders = (ROOT / "studies" / study / "runs").glob("*/summary.json")
+    return {r.key: r for r in runs}, [json.loads(f.read_text())["sweep"] for f in folders]
+
+
 def test_comms_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> None:
     """Blocks appended to comms-full.yaml (the distributed deployment, issue 14) add rows without moving the
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
-    runs = expand(load_spec(STUDIES / "comms-full.yaml"), Path("unused"))
-    assert len(runs) == 102 * 5 and len({r.key for r in runs}) == len(runs)
-    by_key = {r.key: r for r in runs}
-    folders = (ROOT / "studies" / "comms-full" / "runs").glob("*/summary.json")
-    finished = [json.loads(f.read_text())["sweep"] for f in folders]
-    assert len(finished) >= 228
+    by_key, finished = committed_runs("comms-full", 102 * 5)
+    runs = list(by_key.values())
+    assert len(finished) == 510  # every row has run (session 12)
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
     deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(17)}
@@ -569,12 +575,9 @@ def test_coupling_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> 
     """Blocks appended to coupling-full.yaml (the distributed deployment, issue 15) add rows without moving the
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
-    runs = expand(load_spec(STUDIES / "coupling-full.yaml"), Path("unused"))
-    assert len(runs) == 74 + 2 * (6 * 3 + 10) and len({r.key for r in runs}) == len(runs)
-    by_key = {r.key: r for r in runs}
-    folders = (ROOT / "studies" / "coupling-full" / "runs").glob("*/summary.json")
-    finished = [json.loads(f.read_text())["sweep"] for f in folders]
-    assert len(finished) >= 74
+    by_key, finished = committed_runs("coupling-full", 74 + 2 * (6 * 3 + 10))
+    runs = list(by_key.values())
+    assert len(finished) == len(runs)  # every row has run (session 12)
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
     blocks = range(14)
@@ -595,12 +598,9 @@ def test_comms_distributed_spec_keeps_the_keys_and_labels_of_its_finished_runs()
     """Blocks appended to comms-distributed.yaml (session 12: more delays and losses, fewer ADMM iterations, the
     graph shapes) add rows without moving the committed runs: every finished run that the spec still has is a row
     under the same key and label, the 65 runs of blocks 0-3 among them, and the blocks keep their indices."""
-    runs = expand(load_spec(STUDIES / "comms-distributed.yaml"), Path("unused"))
-    assert len(runs) == 64 * 5 and len({r.key for r in runs}) == len(runs)
+    by_key, finished = committed_runs("comms-distributed", 64 * 5)
+    runs = list(by_key.values())
     assert all(r.error is None for r in runs)
-    by_key = {r.key: r for r in runs}
-    folders = (ROOT / "studies" / "comms-distributed" / "runs").glob("*/summary.json")
-    finished = [json.loads(f.read_text())["sweep"] for f in folders]
     # ten folders of an older ADMM block (a 250 ms lead without admm_event_samples) are in no row any more
     kept = [s for s in finished if s["key"] in by_key]
     assert len(kept) >= 65 and len(finished) - len(kept) <= 10
