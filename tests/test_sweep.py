@@ -561,29 +561,30 @@ def test_comms_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> Non
     """Blocks appended to comms-full.yaml (the distributed deployment, issue 14) add rows without moving the
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
-    by_key, finished = committed_runs("comms-full", 102 * 5)
+    by_key, finished = committed_runs("comms-full", 109 * 5)
     runs = list(by_key.values())
-    assert len(finished) == 510  # every row has run (session 12)
+    assert len(finished) == len(runs)  # every row has run (sessions 12, 13)
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
-    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(17)}
+    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(20)}
     assert deployments[0] == {"leader", "homogeneous"} and deployments[13] == {"leader"}
     assert all(deployments[b] == {"distributed"} for b in (9, 10, 11, 12, 14, 15, 16))
+    assert deployments[17] == deployments[18] == deployments[19] == {"admm"}  # session 13
 
 
 def test_coupling_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> None:
     """Blocks appended to coupling-full.yaml (the distributed deployment, issue 15) add rows without moving the
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
-    by_key, finished = committed_runs("coupling-full", 74 + 2 * (6 * 3 + 10))
+    by_key, finished = committed_runs("coupling-full", 74 + 2 * (6 * 3 + 10) + 3 * 3 * 3)
     runs = list(by_key.values())
     assert len(finished) == len(runs)  # every row has run (session 12)
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
-    blocks = range(14)
+    blocks = range(16)
     deployments = {b: {r.scenario.get("deployment", "leader") for r in runs if r.point.block == b} for b in blocks}
     controllers = {b: {r.scenario["controller"] for r in runs if r.point.block == b} for b in blocks}
-    assert all(deployments[b] == {"leader"} for b in range(10))
+    assert all(deployments[b] == {"leader"} for b in (*range(10), 14, 15))
     assert all(deployments[b] == {"distributed"} for b in (10, 11, 12, 13))
     assert controllers[0] == controllers[2] == controllers[10] == {"supervisory"}
     assert controllers[1] == controllers[3] == controllers[9] == {"individual"}
@@ -592,6 +593,8 @@ def test_coupling_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> 
     assert terrain[2] == terrain[10] == terrain[12] == {"flat"}
     rho = {b: {r.scenario["mpc"].get("agreement_weight") for r in runs if r.point.block == b} for b in (10, 12)}
     assert rho == {10: {None}, 12: {1000.0}}  # 10, 11: the full-order default; 12, 13: the sensitivity
+    more = {r.scenario["name"] for r in runs if r.point.block in (14, 15)}  # session 13
+    assert more == {"coupled-full-steps-n3", "heavy-full-n2", "heavy-full-n4"} and controllers[15] == {"individual"}
 
 
 def test_comms_distributed_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> None:

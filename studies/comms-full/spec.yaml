@@ -10,11 +10,13 @@
 # LIP. And N = 3 (bent line) with prediction at 0 and 100 ms, without and with 20 % loss.
 # Issue 14: the distributed deployment (one-step-delay local QPs, no supervisor; only its agent <-> agent links
 # carry anything) at N = 2 at 0-400 and 1000 ms, the same losses and 60 / 80 %, N = 3 at 0 / 100 ms without and with 20 % loss, and the
-# leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs).
+# leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs);
+# node-edge consensus ADMM at 0-50 ms and 20 % loss (blocks 17-19, session 13).
 # 102 grid points × 5 seeds (jitter draws and link fates differ per seed) = 510 runs. Seed 0 of the first 82
 # points ran first (4604 s of worker time: 56 s per run). Session 11: 425 of the 510 runs done (the 95 distributed
 # runs 72 s each on average at --jobs 2, load 3-20). Session 12: the other 85 (8698 s of worker time, 20 of them
-# at load 10-34): all 510 done, every point has five seeds. The points with delay 0 and no loss draw nothing at random
+# at load 10-34): all 510 done, every point has five seeds. Session 13: blocks 17-19, ADMM (35 runs, 707 s).
+# 109 points x 5 seeds = 545 runs, all done. The points with delay 0 and no loss draw nothing at random
 # (seeds made by the same code are the same run to the last digit; the homogeneous seed 0, of an older commit,
 # differs from its seeds 1-4 by up to 0.04 mm).
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
@@ -124,15 +126,31 @@ grid:
     deployment: [distributed]
     net.loss_model: [bernoulli]
     net.loss: [0.6, 0.8]
+  # blocks 17, 18 (session 13): node-edge consensus ADMM in full order (K = 10 inside the 30 ms lead, every
+  # sample, no planned bar forces: docs/SUPERVISOR.md "Full order"), only the agent <-> agent links carrying its
+  # targets and iterates: where does it break? (reduced order: from 20 ms, when no iteration fits in the lead)
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [admm]
+    net.delay_ms: [0, 10, 20, 50]
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [admm]
+    net.loss_model: [bernoulli, gilbert_elliott]
+    net.loss: [0.2]
+  # block 19: the same loss with events once per domain (ADMM's first full-order default): does the cadence matter?
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [admm]
+    mpc: {once-per-domain: {admm_event_samples: 4}}
+    net.loss_model: [bernoulli]
+    net.loss: [0.2]
 
 figures:
-  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14, 15], columns: scenario, lines: [deployment, comms], log_x: true,
+  - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14, 15, 17], columns: scenario, lines: [deployment, comms], log_x: true,
      title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
-  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11, 16], columns: scenario, lines: [deployment, net.loss_model],
+  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11, 16, 18], columns: scenario, lines: [deployment, net.loss_model],
      title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
   - {name: fig-split, x: net.delay_ms, blocks: [6], lines: [net.links], log_x: true,
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4, 12], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
-  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16], name: fig-outcomes,
+  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16, 17, 18, 19], name: fig-outcomes,
      title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}

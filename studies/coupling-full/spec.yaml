@@ -23,7 +23,7 @@
 # 74 runs: the first version took 4043 s of worker time (one worker at nice 19, load 3-18; 17-107 s per run);
 # it was rerun from scratch after the supervisor-footholds fix (docs/COSIM.md), terrain first. Left out for
 # the budget: the turning chain coupled-full-steps-n3 (like the turn in place, milder), heavy-full-n2
-# (symmetric: both planners identical) and heavy-full-n4.
+# (symmetric: both planners identical) and heavy-full-n4 (all three run in session 13: blocks 14, 15).
 # Blocks 10, 11 (appended in session 12, so blocks 0 … 9 keep their indices and their runs their keys;
 # tests/test_sweep.py guards both): the distributed deployment (one-step-delay local QPs over the agent <-> agent
 # links, docs/SUPERVISOR.md "Full order"; it needs controller supervisory and link hold 0) on the same six flat
@@ -31,8 +31,11 @@
 # 10 runs. Rows without a deployment label (blocks 0 … 9) are the scenarios' default, the leader.
 # Blocks 12, 13 (appended in session 12): blocks 10, 11 again with the agreement weight rho = 1000 /m^2 (a
 # sensitivity picked on one diagnostic point, out of phase with locked arms; the notes say so) = 28 runs.
-# 130 runs: the 28 distributed ones of blocks 10, 11 took 1081 s of worker time (one worker at nice 19, load
-# 10-42; 21-59 s per run), those of blocks 12, 13 1377 s (16-90 s per run), the 74 others 4325 s.
+# Blocks 14, 15 (session 13): the three manoeuvres left out before (the turning chain, heavy-full-n2,
+# heavy-full-n4) x network / link hold / baseline x 3 arms = 27 runs.
+# 157 runs: the 28 distributed ones of blocks 10, 11 took 1081 s of worker time (one worker at nice 19, load
+# 10-42; 21-59 s per run), those of blocks 12, 13 1377 s (16-90 s per run), blocks 14, 15 365 s (--jobs 2, load
+# 2-4), the 74 others 4325 s.
 # The pooled tables give the success rates with Wilson intervals over scenarios and profiles.
 # Run:  nice -n 19 coloco sweep deploy/studies/coupling-full.yaml --jobs 1 --out studies/coupling-full
 #       (resumable: the same command skips the finished runs; docs/SWEEPS.md)
@@ -148,6 +151,22 @@ grid:
     controller: [supervisory]
     mpc: *rho
     wbc.arm: [locked]
+  # 14, 15 (session 13): the manoeuvres first left out for the budget — the turning chain with unequal steps
+  # (coupled-full-steps-n3) and the heavy bars (4.5 kg each) for N = 2 and N = 4 — flat, network MPC / link hold /
+  # baseline × 3 arms, appended as 10 … 13 were
+  - scenario: &more
+      chain-turn-n3: ../scenarios/coupled-full-steps-n3.yaml
+      heavy-n2: ../scenarios/heavy-full-n2.yaml
+      heavy-n4: ../scenarios/heavy-full-n4.yaml
+    terrain.kind: [flat]
+    controller: [supervisory]
+    mpc: *network
+    wbc.arm: *arms
+  - scenario: *more
+    terrain.kind: [flat]
+    controller: [individual]
+    mpc: *none
+    wbc.arm: *arms
 pools:
   - [terrain.kind, deployment, controller, mpc, wbc.arm]
   - [scenario, terrain.kind, deployment, controller, mpc]
@@ -156,3 +175,4 @@ figures:
   - {kind: outcomes, blocks: [0, 1], name: fig-outcomes-steps}
   - {kind: outcomes, blocks: [10, 11], name: fig-outcomes-distributed}
   - {kind: outcomes, blocks: [12, 13], name: fig-outcomes-distributed-rho1000}
+  - {kind: outcomes, blocks: [14, 15], name: fig-outcomes-more}
