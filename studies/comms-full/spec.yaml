@@ -11,12 +11,12 @@
 # Issue 14: the distributed deployment (one-step-delay local QPs, no supervisor; only its agent <-> agent links
 # carry anything) at N = 2 at 0-400 and 1000 ms, the same losses and 60 / 80 %, N = 3 at 0 / 100 ms without and with 20 % loss, and the
 # leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs);
-# node-edge consensus ADMM at 0-50 ms and 20 % loss (blocks 17-19, session 13).
+# node-edge consensus ADMM at 0-50 ms and 20 % loss, and with a 70 ms lead (blocks 17-20, session 13).
 # 102 grid points × 5 seeds (jitter draws and link fates differ per seed) = 510 runs. Seed 0 of the first 82
 # points ran first (4604 s of worker time: 56 s per run). Session 11: 425 of the 510 runs done (the 95 distributed
 # runs 72 s each on average at --jobs 2, load 3-20). Session 12: the other 85 (8698 s of worker time, 20 of them
-# at load 10-34): all 510 done, every point has five seeds. Session 13: blocks 17-19, ADMM (35 runs, 707 s).
-# 109 points x 5 seeds = 545 runs, all done. The points with delay 0 and no loss draw nothing at random
+# at load 10-34): all 510 done, every point has five seeds. Session 13: blocks 17-20, ADMM (55 runs, 837 s).
+# 113 points x 5 seeds = 565 runs, all done. The points with delay 0 and no loss draw nothing at random
 # (seeds made by the same code are the same run to the last digit; the homogeneous seed 0, of an older commit,
 # differs from its seeds 1-4 by up to 0.04 mm).
 # Run:  coloco sweep deploy/studies/comms-full.yaml --jobs 2 --out studies/comms-full      (docs/SWEEPS.md)
@@ -142,6 +142,13 @@ grid:
     mpc: {once-per-domain: {admm_event_samples: 4}}
     net.loss_model: [bernoulli]
     net.loss: [0.2]
+  # block 20: a 70 ms lead (the longest under the 80 ms event period) with K = 3, so that iterations fit at
+  # 20 ms (one) and 10 ms (three), as they held in reduced order (comms-distributed blocks 9, 10)
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [admm]
+    mpc.admm_iterations: [3]
+    comms.plan_lead_ms: [70]
+    net.delay_ms: [0, 10, 20, 50]
 
 figures:
   - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14, 15, 17], columns: scenario, lines: [deployment, comms], log_x: true,
@@ -152,5 +159,5 @@ figures:
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4, 12], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
-  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16, 17, 18, 19], name: fig-outcomes,
+  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16, 17, 18, 19, 20], name: fig-outcomes,
      title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}
