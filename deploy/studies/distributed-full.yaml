@@ -3,7 +3,7 @@
 # neighbours' predictions over the agent <-> agent links) against the leader (the supervisory MPC) on the same
 # scenario: N = 2, 3, 4 straight walks and a rigid triangle carrying a frame of three bars (a cycle), 50 domains
 # each (16 s simulated), flat ground, ideal links. A flat run on ideal links is deterministic: one seed per point.
-# 16 runs in one process each (the memory bus): the leader's took 45-64 s each at load 2-3.5 (rerun after the
+# 19 runs in one process each (the memory bus): the leader's took 45-64 s each at load 2-3.5 (rerun after the
 # footholds fix; 677-1264 s at load 12-24 before) on this shared 2-core machine, the distributed ones 111-381 s
 # at load 6-11. The ADMM blocks (session 12): 32-58 s a run once per domain, 66-111 s every sample, at load 2-4.
 # Run:  coloco sweep deploy/studies/distributed-full.yaml --jobs 2 --out studies/distributed-full
@@ -40,3 +40,8 @@ grid:
   - scenario: *four
     deployment: [admm]
     mpc: {every-sample: {admm_event_samples: 1}}
+  # the triangle walked twice as long (100 domains, 32 s; session 13): with every-sample events its ADMM residuals
+  # grow too, more slowly than once per domain — does it last?
+  - scenario: {triangle: ../scenarios/triangle-full-n3.yaml}
+    domains: [100]
+    deployment: [leader, distributed, admm]

@@ -40,3 +40,8 @@ grid:
   - scenario: *four
     deployment: [admm]
     mpc: {every-sample: {admm_event_samples: 1}}
+  # the triangle walked twice as long (100 domains, 32 s; session 13): with every-sample events its ADMM residuals
+  # grow too, more slowly than once per domain — does it last?
+  - scenario: {triangle: ../scenarios/triangle-full-n3.yaml}
+    domains: [100]
+    deployment: [leader, distributed, admm]
