@@ -31,6 +31,8 @@ M = TypeVar("M", bound="Message")
 
 #: Largest array accepted by default (elements).
 DEFAULT_MAX_ELEMENTS = 4096
+#: Longest string field a message may carry (characters).
+MAX_STRING_CHARS = 256
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,7 +214,7 @@ def _plain_values(cls: type, body: dict[str, Any]) -> dict[str, Any] | None:
         elif kind == _BOOL:
             if t is not bool:
                 return None
-        elif t is not str or len(value) > 256:
+        elif t is not str or len(value) > MAX_STRING_CHARS:
             return None
         values[name] = value
     return values
@@ -246,8 +248,8 @@ def _check_field(type_name: str, f: dataclasses.Field, hint: Any, value: Any) ->
             raise DecodeError("nonfinite", f"{where}: {value}")
         return float(value)
     if hint is str:
-        if not isinstance(value, str) or len(value) > 256:
-            raise DecodeError("schema", f"{where}: expected a string of at most 256 characters")
+        if not isinstance(value, str) or len(value) > MAX_STRING_CHARS:
+            raise DecodeError("schema", f"{where}: expected a string of at most {MAX_STRING_CHARS} characters")
         return value
     raise TypeError(f"{where}: unsupported field type {hint!r}")  # a programming error
 

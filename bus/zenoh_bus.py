@@ -491,7 +491,6 @@ class ZenohRoleRunner(_Participant):
         self._unsent: list[Sent] = []  # published since the last grant for every role (not in ``_targeted`` mode)
         self._granted = -1  # tick of the last grant sent
         self._undigested: list[Sent] = []  # published since the last digest (for the conductor and the recorder)
-        self._key_receivers: dict[str, tuple[str, ...]] = {}  # per key published: the roles that subscribe to it
         self._digested = -1  # tick of the last digest sent
         # Grants per receiver (decided at go 0: a role that promises and may not end the run):
         self._targeted = False
@@ -697,11 +696,9 @@ class ZenohRoleRunner(_Participant):
             self._put_to(name, control.encode(grant))
 
     def _receivers_of(self, key: str) -> tuple[str, ...]:
-        receivers = self._key_receivers.get(key)
-        if receivers is None:
-            assert self._routing is not None
-            receivers = self._key_receivers[key] = self._routing.receivers(self.name, key)
-        return receivers
+        """The roles that take what this role publishes on ``key`` (cached by :meth:`Routing.receivers`)."""
+        assert self._routing is not None
+        return self._routing.receivers(self.name, key)
 
     def _check_promises(self, tick: int, sent: list[Sent]) -> None:
         assert self._routing is not None

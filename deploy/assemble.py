@@ -117,13 +117,21 @@ def make_event_planner(scenario: Scenario, lead_ms: int | None = None) -> EventP
                         predict_model=scenario.comms.predict_model)  # fmt: skip
 
 
+def bar_forces_in_plan(scenario: Scenario) -> bool:
+    """Do the distributed deployments' local QPs (one-step delay and ADMM) plan their bars' forces? In the
+    reduced-order world; in full order they plan without them, agreeing on the bars only: the rigid-bar forces are
+    fictitious there (compliant arms hold the bars), and planning with them stretched the arms
+    (docs/SUPERVISOR.md, "Full order")."""
+    return scenario.world == "lip"
+
+
 def team_planner(scenario: Scenario) -> SupervisoryMPC | IndividualMPC | DelayedTeam | ADMMTeam:
     """The bus-free team planner of ``scenario`` (``solve(sample, x, u_prev) -> Plan``): its controller's
     planner, or in the distributed deployment the N local planners in one process."""
     if scenario.deployment == "distributed":
         return DelayedTeam(network_model(scenario), team(scenario), scenario.mpc.settings(),
                            scenario.agreement_weight(), event_samples=scenario.distributed_event_samples(),
-                           bar_forces_in_plan=scenario.world == "lip")  # fmt: skip
+                           bar_forces_in_plan=bar_forces_in_plan(scenario))  # fmt: skip
     if scenario.deployment == "admm":
         return ADMMTeam(network_model(scenario), team(scenario), scenario.mpc.settings(), scenario.admm())
     return planner(scenario)
@@ -259,7 +267,7 @@ def delayed_planner(scenario: Scenario, index: int) -> DelayedAgentPlanner:
     heard = {b.neighbour: starts[b.neighbour] for b in bars}
     return DelayedAgentPlanner(index - 1, walks.agents[index - 1], bars, heard,
                                scenario.mpc.settings(), scenario.lip.mass, scenario.lip.height, scenario.lip.g,
-                               scenario.agreement_weight(), scenario.world == "lip")  # fmt: skip
+                               scenario.agreement_weight(), bar_forces_in_plan(scenario))  # fmt: skip
 
 
 def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> NeighbourFollower:
@@ -270,21 +278,14 @@ def _neighbour_follower(scenario: Scenario, index: int, agent: LocomotionAgent |
                              event_samples=scenario.distributed_event_samples())  # fmt: skip
 
 
-def admm_bar_forces_in_plan(scenario: Scenario) -> bool:
-    """Do the ADMM nodes plan with their bars' forces as variables? In the reduced-order world; in full order
-    they plan without them and agree on the bars' positions only: the rigid-bar forces are fictitious there
-    (compliant arms hold the bars), and planning with them stretched the arms (docs/SUPERVISOR.md, "Full order")."""
-    return scenario.world == "lip"
-
-
 def _admm_follower(scenario: Scenario, index: int, agent: LocomotionAgent | None = None) -> ADMMFollower:
     tm, model, walks = timing(scenario), network_model(scenario), team(scenario)
     starts, settings = walks.starts(), scenario.admm()
     bars = team_bars(model, starts)[index - 1]
     lip = (scenario.lip.mass, scenario.lip.height, scenario.lip.g)
-    forces = admm_bar_forces_in_plan(scenario)
-    qp = LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), len(bars) if forces else 0, *lip)
-    node = ADMMNode(index - 1, qp, bars, settings, forces)
+    n_force = len(bars) if bar_forces_in_plan(scenario) else 0
+    qp = LocalLIPQP(walks.agents[index - 1], scenario.mpc.settings(), n_force, *lip)
+    node = ADMMNode(index - 1, qp, bars, settings)
     lengths = np.linalg.norm(model.edges(starts), axis=1)
     hosted = [EdgeConsensus(k, a, b, starts[a], starts[b], lengths[k], node.qp.horizon, settings)
               for k, (a, b) in enumerate(model.graph) if a == index - 1]  # fmt: skip

@@ -502,14 +502,11 @@ class InterconnectedLIP(LIPNetwork):
         """:meth:`step` with ``method="rk4"`` (one step of ``Ts`` s, COPs ``u`` (2N,) held) and the multipliers
         λ (n_edges,) N/m at ``(x, u)`` — those its first stage evaluates, so the world's per-tick λ costs no
         evaluation of its own (the same values as :meth:`multipliers`, to the last bit)."""
-        x = np.asarray(x, float).copy()
+        x = np.asarray(x, float)
         u = np.asarray(u, float).ravel()
-        n, n2 = self.n_agents, 2 * self.n_agents
-        r, rdot = x[:n2], x[n2:]
-        e = self._edge_diff(r.reshape(n, 2))
-        lam = self._edge_multipliers(e, self._edge_diff(rdot.reshape(n, 2)), self._edge_diff(u.reshape(n, 2)))
-        k1 = np.concatenate([rdot, self.omega2 * (r - u) + self._interaction(e, lam) / self.mass])  # f(x, u)
-        return self._rk4(x, u, Ts, k1), lam
+        n2 = 2 * self.n_agents
+        a, lam = self._accel_and_multipliers(x[:n2], x[n2:], u)
+        return self._rk4(x, u, Ts, np.concatenate([x[n2:], a])), lam  # first stage: f(x, u)
 
     def multipliers(self, r: Array, rdot: Array, u: Array) -> Array:
         """Lagrange multipliers λ (n_edges,) in N/m, one per edge (Eq. 5, Theorem 1)."""
@@ -647,13 +644,17 @@ class InterconnectedLIP(LIPNetwork):
         rhs = np.concatenate([rows[0] - J @ Lap, rows[1], mg_l * J], axis=1)
         return J, Lam, Lam_inv, lam, phi, Lap, rhs
 
-    def _accel_jac(self, r, rdot, u, jac):
+    def _accel_and_multipliers(self, r: Array, rdot: Array, u: Array) -> tuple[Array, Array]:
+        """Accelerations a = ω²(r − u) + Jᵀλ/m (2N,) m/s² and the multipliers λ (n_edges,) N/m they use."""
         n = self.n_agents
+        e = self._edge_diff(r.reshape(n, 2))
+        lam = self._edge_multipliers(e, self._edge_diff(rdot.reshape(n, 2)), self._edge_diff(u.reshape(n, 2)))
+        return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, lam
+
+    def _accel_jac(self, r, rdot, u, jac):
         if not jac:
-            e = self._edge_diff(r.reshape(n, 2))
-            lam = self._edge_multipliers(e, self._edge_diff(rdot.reshape(n, 2)), self._edge_diff(u.reshape(n, 2)))
-            return self.omega2 * (r - u) + self._interaction(e, lam) / self.mass, None, None, None
-        n2 = 2 * n
+            return self._accel_and_multipliers(r, rdot, u)[0], None, None, None
+        n2 = 2 * self.n_agents
         a, jac_all = self._accel_jacobian(np.concatenate((r, rdot, u)))
         return a, jac_all[:, :n2], jac_all[:, n2 : 2 * n2], jac_all[:, 2 * n2 :]
 

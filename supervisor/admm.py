@@ -170,17 +170,14 @@ class EdgeConsensus:
 
 
 class ADMMNode:
-    """Agent ``agent``'s node: its local QP with one force variable per incident bar, or (``bar_forces_in_plan``
-    false, the full-order default: docs/SUPERVISOR.md "Full order") without force variables — its LIP planned
-    without bar forces, the consensus on the bars' positions only (its iterates' forces are zero)."""
+    """Agent ``agent``'s node: its local QP with one force variable per incident bar, or (a QP without force
+    variables, the full-order default: docs/SUPERVISOR.md "Full order") its LIP planned without bar forces, the
+    consensus on the bars' positions only (its iterates' forces are zero)."""
 
-    def __init__(self, agent: int, qp: LocalLIPQP, bars: tuple[Bar, ...], settings: ADMMSettings,
-                 bar_forces_in_plan: bool = True):  # fmt: skip
-        expected = len(bars) if bar_forces_in_plan else 0
-        if qp.n_force != expected:
-            raise ValueError(f"node {agent}: its QP has {qp.n_force} force variables, expected {expected}")
+    def __init__(self, agent: int, qp: LocalLIPQP, bars: tuple[Bar, ...], settings: ADMMSettings):
+        if qp.n_force not in (0, len(bars)):
+            raise ValueError(f"node {agent}: its QP has {qp.n_force} force variables, expected 0 or {len(bars)}")
         self.agent, self.qp, self.bars, self.settings = agent, qp, bars, settings
-        self.bar_forces_in_plan = bool(bar_forces_in_plan)
         # ρ_r I per incident bar, as the upper triangles [xx, xy, yy] of H_t (the same at every stage and event).
         hess = np.zeros((qp.horizon, 3))
         for _ in bars:
@@ -192,6 +189,11 @@ class ADMMNode:
         self.solve_ms = 0.0
         self.event_ms = 0.0
 
+    @property
+    def bar_forces_in_plan(self) -> bool:
+        """Does the node plan its bars' forces (its QP has a force variable per bar)?"""
+        return self.qp.n_force > 0
+
     def receive(self, target: EdgeTarget) -> None:
         self.targets[target.edge] = target
 
@@ -200,24 +202,26 @@ class ADMMNode:
         t0 = time.perf_counter()
         s, Nh = self.settings, self.qp.horizon
         nf = len(self.bars)
-        dirs = np.empty((Nh, 2, nf))
         gl = np.zeros((Nh, 2))
-        fl = np.empty((Nh, nf))
-        for c, bar in enumerate(self.bars):
-            t = self.targets[bar.edge]
-            dirs[:, :, c] = bar.sign * t.directions
-            gl -= s.rho_position * t.positions
-            fl[:, c] = -s.rho_force * t.force
+        for bar in self.bars:
+            gl -= s.rho_position * self.targets[bar.edge].positions
         if self.bar_forces_in_plan:
+            dirs = np.empty((Nh, 2, nf))
+            fl = np.empty((Nh, nf))
+            for c, bar in enumerate(self.bars):
+                t = self.targets[bar.edge]
+                dirs[:, :, c] = bar.sign * t.directions
+                fl[:, c] = -s.rho_force * t.force
             plan = self.qp.solve(sample, x_own, force_dirs=dirs, pos_hess=self._hess, pos_lin=gl,
                                  force_weight=s.rho_force, force_lin=fl)  # fmt: skip
+            forces = plan.forces
         else:
             plan = self.qp.solve(sample, x_own, pos_hess=self._hess, pos_lin=gl)
+            forces = np.zeros((Nh, nf))
         self.last_plan = plan
         self.solve_ms += plan.solve_ms
         self.event_ms += (time.perf_counter() - t0) * 1e3
         pos = plan.states[1:, :2]
-        forces = plan.forces if self.bar_forces_in_plan else np.zeros((Nh, nf))
         return [NodeIterate(bar.edge, self.agent, sample, iteration, pos, forces[:, c])
                 for c, bar in enumerate(self.bars)]  # fmt: skip
 

@@ -48,14 +48,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from coloco.deploy.run.fullorder import BUS_TIMING, IDEAL_TIMING, run_fullorder  # PyBullet, Pinocchio: here
+    from coloco.deploy.run.fullorder import BUS_TIMING, IDEAL_TIMING, NO_ADMM_TEAM, run_fullorder  # PyBullet: here
 
     scenario = load_scenario(args.scenario)
     if args.controller is not None:
         scenario = dataclasses.replace(scenario, controller=args.controller)
     if scenario.deployment == "admm":
-        raise ConfigError(str(args.scenario), "deployment", "coloco full has no ADMM team (its iterations run over "
-                          "the agent <-> agent links): run it with coloco launch (--in-process for one process)")
+        raise ConfigError(str(args.scenario), "deployment", NO_ADMM_TEAM)
     out = check_out_dir(args.out or Path("runs") / f"{scenario.name}-full")
     out.mkdir(parents=True, exist_ok=True)
 

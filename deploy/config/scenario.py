@@ -173,7 +173,6 @@ class MPCSpec:
         return MPCSettings(**{k: getattr(self, k) for k in MPCSettings.__dataclass_fields__})
 
 
-
 @dataclass(frozen=True)
 class CommsSpec:
     """What the agents send over the wireless links and how the planners treat stale states.
@@ -277,7 +276,7 @@ class Scenario:
             require(lead < event_ms, file, "comms.plan_lead_ms",
                     f"must be shorter than the distributed event period ({event_ms} ms), got {lead}")  # fmt: skip
         if self.deployment == "admm":
-            every, n_g = self.admm().event_samples, self.gait.samples_per_domain
+            every, n_g = self.mpc.admm_event_samples, self.gait.samples_per_domain
             require(every <= n_g, file, "mpc.admm_event_samples",
                     f"must be at most the samples per domain ({n_g}), got {every}")  # fmt: skip
             event_ms, lead = round(self.gait.sample_time * 1000) * every, self.plan_lead_ms()
@@ -320,9 +319,7 @@ class Scenario:
         lead = self.comms.plan_lead_ms
         if lead is not None:
             return lead
-        if self.deployment in ("distributed", "admm"):
-            return 1 if self.deployment == "distributed" else 30
-        return 30 if self.world == "lip" else 0
+        return {"distributed": 1, "admm": 30}.get(self.deployment, 30 if self.world == "lip" else 0)
 
     def agreement_weight(self) -> float:
         """The distributed agents' agreement weight ρ (1/m²): ``mpc.agreement_weight``, or the default: the

@@ -176,6 +176,9 @@ class LoopTiming:
 IDEAL_TIMING = LoopTiming()
 #: The timing of ``coloco launch`` over ideal links.
 BUS_TIMING = LoopTiming(actuation_delay=True, bus_planning=True)
+#: Why this loop refuses ``deployment: admm`` (``coloco full`` says it in one line).
+NO_ADMM_TEAM = ("coloco full has no ADMM team (its iterations run over the agent <-> agent links, ticks apart): "
+                "run it with coloco launch (--in-process for one process)")
 
 
 @dataclass
@@ -214,9 +217,7 @@ def run_fullorder(
         # distributed agents plan every distributed_event_samples() samples, each from its own state.
         planners: list[EventPlanner | DelayedEvents]
         if scenario.deployment == "admm":
-            raise ValueError("coloco full has no ADMM team (its iterations run over the agent <-> agent links, "
-                             "ticks apart): run deployment: admm through coloco launch (--in-process for one "
-                             "process)")  # fmt: skip
+            raise ValueError(f"deployment: admm: {NO_ADMM_TEAM}")
         if scenario.deployment == "distributed":
             if loop.bus_planning:
                 raise ValueError("the bus's planning timing (--loop bus) is built for the leader and homogeneous "
