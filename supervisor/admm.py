@@ -15,7 +15,8 @@ unit vector of ``e_k = r_a − r_b`` at the event's nominal; ``τ_k = λ_k ‖e_
 - **duals** (scaled, at the edge): ``y_k,v += r_v − z_k,v``, ``η_k,v += τ_k^{(v)} − ζ_k``.
 
 K iterations run per event (every ``ADMMSettings.event_samples`` samples, by default every sample;
-warm-started from the previous event's edge state, shifted to the event's sample);
+warm-started from the previous event's edge state, shifted to the event's sample, its duals scaled by
+``ADMMSettings.dual_carry``);
 each agent applies the COPs of its last node solve. Messages are neighbour-only: per iteration the edge
 host sends each end an :class:`EdgeTarget` (``z − y``, ``ζ − η``, n̂), each end answers with a
 :class:`NodeIterate` (its predicted positions and force). The host's own end needs no link. The
@@ -122,7 +123,8 @@ class EdgeConsensus:
 
     def start_event(self, sample: int) -> None:
         """Shift the consensus state to the event at ``sample`` (stages past the old horizon: positions
-        extrapolated linearly, forces and duals held) and fix the event's directions n̂."""
+        extrapolated linearly, forces and duals held), scale the duals by ``dual_carry`` (at a new event only) and
+        fix the event's directions n̂."""
         o = sample - self.sample
         if o:
             Nh = len(self.zeta)
@@ -136,6 +138,10 @@ class EdgeConsensus:
             self.eta = self.eta[:, last]
             self.zeta = self.zeta[last]
             self.sample = sample
+            carry = self.settings.dual_carry
+            if carry != 1.0:
+                self.y = self.y * carry
+                self.eta = self.eta * carry
         self.directions = self._directions()
 
     def target(self, receiver: int, iteration: int) -> EdgeTarget:

@@ -108,12 +108,16 @@ class ADMMSettings:
     previous event's consensus shifted by one sample (7/8 of the horizon carried over); with one event per domain
     (n_g = 4) half of the horizon is extrapolated at every event and K = 10 cannot carry a correction along a long
     chain (the in-phase 16-chain ended 46.7 mm off, the 32-chain diverged; every sample: 0.3 mm; docs/SUPERVISOR.md).
+    ``dual_carry`` ∈ [0, 1] is the share of the scaled duals (y, η) an event carries over from the previous one:
+    1 (default) warm-starts them; 0 starts every event's multipliers from zero, the consensus copies still
+    warm-started (the full-order triangle, whose carried duals grow until it falls: docs/SUPERVISOR.md).
     """
 
     iterations: int = 10
     rho_position: float = 100.0
     rho_force: float = 1.0
     event_samples: int = 1
+    dual_carry: float = 1.0
 
     def __post_init__(self) -> None:
         if self.iterations < 1:
@@ -122,3 +126,5 @@ class ADMMSettings:
             raise ValueError(f"event_samples must be ≥ 1, got {self.event_samples}")
         if not (self.rho_position > 0 and self.rho_force > 0):
             raise ValueError("rho_position and rho_force must be positive")
+        if not 0.0 <= self.dual_carry <= 1.0:
+            raise ValueError(f"dual_carry must be in [0, 1], got {self.dual_carry}")

@@ -147,6 +147,9 @@ class MPCSpec:
     #: ``deployment: admm``: samples between two events (:attr:`coloco.supervisor.admm.ADMMSettings.event_samples`,
     #: every sample in both worlds; in full order once per domain lost the triangle: docs/SUPERVISOR.md).
     admm_event_samples: int = ADMMSettings.event_samples
+    #: ``deployment: admm``: the share of the duals an event carries over (:attr:`coloco.supervisor.admm.
+    #: ADMMSettings.dual_carry`; 1 warm-starts them, 0 resets them at every event: docs/SUPERVISOR.md).
+    admm_dual_carry: float = ADMMSettings.dual_carry
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
@@ -156,6 +159,8 @@ class MPCSpec:
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
             require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
+        require(0.0 <= self.admm_dual_carry <= 1.0, file, f"{path}.admm_dual_carry",
+                f"must be in [0, 1], got {self.admm_dual_carry}")  # fmt: skip
         require(self.distributed_event_samples is None or self.distributed_event_samples >= 1, file,
                 f"{path}.distributed_event_samples",
                 f"must be ≥ 1, got {self.distributed_event_samples}")  # fmt: skip
@@ -346,7 +351,8 @@ class Scenario:
         (in full order once per domain held the chains' links closer but let the triangle fall: docs/SUPERVISOR.md,
         "Full order")."""
         m = self.mpc
-        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples)
+        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples,
+                            m.admm_dual_carry)
 
     @property
     def n_agents(self) -> int:

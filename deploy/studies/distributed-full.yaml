@@ -45,3 +45,13 @@ grid:
   - scenario: {triangle: ../scenarios/triangle-full-n3.yaml}
     domains: [100]
     deployment: [leader, distributed, admm]
+  # the duals reset at every event (session 14: mpc.admm_dual_carry 0; the default 1 carries them over, and on the
+  # triangle the carried duals grew about twofold every four domains until it fell): the four at 50 domains and
+  # the triangle at 100, events every sample
+  - scenario: *four
+    deployment: [admm]
+    mpc: &reset {duals-reset: {admm_event_samples: 1, admm_dual_carry: 0}}
+  - scenario: {triangle: ../scenarios/triangle-full-n3.yaml}
+    domains: [100]
+    deployment: [admm]
+    mpc: *reset
