@@ -99,6 +99,11 @@ FORCE_ESTIMATE: ForceEstimate = "propagation"
 #: samples, as the centralised MPC) they are a domain old and half of the two-domain horizon is
 #: extrapolated: coupled-n4 and chain-n16 diverge, the star ends 32 mm off (docs/SUPERVISOR.md).
 EVENT_SAMPLES = 1
+#: Default share of the ADMM duals an event carries over in full order (:attr:`ADMMSettings.dual_carry`; the
+#: reduced order keeps the dataclass's 1): none. Carried over, the triangle's duals grew about twofold every four
+#: domains until it fell at 18–19.5 s; reset at every event its 100 domains arrive 3.5 mm off and the chains'
+#: links hold closer (docs/SUPERVISOR.md, "Full order").
+DUAL_CARRY_FULL_ORDER = 0.0
 
 
 @dataclass(frozen=True)
@@ -109,8 +114,9 @@ class ADMMSettings:
     (n_g = 4) half of the horizon is extrapolated at every event and K = 10 cannot carry a correction along a long
     chain (the in-phase 16-chain ended 46.7 mm off, the 32-chain diverged; every sample: 0.3 mm; docs/SUPERVISOR.md).
     ``dual_carry`` ∈ [0, 1] is the share of the scaled duals (y, η) an event carries over from the previous one:
-    1 (default) warm-starts them; 0 starts every event's multipliers from zero, the consensus copies still
-    warm-started (the full-order triangle, whose carried duals grow until it falls: docs/SUPERVISOR.md).
+    1 (default; a scenario's in the reduced order) warm-starts them; 0 (a scenario's default in full order) starts
+    every event's multipliers from zero, the consensus copies still warm-started: in full order the carried duals
+    of the triangle grew about twofold every four domains until it fell (docs/SUPERVISOR.md).
     """
 
     iterations: int = 10

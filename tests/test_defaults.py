@@ -24,6 +24,7 @@ SCENARIO_ONLY = {
     "AgentSpec.step", "AgentSpec.turns", "AgentSpec.payload_kg", "MPCSpec.link_hold", "CommsSpec.plan_lead_ms",
     "MPCSpec.distributed_event_samples",  # None: by world (Scenario.distributed_event_samples), as plan_lead_ms
     "MPCSpec.agreement_weight",  # None: by world (Scenario.agreement_weight), from the planner settings' two
+    "MPCSpec.admm_dual_carry",  # None: by world (Scenario.admm), ADMMSettings' or DUAL_CARRY_FULL_ORDER
     "TerrainSpec.seed", "WbcSpec.arm",
     *(f"Scenario.{k}" for k in ("description", "world", "controller", "deployment", "seed", "tolerance_m",
                                 "settle_domains", "network", "graph")),

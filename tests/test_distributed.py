@@ -11,7 +11,7 @@ from team_shapes import GRAPHS, SHIPPED, graph_shape, shape
 from coloco.models.gait import AgentGait, GaitSchedule, TeamGait
 from coloco.models.lip import IndependentLIP, InterconnectedLIP
 from coloco.simhost.lip_world import LIPWorld
-from coloco.supervisor.admm import ADMMTeam
+from coloco.supervisor.admm import ADMMTeam, EdgeConsensus, NodeIterate
 from coloco.supervisor.direct_loop import run_closed_loop
 from coloco.supervisor.distributed import DelayedTeam, PlanMessage, bar_messages, shifted, team_bars
 from coloco.supervisor.local_qp import LocalLIPQP, LocalPlan
@@ -232,6 +232,46 @@ def test_admm_link_hook_sees_every_cross_link_message_and_losses_are_reported() 
     assert len(seen) == 4 * 4
     assert ad.reports[-1].skipped_updates == 4  # bar (2, 3) never updates
     assert np.all(np.isfinite(plan.cops))
+
+
+@pytest.mark.parametrize("carry", [1.0, 0.5, 0.0])
+def test_a_new_event_carries_dual_carry_of_the_shifted_duals_and_a_repeated_one_none_less(carry: float) -> None:
+    """``ADMMSettings.dual_carry`` scales both duals (y, η) once per new event, after the shift; the consensus
+    copies are shifted as before, whatever the carry."""
+    Nh = 8
+    settings = ADMMSettings(dual_carry=carry)
+    edge = EdgeConsensus(0, 0, 1, np.zeros(2), np.array([0.0, 1.0]), 1.0, Nh, settings)
+    kept = EdgeConsensus(0, 0, 1, np.zeros(2), np.array([0.0, 1.0]), 1.0, Nh, ADMMSettings())
+    rng = np.random.default_rng(3)
+    for e in (edge, kept):  # one update from the same iterates: duals and copies away from zero
+        e.update({v: NodeIterate(0, v, 0, 0, np.array([0.0, float(v)]) + 0.01 * rng.standard_normal((Nh, 2)),
+                                 0.1 * rng.standard_normal(Nh)) for v in (0, 1)})  # fmt: skip
+        rng = np.random.default_rng(3)
+    assert np.abs(edge.y).max() > 1e-4 and np.abs(edge.eta).max() > 1e-3
+    edge.start_event(0)  # the same event again: nothing scaled
+    np.testing.assert_array_equal(edge.y, kept.y)
+    edge.start_event(2)
+    kept.start_event(2)
+    np.testing.assert_array_equal(edge.z, kept.z)
+    np.testing.assert_array_equal(edge.zeta, kept.zeta)
+    np.testing.assert_array_equal(edge.y, carry * kept.y)
+    np.testing.assert_array_equal(edge.eta, carry * kept.eta)
+    with pytest.raises(ValueError, match="dual_carry"):
+        ADMMSettings(dual_carry=1.01)
+    with pytest.raises(ValueError, match="dual_carry"):
+        ADMMSettings(dual_carry=-0.5)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["triangle-n3", "coupled-n4"])
+def test_admm_with_its_duals_reset_at_every_event_still_reaches_the_targets(name: str) -> None:
+    """``dual_carry`` 0 (the full-order triangle's setting) in the reduced order: the multipliers rebuilt within
+    every event's K = 10 iterations, the walk still arrives within 1 cm."""
+    s = shape(name)
+    planner = ADMMTeam(s.model(), s.team(), admm=ADMMSettings(dual_carry=0.0))
+    res = run_closed_loop(planner, LIPWorld(s.model(), s.x0()), s.team())
+    assert res.outcome == "completed" and not planner.failures, (res.outcome, planner.failures[:3])
+    assert res.max_error_m < 0.01, res.final_error_m
 
 
 def test_admm_converges_to_the_centralised_plan_within_an_event() -> None:

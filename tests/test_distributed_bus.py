@@ -109,6 +109,17 @@ def test_full_order_accepts_distributed_and_admm_and_keeps_the_refusals_that_hol
     assert once.admm().event_samples == 4
     with pytest.raises(ConfigError, match="admm_event_samples"):
         parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_event_samples": 0}}, "bad.yaml")
+    assert parse_scenario({**TRIANGLE, "deployment": "admm"}, "ok.yaml").admm().dual_carry == 1.0  # reduced
+    full = parse_scenario({**TRIANGLE, "deployment": "admm", "world": "pybullet"}, "ok.yaml")
+    assert full.admm().dual_carry == 0.0  # full order: reset at every event
+    carried = parse_scenario({**TRIANGLE, "deployment": "admm", "world": "pybullet", "mpc": {"admm_dual_carry": 1}},
+                             "ok.yaml")  # fmt: skip
+    assert carried.admm().dual_carry == 1.0
+    reset = parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_dual_carry": 0}}, "ok.yaml")
+    assert reset.admm().dual_carry == 0.0
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ConfigError, match=r"mpc\.admm_dual_carry: must be in \[0, 1\]"):
+            parse_scenario({**TRIANGLE, "deployment": "admm", "mpc": {"admm_dual_carry": bad}}, "bad.yaml")
 
 
 # -- the topic table --------------------------------------------------------------------------------

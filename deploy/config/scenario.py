@@ -36,6 +36,7 @@ from coloco.models.lip import PAPER_LIP, Edge, path_graph, validate_graph
 from coloco.supervisor.planner_settings import (
     AGREEMENT_WEIGHT,
     AGREEMENT_WEIGHT_WITHOUT_FORCES,
+    DUAL_CARRY_FULL_ORDER,
     EVENT_SAMPLES,
     ADMMSettings,
     EventSettings,
@@ -148,8 +149,10 @@ class MPCSpec:
     #: every sample in both worlds; in full order once per domain lost the triangle: docs/SUPERVISOR.md).
     admm_event_samples: int = ADMMSettings.event_samples
     #: ``deployment: admm``: the share of the duals an event carries over (:attr:`coloco.supervisor.admm.
-    #: ADMMSettings.dual_carry`; 1 warm-starts them, 0 resets them at every event: docs/SUPERVISOR.md).
-    admm_dual_carry: float = ADMMSettings.dual_carry
+    #: ADMMSettings.dual_carry`; 1 warm-starts them, 0 resets them at every event); None: the world's default,
+    #: 1 in the reduced order, 0 in full order, where carried duals grew until the triangle fell
+    #: (:meth:`Scenario.admm`, docs/SUPERVISOR.md).
+    admm_dual_carry: float | None = None
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
@@ -159,7 +162,7 @@ class MPCSpec:
         for name in ("admm_rho_position", "admm_rho_force"):
             v = getattr(self, name)
             require(v > 0, file, f"{path}.{name}", f"must be positive, got {v}")
-        require(0.0 <= self.admm_dual_carry <= 1.0, file, f"{path}.admm_dual_carry",
+        require(self.admm_dual_carry is None or 0.0 <= self.admm_dual_carry <= 1.0, file, f"{path}.admm_dual_carry",
                 f"must be in [0, 1], got {self.admm_dual_carry}")  # fmt: skip
         require(self.distributed_event_samples is None or self.distributed_event_samples >= 1, file,
                 f"{path}.distributed_event_samples",
@@ -347,12 +350,15 @@ class Scenario:
         return self.gait.samples_per_domain if self.world == "pybullet" else EVENT_SAMPLES
 
     def admm(self) -> ADMMSettings:
-        """The ADMM agents' settings (``mpc.admm_*``), the same in both worlds: events every sample by default
-        (in full order once per domain held the chains' links closer but let the triangle fall: docs/SUPERVISOR.md,
-        "Full order")."""
+        """The ADMM agents' settings (``mpc.admm_*``): events every sample by default in both worlds (in full order
+        once per domain held the chains' links closer but let the triangle fall); the duals carried over from event
+        to event in the reduced order and reset at every event in full order, where carrying them let the
+        triangle's grow until it fell (docs/SUPERVISOR.md, "Full order")."""
         m = self.mpc
-        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples,
-                            m.admm_dual_carry)
+        carry = m.admm_dual_carry
+        if carry is None:
+            carry = DUAL_CARRY_FULL_ORDER if self.world == "pybullet" else ADMMSettings.dual_carry
+        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples, carry)
 
     @property
     def n_agents(self) -> int:

@@ -35,19 +35,24 @@ grid:
       n4: ../scenarios/distributed-full-n4.yaml
       triangle: ../scenarios/triangle-full-n3.yaml
     deployment: [admm]
-    mpc: {once-per-domain: {admm_event_samples: 4}}
-  # ... and every sample (the default in both worlds since: all four arrive)
+    mpc: {once-per-domain: {admm_event_samples: 4, admm_dual_carry: 1}}
+  # ... and every sample (the default in both worlds since: all four arrive); both blocks with the duals carried
+  # over from event to event (the full-order default until session 14)
   - scenario: *four
     deployment: [admm]
-    mpc: {every-sample: {admm_event_samples: 1}}
+    mpc: {every-sample: {admm_event_samples: 1, admm_dual_carry: 1}}
   # the triangle walked twice as long (100 domains, 32 s; session 13): with every-sample events its ADMM residuals
-  # grow too, more slowly than once per domain — does it last?
+  # grow too, more slowly than once per domain — does it last? (ADMM with its duals carried: it falls at 19.5 s)
   - scenario: {triangle: ../scenarios/triangle-full-n3.yaml}
     domains: [100]
-    deployment: [leader, distributed, admm]
-  # the duals reset at every event (session 14: mpc.admm_dual_carry 0; the default 1 carries them over, and on the
-  # triangle the carried duals grew about twofold every four domains until it fell): the four at 50 domains and
-  # the triangle at 100, events every sample
+    deployment: [leader, distributed]
+  - scenario: {triangle: ../scenarios/triangle-full-n3.yaml}
+    domains: [100]
+    deployment: [admm]
+    mpc: {every-sample: {admm_event_samples: 1, admm_dual_carry: 1}}
+  # the duals reset at every event (session 14: mpc.admm_dual_carry 0, the full-order default since; carried over,
+  # the triangle's grew about twofold every four domains until it fell): the four at 50 domains and the triangle
+  # at 100, events every sample
   - scenario: *four
     deployment: [admm]
     mpc: &reset {duals-reset: {admm_event_samples: 1, admm_dual_carry: 0}}
