@@ -10,7 +10,10 @@ and shut-down excluded), the ratio processes / in-process, wall ms per 1 ms tick
 overhead per tick over in-process. Counted beside them, from the run's own summary (``process_usage``: every
 process's CPU and voluntary context switches over the ticking phase, the launcher's hub and conductor
 included): the processes' CPU ms per tick and context switches per tick — figures that the machine's load
-moves far less than the wall clock. The machine's load average is printed before and after each case (the
+moves far less than the wall clock — and (``role_tick_cpu_ms``) the thread CPU of the roles' own ``on_tick`` work per
+tick, in one process and as processes: on a 2-core VM the processes' ticks cost more than the same ticks in one
+process (other processes empty the caches between them: docs/BENCHMARKS.md, "session 14"). The machine's load
+average is printed before and after each case (the
 machine is shared: repeat a case whose load is high with ``--only``).
 
     python benchmarks/bench_cosim.py [--reduced-domains 4] [--full-domains 4] [--only full-n2] [--repeat 1]
@@ -66,6 +69,7 @@ def measure(name: str, domains: int, tmp: Path, processes: bool) -> dict[str, fl
     s, _ = launch(path, LaunchOptions(transport="memory", out=tmp / f"m-{name}", plots=False))
     out["inproc"] = s["ticking_wall_s"]
     out["ticks"] = s["ticks"]
+    out["inproc_tick_cpu"] = sum(s.get("role_tick_cpu_ms", {}).values())
     if processes:
         t0 = time.perf_counter()
         s, _ = launch(path, LaunchOptions(transport="processes", out=tmp / f"p-{name}", plots=False))
@@ -75,6 +79,7 @@ def measure(name: str, domains: int, tmp: Path, processes: bool) -> dict[str, fl
         usage = s.get("process_usage", {}).values()
         out["proc_cpu"] = sum(u["cpu_ms_per_tick"] for u in usage)
         out["switches"] = sum(u["switches_per_tick"] for u in usage)
+        out["proc_tick_cpu"] = sum(s.get("role_tick_cpu_ms", {}).values())
     return out
 
 
@@ -94,7 +99,7 @@ def main() -> None:
           f"{conductor.DIRECT_MAX_ROLES} roles")
     head = (f"{'case':<13} {'ticks':>6} {'mem RTF':>8} {'inproc RTF':>10} {'proc RTF':>9} {'proc/inproc':>11} "
             f"{'ms/tick mem':>11} {'inproc':>7} {'proc':>7} {'overhead':>9} {'proc cpu':>8} {'switches':>8} "
-            f"{'load':>10}")
+            f"{'ticks cpu inproc':>16} {'proc':>6} {'ratio':>6} {'load':>10}")
     print(head)
     with tempfile.TemporaryDirectory() as tmp:
         for label, name, reduced in CASES:
@@ -114,11 +119,16 @@ def main() -> None:
                 flag = "" if m.get("ok", 1.0) else "  (run failed)"
                 cpu_proc = f"{m['proc_cpu']:8.3f}" if proc else f"{'-':>8}"
                 switches = f"{m['switches']:8.1f}" if proc else f"{'-':>8}"
+                t_in = m["inproc_tick_cpu"]
+                t_proc = f"{m['proc_tick_cpu']:6.3f}" if proc else f"{'-':>6}"
+                t_ratio = f"{m['proc_tick_cpu'] / t_in:6.2f}" if proc and t_in > 0 else f"{'-':>6}"
                 print(f"{label:<13} {ticks:>6.0f} {sim / m['memory']:8.2f} {sim / m['inproc']:10.2f} {proc_rtf} "
                       f"{ratio} {ms['memory']:11.3f} {ms['inproc']:7.3f} {proc_ms} {over} "
-                      f"{cpu_proc} {switches} {_load():>10}{flag}", flush=True)
+                      f"{cpu_proc} {switches} {t_in:16.3f} {t_proc} {t_ratio} {_load():>10}{flag}", flush=True)
     print("ms/tick: wall of the ticking phase; proc cpu: CPU ms per tick and switches: voluntary context switches "
-          "per tick, every process of the run (launcher included) over the ticking phase")
+          "per tick, every process of the run (launcher included) over the ticking phase; ticks cpu: the roles' own "
+          "on_tick work, thread CPU ms per tick summed over the roles, in one process and as processes, and their "
+          "ratio (above 1: the split slows the roles' own work, not only the bus around it)")
 
 
 if __name__ == "__main__":

@@ -464,6 +464,7 @@ class Conductor:
                 continue
             if m.hello.kind == "role":
                 result.summaries[m.name] = m.bye.summary
+                result.tick_cpu[m.name] = m.bye.tick_cpu_s
             result.rejections[m.name] = {(k, r): n for k, r, n in m.bye.rejections}
             result.usage[m.name] = (m.bye.cpu_s, m.bye.switches)
             for sender, counts in m.bye.links:

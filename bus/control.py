@@ -146,6 +146,7 @@ class Bye:
     reports: int  # Rejected reports published
     cpu_s: float = 0.0  # CPU seconds of the whole process (every thread) from go 0 to the bye
     switches: int = 0  # voluntary context switches of the whole process from go 0 to the bye
+    tick_cpu_s: float = 0.0  # thread CPU seconds of the role's on_tick calls (0 for the recorder)
 
 
 @dataclass(frozen=True)
@@ -202,7 +203,7 @@ def encode(msg: Hello | Go | Done | Fail | Bye | Rejected | Finish) -> bytes:
     if isinstance(msg, Bye):
         return _pack({"ticks": msg.ticks, "summary": msg.summary, "rej": [list(r) for r in msg.rejections],
                       "links": [[s, list(c)] for s, c in msg.links], "reports": msg.reports, "cpu": msg.cpu_s,
-                      "csw": msg.switches})
+                      "csw": msg.switches, "tcpu": msg.tick_cpu_s})
     if isinstance(msg, Rejected):
         return _pack({"tick": msg.tick, "key": msg.full_key, "raw": msg.raw[:MAX_QUOTED],
                       "reason": msg.reason, "detail": msg.detail})
@@ -328,12 +329,15 @@ def decode_bye(data: bytes) -> Bye:
                 and isinstance(entry[1], list) and len(entry[1]) == 5 and all(_int(c) for c in entry[1])):
             raise _bad("bad link counts")
         links.append((entry[0], tuple(entry[1])))
-    cpu, switches = raw.get("cpu", 0.0), raw.get("csw", 0)
-    if isinstance(cpu, bool) or not isinstance(cpu, (int, float)) or not math.isfinite(cpu) or cpu < 0:
-        raise _bad("bad cpu seconds")
+    cpu, switches, tick_cpu = raw.get("cpu", 0.0), raw.get("csw", 0), raw.get("tcpu", 0.0)
+    for seconds in (cpu, tick_cpu):
+        if isinstance(seconds, bool) or not isinstance(seconds, int | float) or not math.isfinite(seconds) \
+                or seconds < 0:  # fmt: skip
+            raise _bad("bad cpu seconds")
     if not _int(switches):
         raise _bad("bad context switch count")
-    return Bye(raw["ticks"], raw["summary"], tuple(rej), tuple(links), raw["reports"], float(cpu), switches)
+    return Bye(raw["ticks"], raw["summary"], tuple(rej), tuple(links), raw["reports"], float(cpu), switches,
+               float(tick_cpu))
 
 
 def decode_rejected(data: bytes) -> Rejected:

@@ -93,13 +93,18 @@ class MemoryBus:
         start = time.perf_counter()
         tick = 0
         current = ""
+        tick_cpu = result.tick_cpu = dict.fromkeys((r.name for r in self.roles), 0.0)
+        clock = time.thread_time
         try:
             for tick in range(max_ticks):
                 sent: list[Sent] = []
                 for role in self.roles:
                     current = role.name
                     inbox = self._inboxes[role.name].take(tick)
-                    sent.extend(self._outboxes[role.name].publish(tick, role.on_tick(tick, inbox)))
+                    c0 = clock()
+                    outputs = role.on_tick(tick, inbox)
+                    tick_cpu[current] += clock() - c0
+                    sent.extend(self._outboxes[role.name].publish(tick, outputs))
                 current = ""
                 self._exchange(tick, canonical_order(sent))
                 result.ticks = tick + 1

@@ -86,6 +86,9 @@ class RunResult:
         usage: per process of a process run (roles, the recorder, and ``_launcher``: the hub and the
             conductor), its CPU seconds (every thread) and voluntary context switches over the ticking phase
             (a participant's from go 0 to its farewell); empty in one process.
+        tick_cpu: per role, the thread CPU seconds of its :meth:`~coloco.bus.role.Role.on_tick` calls over the run
+            (its own work — physics, controllers, planners — without the bus around it), on every transport: set
+            beside the in-process figures it shows what running as processes costs the roles themselves.
     """
 
     run_id: str
@@ -97,6 +100,7 @@ class RunResult:
     links: dict[tuple[str, str], LinkCounts] = field(default_factory=dict)
     wall_s: float = 0.0
     usage: dict[str, tuple[float, int]] = field(default_factory=dict)
+    tick_cpu: dict[str, float] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

@@ -481,6 +481,7 @@ class ZenohRoleRunner(_Participant):
         self.inbox = RoleInbox(run_id, role.name, subs, links, self._report)
         self.outbox = Outbox(run_id, role.name, wall_clock)
         self.ticks = 0  # ticks run
+        self.tick_cpu_s = 0.0  # thread CPU seconds of the role's on_tick calls (RunResult.tick_cpu)
         self.failed = False
         self.promising = _implements(role, Role, "next_send_tick")
         self._early: list[tuple[str, bytes]] = []  # data before the roster is known (go 0)
@@ -629,7 +630,10 @@ class ZenohRoleRunner(_Participant):
             return
         tick = go.tick
         try:
-            outputs = self.role.on_tick(tick, self.inbox.take(tick))
+            inbox = self.inbox.take(tick)
+            c0 = time.thread_time()
+            outputs = self.role.on_tick(tick, inbox)
+            self.tick_cpu_s += time.thread_time() - c0
             sent = self.outbox.publish(tick, outputs)
             if sent and self.promising:
                 self._check_promises(tick, sent)
@@ -942,7 +946,7 @@ class ZenohRoleRunner(_Participant):
         if self.grant_rejections:
             rejections += ((control.GRANT.rstrip("/"), "control", self.grant_rejections),)
         links = tuple((s, tuple(c.as_list())) for s, c in sorted(self.inbox.counts.items()))
-        return control.Bye(self.ticks, summary, rejections, links, self.reports, *self.ticking_usage())
+        return control.Bye(self.ticks, summary, rejections, links, self.reports, *self.ticking_usage(), self.tick_cpu_s)
 
 
 class ZenohRecorderRunner(_Participant):

@@ -160,15 +160,23 @@ def test_every_process_reports_its_cpu_and_wake_ups_over_the_ticking(memory_refe
     assert sorted(zen.usage) == sorted([*zen.summaries, control.RECORDER, conductor.LAUNCHER])
     for name, (cpu_s, switches) in zen.usage.items():
         assert 0.0 < cpu_s < 60.0 and switches >= zen.ticks, (name, cpu_s, switches)  # it waited at least per tick
+    # the roles' own ticks, on both transports: every role, no recorder, within its process's CPU
+    assert sorted(mem.tick_cpu) == sorted(zen.tick_cpu) == sorted(zen.summaries)
+    for name, tick_cpu in zen.tick_cpu.items():
+        assert 0.0 < tick_cpu < zen.usage[name][0], (name, tick_cpu, zen.usage[name])
+    assert all(t > 0.0 for t in mem.tick_cpu.values())
 
 
 def test_a_bye_carries_its_process_usage_and_a_bad_one_is_refused() -> None:
-    bye = control.Bye(3, {"a": 1}, (("k", "schema", 2),), (("simhost", (1, 1, 0, 1, 0)),), 0, 1.25, 42)
+    bye = control.Bye(3, {"a": 1}, (("k", "schema", 2),), (("simhost", (1, 1, 0, 1, 0)),), 0, 1.25, 42, 0.5)
     assert control.decode_bye(control.encode(bye)) == bye
-    older = msgpack.packb({"ticks": 3, "summary": {}, "rej": [], "links": [], "reports": 0})
-    assert control.decode_bye(older).cpu_s == 0.0 and control.decode_bye(older).switches == 0
-    for cpu, csw in ((-1.0, 0), (float("nan"), 0), (True, 0), ("1", 0), (1.0, -3), (1.0, 2.5)):
-        raw = msgpack.packb({"ticks": 3, "summary": {}, "rej": [], "links": [], "reports": 0, "cpu": cpu, "csw": csw})
+    older = control.decode_bye(msgpack.packb({"ticks": 3, "summary": {}, "rej": [], "links": [], "reports": 0}))
+    assert older.cpu_s == 0.0 and older.switches == 0 and older.tick_cpu_s == 0.0
+    bad = [(-1.0, 0, 0.0), (float("nan"), 0, 0.0), (True, 0, 0.0), ("1", 0, 0.0), (1.0, -3, 0.0), (1.0, 2.5, 0.0),
+           (1.0, 0, -0.1), (1.0, 0, float("inf")), (1.0, 0, False), (1.0, 0, "0.5")]  # fmt: skip
+    for cpu, csw, tcpu in bad:
+        raw = msgpack.packb({"ticks": 3, "summary": {}, "rej": [], "links": [], "reports": 0, "cpu": cpu, "csw": csw,
+                             "tcpu": tcpu})  # fmt: skip
         with pytest.raises(DecodeError):
             control.decode_bye(raw)
 

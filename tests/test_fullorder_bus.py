@@ -45,8 +45,10 @@ def test_short_full_order_walk_over_the_bus(short_full) -> None:
     assert summary["fell"] == [False, False]
     assert summary["qp_failures"] == 0 and summary["plan_failures"] == 0
     for key in ("success", "final_error_m", "peak_torque_nm", "peak_delta_norm", "com_rms_error_m",
-                "agent_tick_ms", "event_ms", "rtf"):  # fmt: skip
+                "agent_tick_ms", "event_ms", "rtf", "role_tick_cpu_ms"):  # fmt: skip
         assert key in summary
+    assert sorted(summary["role_tick_cpu_ms"]) == ["agent/1", "agent/2", "simhost", "supervisor"]
+    assert summary["role_tick_cpu_ms"]["simhost"] > summary["role_tick_cpu_ms"]["supervisor"] > 0  # PyBullet steps
     assert set(summary["peak_torque_nm"]) == {"hip_roll", "hip_pitch", "knee", "arm"}
     assert max(summary["com_rms_error_m"]) < 0.02
     # The plan really crossed a lossy 20 ms link.

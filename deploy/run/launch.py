@@ -370,6 +370,8 @@ def _summary(scenario: Scenario, result: RunResult, log_path: Path, wall: float)
         summary["process_usage"] = {name: {"cpu_ms_per_tick": 1e3 * cpu / result.ticks,
                                            "switches_per_tick": switches / result.ticks}
                                     for name, (cpu, switches) in sorted(result.usage.items())}  # fmt: skip
+    if result.tick_cpu and result.ticks > 0:  # the roles' own work per tick, on either transport
+        summary["role_tick_cpu_ms"] = {name: 1e3 * cpu / result.ticks for name, cpu in sorted(result.tick_cpu.items())}
     interrupted = result.failure.interrupted if result.failure is not None else ""
     if interrupted:
         summary["interrupted"] = interrupted  # "start-up" or "run"
