@@ -35,11 +35,12 @@ from coloco.deploy.sweeps.sweep_report import (
     outcome_class,
     pooled,
     wilson_interval,
+    write_figures,
     write_report,
     write_results_csv,
 )
 from coloco.deploy.sweeps.sweep_run import execute_run
-from coloco.deploy.sweeps.sweep_spec import load_spec
+from coloco.deploy.sweeps.sweep_spec import default_figures, load_spec
 from coloco.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -277,6 +278,27 @@ def test_outcome_map_figure_and_the_success_interval_in_the_table(tmp_path: Path
     assert "| leader | 3 | 33% (6–79) |" in table and "| homogeneous | 3 (1 failed) | 67% (21–94) |" in table
     assert "![fig-map](fig-map.png)" in table
 
+
+
+def test_a_metrics_figure_needs_two_values_of_its_axis(tmp_path: Path) -> None:
+    """One delay, even in two blocks, is a column of markers: no figure; so are the runs of one delay of two; the
+    runs of both make one."""
+    one = load_spec(write_spec(tmp_path, {"grid": [{"deployment": ["leader"], "net.delay_ms": [20]},
+                                                   {"deployment": ["homogeneous"], "net.delay_ms": [20]}]}))
+    assert default_figures(one) == ()
+    grid = {"deployment": ["leader", "homogeneous"], "net.delay_ms": [20, 50]}
+    spec = load_spec(write_spec(tmp_path, {"grid": grid}))
+    assert [f.x for f in default_figures(spec)] == ["net.delay_ms"]
+    rows = [{"key": r.key, "label": r.label, "point": r.point.label, "block": r.point.block, "axes": r.point.labels(),
+             "values": {"net.delay_ms": float(r.point.labels()["net.delay_ms"])}, "seed": r.seed, "status": "ok",
+             "converged": True, "outcome": "completed", "max_final_error_m": 0.002, "arrival_s": 15.0,
+             "tracking_rms_m": 0.01}
+            for r in expand(spec, tmp_path)]  # fmt: skip
+    at_20 = [r for r in rows if r["values"]["net.delay_ms"] == 20.0]
+    (tmp_path / "one").mkdir()
+    (tmp_path / "two").mkdir()
+    assert write_figures(tmp_path / "one", spec, at_20) == []
+    assert [f.name for f in write_figures(tmp_path / "two", spec, rows)] == ["fig-net_delay_ms.png"]
 
 def test_pooled_tables_rate_each_kept_combination_over_the_other_axes_with_its_interval(tmp_path: Path) -> None:
     grid = [{"deployment": ["leader", "homogeneous"], "comms.predict_stale": [True, False]},

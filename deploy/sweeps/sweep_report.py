@@ -179,11 +179,12 @@ def plot_figure(out: Path, spec: SweepSpec, fig_spec: FigureSpec, rows: list[dic
 
     Uses the runs whose grid block has the x axis (and is in ``blocks``, if given); one column per
     value of ``columns``, one line per combination of ``lines`` (default: every other axis that
-    varies among these runs); axes in neither are pooled. None if no run has the x axis.
+    varies among these runs); axes in neither are pooled. None if fewer than two values of the x axis ran (a
+    column of markers over one x says no more than the table).
     """
     x = fig_spec.x
     use = [r for r in rows if x in r["values"] and (not fig_spec.blocks or r["block"] in fig_spec.blocks)]
-    if not use:
+    if len({float(r["values"][x]) for r in use}) < 2:
         return None
     col_axis = fig_spec.columns
     line_axes = list(fig_spec.lines) or [

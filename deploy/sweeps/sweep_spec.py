@@ -464,8 +464,8 @@ def _check_figure(spec: SweepSpec, fig: FigureSpec, where: str) -> None:
 
 
 def default_figures(spec: SweepSpec) -> tuple[FigureSpec, ...]:
-    """The spec's figures, or one per numeric axis with more than one value."""
+    """The spec's figures, or one per numeric axis with more than one value (over all its blocks)."""
     if spec.figures:
         return spec.figures
-    return tuple(FigureSpec(x=p) for p in spec.axes
-                 if all(a.numeric for a in spec.axis(p)) and sum(len(a.values) for a in spec.axis(p)) > 1)  # fmt: skip
+    return tuple(FigureSpec(x=p) for p in spec.axes if all(a.numeric for a in spec.axis(p))
+                 and len({float(v.value) for a in spec.axis(p) for v in a.values}) > 1)  # fmt: skip

@@ -1,0 +1,13 @@
+name: sweep template
+description: 0 ms
+seed: 2
+links:
+- from: agent/*
+  to: supervisor
+  key: '**'
+- from: supervisor
+  to: agent/*
+  key: '**'
+- from: agent/*
+  to: agent/*
+  key: '**'
