@@ -13,7 +13,14 @@ tick after tick, whatever arrived moves the iterations on:
   target (``atarget/agent/<i>``).
 
 A host's own end needs no link, so each iteration costs at least two link hops (target out, iterate
-back): on ideal links (one tick per hop) two ticks, K = 10 in 20 of the 30 ms lead. The plan is due one
+back): on ideal links (one tick per hop) two ticks, K = 10 in 20 of the 30 ms lead.
+
+A lost message would stall the event at its iteration (under 20 % loss a full-order event completed a median of 2
+of its 10 iterations), so with ``ADMMSettings.resend`` (the default) a host whose far end's iterate is overdue —
+twice the longest round trip it has seen in the run (target sent to iterate back, an iteration answered without a
+re-send), none before the first — sends the same target again, and a node that receives the target of an iteration
+it has already solved sends that iterate again. Lossless links never trigger either (a round trip can only exceed
+twice the longest one seen on a link that loses messages); a stale copy never replaces a newer one. The plan is due one
 tick before the domain starts (so that its first COP takes effect at the start): the agent then holds the
 plan of its last node solve, however many iterations were done (``ADMMEvent.iterations``; status
 ``partial`` if fewer than K). Messages of another event than the current one are dropped (counted).
@@ -75,6 +82,10 @@ class ADMMFollower(PlanFollower):
         self.start = np.asarray(start, float)
         self.records: list[EventRecord] = []
         self.dropped = 0  # messages of another event, from a non-neighbour, or not addressed to it
+        self.resend = node.settings.resend
+        self.resent_targets = 0  # targets sent again (their iterate overdue)
+        self.resent_iterates = 0  # iterates sent again (their target came again)
+        self._longest_rtt = 0  # ticks: the longest round trip seen, target sent to iterate back
         self._sample: int | None = None
         self._deadline = -1
         self._done = True
@@ -108,13 +119,18 @@ class ADMMFollower(PlanFollower):
                     if round(receiver) - 1 != me:
                         continue
                     rows = slice(j * h, (j + 1) * h)
-                    self._targets[round(edge) - 1] = EdgeTarget(round(edge) - 1, me, m.sample, m.iteration,
-                                                                m.positions[rows], m.force[rows],
-                                                                m.directions[rows])  # fmt: skip
+                    k, held = round(edge) - 1, self._targets.get(round(edge) - 1)
+                    if m.iteration < self._node_it:  # solved already: its iterate was lost, or this is a copy
+                        self._answer_again = True
+                    if held is not None and m.iteration < held.iteration:
+                        continue  # a late copy of an older iteration's target
+                    self._targets[k] = EdgeTarget(k, me, m.sample, m.iteration, m.positions[rows], m.force[rows],
+                                                  m.directions[rows])  # fmt: skip
             else:
                 for j, edge in enumerate(m.edges):
                     k = round(edge) - 1
-                    if k in self.hosted:
+                    held = self._iterates.get((k, m.agent - 1))
+                    if k in self.hosted and (held is None or m.iteration >= held.iteration):
                         self._iterates[(k, m.agent - 1)] = NodeIterate(k, m.agent - 1, m.sample, m.iteration,
                                                                        m.positions, m.force[j * h : (j + 1) * h])
 
@@ -127,7 +143,7 @@ class ADMMFollower(PlanFollower):
                 out += self._finish(tick)  # the previous event ran out of time
             out += self._start(tick, k, own)
         if not self._done:
-            out += self._progress()
+            out += self._progress(tick)
             if self._node_it >= self.iterations:
                 self._hold()  # the plan is ready; the hosts' last updates (next event's warm start) may follow
             edges_done = all(j >= self.iterations for j in self._edge_it.values())
@@ -160,16 +176,23 @@ class ADMMFollower(PlanFollower):
         self._sums: list[Array] = []
         self._plan_it = -1
         self._held = False
+        self._sent_at: dict[int, tuple[int, int]] = {}  # per hosted edge: (first, last) tick its target was sent
+        self._last_iterate: Publish | None = None  # the node's newest iterate message (sent again on request)
+        self._answered: dict[int, int] = {}  # per hosted edge: the iteration whose far-end iterate was timed
+        self._answer_again = False
         self.node.solve_ms = self.node.event_ms = 0.0
         for edge in self.hosted.values():
             edge.start_event(k)
-        return self._send_targets(list(self.hosted), 0)
+        return self._send_targets(list(self.hosted), 0, tick)
 
-    def _send_targets(self, edges: list[int], iteration: int) -> list[Publish]:
+    def _send_targets(self, edges: list[int], iteration: int, tick: int, again: bool = False) -> list[Publish]:
         me, out_edges, targets = self.index - 1, [], []
         for e in edges:
             edge = self.hosted[e]
-            self._targets[e] = edge.target(me, iteration)  # the host's own end: no link
+            if not again:
+                self._targets[e] = edge.target(me, iteration)  # the host's own end: no link
+            first = self._sent_at[e][0] if again else tick
+            self._sent_at[e] = (first, tick)
             t = edge.target(edge.b, iteration)
             out_edges.append(e)
             targets.append(t)
@@ -182,9 +205,20 @@ class ADMMFollower(PlanFollower):
             positions=np.concatenate([t.positions for t in targets]), force=np.concatenate([t.force for t in targets]),
             directions=np.concatenate([t.directions for t in targets])))]  # fmt: skip
 
-    def _progress(self) -> list[Publish]:
+    def _progress(self, tick: int) -> list[Publish]:
         out: list[Publish] = []
         me = self.index - 1
+        if self._answer_again and self.resend and self._last_iterate is not None:
+            out.append(self._last_iterate)  # a host asks again for an iteration this node has solved
+            self.resent_iterates += 1
+        self._answer_again = False
+        for e in self.hosted:  # far ends' iterates arrived at this tick: round trips
+            j = self._edge_it[e]
+            if j < self.iterations and self._answered.get(e) != j and self._far_end_has(e, j):
+                self._answered[e] = j
+                first, last = self._sent_at[e]
+                if first == last:  # answered without a re-send: a round trip of this link
+                    self._longest_rtt = max(self._longest_rtt, tick - first)
         moved = True
         while moved:
             moved = False
@@ -208,10 +242,11 @@ class ADMMFollower(PlanFollower):
                     else:
                         remote.append(m)
                 if remote:
-                    out.append(Publish(admm_iterate_key(self.index), ADMMIterate(
+                    self._last_iterate = Publish(admm_iterate_key(self.index), ADMMIterate(
                         agent=self.index, sample=self._sample, iteration=it, positions=remote[0].positions,
                         edges=np.array([m.edge + 1 for m in remote], float),
-                        force=np.concatenate([m.force for m in remote]))))  # fmt: skip
+                        force=np.concatenate([m.force for m in remote])))  # fmt: skip
+                    out.append(self._last_iterate)
             ready: dict[int, list[int]] = {}
             for e, edge in self.hosted.items():
                 j = self._edge_it[e]
@@ -226,8 +261,19 @@ class ADMMFollower(PlanFollower):
                         ready.setdefault(j + 1, []).append(e)
                     moved = True
             for j, edges in sorted(ready.items()):
-                out += self._send_targets(edges, j)
+                out += self._send_targets(edges, j, tick)
+        if self.resend and self._longest_rtt > 0:
+            overdue = [e for e, j in self._edge_it.items() if j < self.iterations and not self._far_end_has(e, j)
+                       and tick - self._sent_at[e][1] >= 2 * self._longest_rtt]  # fmt: skip
+            for e in overdue:  # its far end's iterate is overdue: the same target again
+                out += self._send_targets([e], self._edge_it[e], tick, again=True)
+                self.resent_targets += 1
         return out
+
+    def _far_end_has(self, edge: int, iteration: int) -> bool:
+        """Whether this host holds its far end's iterate of ``iteration`` for hosted bar ``edge``."""
+        held = self._iterates.get((edge, self.hosted[edge].b))
+        return held is not None and held.iteration == iteration
 
     def _bar_acc(self) -> Array:
         plan = self.node.last_plan
@@ -271,4 +317,5 @@ class ADMMFollower(PlanFollower):
         return []
 
     def summary(self) -> dict[str, Any]:
-        return {"dropped_admm_messages": self.dropped, "planner": summarize_events(self.records)}
+        return {"dropped_admm_messages": self.dropped, "resent_admm_targets": self.resent_targets,
+                "resent_admm_iterates": self.resent_iterates, "planner": summarize_events(self.records)}

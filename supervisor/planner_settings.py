@@ -116,7 +116,10 @@ class ADMMSettings:
     ``dual_carry`` ∈ [0, 1] is the share of the scaled duals (y, η) an event carries over from the previous one:
     1 (default; a scenario's in the reduced order) warm-starts them; 0 (a scenario's default in full order) starts
     every event's multipliers from zero, the consensus copies still warm-started: in full order the carried duals
-    of the triangle grew about twofold every four domains until it fell (docs/SUPERVISOR.md).
+    of the triangle grew about twofold every four domains until it fell (docs/SUPERVISOR.md). ``resend``: over the
+    bus, a target whose iterate is overdue is sent again and a repeated target answered again
+    (:mod:`coloco.agents.admm_follower`; the bus-free :class:`~coloco.supervisor.admm.ADMMTeam` iterates on with
+    what it holds instead).
     """
 
     iterations: int = 10
@@ -124,6 +127,7 @@ class ADMMSettings:
     rho_force: float = 1.0
     event_samples: int = 1
     dual_carry: float = 1.0
+    resend: bool = True
 
     def __post_init__(self) -> None:
         if self.iterations < 1:

@@ -195,6 +195,42 @@ def test_admm_reports_residuals_per_event_and_latency_eats_its_iterations(tmp_pa
     assert max(done["5 ms"][1:]) < 10  # 30 ms lead, two 5 ms hops per iteration: at most 3 iterations
 
 
+
+@pytest.mark.slow
+def test_admm_sends_an_overdue_target_again_and_lossless_links_never_do(tmp_path: Path) -> None:
+    """A lost target or iterate no longer stalls the event at its iteration: the host sends the target again
+    once its iterate is overdue, the node answers a repeated target again. Over jittered lossless links nothing is
+    sent twice (the log is the one without re-sending); with ``mpc.admm_resend: false`` a loss stalls as before."""
+    from coloco.bus.messages import decode_message
+
+    def run(label: str, net: Path, resend: bool = True) -> tuple[dict, list[int], list]:
+        path = short(tmp_path, "paper-n2", "admm", domains=4)
+        if not resend:
+            data = yaml.safe_load(path.read_text())
+            data.setdefault("mpc", {})["admm_resend"] = False
+            path.write_text(yaml.safe_dump(data))
+        summary, out = launch(path, LaunchOptions(transport="memory", out=tmp_path / label, plots=False, net=net))
+        events = [decode_message(env) for env, _r, _f in iter_sent(out / "log.mcap") if env.key == "admm/agent/1"]
+        return summary, [e.iterations for e in events], log_content(out / "log.mcap")
+
+    def resent(summary: dict) -> list[int]:
+        return [summary["roles"][a][k] for a in ("agent/1", "agent/2") for k in ("resent_admm_targets",
+                                                                                 "resent_admm_iterates")]  # fmt: skip
+
+    (tmp_path / "j").mkdir()
+    (tmp_path / "l").mkdir()
+    jitter = lossy_neighbours(tmp_path / "j", base_ms=3.0, jitter_ms=1.0, loss=0.0)
+    on, _, log_on = run("jitter", jitter)
+    off, _, log_off = run("jitter-off", jitter, resend=False)
+    assert resent(on) == [0, 0, 0, 0] and log_on == log_off
+    lossy = lossy_neighbours(tmp_path / "l", base_ms=1.0, jitter_ms=0.0, loss=0.2)
+    on, its_on, _ = run("loss", lossy)
+    off, its_off, _ = run("loss-off", lossy, resend=False)
+    targets, _, _, iterates = resent(on)
+    assert targets > 0 and iterates > 0 and resent(off) == [0, 0, 0, 0]
+    assert sorted(its_on)[len(its_on) // 2] >= 5 > sorted(its_off)[len(its_off) // 2], (its_on, its_off)
+
+
 # -- convergence over the bus with ideal links --------------------------------------------------------
 # Where the bus-free drivers do not reach 1 cm (tests/test_distributed.py, docs/SUPERVISOR.md).
 FAILS: dict[tuple[str, str], str] = {}

@@ -153,6 +153,9 @@ class MPCSpec:
     #: 1 in the reduced order, 0 in full order, where carried duals grew until the triangle fell
     #: (:meth:`Scenario.admm`, docs/SUPERVISOR.md).
     admm_dual_carry: float | None = None
+    #: ``deployment: admm``: send a target again when its iterate is overdue (twice the longest round trip seen),
+    #: and an iterate again when its target comes again (:attr:`coloco.supervisor.admm.ADMMSettings.resend`).
+    admm_resend: bool = ADMMSettings.resend
 
     def validate(self, file: str, path: str) -> None:
         require(1 <= self.admm_iterations <= 1000, file, f"{path}.admm_iterations",
@@ -358,7 +361,8 @@ class Scenario:
         carry = m.admm_dual_carry
         if carry is None:
             carry = DUAL_CARRY_FULL_ORDER if self.world == "pybullet" else ADMMSettings.dual_carry
-        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples, carry)
+        return ADMMSettings(m.admm_iterations, m.admm_rho_position, m.admm_rho_force, m.admm_event_samples, carry,
+                            m.admm_resend)
 
     @property
     def n_agents(self) -> int:
