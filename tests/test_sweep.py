@@ -626,9 +626,9 @@ def test_comms_distributed_spec_keeps_the_keys_and_labels_of_its_finished_runs()
     by_key, finished = committed_runs("comms-distributed", 64 * 5)
     runs = list(by_key.values())
     assert all(r.error is None for r in runs)
-    # ten folders of an older ADMM block (a 250 ms lead without admm_event_samples) are in no row any more
+    # every finished run is a row (session 14 removed ten folders of an older ADMM block that no row had any more)
     kept = [s for s in finished if s["key"] in by_key]
-    assert len(kept) >= 65 and len(finished) - len(kept) <= 10
+    assert len(kept) >= 65 and len(finished) == len(kept)
     for s in kept:
         assert by_key[s["key"]].label == s["label"], s["label"]
     first = [r for r in runs if r.point.block <= 3]
