@@ -583,15 +583,15 @@ def test_comms_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> Non
     """Blocks appended to comms-full.yaml (the distributed deployment, issue 14) add rows without moving the
     committed runs: every finished run's key is still a row of the spec, under the same label, and the earlier
     blocks keep their indices (the figures name them)."""
-    by_key, finished = committed_runs("comms-full", 113 * 5)
+    by_key, finished = committed_runs("comms-full", 115 * 5)
     runs = list(by_key.values())
     assert len(finished) == len(runs)  # every row has run (sessions 12, 13)
     for s in finished:
         assert s["key"] in by_key and by_key[s["key"]].label == s["label"], s["label"]
-    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(21)}
+    deployments = {b: {r.scenario["deployment"] for r in runs if r.point.block == b} for b in range(22)}
     assert deployments[0] == {"leader", "homogeneous"} and deployments[13] == {"leader"}
     assert all(deployments[b] == {"distributed"} for b in (9, 10, 11, 12, 14, 15, 16))
-    assert all(deployments[b] == {"admm"} for b in (17, 18, 19, 20))  # session 13
+    assert all(deployments[b] == {"admm"} for b in (17, 18, 19, 20, 21))  # sessions 13, 14
 
 
 def test_coupling_full_spec_keeps_the_keys_and_labels_of_its_finished_runs() -> None:
