@@ -19,8 +19,8 @@ A lost message would stall the event at its iteration (under 20 % loss a full-or
 of its 10 iterations), so with ``ADMMSettings.resend`` (the default) a host whose far end's iterate is overdue —
 twice the longest round trip it has seen in the run (target sent to iterate back, an iteration answered without a
 re-send), none before the first — sends the same target again, and a node that receives the target of an iteration
-it has already solved sends that iterate again. Lossless links never trigger either (a round trip can only exceed
-twice the longest one seen on a link that loses messages); a stale copy never replaces a newer one. The plan is due one
+it has already solved sends that iterate again. Over lossless links neither happens while both ends solve (a far
+end whose QP failed is asked again, and stays silent); a stale copy never replaces a newer one. The plan is due one
 tick before the domain starts (so that its first COP takes effect at the start): the agent then holds the
 plan of its last node solve, however many iterations were done (``ADMMEvent.iterations``; status
 ``partial`` if fewer than K). Messages of another event than the current one are dropped (counted).
