@@ -11,7 +11,8 @@
 # Issue 14: the distributed deployment (one-step-delay local QPs, no supervisor; only its agent <-> agent links
 # carry anything) at N = 2 at 0-400 and 1000 ms, the same losses and 60 / 80 %, N = 3 at 0 / 100 ms without and with 20 % loss, and the
 # leader with prediction at 200 ms (blocks 9-16, appended so that the earlier blocks keep their indices and runs);
-# node-edge consensus ADMM at 0-50 ms and 20 % loss, and with a 70 ms lead (blocks 17-20, session 13).
+# node-edge consensus ADMM at 0-50 ms and 20 % loss, and with a 70 ms lead (blocks 17-20, session 13); ADMM at
+# 40 and 60 % loss (block 21, session 14).
 # 102 grid points × 5 seeds (jitter draws and link fates differ per seed) = 510 runs. Seed 0 of the first 82
 # points ran first (4604 s of worker time: 56 s per run). Session 11: 425 of the 510 runs done (the 95 distributed
 # runs 72 s each on average at --jobs 2, load 3-20). Session 12: the other 85 (8698 s of worker time, 20 of them
@@ -149,15 +150,20 @@ grid:
     mpc.admm_iterations: [3]
     comms.plan_lead_ms: [70]
     net.delay_ms: [0, 10, 20, 50]
-
+  # block 21 (session 14): ADMM re-sending its lost targets and iterates (mpc.admm_resend, the default since) held
+  # 20 % loss, Bernoulli and bursts (5/5 each, against 1/5 and 0/5 when a loss stalled the event): where does it break?
+  - scenario: {n2: ../scenarios/full-n2.yaml}
+    deployment: [admm]
+    net.loss_model: [bernoulli]
+    net.loss: [0.4, 0.6]
 figures:
   - {name: fig-delay, x: net.delay_ms, blocks: [0, 1, 5, 7, 8, 9, 13, 14, 15, 17], columns: scenario, lines: [deployment, comms], log_x: true,
      title: "comms-full, N = 2: versus one-way delay (jitter std 20 %)"}
-  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11, 16, 18], columns: scenario, lines: [deployment, net.loss_model],
+  - {name: fig-loss, x: net.loss, blocks: [2, 3, 10, 11, 16, 18, 21], columns: scenario, lines: [deployment, net.loss_model],
      title: "comms-full, N = 2: versus loss (Bernoulli / Gilbert-Elliott bursts of 4), minimum delay"}
   - {name: fig-split, x: net.delay_ms, blocks: [6], lines: [net.links], log_x: true,
      title: "N = 2 leader: only states (uplink) or plans (downlink) delayed"}
   - {name: fig-n3, x: net.delay_ms, blocks: [4, 12], lines: [deployment, net.loss],
      title: "comms-full, N = 3: 0 and 100 ms, without and with 20 % loss"}
-  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16, 17, 18, 19, 20], name: fig-outcomes,
+  - {kind: outcomes, blocks: [0, 2, 3, 9, 10, 11, 13, 14, 15, 16, 17, 18, 19, 20, 21], name: fig-outcomes,
      title: "comms-full, N = 2 delay (block 0) and loss (blocks 2, 3): every run's outcome, grid point × seed"}
