@@ -82,7 +82,6 @@ class ADMMFollower(PlanFollower):
         self.start = np.asarray(start, float)
         self.records: list[EventRecord] = []
         self.dropped = 0  # messages of another event, from a non-neighbour, or not addressed to it
-        self.resend = node.settings.resend
         self.resent_targets = 0  # targets sent again (their iterate overdue)
         self.resent_iterates = 0  # iterates sent again (their target came again)
         self._longest_rtt = 0  # ticks: the longest round trip seen, target sent to iterate back
@@ -119,7 +118,8 @@ class ADMMFollower(PlanFollower):
                     if round(receiver) - 1 != me:
                         continue
                     rows = slice(j * h, (j + 1) * h)
-                    k, held = round(edge) - 1, self._targets.get(round(edge) - 1)
+                    k = round(edge) - 1
+                    held = self._targets.get(k)
                     if m.iteration < self._node_it:  # solved already: its iterate was lost, or this is a copy
                         self._answer_again = True
                     if held is not None and m.iteration < held.iteration:
@@ -208,7 +208,8 @@ class ADMMFollower(PlanFollower):
     def _progress(self, tick: int) -> list[Publish]:
         out: list[Publish] = []
         me = self.index - 1
-        if self._answer_again and self.resend and self._last_iterate is not None:
+        resend = self.node.settings.resend
+        if self._answer_again and resend and self._last_iterate is not None:
             out.append(self._last_iterate)  # a host asks again for an iteration this node has solved
             self.resent_iterates += 1
         self._answer_again = False
@@ -262,7 +263,7 @@ class ADMMFollower(PlanFollower):
                     moved = True
             for j, edges in sorted(ready.items()):
                 out += self._send_targets(edges, j, tick)
-        if self.resend and self._longest_rtt > 0:
+        if resend and self._longest_rtt > 0:
             overdue = [e for e, j in self._edge_it.items() if j < self.iterations and not self._far_end_has(e, j)
                        and tick - self._sent_at[e][1] >= 2 * self._longest_rtt]  # fmt: skip
             for e in overdue:  # its far end's iterate is overdue: the same target again

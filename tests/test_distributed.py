@@ -243,10 +243,10 @@ def test_a_new_event_carries_dual_carry_of_the_shifted_duals_and_a_repeated_one_
     edge = EdgeConsensus(0, 0, 1, np.zeros(2), np.array([0.0, 1.0]), 1.0, Nh, settings)
     kept = EdgeConsensus(0, 0, 1, np.zeros(2), np.array([0.0, 1.0]), 1.0, Nh, ADMMSettings())
     rng = np.random.default_rng(3)
+    iterates = {v: NodeIterate(0, v, 0, 0, np.array([0.0, float(v)]) + 0.01 * rng.standard_normal((Nh, 2)),
+                               0.1 * rng.standard_normal(Nh)) for v in (0, 1)}  # fmt: skip
     for e in (edge, kept):  # one update from the same iterates: duals and copies away from zero
-        e.update({v: NodeIterate(0, v, 0, 0, np.array([0.0, float(v)]) + 0.01 * rng.standard_normal((Nh, 2)),
-                                 0.1 * rng.standard_normal(Nh)) for v in (0, 1)})  # fmt: skip
-        rng = np.random.default_rng(3)
+        e.update(iterates)
     assert np.abs(edge.y).max() > 1e-4 and np.abs(edge.eta).max() > 1e-3
     edge.start_event(0)  # the same event again: nothing scaled
     np.testing.assert_array_equal(edge.y, kept.y)
